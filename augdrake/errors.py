@@ -1,0 +1,30 @@
+"""Errors for bad user input.
+
+Every problem with a file a user wrote (vehicle, scenario, mission, data) is raised as an
+``InputError`` that knows the file, the line and the field, so the CLI can print one line and
+exit with status 2 instead of a traceback from deep inside the simulator.
+"""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """A problem in user input, located as precisely as we can."""
+
+    def __init__(self, message: str, *, file: str | None = None, line: int | None = None,
+                 field: str | None = None):
+        self.message = message
+        self.file = file
+        self.line = line
+        self.field = field
+        super().__init__(self.one_line())
+
+    def one_line(self) -> str:
+        where = ""
+        if self.file:
+            where = str(self.file)
+            if self.line is not None:
+                where += f":{self.line}"
+            where += ": "
+        what = f"{self.field}: " if self.field else ""
+        return f"{where}{what}{self.message}"

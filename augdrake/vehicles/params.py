@@ -1,0 +1,174 @@
+"""Vehicle parameters: typed dataclasses loaded strictly from YAML.
+
+Conventions (see ../shared/spec/glider-model.md): SI units, body frame FRD with origin at the
+centre of buoyancy. Battery position d_b > 0 is forward (nose down). Ballast volume V_b > 0 is
+water taken in (heavier, dive); Slocum's "pumped volume" (cc, + buoyant) is -V_b and appears only
+at the mission boundary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal, Optional
+
+from .. import config
+from ..config import check
+from ..errors import InputError
+
+
+@dataclass
+class MassProperties:
+    hull_mass_kg: float = field(metadata=check(gt=0, doc="m_h, everything but battery and ballast"))
+    battery_mass_kg: float = field(metadata=check(gt=0, doc="m_s, the moving battery pack"))
+    battery_x0_m: float = field(metadata=check(doc="x_s0, battery centre at d_b = 0 (ahead of CB)"))
+    cg_below_cb_m: float = field(metadata=check(gt=0, doc="z_cg > 0 gives static pitch/roll stability"))
+    neutral_ballast_mass_kg: float = field(default=0.0, metadata=check(min=0))
+    trim_offset_x_m: float = field(default=0.0, metadata=check(doc="delta_x_v, stationary trim error"))
+    # Explicit [Ixx, Iyy, Izz]; None = prolate-spheroid formula of the spec (4/15, 8/15 form).
+    inertia_kg_m2: Optional[tuple[float, float, float]] = None
+
+    def validate(self):
+        if self.inertia_kg_m2 is not None and min(self.inertia_kg_m2) <= 0:
+            raise InputError("inertias must be > 0", field="inertia_kg_m2")
+
+
+@dataclass
+class Hull:
+    length_m: float = field(metadata=check(gt=0))
+    radius_m: float = field(metadata=check(gt=0))
+
+    def validate(self):
+        if self.radius_m >= self.length_m / 2:
+            raise InputError("hull radius must be smaller than half the length (slender body)",
+                             field="radius_m")
+
+
+@dataclass
+class BallastTank:
+    x0_m: float = field(metadata=check(doc="x_w0, where the tank starts filling"))
+    radius_m: float = field(metadata=check(gt=0, doc="r_w, tank cylinder radius"))
+
+
+@dataclass
+class AddedMassCoefficients:
+    """Explicit added-mass derivatives (negative numbers, Fossen's sign convention)."""
+    X_udot_kg: float = field(metadata=check(max=0))
+    Y_vdot_kg: float = field(metadata=check(max=0))
+    Z_wdot_kg: float = field(metadata=check(max=0))
+    K_pdot_kg_m2: float = field(metadata=check(max=0))
+    M_qdot_kg_m2: float = field(metadata=check(max=0))
+    N_rdot_kg_m2: float = field(metadata=check(max=0))
+
+
+@dataclass
+class AddedMass:
+    # "paper": e = 1 - (b/a)^2 as the reference code does (reproduces the verification figures);
+    # "true": the spheroid's eccentricity sqrt(1 - (b/a)^2).
+    eccentricity: Literal["paper", "true"] = "paper"
+    explicit: Optional[AddedMassCoefficients] = None
+
+
+@dataclass
+class LinearDamping:
+    """Linear damping derivatives (<= 0); tau_D = diag(...) nu_r damps."""
+    X_u_n_s_m: float = field(default=0.0, metadata=check(max=0))
+    Y_v_n_s_m: float = field(default=-50.0, metadata=check(max=0))
+    Z_w_n_s_m: float = field(default=-14.0, metadata=check(max=0))
+    K_p_n_m_s_rad: float = field(default=-5.0, metadata=check(max=0))
+    M_q_n_m_s_rad: float = field(default=-12.0, metadata=check(max=0))
+    N_r_n_m_s_rad: float = field(default=-12.0, metadata=check(max=0))
+
+
+@dataclass
+class HullHydrodynamics:
+    """Hull polar on A_h = pi b^2: C_D = cd0 + cd2 a^2, C_L = cl1 a + cl2 a^2, C_M = cm1 a."""
+    cd0: float = field(default=0.214, metadata=check(min=0))
+    cd_alpha2_per_rad2: float = field(default=32.3, metadata=check(min=0))
+    cl_per_rad: float = 11.76
+    cl_per_rad2: float = 4.6
+    # Pitching-moment coefficient; multiplies 1/2 rho A_h U^2 directly (N m), as in the paper.
+    cm_per_rad: float = 0.63
+    # Calibration scale on hull drag (1 = the polar as given).
+    drag_scale: float = field(default=1.0, metadata=check(gt=0))
+
+
+@dataclass
+class Fin:
+    """Tail fin/rudder: a lifting surface at (x_m, z_m) from the CB; + angle turns to starboard."""
+    area_m2: float = field(default=0.012, metadata=check(min=0))
+    lift_slope_per_rad: float = field(default=3.0, metadata=check(min=0))
+    cd0: float = field(default=0.01, metadata=check(min=0))
+    x_m: float = field(default=-0.9, metadata=check(lt=0))
+    z_m: float = field(default=-0.1)
+
+
+@dataclass
+class ServoLimits:
+    """A rate-limited first-order actuator: x' = clip((clip(cmd) - x)/tau, -rate, rate)."""
+    min: float
+    max: float
+    rate_per_s: float = field(metadata=check(gt=0))
+    time_constant_s: float = field(default=1.0, metadata=check(gt=0))
+
+    def validate(self):
+        if not self.min < self.max:
+            raise InputError(f"min ({self.min}) must be < max ({self.max})", field="min")
+
+
+@dataclass
+class ThrusterParams:
+    """Thruster: electrical power P = a x^2 + b x + c of the command x (volts or watts), shaft
+    power eta * P, thrust from momentum (actuator-disk) theory at the inflow speed u_r."""
+    command: Literal["voltage", "power"] = "power"
+    power_poly_w: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    command_max: float = field(default=20.0, metadata=check(gt=0))
+    efficiency: float = field(default=0.3, metadata=check(gt=0, max=1))
+    prop_diameter_m: float = field(default=0.1, metadata=check(gt=0))
+    spin_up_time_s: float = field(default=1.0, metadata=check(gt=0))
+
+
+@dataclass
+class Actuators:
+    battery_position_m: ServoLimits
+    ballast_volume_m3: ServoLimits
+    fin_angle_rad: ServoLimits
+    thruster: ThrusterParams = field(default_factory=ThrusterParams)
+
+
+@dataclass
+class VehicleParams:
+    name: str
+    mass: MassProperties
+    hull: Hull
+    ballast: BallastTank
+    actuators: Actuators
+    model: Literal["dynamic", "kinematic"] = "dynamic"
+    added_mass: AddedMass = field(default_factory=AddedMass)
+    damping: LinearDamping = field(default_factory=LinearDamping)
+    hull_hydrodynamics: HullHydrodynamics = field(default_factory=HullHydrodynamics)
+    fin: Fin = field(default_factory=Fin)
+    # Density at which the glider is neutral with V_b = 0; buoyancy scales with rho/this.
+    reference_density_kg_m3: float = field(default=1025.0, metadata=check(gt=900, lt=1100))
+    gravity_m_s2: float = field(default=9.81, metadata=check(gt=0))
+    description: str = ""
+
+
+DATA_DIR = Path(__file__).parent / "data"
+SHIPPED = {"verification": "verification.yaml", "field": "field.yaml"}
+
+
+def vehicle_path(name_or_path: str | Path) -> Path:
+    """A shipped vehicle name ('verification', 'field') or a path to a YAML file."""
+    s = str(name_or_path)
+    if s in SHIPPED:
+        return DATA_DIR / SHIPPED[s]
+    return Path(s)
+
+
+def load_vehicle(name_or_path: str | Path = "verification") -> VehicleParams:
+    path = vehicle_path(name_or_path)
+    if not path.exists():
+        raise InputError(f"no such vehicle file (shipped vehicles: {', '.join(SHIPPED)})",
+                         file=str(path))
+    return config.load(VehicleParams, path)

@@ -1,0 +1,24 @@
+"""Drake LeafSystems of augdrake (installed as ``augdrake.systems``).
+
+Port conventions shared by every system (SI units, NED, one name per quantity):
+
+=========================  ====  ==========================================================
+port                       size  meaning
+=========================  ====  ==========================================================
+``state``                  12    [x, y, z, phi, theta, psi, u, v, w, p, q, r]: NED position
+                                 (z = depth), Z-Y-X Euler angles, body (FRD) velocities
+``position_ned``           3     [north, east, down] of the centre of buoyancy (m)
+``velocity_ned``           3     velocity over ground in NED (m/s)
+``battery_position_m``     1     battery offset d_b from neutral, + forward (nose down)
+``ballast_volume_m3``      1     ballast-water volume V_b, + = water in = heavier (dive).
+                                 Slocum's pumped volume (cc, + buoyant) is -V_b x 1e6.
+``fin_angle_rad``          1     fin/rudder angle, + turns to starboard
+``thrust_n``               1     thruster force along body x (N)
+``current_velocity_ned``   3     water velocity at the vehicle, NED (m/s; + down)
+``water_density_kg_m3``    1     in-situ density at the vehicle
+``*_cmd_*``                      actuator commands in the same units (e.g.
+                                 ``battery_position_cmd_m``)
+=========================  ====  ==========================================================
+
+Systems are named ``<vehicle>/<system>`` in diagrams so several vehicles coexist.
+"""
