@@ -1,0 +1,71 @@
+"""Simulator settings that suit a glider, as Drake's own ``SimulatorConfig``.
+
+Measured on this project's 2-core machine (benchmarks/dynamics.py, 1 h of flight):
+explicit RK3 is stability-limited by the roll mode (eigenvalue about -15 1/s for the
+verification vehicle: I_xx is only ~0.3 kg m^2) to ~0.17 s steps as soon as the glider turns or
+feels a cross current (~1,900x real time), while the L-stable Radau IIA (3rd order, error
+controlled) takes 5-10 s steps on the same run (~14,500x). So the default is radau3 at
+accuracy 1e-3 with a 10 s maximum step; runge_kutta3 (or any Drake scheme) is one YAML line away.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.systems.analysis import GetIntegrationSchemes
+
+from .errors import InputError
+
+DEFAULTS = dict(integration_scheme="radau3", max_step_size=10.0, accuracy=1e-3,
+                use_error_control=True, target_realtime_rate=0.0,
+                publish_every_time_step=False)
+
+
+def default_simulator_config() -> SimulatorConfig:
+    return SimulatorConfig(**DEFAULTS)
+
+
+def simulator_config_from_dict(data: dict[str, Any] | None, *, file: str | None = None,
+                               line: int | None = None, field: str = "simulator"
+                               ) -> SimulatorConfig:
+    """Overlay user settings (Drake SimulatorConfig field names) on the glider defaults."""
+    cfg = default_simulator_config()
+    if not data:
+        return cfg
+    if not isinstance(data, dict):
+        raise InputError("expected a mapping of SimulatorConfig fields", file=file, line=line,
+                         field=field)
+    known = {"integration_scheme", "max_step_size", "accuracy", "use_error_control",
+             "target_realtime_rate", "publish_every_time_step", "start_time"}
+    lines = getattr(data, "key_lines", {})
+    for k in data:
+        if k not in known:
+            raise InputError(f"unknown simulator setting (known: {', '.join(sorted(known))})",
+                             file=file, line=lines.get(k, line), field=f"{field}.{k}")
+    scheme = data.get("integration_scheme")
+    if scheme is not None and scheme not in GetIntegrationSchemes():
+        raise InputError(f"unknown integration_scheme {scheme!r} (Drake has: "
+                         f"{', '.join(GetIntegrationSchemes())})", file=file,
+                         line=lines.get("integration_scheme", line),
+                         field=f"{field}.integration_scheme")
+    try:
+        cfg = yaml_load_typed(schema=SimulatorConfig, data=_yaml_dump(dict(data)), defaults=cfg)
+    except Exception as e:  # pydrake's yaml reports type problems as RuntimeError
+        raise InputError(str(e).splitlines()[0], file=file, line=line, field=field) from None
+    if cfg.max_step_size <= 0 or cfg.accuracy <= 0:
+        raise InputError("max_step_size and accuracy must be > 0", file=file, line=line,
+                         field=field)
+    return cfg
+
+
+def _yaml_dump(d):
+    import yaml
+    return yaml.safe_dump(d)
+
+
+def make_simulator(diagram, config: SimulatorConfig | None = None, context=None) -> Simulator:
+    sim = Simulator(diagram, context) if context is not None else Simulator(diagram)
+    ApplySimulatorConfig(config or default_simulator_config(), sim)
+    return sim
