@@ -15,6 +15,7 @@ from typing import Literal, Optional
 from .. import config
 from ..config import check
 from ..errors import InputError
+from .flight_params import FlightModelParams
 
 
 @dataclass
@@ -152,6 +153,7 @@ class VehicleParams:
     reference_density_kg_m3: float = field(default=1025.0, metadata=check(gt=900, lt=1100))
     gravity_m_s2: float = field(default=9.81, metadata=check(gt=0))
     description: str = ""
+    flight_model: FlightModelParams = field(default_factory=FlightModelParams)
 
 
 DATA_DIR = Path(__file__).parent / "data"
