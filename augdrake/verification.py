@@ -83,11 +83,10 @@ def run_case(case: Case, params: VehicleParams | None = None, duration=DURATION_
 def summarize(t, x, case_id: str) -> dict:
     pitch = np.degrees(x[:, 4])
     out = dict(pitch_60_deg=float(pitch[-1]), x_60_m=float(x[-1, 0]), z_60_m=float(x[-1, 2]))
+    i = int(np.argmax(np.abs(pitch)))
+    out.update(pitch_peak_deg=float(pitch[i]), pitch_peak_time_s=float(t[i]))
     if case_id == "6":
         out.update(pitch_min_deg=float(pitch.min()), pitch_max_deg=float(pitch.max()))
-    else:
-        i = int(np.argmax(np.abs(pitch)))
-        out.update(pitch_peak_deg=float(pitch[i]), pitch_peak_time_s=float(t[i]))
     return out
 
 

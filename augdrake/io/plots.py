@@ -1,0 +1,60 @@
+"""Matplotlib figures written as PNG (headless: the Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def verification_case_figure(case_id, t, x, summary, reference, path: Path):
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    pitch = np.degrees(x[:, 4])
+    axes[0].plot(t, pitch, label="augdrake")
+    axes[0].set_ylabel("pitch (deg, + nose up)")
+    axes[1].plot(t, x[:, 0])
+    axes[1].set_ylabel("x north (m)")
+    axes[2].plot(t, x[:, 2])
+    axes[2].set_ylabel("z depth (m, + down)")
+    axes[2].invert_yaxis()
+    axes[2].set_xlabel("time (s)")
+    for ax, key in ((axes[1], "x_60_m"), (axes[2], "z_60_m")):
+        ax.plot([t[-1]], [reference[key]], "rx", ms=10, label="reference (spec Table 1)")
+        ax.legend(loc="best")
+    if "pitch_60_deg" in reference and case_id != "6":
+        axes[0].plot([t[-1]], [reference["pitch_60_deg"]], "rx", ms=10)
+        axes[0].plot([summary["pitch_peak_time_s"]], [reference["pitch_peak_deg"]], "r+", ms=12)
+    axes[0].set_title(f"Verification case {case_id}")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra=None):
+    """Depth-time profile (and optional actuator/pitch panels from ``extra``: name -> series)."""
+    n = 1 + len(extra or {})
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.6 * n + 1), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    th = np.asarray(t) / 60.0
+    axes[0].plot(th, depth, lw=1.2, label="depth")
+    if seafloor is not None:
+        axes[0].plot(th, seafloor, color="saddlebrown", lw=1, label="seafloor")
+    axes[0].invert_yaxis()
+    axes[0].set_ylabel("depth (m)")
+    axes[0].legend(loc="best")
+    axes[0].set_title(title)
+    for ax, (name, series) in zip(axes[1:], (extra or {}).items()):
+        ax.plot(th, series, lw=1)
+        ax.set_ylabel(name)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (min)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
