@@ -1,0 +1,685 @@
+"""Parser and linter for Slocum ``.mi`` mission files and ``.ma`` argument files (spec 3-7).
+
+``parse_mission`` never raises for problems in the files: it collects every problem as a
+``Diagnostic`` (error / warning / info with file:line) so ``augdrake mission check`` can show
+them all. ``load_mission`` is the strict entry point used by the simulator: it raises the first
+error as an ``InputError`` naming file, line and field.
+
+Argument precedence (project rule, spec 5.3): defaults < ``.mi`` b_args < ``.ma`` b_args,
+regardless of line order. Sensor precedence (spec 4.2): defaults < autoexec.mi < ``.mi`` sensor
+lines < ``.ma`` sensor lines. Every resolved value remembers where it came from.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+from . import defaults as D
+
+INVALID_LATLON = 69696969.0
+
+_NAME_RE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\(([^)]*)\))?$")
+_NUM_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
+_KEYWORDS = ("sensor:", "behavior:", "b_arg:")
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    level: str          # "error" | "warning" | "info"
+    message: str
+    file: str | None = None
+    line: int | None = None
+    field: str | None = None
+
+    def one_line(self) -> str:
+        where = ""
+        if self.file:
+            where = f"{self.file}:{self.line}: " if self.line is not None else f"{self.file}: "
+        what = f"{self.field}: " if self.field else ""
+        return f"{where}{self.level}: {what}{self.message}"
+
+
+@dataclass(frozen=True)
+class ArgValue:
+    """A resolved b_arg or sensor value and where it came from."""
+    value: float
+    unit: str
+    origin: str                 # "default" | "mi" | "ma" | "autoexec"
+    file: str | None = None
+    line: int | None = None
+
+    @property
+    def ref(self) -> str | None:
+        """u_mission_param_* name if the value is an indirect reference (spec 7)."""
+        try:
+            return D.deref_name(self.value)
+        except ValueError:
+            return None
+
+    def where(self) -> str:
+        if self.origin == "default":
+            return "default"
+        return f"{Path(self.file).name}:{self.line}" if self.file else self.origin
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One goto_list waypoint. units 2: x = longitude, y = latitude (signed DDMM.MMMM);
+    units 0: LMC metres (x east, y north); units 1: UTM (x easting, y northing)."""
+    x: float
+    y: float
+    units: int
+    file: str | None = None
+    line: int | None = None
+
+    @property
+    def lat_deg(self) -> float:
+        return ddmm_to_deg(self.y)
+
+    @property
+    def lon_deg(self) -> float:
+        return ddmm_to_deg(self.x)
+
+
+@dataclass
+class BehaviorSpec:
+    name: str
+    index: int                              # 1-based position in the .mi = priority
+    file: str
+    line: int
+    args: dict[str, ArgValue] = field(default_factory=dict)
+    ma_file: str | None = None
+    waypoints: list[Waypoint] = field(default_factory=list)
+
+    @property
+    def instance(self) -> str:
+        return f"{self.name}_{self.index}"
+
+    def value(self, name: str) -> float:
+        return self.args[name].value
+
+
+@dataclass
+class Mission:
+    path: str
+    behaviors: list[BehaviorSpec] = field(default_factory=list)
+    sensors: dict[str, ArgValue] = field(default_factory=dict)
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    glider_name: str | None = None
+    installed: list[str] = field(default_factory=list)
+    autoexec: str | None = None
+    mafiles: str | None = None
+
+    @property
+    def name(self) -> str:
+        return Path(self.path).stem
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.level == "error"]
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.level == "warning"]
+
+    def raise_errors(self) -> None:
+        if self.errors:
+            d = self.errors[0]
+            more = f" (and {len(self.errors) - 1} more errors)" if len(self.errors) > 1 else ""
+            raise InputError(d.message + more, file=d.file, line=d.line, field=d.field)
+
+    def sensor(self, name: str) -> float:
+        """Initial value of a sensor after all file layers (defaults table otherwise)."""
+        name = name.lower()
+        if name in self.sensors:
+            return self.sensors[name].value
+        return D.SENSORS[name].default
+
+    @property
+    def deep_pump(self) -> bool:
+        return any(i in ("de_pump", "de_oil_vol", "deep_pump") for i in self.installed)
+
+
+# --------------------------------------------------------------------------------------------
+# DDMM conversions (spec 6.1)
+
+def ddmm_to_deg(v: float) -> float:
+    a = abs(v)
+    return math.copysign(math.floor(a / 100.0) + (a % 100.0) / 60.0, v)
+
+
+def deg_to_ddmm(d: float) -> float:
+    a = abs(d)
+    return math.copysign(math.floor(a) * 100.0 + (a - math.floor(a)) * 60.0, d)
+
+
+def check_ddmm(v: float, kind: str) -> str | None:
+    """Problem with a DDMM value ('lat' or 'lon'), or None."""
+    if v == INVALID_LATLON:
+        return f"{v:g} is the glider's 'invalid position' sentinel, not a {kind}"
+    a = abs(v)
+    if (a % 100.0) >= 60.0:
+        return f"{kind} {v:g}: minutes {a % 100.0:g} must be < 60 (format is signed DDMM.MMMM)"
+    deg = abs(ddmm_to_deg(v))
+    lim = 90.0 if kind == "latitude" else 180.0
+    if deg > lim:
+        return f"{kind} {v:g} is {deg:g} degrees, beyond +-{lim:g}"
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# Lexing (spec 3)
+
+class _Ctx:
+    """Diagnostics sink for one parse."""
+
+    def __init__(self, strict: bool):
+        self.strict = strict
+        self.diags: list[Diagnostic] = []
+
+    def error(self, msg, file=None, line=None, field=None):
+        self.diags.append(Diagnostic("error", msg, file, line, field))
+
+    def warn(self, msg, file=None, line=None, field=None):
+        self.diags.append(Diagnostic("warning", msg, file, line, field))
+
+    def info(self, msg, file=None, line=None, field=None):
+        self.diags.append(Diagnostic("info", msg, file, line, field))
+
+    def strict_error(self, msg, file=None, line=None, field=None):
+        (self.error if self.strict else self.warn)(msg, file, line, field)
+
+
+def _read_lines(path: Path, ctx: _Ctx) -> list[tuple[int, str, str]]:
+    """(line number, raw line without comment, comment-stripped line) for every line."""
+    raw = path.read_bytes()
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    try:
+        text = raw.decode("ascii")
+    except UnicodeDecodeError:
+        ctx.warn("file is not plain ASCII; non-ASCII characters were read as Latin-1",
+                 str(path))
+        text = raw.decode("latin-1")
+    out = []
+    for i, line in enumerate(text.split("\n"), start=1):
+        line = line.rstrip("\r")
+        out.append((i, line, line.split("#", 1)[0]))
+    return out
+
+
+def _parse_number(tok: str) -> float | None:
+    if _NUM_RE.match(tok):
+        return float(tok)
+    return None
+
+
+def _split_keyword(tokens: list[str], file, line, ctx) -> list[str]:
+    """Accept a keyword glued to its name (``b_arg:foo(m)``) with a warning (spec 3.4)."""
+    t0 = tokens[0].lower()
+    for kw in _KEYWORDS:
+        if t0.startswith(kw) and len(t0) > len(kw):
+            ctx.warn(f"'{kw}' should be followed by a space", file, line)
+            return [kw, tokens[0][len(kw):]] + tokens[1:]
+    return tokens
+
+
+def _name_value(tokens: list[str], file, line, ctx, what: str):
+    """Parse ``name[(units)] value`` from tokens after the keyword. Returns (name, unit, value)
+    or None after reporting the problem."""
+    if not tokens:
+        ctx.error(f"{what} line has no name and value", file, line)
+        return None
+    # "name (units)" with a space: merge with a warning (spec 3.5)
+    if len(tokens) >= 2 and tokens[1].startswith("(") and tokens[1].endswith(")") \
+            and "(" not in tokens[0]:
+        ctx.warn(f"space between '{tokens[0]}' and its units '{tokens[1]}'", file, line,
+                 tokens[0].lower())
+        tokens = [tokens[0] + tokens[1]] + tokens[2:]
+    m = _NAME_RE.match(tokens[0])
+    if not m:
+        ctx.error(f"'{tokens[0]}' is not a valid {what} name (letters, digits, '_', optional "
+                  "'(units)')", file, line)
+        return None
+    name, unit = m.group(1).lower(), (m.group(2) or "")
+    if len(tokens) < 2:
+        ctx.error("no value given", file, line, name)
+        return None
+    value = _parse_number(tokens[1])
+    if value is None:
+        ctx.error(f"value '{tokens[1]}' is not a number", file, line, name)
+        return None
+    if len(tokens) > 2:
+        ctx.strict_error(f"unexpected text after the value: '{' '.join(tokens[2:])}'",
+                         file, line, name)
+    return name, unit, value
+
+
+# --------------------------------------------------------------------------------------------
+# .ma files (spec 5)
+
+@dataclass
+class _MaContent:
+    args: dict[str, ArgValue] = field(default_factory=dict)
+    sensors: dict[str, ArgValue] = field(default_factory=dict)
+    waypoints: list[Waypoint] = field(default_factory=list)
+    has_waypoint_block: bool = False
+
+
+def parse_ma(path: Path, behavior: str, ctx: _Ctx) -> _MaContent:
+    f = str(path)
+    out = _MaContent()
+    header_seen = False
+    block = None          # None | "b_arg" | "waypoints"
+    seen_blocks: set[str] = set()
+    for ln, _raw, text in _read_lines(path, ctx):
+        s = text.strip()
+        if not s:
+            continue
+        low = s.lower()
+        if not header_seen:
+            m = re.match(r"^behavior_name\s*=\s*(\S+)\s*$", s, re.IGNORECASE)
+            if not m:
+                ctx.error(f"first line must be 'behavior_name={behavior}', found '{s}'", f, ln)
+                return out
+            header_seen = True
+            if m.group(1).lower() != behavior:
+                ctx.strict_error(f"file is for behavior '{m.group(1)}' but is included by "
+                                 f"'{behavior}'", f, ln, "behavior_name")
+            continue
+        tag = re.match(r"^<\s*(start|end)\s*:\s*(b_arg|waypoints)\s*>$", low)
+        if tag:
+            kind, name = tag.groups()
+            if kind == "start":
+                if block is not None:
+                    ctx.error(f"<start:{name}> inside an open <start:{block}> block", f, ln)
+                if name in seen_blocks:
+                    ctx.error(f"second <start:{name}> block (each block may appear once)", f, ln)
+                if name == "waypoints" and behavior != "goto_list":
+                    ctx.error("waypoint blocks are only legal for goto_list", f, ln)
+                block = name
+                seen_blocks.add(name)
+                if name == "waypoints":
+                    out.has_waypoint_block = True
+            else:
+                if block != name:
+                    ctx.error(f"<end:{name}> without a matching <start:{name}>", f, ln)
+                block = None
+            continue
+        tokens = s.split()
+        if block == "waypoints":
+            _waypoint_line(tokens, f, ln, ctx, out.waypoints)
+            continue
+        tokens = _split_keyword(tokens, f, ln, ctx)
+        kw = tokens[0].lower()
+        if kw == "b_arg:" and block == "b_arg":
+            nv = _name_value(tokens[1:], f, ln, ctx, "b_arg")
+            if nv:
+                name, unit, value = nv
+                if name in out.args:
+                    ctx.warn(f"b_arg given twice in this file; line {ln} wins over line "
+                             f"{out.args[name].line}", f, ln, name)
+                out.args[name] = ArgValue(value, unit, "ma", f, ln)
+        elif kw == "sensor:":
+            nv = _name_value(tokens[1:], f, ln, ctx, "sensor")
+            if nv:
+                name, unit, value = nv
+                out.sensors[name] = ArgValue(value, unit, "ma", f, ln)
+        elif kw == "b_arg:":
+            ctx.error("b_arg: line outside the <start:b_arg> ... <end:b_arg> block", f, ln)
+        else:
+            ctx.warn(f"text outside the tagged blocks ignored: '{s[:40]}'", f, ln)
+    if not header_seen:
+        ctx.error(f"empty file: expected 'behavior_name={behavior}'", f)
+    if block is not None:
+        ctx.error(f"<start:{block}> is never closed with <end:{block}>", f)
+    return out
+
+
+def _waypoint_line(tokens, f, ln, ctx, out: list[Waypoint]):
+    if len(tokens) < 2:
+        ctx.error(f"waypoint line needs longitude and latitude (DDMM.MMMM), found "
+                  f"'{' '.join(tokens)}'", f, ln)
+        return
+    lon, lat = _parse_number(tokens[0]), _parse_number(tokens[1])
+    if lon is None or lat is None:
+        ctx.error(f"waypoint line '{' '.join(tokens[:2])}' is not two numbers "
+                  "(longitude first, then latitude, signed DDMM.MMMM)", f, ln)
+        return
+    for v, kind in ((lon, "longitude"), (lat, "latitude")):
+        p = check_ddmm(v, kind)
+        if p:
+            ctx.error(p, f, ln)
+            return
+    out.append(Waypoint(lon, lat, 2, f, ln))
+
+
+def _find_case_insensitive(directory: Path, name: str) -> Path | None:
+    if not directory.is_dir():
+        return None
+    p = directory / name
+    if p.is_file():
+        return p
+    low = name.lower()
+    for q in directory.iterdir():
+        if q.name.lower() == low and q.is_file():
+            return q
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# .mi files (spec 4)
+
+@dataclass
+class _RawBehavior:
+    name: str
+    index: int
+    line: int
+    args: dict[str, ArgValue] = field(default_factory=dict)
+
+
+def _parse_mi_lines(path: Path, ctx: _Ctx, *, allow_config: bool):
+    """Return (behaviors, sensors, glider_name, installed) from one .mi-grammar file."""
+    f = str(path)
+    behaviors: list[_RawBehavior] = []
+    sensors: dict[str, ArgValue] = {}
+    glider_name = None
+    installed: list[str] = []
+    origin = "autoexec" if allow_config else "mi"
+    for ln, _raw, text in _read_lines(path, ctx):
+        tokens = text.split()
+        if not tokens:
+            continue
+        tokens = _split_keyword(tokens, f, ln, ctx)
+        kw = tokens[0].lower()
+        if kw == "behavior:":
+            if len(tokens) < 2:
+                ctx.error("behavior: line without a behavior name", f, ln)
+                continue
+            name = tokens[1].lower()
+            if len(tokens) > 2:
+                ctx.strict_error(f"unexpected text after the behavior name: "
+                                 f"'{' '.join(tokens[2:])}'", f, ln, name)
+            behaviors.append(_RawBehavior(name, len(behaviors) + 1, ln))
+        elif kw == "b_arg:":
+            nv = _name_value(tokens[1:], f, ln, ctx, "b_arg")
+            if not behaviors:
+                ctx.error("b_arg: before any behavior: line", f, ln, nv[0] if nv else None)
+                continue
+            if nv:
+                name, unit, value = nv
+                b = behaviors[-1]
+                if name in b.args:
+                    ctx.warn(f"b_arg given twice in behavior {b.name}; line {ln} wins over "
+                             f"line {b.args[name].line}", f, ln, name)
+                b.args[name] = ArgValue(value, unit, origin, f, ln)
+        elif kw == "sensor:":
+            nv = _name_value(tokens[1:], f, ln, ctx, "sensor")
+            if nv:
+                name, unit, value = nv
+                sensors[name] = ArgValue(value, unit, origin, f, ln)
+        elif kw == "name" and len(tokens) >= 2:
+            if not allow_config:
+                ctx.warn("'name' lines belong in autoexec.mi", f, ln)
+            glider_name = tokens[1]
+        elif kw == "installed" and len(tokens) >= 2:
+            if not allow_config:
+                ctx.warn("'installed' lines belong in autoexec.mi", f, ln)
+            installed.append(tokens[1].lower())
+        else:
+            ctx.error(f"unknown statement '{tokens[0]}' (expected behavior:, b_arg: or "
+                      "sensor:)", f, ln)
+    return behaviors, sensors, glider_name, installed
+
+
+def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str) -> ArgValue:
+    """Range/code checks of one b_arg; returns the (possibly rounded) value."""
+    f, ln = av.file, av.line
+    if av.value >= D.DEREF_BASE:
+        try:
+            D.deref_name(av.value)
+        except ValueError as e:
+            ctx.error(str(e), f, ln, name)
+        return av          # resolved every cycle; range checks do not apply
+    v = av.value
+    if adef.integral and v != round(v):
+        ctx.warn(f"value {v:g} should be a whole number ({adef.unit}); using "
+                 f"{int(round(v))}", f, ln, name)
+        v = float(int(round(v)))
+        av = ArgValue(v, av.unit, av.origin, f, ln)
+    if adef.choices is not None and int(v) not in adef.choices:
+        ctx.strict_error(f"{int(v)} is not an allowed code for {behavior} (allowed: "
+                         f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
+    if adef.lo is not None and v < adef.lo:
+        ctx.error(f"{v:g} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
+    if adef.hi is not None and v > adef.hi:
+        ctx.error(f"{v:g} is above the maximum {adef.hi:g} {adef.unit}", f, ln, name)
+    return av
+
+
+def _default_mafiles(mi: Path) -> Path:
+    for cand in (mi.parent.parent / "mafiles", mi.parent / "mafiles"):
+        if cand.is_dir():
+            return cand
+    return mi.parent.parent / "mafiles"
+
+
+def _default_autoexec(mi: Path) -> Path | None:
+    return _find_case_insensitive(mi.parent.parent / "config", "autoexec.mi")
+
+
+def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True) -> Mission:
+    """Parse and lint a mission; every problem becomes a Diagnostic (nothing raised for bad
+    content; a missing .mi file is an InputError)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("mission file not found", file=str(path))
+    ctx = _Ctx(strict)
+    mafiles = Path(mafiles) if mafiles else _default_mafiles(path)
+    if autoexec is None:
+        autoexec = _default_autoexec(path)
+    mission = Mission(str(path), mafiles=str(mafiles))
+
+    # sensor layers: defaults (implicit) < autoexec < .mi < .ma
+    if autoexec:
+        autoexec = Path(autoexec)
+        if not autoexec.is_file():
+            ctx.error("autoexec file not found", str(autoexec))
+        else:
+            ab, asens, gname, inst = _parse_mi_lines(autoexec, ctx, allow_config=True)
+            if ab:
+                ctx.warn("behaviors in autoexec.mi are ignored", str(autoexec), ab[0].line)
+            mission.sensors.update(asens)
+            mission.glider_name, mission.installed = gname, inst
+            mission.autoexec = str(autoexec)
+    raw_behaviors, mi_sensors, _g, _i = _parse_mi_lines(path, ctx, allow_config=False)
+    mission.sensors.update(mi_sensors)
+
+    for rb in raw_behaviors:
+        spec = _resolve_behavior(rb, path, mafiles, ctx, mission)
+        if spec is not None:
+            mission.behaviors.append(spec)
+
+    for name, av in mission.sensors.items():
+        if name not in D.SENSORS and not name.startswith(("sci_", "u_", "s_", "xs_")):
+            ctx.warn("unknown sensor (created as a user sensor)", av.file, av.line, name)
+        elif name not in D.SENSORS:
+            ctx.info("sensor not in augdrake's defaults table (created)", av.file, av.line,
+                     name)
+
+    if raw_behaviors and not any(b.name == "abend" for b in raw_behaviors):
+        ctx.warn("mission has no abend behavior: it will abort at start with "
+                 "MS_ABORT_NO_ABEND_BEHAVIOR (31)", str(path))
+    elif raw_behaviors and raw_behaviors[0].name != "abend":
+        ctx.warn("abend is not the first behavior (it should have the highest priority)",
+                 str(path), raw_behaviors[0].line)
+    if not raw_behaviors:
+        ctx.error("mission has no behaviors", str(path))
+    mission.diagnostics = ctx.diags
+    return mission
+
+
+def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
+                      mission: Mission) -> BehaviorSpec | None:
+    f = str(mi)
+    table = D.BEHAVIORS.get(rb.name)
+    if table is None:
+        known = ", ".join(sorted(D.BEHAVIORS))
+        ctx.error(f"unknown behavior '{rb.name}' (known: {known})", f, rb.line, rb.name)
+        return None
+    spec = BehaviorSpec(rb.name, rb.index, f, rb.line)
+    # defaults, then .mi
+    args = {k: ArgValue(a.default, a.unit, "default") for k, a in table.items()}
+    for name, av in rb.args.items():
+        if name not in table:
+            ctx.strict_error(f"behavior {rb.name} has no argument '{name}'", av.file, av.line,
+                             name)
+            continue
+        args[name] = av
+    # args_from_file
+    afv = rb.args.get("args_from_file")
+    if afv is not None and "args_from_file" in table and afv.value >= 0:
+        n = afv.value
+        if n != round(n) or n > 99:
+            ctx.error(f"args_from_file must be a whole number 0..99, not {n:g}", afv.file,
+                      afv.line, "args_from_file")
+        else:
+            fname = D.ma_filename(rb.name, int(round(n)))
+            p = _find_case_insensitive(mafiles, fname)
+            if p is None:
+                msg = (f"{rb.name} needs argument file {fname}, not found in {mafiles}")
+                if rb.name in D.MA_OPTIONAL:
+                    ctx.warn(msg, afv.file, afv.line, "args_from_file")
+                else:
+                    ctx.error(msg, afv.file, afv.line, "args_from_file")
+            else:
+                spec.ma_file = str(p)
+                ma = parse_ma(p, rb.name, ctx)
+                for name, av in ma.args.items():
+                    if name not in table:
+                        ctx.strict_error(f"behavior {rb.name} has no argument '{name}'",
+                                         av.file, av.line, name)
+                        continue
+                    if name == "args_from_file":
+                        ctx.warn("args_from_file inside a .ma file is ignored", av.file,
+                                 av.line, name)
+                        continue
+                    old = rb.args.get(name)
+                    if old is not None and old.value != av.value:
+                        ctx.info(f"mission value {old.value:g} ({Path(old.file).name}:"
+                                 f"{old.line}) overridden by argument file value "
+                                 f"{av.value:g}", av.file, av.line, name)
+                    args[name] = av
+                mission.sensors.update(ma.sensors)
+                if ma.has_waypoint_block:
+                    spec.waypoints = ma.waypoints
+                    _check_num_waypoints(ctx, args, len(ma.waypoints), p, rb)
+                elif rb.name == "goto_list":
+                    ctx.error("goto_list argument file has no <start:waypoints> block", str(p))
+    elif afv is not None and "args_from_file" not in table:
+        pass  # already reported as unknown argument
+    for name in list(args):
+        args[name] = _check_value(ctx, name, args[name], table[name], rb.name)
+    spec.args = args
+    if rb.name == "goto_list":
+        _goto_list_checks(ctx, spec, rb, f)
+    elif rb.name == "set_heading":
+        hv = args["heading_value"]
+        if hv.value == 1000.0:
+            ctx.error("set_heading needs a heading_value (1000 means 'not set')", f, rb.line,
+                      "heading_value")
+    elif rb.name == "goto_wpt":
+        if int(args["wpt_units"].value) == 1:
+            ctx.error("UTM waypoints (wpt_units 1) are not supported yet; use 2 (DDMM)",
+                      args["wpt_units"].file or f, args["wpt_units"].line or rb.line,
+                      "wpt_units")
+        elif int(args["wpt_units"].value) == 2:
+            for k, kind in (("wpt_x", "longitude"), ("wpt_y", "latitude")):
+                av = args[k]
+                if av.ref is None:
+                    p = check_ddmm(av.value, kind)
+                    if p:
+                        ctx.error(p, av.file or f, av.line or rb.line, k)
+    for prefix in ("", "d_", "c_"):
+        ub = args.get(prefix + "use_bpump")
+        if ub is not None and ub.value == 0 and ub.origin != "default":
+            ctx.warn("autoballast (use_bpump 0) is not implemented; flying it as absolute "
+                     "(mode 2) with the bpump_value", ub.file, ub.line, prefix + "use_bpump")
+    return spec
+
+
+def _check_num_waypoints(ctx, args, count, p, rb):
+    nw = args.get("num_waypoints")
+    if count == 0:
+        ctx.error("goto_list has no waypoints (all waypoint lines missing or commented out)",
+                  str(p))
+    elif nw is not None and nw.origin != "default" and int(round(nw.value)) != count:
+        ctx.warn(f"num_waypoints says {nw.value:g} but the file lists {count} waypoints; "
+                 f"using the {count} listed", nw.file, nw.line, "num_waypoints")
+
+
+def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
+    args = spec.args
+    nl = args["num_legs_to_run"].value
+    if nl == 0 or nl < -2:
+        av = args["num_legs_to_run"]
+        ctx.error(f"num_legs_to_run {nl:g} is illegal (1..N legs, -1 loop, -2 once through)",
+                  av.file or f, av.line or rb.line, "num_legs_to_run")
+    if spec.ma_file is None:
+        # inline waypoints (spec 6.3)
+        nw = int(round(args["num_waypoints"].value))
+        if nw > 8:
+            ctx.error(f"at most 8 inline waypoints, num_waypoints is {nw}",
+                      args["num_waypoints"].file, args["num_waypoints"].line, "num_waypoints")
+            nw = 8
+        for n in range(nw):
+            xa, ya, ua = args[f"wpt_x_{n}"], args[f"wpt_y_{n}"], args[f"wpt_units_{n}"]
+            if xa.origin == "default" or ya.origin == "default":
+                ctx.error(f"num_waypoints is {nw} but wpt_x_{n}/wpt_y_{n} are not given", f,
+                          rb.line, f"wpt_x_{n}")
+                continue
+            units = int(ua.value)
+            if ua.origin == "default" and (abs(xa.value) > 1000 or abs(ya.value) > 1000):
+                ctx.warn(f"wpt_units_{n} not given, so wpt_x_{n}/wpt_y_{n} are LMC metres "
+                         f"({xa.value:g}, {ya.value:g}); these look like DDMM lat/lon - add "
+                         f"'b_arg: wpt_units_{n}(enum) 2' if so", xa.file, xa.line,
+                         f"wpt_units_{n}")
+            if units == 1:
+                ctx.error("UTM waypoints (wpt_units 1) are not supported yet; use 2 (DDMM)",
+                          ua.file or f, ua.line or rb.line, f"wpt_units_{n}")
+                continue
+            if units == 2:
+                bad = check_ddmm(xa.value, "longitude") or check_ddmm(ya.value, "latitude")
+                if bad:
+                    ctx.error(bad, xa.file, xa.line, f"wpt_x_{n}")
+                    continue
+            spec.waypoints.append(Waypoint(xa.value, ya.value, units, xa.file, xa.line))
+        if nw == 0 or not spec.waypoints:
+            ctx.error("goto_list has no waypoints (give args_from_file or num_waypoints with "
+                      "wpt_x_N/wpt_y_N)", f, rb.line, "num_waypoints")
+        for n in range(nw, 8):
+            if args[f"wpt_x_{n}"].origin != "default":
+                ctx.warn(f"wpt_x_{n} given but num_waypoints is {nw}: ignored",
+                         args[f"wpt_x_{n}"].file, args[f"wpt_x_{n}"].line, f"wpt_x_{n}")
+    else:
+        for n in range(8):
+            if args[f"wpt_x_{n}"].origin == "mi":
+                ctx.warn("inline waypoints are replaced by the argument file's list",
+                         args[f"wpt_x_{n}"].file, args[f"wpt_x_{n}"].line, f"wpt_x_{n}")
+                break
+    iw = int(args["initial_wpt"].value)
+    if iw >= max(1, len(spec.waypoints)) or iw < -2:
+        av = args["initial_wpt"]
+        ctx.error(f"initial_wpt {iw} is outside 0..{len(spec.waypoints) - 1} (or -1 next, -2 "
+                  "closest)", av.file or f, av.line or rb.line, "initial_wpt")
+
+
+def load_mission(path, mafiles=None, autoexec=None, *, strict: bool = True) -> Mission:
+    """Parse a mission for flying: raise the first error as an InputError."""
+    m = parse_mission(path, mafiles, autoexec, strict=strict)
+    m.raise_errors()
+    return m

@@ -1,0 +1,254 @@
+"""Parser / linter for .mi and .ma files (spec sections 3-7, checklist 19)."""
+
+from pathlib import Path
+
+import pytest
+
+from augdrake.cli.main import main as cli_main
+from augdrake.errors import InputError
+from augdrake.slocum import defaults as D
+from augdrake.slocum.mission import (ddmm_to_deg, deg_to_ddmm, load_mission, parse_mission)
+
+REPO = Path(__file__).resolve().parents[2]
+MISSIONS = REPO / "missions"
+
+
+def card(tmp_path, mi: str, mafiles: dict[str, str] | None = None, crlf=False):
+    (tmp_path / "missions").mkdir()
+    (tmp_path / "mafiles").mkdir()
+    nl = "\r\n" if crlf else "\n"
+    p = tmp_path / "missions" / "t.mi"
+    p.write_bytes(mi.replace("\n", nl).encode())
+    for name, text in (mafiles or {}).items():
+        (tmp_path / "mafiles" / name).write_bytes(text.replace("\n", nl).encode())
+    return p
+
+
+def msgs(m, level=None):
+    return [d for d in m.diagnostics if level is None or d.level == level]
+
+
+BASE = """behavior: abend
+    b_arg: overdepth(m) 30
+"""
+
+
+def test_ddmm_conversion_round_trip():
+    assert ddmm_to_deg(-1027.5) == pytest.approx(-10.458333333, abs=1e-9)
+    assert ddmm_to_deg(3812.25) == pytest.approx(38.204166667, abs=1e-9)
+    assert ddmm_to_deg(512.5) == pytest.approx(5.208333333, abs=1e-9)   # 00512.50 east
+    for d in (-70.68, 41.52, 0.5, -0.01, 179.99):
+        assert ddmm_to_deg(deg_to_ddmm(d)) == pytest.approx(d, abs=1e-12)
+
+
+def test_lexical_rules_crlf_bom_tabs_comments_units(tmp_path):
+    mi = ("\ufeff# header comment\n"
+          "sensor: u_use_current_correction(nodim) 0   # trailing comment\n"
+          "behavior:\tabend\n"
+          "\tb_arg: overdepth(m)\t\t+30.\n"
+          "  b_arg:overtime(sec) 1e3\n"                  # glued keyword: warning
+          "    b_arg: samedepth_for (sec) .050\n"        # space before units: warning
+          "behavior: prepare_to_dive\n"
+          "    b_arg: wait_time(s) 0600\n"
+          "behavior: prepare_to_dive\n"
+          "    b_arg: wait_time(sec) 10\n"
+          "    b_arg: wait_time(sec) 20\n")              # duplicate: last wins, warning
+    p = card(tmp_path, mi, crlf=True)
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes().replace("\ufeff".encode(), b""))
+    m = parse_mission(p)
+    assert not m.errors, [d.one_line() for d in m.errors]
+    ab = m.behaviors[0].args
+    assert ab["overdepth"].value == 30.0 and ab["overdepth"].line == 4
+    assert ab["overtime"].value == 1000.0
+    assert ab["samedepth_for"].value == 0.05
+    assert m.behaviors[1].value("wait_time") == 600.0
+    assert m.behaviors[2].value("wait_time") == 20.0
+    assert m.behaviors[2].args["wait_time"].line == 11
+    assert m.sensors["u_use_current_correction"].value == 0.0
+    warn = " ".join(d.message for d in m.warnings)
+    assert "followed by a space" in warn and "space between" in warn and "twice" in warn
+    assert [b.instance for b in m.behaviors] == ["abend_1", "prepare_to_dive_2",
+                                                 "prepare_to_dive_3"]
+
+
+def test_args_from_file_naming_precedence_and_case(tmp_path):
+    mi = BASE + """behavior: yo
+    b_arg: args_from_file(enum) 01
+    b_arg: d_target_depth(m) 30        # overridden by the .ma
+    b_arg: c_target_depth(m) 4         # only in the .mi
+behavior: surface
+    b_arg: args_from_file(enum) 7
+"""
+    yo = """# leading comment
+Behavior_Name = Yo
+<START:b_arg>
+    b_arg: d_target_depth(m) 40
+    sensor: u_reqd_depth_at_surface(m) 3
+<end:b_arg>
+long prose after the end tag is ignored with a warning
+"""
+    surf = "behavior_name=surface\n<start:b_arg>\nb_arg: end_action(enum) 0\n<end:b_arg>\n"
+    p = card(tmp_path, mi, {"YO01.MA": yo, "surfac07.ma": surf})
+    m = parse_mission(p)
+    assert not m.errors, [d.one_line() for d in m.errors]
+    y = m.behaviors[1]
+    assert Path(y.ma_file).name == "YO01.MA"
+    assert y.args["d_target_depth"].value == 40 and y.args["d_target_depth"].origin == "ma"
+    assert y.args["c_target_depth"].value == 4 and y.args["c_target_depth"].origin == "mi"
+    assert y.args["d_pitch_value"].origin == "default"
+    assert y.args["d_pitch_value"].value == D.BEHAVIORS["yo"]["d_pitch_value"].default
+    assert m.sensors["u_reqd_depth_at_surface"].value == 3
+    assert m.behaviors[2].value("end_action") == 0
+    infos = [d for d in m.diagnostics if d.level == "info" and d.field == "d_target_depth"]
+    assert infos and "30" in infos[0].message and "40" in infos[0].message
+    assert any("ignored" in d.message for d in m.warnings)
+    assert D.ma_filename("goto_list", 7) == "goto_l07.ma"
+    assert D.ma_filename("drift_at_depth", 7) == "drift_07.ma"
+    assert D.ma_filename("yo", 7) == "yo07.ma"
+
+
+def test_goto_list_waypoints_file_and_num_waypoints_mismatch(tmp_path):
+    mi = BASE + "behavior: goto_list\n    b_arg: args_from_file(enum) 21\n"
+    ma = """behavior_name=goto_list
+<start:b_arg>
+    b_arg: num_waypoints(nodim) 4
+<end:b_arg>
+<start:waypoints>
+-1027.5000  3812.2500    # A
+# -1025.0000  3813.7500    commented out
+-1022.5000  3812.0000 | B note
+00512.50    -0512.5
+<end:waypoints>
+"""
+    m = parse_mission(card(tmp_path, mi, {"goto_l21.ma": ma}))
+    assert not m.errors
+    wp = m.behaviors[1].waypoints
+    assert len(wp) == 3
+    assert wp[0].lon_deg == pytest.approx(-10.458333, abs=1e-6)
+    assert wp[0].lat_deg == pytest.approx(38.204167, abs=1e-6)
+    assert wp[2].lon_deg == pytest.approx(5.208333, abs=1e-6)
+    assert wp[2].lat_deg == pytest.approx(-5.208333, abs=1e-6)
+    w = [d for d in m.warnings if d.field == "num_waypoints"]
+    assert w and w[0].line == 3 and "3 listed" in w[0].message
+
+
+@pytest.mark.parametrize("line, needle", [
+    ("-1075.0000  3812.2500", "minutes 75"),
+    ("-1027.5000  9112.0000", "beyond +-90"),
+    ("69696969  3812.0", "sentinel"),
+    ("-1027.5000", "needs longitude and latitude"),
+    ("abc  3812.0", "not two numbers"),
+])
+def test_bad_waypoint_lines_are_errors_with_line(tmp_path, line, needle):
+    ma = f"behavior_name=goto_list\n<start:waypoints>\n{line}\n<end:waypoints>\n"
+    m = parse_mission(card(tmp_path, BASE + "behavior: goto_list\nb_arg: args_from_file(enum) 2\n",
+                           {"goto_l02.ma": ma}))
+    errs = [d for d in m.errors if d.file.endswith("goto_l02.ma")]
+    assert errs and errs[0].line == 3 and needle in errs[0].message, m.diagnostics
+    with pytest.raises(InputError) as e:
+        load_mission(m.path)
+    assert "goto_l02.ma:3" in str(e.value)
+
+
+def test_inline_waypoints_and_ddmm_lookalike_warning(tmp_path):
+    mi = BASE + """behavior: goto_list
+    b_arg: num_waypoints(nodim) 2
+    b_arg: wpt_units_0(enum) 2
+    b_arg: wpt_x_0(lon) -7040.5
+    b_arg: wpt_y_0(lat) 4130.6
+    b_arg: wpt_x_1(m) -7041.0
+    b_arg: wpt_y_1(m) 4131.6
+"""
+    m = parse_mission(card(tmp_path, mi))
+    assert not m.errors
+    wp = m.behaviors[1].waypoints
+    assert [w.units for w in wp] == [2, 0]
+    assert wp[0].lat_deg == pytest.approx(41.51)
+    w = [d for d in m.warnings if d.field == "wpt_units_1"]
+    assert w and "look like DDMM" in w[0].message
+
+
+def test_missing_ma_error_vs_sample_warning(tmp_path):
+    mi = BASE + ("behavior: yo\n b_arg: args_from_file(enum) 3\n"
+                 "behavior: sample\n b_arg: args_from_file(enum) 3\n")
+    m = parse_mission(card(tmp_path, mi))
+    assert [d.field for d in m.errors] == ["args_from_file"]
+    assert "yo03.ma" in m.errors[0].message and m.errors[0].line == 4
+    assert any("sample03.ma" in d.message for d in m.warnings)
+
+
+def test_deref_threshold(tmp_path):
+    mi = BASE + """behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 1000000
+behavior: yo
+    b_arg: d_target_depth(m) 1000023
+    b_arg: c_target_depth(m) 1000.0
+behavior: dive_to
+    b_arg: target_depth(m) 1000024
+"""
+    m = parse_mission(card(tmp_path, mi))
+    sh, yo = m.behaviors[1], m.behaviors[2]
+    assert sh.args["heading_value"].ref == "u_mission_param_a"
+    assert yo.args["d_target_depth"].ref == "u_mission_param_x"
+    assert yo.args["c_target_depth"].ref is None
+    assert [(d.field, d.line) for d in m.errors] == [("target_depth", 10)]
+    assert "u_mission_param_a.._x" in m.errors[0].message
+
+
+def test_strict_vs_lenient(tmp_path):
+    mi = BASE + "behavior: yo\n    b_arg: d_targt_depth(m) 30 extra\n"
+    p = card(tmp_path, mi)
+    strict = parse_mission(p)
+    assert len(strict.errors) == 2
+    lenient = parse_mission(p, strict=False)
+    assert not lenient.errors and len(lenient.warnings) >= 2
+
+
+def test_structural_errors(tmp_path):
+    mi = "b_arg: overdepth(m) 30\nbehavior: abend\nfly: fast\nsensor: m_whatever 3\n"
+    m = parse_mission(card(tmp_path, mi))
+    assert [(d.line, d.level) for d in m.errors] == [(1, "error"), (3, "error")]
+    assert "before any behavior" in m.errors[0].message
+    assert any(d.field == "m_whatever" for d in m.warnings)
+
+
+def test_no_abend_and_heading_sentinel(tmp_path):
+    m = parse_mission(card(tmp_path, "behavior: set_heading\n b_arg: use_heading(enum) 1\n"))
+    assert any("MS_ABORT_NO_ABEND_BEHAVIOR (31)" in d.message for d in m.warnings)
+    assert [d.field for d in m.errors] == ["heading_value"]
+
+
+def test_shipped_missions_are_clean():
+    for mi in sorted(MISSIONS.glob("*/missions/*.mi")):
+        if mi.parent.parent.name == "broken":
+            continue
+        m = parse_mission(mi)
+        assert not m.errors and not m.warnings, (mi, [d.one_line() for d in m.diagnostics])
+    m = load_mission(MISSIONS / "woods_hole/missions/wh_yo.mi")
+    assert [b.name for b in m.behaviors][:2] == ["abend", "surface"]
+    assert m.sensor("f_max_working_depth") == 100          # from autoexec.mi
+    assert not m.deep_pump
+    assert load_mission(MISSIONS / "deep_1000/missions/deep.mi").deep_pump
+
+
+def test_broken_mission_reports_every_bad_line():
+    m = parse_mission(MISSIONS / "broken/missions/broken.mi")
+    got = sorted((Path(d.file).name, d.line) for d in m.errors)
+    assert got == [("broken.mi", 4), ("broken.mi", 6), ("broken.mi", 10), ("broken.mi", 11),
+                   ("broken.mi", 12), ("broken.mi", 14), ("goto_l31.ma", 8)]
+    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3)]
+
+
+def test_cli_check(capsys):
+    rc = cli_main(["mission", "check", str(MISSIONS / "woods_hole/missions/wh_yo.mi")])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "surface_2  [wh_yo.mi:18]  args from surfac12.ma" in out
+    assert "start_when" in out and "surfac12.ma:4" in out
+    assert "waypoint 1: lat 41.525000 lon -70.663333" in out
+    assert "0 error(s), 0 warning(s)" in out
+    rc = cli_main(["mission", "check", str(MISSIONS / "broken/missions/broken.mi"), "--quiet"])
+    cap = capsys.readouterr()
+    assert rc == 2 and "broken.mi:12: error: hover_forever: unknown behavior" in cap.err
+    assert "7 error(s), 1 warning(s)" in cap.out
