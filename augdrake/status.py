@@ -40,6 +40,13 @@ STATUS_FIELDS: tuple[tuple[str, str, str], ...] = (
     ("thruster_power_w", "W", "thruster electrical power"),
     ("vertical_speed_m_s", "m/s", "true vertical speed, + up"),
     ("speed_through_water_m_s", "m/s", "true speed through the water"),
+    # Appended by navigation/energy (issue 4): abend needs the battery state, and waypoint
+    # logic needs the LMC position without re-deriving the LMC convention (magnetic rotation).
+    ("battery_voltage_v", "V", "battery terminal voltage (m_battery); NaN without a battery model"),
+    ("coulomb_amphr_total", "A h", "charge drawn since the start (m_coulomb_amphr_total)"),
+    ("battery_remaining_ah", "A h", "usable charge left (capacity - drawn)"),
+    ("x_lmc_m", "m", "dead-reckoned LMC x, east of the LMC origin rotated to magnetic (m_x_lmc)"),
+    ("y_lmc_m", "m", "dead-reckoned LMC y, magnetic north (m_y_lmc)"),
 )
 
 STATUS_NAMES = tuple(f[0] for f in STATUS_FIELDS)
