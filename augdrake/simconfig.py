@@ -66,6 +66,9 @@ def _yaml_dump(d):
 
 
 def make_simulator(diagram, config: SimulatorConfig | None = None, context=None) -> Simulator:
+    config = config or default_simulator_config()
     sim = Simulator(diagram, context) if context is not None else Simulator(diagram)
-    ApplySimulatorConfig(config or default_simulator_config(), sim)
+    ApplySimulatorConfig(config, sim)
+    # Witness-function isolation reads the accuracy from the context, not the integrator.
+    sim.get_mutable_context().SetAccuracy(config.accuracy)
     return sim

@@ -1,0 +1,101 @@
+"""Trajectory logs written as the run goes (CSV, flushed), and CF NetCDF at the end.
+
+An interrupted run keeps every row flushed so far; the NetCDF file is made from the CSV so
+both always agree.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+
+# (column, units, CF standard_name or None, long name)
+COLUMNS = (
+    ("time", "s", "time", "simulation time since the scenario start"),
+    ("north", "m", None, "north of the mission origin"),
+    ("east", "m", None, "east of the mission origin"),
+    ("depth", "m", "depth", "depth of the centre of buoyancy"),
+    ("latitude", "degrees_north", "latitude", "latitude (WGS84)"),
+    ("longitude", "degrees_east", "longitude", "longitude (WGS84)"),
+    ("roll", "degree", "platform_roll", "roll, + starboard down"),
+    ("pitch", "degree", "platform_pitch", "pitch, + nose up"),
+    ("heading", "degree", "platform_orientation", "true heading"),
+    ("u", "m s-1", None, "body surge velocity"),
+    ("v", "m s-1", None, "body sway velocity"),
+    ("w", "m s-1", None, "body heave velocity"),
+    ("vertical_speed", "m s-1", None, "vertical speed, + up"),
+    ("speed_through_water", "m s-1", "platform_speed_wrt_sea_water", "speed through water"),
+    ("angle_of_attack", "degree", None, "angle of attack"),
+    ("battery_position", "m", None, "battery offset, + forward"),
+    ("ballast_volume", "m3", None, "ballast water volume V_b, + heavier"),
+    ("fin_angle", "rad", None, "fin angle, + to starboard"),
+    ("thrust", "N", None, "thruster force"),
+    ("thruster_power", "W", None, "thruster electrical power"),
+)
+NAMES = tuple(c[0] for c in COLUMNS)
+
+
+class TrajectoryWriter:
+    """Append rows to ``<dir>/<vehicle>_trajectory.csv``; flushes at least every few seconds."""
+
+    def __init__(self, path: Path, flush_every_s: float = 2.0):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(self.path, "w", newline="")
+        self._w = csv.writer(self._f)
+        self._w.writerow(NAMES)
+        self._f.flush()
+        self._flush_every = flush_every_s
+        self._last_flush = time.monotonic()
+        self.rows = 0
+
+    def write(self, row):
+        self._w.writerow([f"{v:.9g}" for v in row])
+        self.rows += 1
+        now = time.monotonic()
+        if now - self._last_flush > self._flush_every:
+            self._f.flush()
+            self._last_flush = now
+
+    def close(self):
+        if not self._f.closed:
+            self._f.flush()
+            self._f.close()
+
+
+def read_trajectory_csv(path: Path) -> dict[str, np.ndarray]:
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    data = np.atleast_1d(data)
+    return {n: np.asarray(data[n], dtype=float) for n in data.dtype.names}
+
+
+def write_trajectory_netcdf(csv_path: Path, nc_path: Path, *, vehicle: str, scenario: str,
+                            start_utc: str, attrs: dict | None = None):
+    """CF-1.8 trajectory NetCDF (classic format, via scipy) from a trajectory CSV."""
+    from scipy.io import netcdf_file
+
+    d = read_trajectory_csv(csv_path)
+    n = len(d["time"])
+    units = {c[0]: c for c in COLUMNS}
+    with netcdf_file(nc_path, "w", version=2) as nc:
+        nc.Conventions = "CF-1.8"
+        nc.featureType = "trajectory"
+        nc.title = f"augdrake simulated trajectory of {vehicle}"
+        nc.source = "augdrake (Drake systems-framework glider simulator)"
+        nc.scenario = scenario
+        for k, v in (attrs or {}).items():
+            setattr(nc, k, str(v))
+        nc.createDimension("time", n)
+        for name in NAMES:
+            var = nc.createVariable(name, "f8", ("time",))
+            var[:] = d[name]
+            _, unit, std, long = units[name]
+            var.units = f"seconds since {start_utc}" if name == "time" else unit
+            var.long_name = long
+            if std:
+                var.standard_name = std
+            if name == "depth":
+                var.positive = "down"

@@ -1,0 +1,153 @@
+"""Run a scenario: simulate, log as it goes, and summarize."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.framework import EventStatus
+
+from .geo import LocalFrame
+from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
+from .scenario import Scenario
+from .simconfig import make_simulator, simulator_config_from_dict
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    out_dir: Path
+    files: list[Path] = field(default_factory=list)
+
+
+class _Progress:
+    def __init__(self, duration, enabled, every_s=2.0):
+        self.duration, self.enabled, self.every = duration, enabled, every_s
+        self.t0 = time.perf_counter()
+        self.last = self.t0
+
+    def update(self, t_sim, force=False):
+        now = time.perf_counter()
+        if not self.enabled or (now - self.last < self.every and not force):
+            return
+        self.last = now
+        wall = now - self.t0
+        rtf = t_sim / wall if wall > 0 else float("inf")
+        eta = (self.duration - t_sim) / rtf if rtf > 0 else float("nan")
+        frac = t_sim / self.duration
+        bar = "#" * int(30 * frac)
+        print(f"\r[{bar:<30}] {t_sim / 3600:7.2f} h / {self.duration / 3600:.2f} h  "
+              f"{rtf:9.0f}x real time  ETA {eta:5.0f} s", end="", file=sys.stderr, flush=True)
+
+
+def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
+                 duration_s: float | None = None, progress: bool | None = None,
+                 plots: bool | None = None) -> RunResult:
+    from augdrake.diagrams.mission import build_mission_diagram
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    duration = float(duration_s if duration_s is not None else scenario.duration_s)
+    frame = LocalFrame(scenario.origin.lat_deg, scenario.origin.lon_deg)
+    diagram, handles = build_mission_diagram(scenario)
+    sim = make_simulator(diagram, simulator_config_from_dict(scenario.simulator))
+    root = sim.get_mutable_context()
+    for h in handles.values():
+        h.glider.set_initial_state(root, h.initial_state())
+
+    writers, ctxs = {}, {}
+    for name, h in handles.items():
+        writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv")
+        g = h.glider
+        ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.battery.GetMyContextFromRoot(root),
+                      g.pump.GetMyContextFromRoot(root), g.fin.GetMyContextFromRoot(root),
+                      g.thruster.GetMyContextFromRoot(root))
+    period = scenario.outputs.sample_period_s
+    next_log = [0.0]
+    prog = _Progress(duration, sys.stderr.isatty() if progress is None else progress)
+
+    def log_all(t):
+        for name, h in handles.items():
+            g = h.glider
+            cp, cb, cpump, cf, ct = ctxs[name]
+            x = g.state.Eval(cp)
+            vned = g.velocity_ned.Eval(cp)
+            lat, lon = frame.to_latlon(x[0], x[1])
+            writers[name].write((
+                t, x[0], x[1], x[2], float(lat), float(lon), math.degrees(x[3]),
+                math.degrees(x[4]), math.degrees(x[5]) % 360.0, x[6], x[7], x[8], -vned[2],
+                g.speed_through_water_m_s.Eval(cp)[0],
+                math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
+                g.battery_position_m.Eval(cb)[0], g.ballast_volume_m3.Eval(cpump)[0],
+                g.fin_angle_rad.Eval(cf)[0], g.thrust_n.Eval(ct)[0],
+                g.electrical_power_w.Eval(ct)[0]))
+
+    def monitor(context):
+        t = context.get_time()
+        if t >= next_log[0]:
+            log_all(t)
+            next_log[0] = t + period
+        prog.update(t)
+        return EventStatus.Succeeded()
+
+    sim.set_monitor(monitor)
+    wall0 = time.perf_counter()
+    interrupted = False
+    try:
+        sim.Initialize()
+        sim.AdvanceTo(duration)
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.perf_counter() - wall0
+    t_end = root.get_time()
+    if not interrupted:
+        log_all(t_end)
+    prog.update(t_end, force=True)
+    if prog.enabled:
+        print(file=sys.stderr)
+    for w in writers.values():
+        w.close()
+
+    files = []
+    vehicles = {}
+    for name, h in handles.items():
+        csv_path = writers[name].path
+        files.append(csv_path)
+        d = read_trajectory_csv(csv_path)
+        mode = h.controller.GetOutputPort("mode").Eval(h.controller.GetMyContextFromRoot(root))
+        dist = float(np.sum(np.hypot(np.diff(d["north"]), np.diff(d["east"]))))
+        energy_wh = float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0) \
+            if len(d["time"]) > 1 else 0.0
+        vehicles[name] = dict(
+            distance_m=dist, max_depth_m=float(np.max(d["depth"])),
+            inflections=int(mode[1]), yo_cycles=int(mode[1]) // 2,
+            final_north_m=float(d["north"][-1]), final_east_m=float(d["east"][-1]),
+            final_depth_m=float(d["depth"][-1]), thruster_energy_wh=energy_wh,
+            mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
+        if scenario.outputs.netcdf:
+            nc = out / f"{name}_trajectory.nc"
+            write_trajectory_netcdf(csv_path, nc, vehicle=name, scenario=scenario.name,
+                                    start_utc=scenario.start_utc,
+                                    attrs=dict(origin_lat=scenario.origin.lat_deg,
+                                               origin_lon=scenario.origin.lon_deg))
+            files.append(nc)
+        if (scenario.outputs.plots if plots is None else plots) and len(d["time"]) > 1:
+            from .io.plots import depth_profile_figure
+            png = out / f"{name}_depth.png"
+            depth_profile_figure(d["time"], d["depth"], png,
+                                 title=f"{scenario.name}: {name}",
+                                 extra={"pitch (deg)": d["pitch"],
+                                        "battery (mm)": 1e3 * d["battery_position"],
+                                        "ballast (cc)": 1e6 * d["ballast_volume"]})
+            files.append(png)
+    summary = dict(scenario=scenario.name, simulated_s=t_end, wall_s=wall,
+                   realtime_factor=t_end / wall if wall > 0 else float("inf"),
+                   steps=sim.get_num_steps_taken(), interrupted=interrupted, vehicles=vehicles)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    files.append(out / "summary.json")
+    return RunResult(summary, out, files)
