@@ -1,0 +1,645 @@
+"""Digital elevation models of the seafloor: readers, NoData handling, local-frame grid, queries.
+
+Everything here is pure numpy/scipy (no Drake): the range sensors and SceneGraph tiles are built
+on top of a :class:`LocalDem`, the seafloor resampled once onto a regular grid in the mission's
+local tangent plane (true metres, through :class:`augdrake.geo.LocalFrame`, never Web-Mercator).
+
+Conventions (environment.md section 7):
+
+* inside, the seafloor is ``depth`` below the sea-surface datum, **positive down**, on nodes
+  ``north[i]``, ``east[j]`` (ascending, constant spacing), array ``depth[i, j]``;
+* NaN means "unknown bottom" (NoData that was too large to fill, or outside the source); no
+  other sentinel ever survives a reader, so no mesh vertex or query can carry -9999 or 3e38;
+* files name their sign (``positive`` attribute, variable name) or the config says ``z_positive``.
+
+Readers: NetCDF (CF/COARDS/GMT, 1-D lat/lon or projected x/y; NetCDF3 through scipy, NetCDF4
+through the netCDF4 package), GeoTIFF (rasterio, optional extra ``augdrake[geotiff]``), XYZ ASCII
+grids and NumPy ``.npz``/``.npy`` grids.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import warnings
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from ..config import check
+from ..errors import InputError
+
+# Sentinel magnitudes that real DEMs use for NoData (+-3.4e38, -9999, -32768, 32767 ...): nothing
+# on Earth is 12 km above or below the sea surface.
+SENTINEL_ABS_M = 12_000.0
+_SENTINELS = (-9999.0, -32768.0, 32767.0, -99999.0)
+
+DEFAULT_DEM_RESOURCE = "woods_hole_buzzbay_9m.nc"
+# Origin of the default scenario: the centre of the shipped Woods Hole grid.
+DEFAULT_ORIGIN = (41.53, -70.675)
+
+
+def default_dem_path() -> Path:
+    """The DEM shipped with the package (Woods Hole / Buzzards Bay, 9 m, see data/README)."""
+    return Path(str(resources.files("augdrake.environment") / "data" / DEFAULT_DEM_RESOURCE))
+
+
+@dataclass
+class DemConfig:
+    """The ``bathymetry`` section of a scenario."""
+    # DEM file; None = the shipped Woods Hole grid. Ignored when flat_depth_m is set.
+    file: Path | None = None
+    format: Literal["auto", "netcdf", "geotiff", "xyz", "npz"] = "auto"
+    variable: str | None = None          # NetCDF variable; default: first of the usual names
+    z_positive: Literal["up", "down"] | None = None   # None = from the file (attribute / name)
+    crs: str | None = None               # CRS of projected x/y grids (e.g. "EPSG:32619")
+    datum_offset_m: float = 0.0          # added to depth (chart datum -> sea-surface datum)
+    resolution_m: float | None = field(default=None, metadata=check(gt=0.0))  # None = source, <=10 m
+    fill_max_cells: int = field(default=4, metadata=check(min=0))
+    # Tiles (tiles.py)
+    tile_m: float = field(default=1500.0, metadata=check(gt=0.0))
+    overlap_m: float = field(default=50.0, metadata=check(min=0.0))
+    keep_tiles: int = field(default=16, metadata=check(min=1))
+    prefetch_m: float = field(default=300.0, metadata=check(min=0.0))
+    pin_margin_m: float = field(default=100.0, metadata=check(min=0.0))
+    update_period_s: float = field(default=1.0, metadata=check(gt=0.0))
+    cache_dir: Path | None = None        # None = ~/.cache/augdrake/tiles
+    # Flat analytic bottom instead of a file (tests, deep-water scenarios).
+    flat_depth_m: float | None = field(default=None, metadata=check(gt=0.0))
+    # When the DEM does not cover the mission area: error (default) or this flat depth + warning.
+    fallback_depth_m: float | None = field(default=None, metadata=check(gt=0.0))
+
+    def validate(self):
+        if self.overlap_m * 2 >= self.tile_m:
+            raise InputError("overlap_m must be less than half of tile_m", field="overlap_m")
+        if self.resolution_m is not None and self.resolution_m > self.tile_m / 4:
+            raise InputError("resolution_m must be at most tile_m / 4", field="resolution_m")
+
+
+# --------------------------------------------------------------------------------------------
+# Source grids (as read, before projection)
+
+
+@dataclass
+class SourceGrid:
+    """A DEM as read: node coordinates and depth (positive down, NaN = NoData)."""
+    x: np.ndarray            # lon (deg) or projected x (m), ascending
+    y: np.ndarray            # lat (deg) or projected y (m), ascending
+    depth: np.ndarray        # [len(y), len(x)], positive down
+    geographic: bool         # True: x=lon, y=lat in WGS84 degrees
+    crs: str | None = None   # projected grids: their CRS
+    source: str = ""
+    checksum: str = ""
+
+
+def _sha1(path: Path) -> str:
+    h = hashlib.sha1()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def mask_nodata(z: np.ndarray, nodata=None) -> np.ndarray:
+    """Float64 copy of z with every NoData form (declared value, NaN, sentinels) set to NaN."""
+    z = np.array(z, dtype=np.float64)
+    bad = ~np.isfinite(z) | (np.abs(z) > SENTINEL_ABS_M)
+    if nodata is not None and np.isfinite(nodata):
+        bad |= np.isclose(z, float(nodata), rtol=0, atol=1e-6 * max(1.0, abs(float(nodata))))
+    for s in _SENTINELS:
+        bad |= z == s
+    z[bad] = np.nan
+    return z
+
+
+def fill_small_holes(z: np.ndarray, max_cells: int) -> np.ndarray:
+    """Fill NaN holes of at most ``max_cells`` nodes by inverse-distance weighting of the valid
+    nodes around them; larger holes (and holes touching the border, which may be the edge of the
+    data rather than a hole) stay NaN = unknown bottom."""
+    if max_cells <= 0 or not np.isnan(z).any():
+        return z
+    from scipy import ndimage
+    labels, n = ndimage.label(np.isnan(z))
+    if n == 0:
+        return z
+    out = z.copy()
+    sizes = ndimage.sum_labels(np.ones_like(z), labels, index=np.arange(1, n + 1))
+    slices = ndimage.find_objects(labels)
+    H, W = z.shape
+    for k, (sl, size) in enumerate(zip(slices, sizes), start=1):
+        if size > max_cells:
+            continue
+        r0, r1, c0, c1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
+        if r0 == 0 or c0 == 0 or r1 == H or c1 == W:
+            continue
+        pad = 2
+        R0, R1, C0, C1 = max(r0 - pad, 0), min(r1 + pad, H), max(c0 - pad, 0), min(c1 + pad, W)
+        win = z[R0:R1, C0:C1]
+        rr, cc = np.mgrid[R0:R1, C0:C1]
+        valid = np.isfinite(win)
+        holes = np.argwhere(labels[R0:R1, C0:C1] == k)
+        for (a, b) in holes:
+            d2 = (rr[valid] - (a + R0)) ** 2 + (cc[valid] - (b + C0)) ** 2
+            w = 1.0 / d2
+            out[a + R0, b + C0] = np.sum(w * win[valid]) / np.sum(w)
+    return out
+
+
+def _sign_from(name: str, attrs: dict, z_positive: str | None, path: str) -> float:
+    if z_positive is not None:
+        return 1.0 if z_positive == "down" else -1.0
+    pos = attrs.get("positive")
+    if isinstance(pos, bytes):
+        pos = pos.decode()
+    if isinstance(pos, str) and pos.strip().lower() in ("up", "down"):
+        return 1.0 if pos.strip().lower() == "down" else -1.0
+    lname = name.lower()
+    if lname in ("depth", "bathymetry_depth", "h"):
+        return 1.0
+    if lname in ("elevation", "z", "band1", "topo", "height", "altitude", "elev"):
+        return -1.0
+    raise InputError(f"cannot tell the sign of variable '{name}': set bathymetry.z_positive",
+                     file=path, field="z_positive")
+
+
+_ZNAMES = ("elevation", "z", "Band1", "depth", "topo", "bathymetry", "height", "elev", "h")
+_LAT = ("lat", "latitude", "y_lat")
+_LON = ("lon", "longitude", "x_lon")
+
+
+def _attr(v, key):
+    a = getattr(v, "_attributes", None)
+    if a is None:  # netCDF4 variable
+        return getattr(v, key, None) if key in v.ncattrs() else None
+    return a.get(key)
+
+
+def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: str | None = None,
+                crs: str | None = None) -> SourceGrid:
+    """Read a gridded DEM from NetCDF (classic through scipy, NetCDF4/HDF5 through netCDF4)."""
+    path = Path(path)
+    try:
+        head = path.open("rb").read(8)
+    except OSError as e:
+        raise InputError(f"cannot read DEM ({e.strerror})", file=str(path)) from None
+    if head[:3] == b"CDF":
+        from scipy.io import netcdf_file
+        try:
+            ds = netcdf_file(str(path), "r", mmap=False, maskandscale=False)
+        except Exception as e:  # scipy raises TypeError/ValueError on truncated files
+            raise InputError(f"corrupt NetCDF file ({e})", file=str(path)) from None
+        variables = ds.variables
+    elif head[:4] == b"\x89HDF":
+        try:
+            import netCDF4
+        except ImportError:
+            raise InputError("NetCDF4/HDF5 DEM needs the netCDF4 package (pip install netCDF4)",
+                             file=str(path)) from None
+        try:
+            ds = netCDF4.Dataset(str(path))
+        except OSError as e:
+            raise InputError(f"corrupt NetCDF4 file ({e})", file=str(path)) from None
+        ds.set_auto_maskandscale(False)
+        variables = ds.variables
+    else:
+        raise InputError("not a NetCDF file (bad magic number)", file=str(path))
+    try:
+        names = {k.lower(): k for k in variables}
+        lat = next((names[n] for n in _LAT if n in names), None)
+        lon = next((names[n] for n in _LON if n in names), None)
+        geographic = lat is not None and lon is not None
+        if not geographic:
+            lat, lon = names.get("y"), names.get("x")
+            if lat is None or lon is None:
+                raise InputError("no lat/lon or x/y coordinate variables", file=str(path))
+            if crs is None:
+                raise InputError("projected x/y grid: set bathymetry.crs (e.g. EPSG:32619)",
+                                 file=str(path), field="crs")
+        if variable is None:
+            variable = next((names[n.lower()] for n in _ZNAMES if n.lower() in names), None)
+            if variable is None:
+                raise InputError(f"no elevation/depth variable among {sorted(variables)}: set "
+                                 "bathymetry.variable", file=str(path), field="variable")
+        elif variable not in variables:
+            raise InputError(f"variable '{variable}' not in file ({sorted(variables)})",
+                             file=str(path), field="variable")
+        v = variables[variable]
+        if len(v.shape) != 2:
+            raise InputError(f"variable '{variable}' must be 2-D, has shape {v.shape}",
+                             file=str(path), field="variable")
+        x = np.array(variables[lon][:], dtype=np.float64)
+        y = np.array(variables[lat][:], dtype=np.float64)
+        z = np.array(v[:], dtype=np.float64)
+        dims = tuple(getattr(v, "dimensions", ()))
+        if dims and dims[0] == getattr(variables[lon], "dimensions", (None,))[0]:
+            z = z.T
+        fill = _attr(v, "_FillValue")
+        if fill is None:
+            fill = _attr(v, "missing_value")
+        raw_bad = None
+        if fill is not None:
+            raw_bad = np.isclose(z, float(np.asarray(fill).ravel()[0]))
+        scale, offset = _attr(v, "scale_factor"), _attr(v, "add_offset")
+        if scale is not None:
+            z = z * float(np.asarray(scale).ravel()[0])
+        if offset is not None:
+            z = z + float(np.asarray(offset).ravel()[0])
+        if raw_bad is not None:
+            z[raw_bad] = np.nan
+        attrs = {"positive": _attr(v, "positive")}
+        sign = _sign_from(variable, attrs, z_positive, str(path))
+    finally:
+        ds.close()
+    return _finish(x, y, sign * mask_nodata(z), geographic, crs, path)
+
+
+def _finish(x, y, depth, geographic, crs, path) -> SourceGrid:
+    path = Path(path)
+    if x.ndim != 1 or y.ndim != 1 or depth.shape != (len(y), len(x)):
+        raise InputError(f"grid shape mismatch: x {x.shape}, y {y.shape}, z {depth.shape}",
+                         file=str(path))
+    if len(x) < 2 or len(y) < 2:
+        raise InputError("empty DEM (fewer than 2 x 2 nodes)", file=str(path))
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise InputError("DEM coordinates contain NaN/Inf", file=str(path))
+    if x[0] > x[-1]:
+        x, depth = x[::-1], depth[:, ::-1]
+    if y[0] > y[-1]:
+        y, depth = y[::-1], depth[::-1, :]
+    for name, c in (("x/lon", x), ("y/lat", y)):
+        d = np.diff(c)
+        if np.any(d <= 0) or np.ptp(d) > 1e-3 * abs(d.mean()):
+            raise InputError(f"DEM {name} coordinates are not evenly spaced and monotonic",
+                             file=str(path))
+    if not np.isfinite(depth).any():
+        raise InputError("DEM has no valid data (all NoData)", file=str(path))
+    if geographic and (y[0] < -90 or y[-1] > 90):
+        raise InputError("latitudes outside [-90, 90]", file=str(path))
+    return SourceGrid(x=x, y=y, depth=depth, geographic=geographic, crs=crs, source=str(path),
+                      checksum=_sha1(path))
+
+
+def read_geotiff(path: str | Path, *, z_positive: str | None = None) -> SourceGrid:
+    """Read a GeoTIFF DEM with rasterio (optional dependency: ``pip install augdrake[geotiff]``).
+
+    Pixel-is-area rasters give the value at the pixel centre, so node coordinates are the pixel
+    centres (half-cell shift from the geotransform origin); pixel-is-point rasters sit on the
+    transform's corner coordinates.
+    """
+    try:
+        import rasterio
+    except ImportError:
+        raise InputError("GeoTIFF DEMs need rasterio: pip install 'augdrake[geotiff]'",
+                         file=str(path)) from None
+    try:
+        with rasterio.open(str(path)) as ds:
+            z = ds.read(1).astype(np.float64)
+            T = ds.transform
+            nodata = ds.nodata
+            crs = ds.crs
+            point = (ds.tags().get("AREA_OR_POINT", "Area").lower() == "point")
+    except rasterio.errors.RasterioIOError as e:
+        raise InputError(f"cannot read GeoTIFF ({e})", file=str(path)) from None
+    if abs(T.b) > 0 or abs(T.d) > 0:
+        raise InputError("rotated GeoTIFF geotransforms are not supported", file=str(path))
+    half = 0.0 if point else 0.5
+    x = T.c + T.a * (np.arange(z.shape[1]) + half)
+    y = T.f + T.e * (np.arange(z.shape[0]) + half)
+    if crs is None:
+        raise InputError("GeoTIFF has no CRS", file=str(path))
+    geographic = bool(crs.is_geographic)
+    sign = 1.0 if z_positive == "down" else -1.0   # GeoTIFF DEMs are elevations by convention
+    return _finish(x, y, sign * mask_nodata(z, nodata), geographic,
+                   None if geographic else crs.to_string(), path)
+
+
+def read_xyz(path: str | Path, *, z_positive: str | None = None, geographic: bool | None = None,
+             crs: str | None = None) -> SourceGrid:
+    """Read an XYZ ASCII grid (``x y z`` or ``lon lat z`` per line, whitespace or comma, on a
+    complete regular lattice in any row order). Scattered soundings must be gridded offline."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise InputError(f"cannot read DEM ({e.strerror})", file=str(path)) from None
+    rows = []
+    for ln, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = s.replace(",", " ").split()
+        if len(parts) != 3:
+            raise InputError(f"expected 3 columns x y z, got {len(parts)}", file=str(path), line=ln)
+        try:
+            rows.append([float(p) for p in parts])
+        except ValueError:
+            raise InputError(f"not a number in '{s}'", file=str(path), line=ln) from None
+    if len(rows) < 4:
+        raise InputError("empty DEM (fewer than 4 points)", file=str(path))
+    a = np.array(rows)
+    xs, xi = np.unique(a[:, 0], return_inverse=True)
+    ys, yi = np.unique(a[:, 1], return_inverse=True)
+    if len(xs) * len(ys) != len(a):
+        raise InputError(f"XYZ points are not a complete grid ({len(xs)} x {len(ys)} != "
+                         f"{len(a)} points; grid scattered soundings offline)", file=str(path))
+    z = np.full((len(ys), len(xs)), np.nan)
+    z[yi, xi] = a[:, 2]
+    if geographic is None:
+        geographic = crs is None
+    if z_positive is None:
+        raise InputError("XYZ files carry no sign: set bathymetry.z_positive", file=str(path),
+                         field="z_positive")
+    sign = 1.0 if z_positive == "down" else -1.0
+    return _finish(xs, ys, sign * mask_nodata(z), geographic, crs, path)
+
+
+def read_npz(path: str | Path, *, z_positive: str | None = None, crs: str | None = None) -> SourceGrid:
+    """Read a NumPy grid: ``.npz`` with (``lon``, ``lat``) or (``x``, ``y``) and one of
+    ``elevation`` / ``depth`` / ``z`` / ``topo`` [len(y), len(x)]."""
+    path = Path(path)
+    try:
+        d = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as e:
+        raise InputError(f"cannot read NumPy DEM ({e})", file=str(path)) from None
+    keys = {k.lower(): k for k in d.files}
+    if "lon" in keys and "lat" in keys:
+        x, y, geographic = d[keys["lon"]], d[keys["lat"]], True
+    elif "longitude" in keys and "latitude" in keys:
+        x, y, geographic = d[keys["longitude"]], d[keys["latitude"]], True
+    elif "x" in keys and "y" in keys:
+        x, y, geographic = d[keys["x"]], d[keys["y"]], False
+        if crs is None:
+            raise InputError("projected x/y grid: set bathymetry.crs", file=str(path), field="crs")
+    else:
+        raise InputError(f"need lon/lat or x/y arrays, found {d.files}", file=str(path))
+    zname = next((keys[n] for n in ("elevation", "depth", "z", "topo") if n in keys), None)
+    if zname is None:
+        raise InputError(f"need an elevation/depth/z/topo array, found {d.files}", file=str(path))
+    sign = _sign_from(zname, {}, z_positive, str(path))
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if geographic and x.ndim == 1 and np.all(x > 180):
+        x = x - 360.0    # 0..360 E longitudes
+    return _finish(x, y, sign * mask_nodata(d[zname]), geographic, crs, path)
+
+
+def read_source(cfg: DemConfig) -> SourceGrid:
+    path = Path(cfg.file) if cfg.file is not None else default_dem_path()
+    if not path.exists():
+        raise InputError("DEM file not found", file=str(path), field="bathymetry.file")
+    fmt = cfg.format
+    if fmt == "auto":
+        suf = path.suffix.lower()
+        fmt = {".nc": "netcdf", ".grd": "netcdf", ".nc4": "netcdf", ".cdf": "netcdf",
+               ".tif": "geotiff", ".tiff": "geotiff", ".xyz": "xyz", ".txt": "xyz",
+               ".npz": "npz"}.get(suf)
+        if fmt is None:
+            raise InputError(f"cannot tell the DEM format from '{suf}': set bathymetry.format",
+                             file=str(path), field="format")
+    if fmt == "netcdf":
+        return read_netcdf(path, variable=cfg.variable, z_positive=cfg.z_positive, crs=cfg.crs)
+    if fmt == "geotiff":
+        return read_geotiff(path, z_positive=cfg.z_positive)
+    if fmt == "xyz":
+        return read_xyz(path, z_positive=cfg.z_positive, crs=cfg.crs)
+    return read_npz(path, z_positive=cfg.z_positive, crs=cfg.crs)
+
+
+# --------------------------------------------------------------------------------------------
+# The DEM in the local frame
+
+
+@dataclass(frozen=True)
+class LocalDem:
+    """The seafloor on a regular grid in the local NED tangent plane.
+
+    ``depth[i, j]`` is the depth (m, positive down, NaN = unknown bottom) at ``north0 + i*res``,
+    ``east0 + j*res``. Immutable once built (the arrays are write-protected) so a query can never
+    see a half-updated grid.
+    """
+    north0: float
+    east0: float
+    res: float
+    depth: np.ndarray
+    source: str = ""
+    checksum: str = ""
+
+    def __post_init__(self):
+        self.depth.setflags(write=False)
+
+    @property
+    def shape(self):
+        return self.depth.shape
+
+    @property
+    def north_max(self):
+        return self.north0 + (self.depth.shape[0] - 1) * self.res
+
+    @property
+    def east_max(self):
+        return self.east0 + (self.depth.shape[1] - 1) * self.res
+
+    @property
+    def north(self):
+        return self.north0 + self.res * np.arange(self.depth.shape[0])
+
+    @property
+    def east(self):
+        return self.east0 + self.res * np.arange(self.depth.shape[1])
+
+    def depth_at(self, n, e):
+        """Bilinear depth at (n, e) (m, + down); NaN outside the grid or over unknown bottom."""
+        n = np.asarray(n, float)
+        e = np.asarray(e, float)
+        fi = (n - self.north0) / self.res
+        fj = (e - self.east0) / self.res
+        H, W = self.depth.shape
+        inside = (fi >= 0) & (fi <= H - 1) & (fj >= 0) & (fj <= W - 1)
+        i0 = np.clip(np.floor(fi).astype(np.intp), 0, H - 2)
+        j0 = np.clip(np.floor(fj).astype(np.intp), 0, W - 2)
+        a = fi - i0
+        b = fj - j0
+        D = self.depth
+        z = ((1 - a) * ((1 - b) * D[i0, j0] + b * D[i0, j0 + 1])
+             + a * ((1 - b) * D[i0 + 1, j0] + b * D[i0 + 1, j0 + 1]))
+        return np.where(inside, z, np.nan)
+
+    def normal_at(self, n, e):
+        """Unit seafloor normal pointing up into the water, in NED (n, e, d) (from the gradient)."""
+        h = 0.5 * self.res
+        dzdn = (self.depth_at(np.add(n, h), e) - self.depth_at(np.subtract(n, h), e)) / (2 * h)
+        dzde = (self.depth_at(n, np.add(e, h)) - self.depth_at(n, np.subtract(e, h))) / (2 * h)
+        v = np.stack([dzdn, dzde, -np.ones_like(dzdn)], axis=-1)
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    def covers(self, n, e, radius: float = 0.0) -> bool:
+        return bool(self.north0 <= n - radius and n + radius <= self.north_max
+                    and self.east0 <= e - radius and e + radius <= self.east_max)
+
+    def subgrid(self, i0: int, i1: int, j0: int, j1: int) -> "LocalDem":
+        """Nodes [i0, i1) x [j0, j1) clipped to the grid, as a new LocalDem (a view, read-only)."""
+        H, W = self.depth.shape
+        i0, i1, j0, j1 = max(i0, 0), min(i1, H), max(j0, 0), min(j1, W)
+        return LocalDem(self.north0 + i0 * self.res, self.east0 + j0 * self.res, self.res,
+                        self.depth[i0:i1, j0:j1], self.source, self.checksum)
+
+    # ---- ray casting on the grid (reference for the rendered sensors, and the kinematic path)
+
+    def raycast(self, origin_ned, directions, max_range: float, min_range: float = 0.0):
+        """Ranges (m) along unit ``directions`` [k, 3] (NED) from ``origin_ned`` to the bilinear
+        seafloor; NaN for no hit within [min_range, max_range] or over unknown bottom.
+
+        Marches in steps of at most half a cell (and of the vertical distance to the bottom, which
+        bounds how far the ray can go before it can cross), then refines the crossing by bisection.
+        """
+        o = np.asarray(origin_ned, float)
+        d = np.atleast_2d(np.asarray(directions, float))
+        k = d.shape[0]
+        step = 0.5 * self.res
+        out = np.full(k, np.nan)
+        t_prev = np.zeros(k)
+        g_prev = self._gap(o, d, t_prev)
+        active = np.isfinite(g_prev) & (g_prev > 0)
+        t = np.zeros(k)
+        while active.any():
+            t_new = np.minimum(t + step, max_range)
+            g = self._gap(o, d, t_new)
+            hit = active & np.isfinite(g) & (g <= 0)
+            lost = active & ~np.isfinite(g)
+            if hit.any():
+                lo, hi = t[hit], t_new[hit]
+                oo, dd = o, d[hit]
+                for _ in range(30):
+                    mid = 0.5 * (lo + hi)
+                    gm = self._gap(oo, dd, mid)
+                    up = gm > 0
+                    lo = np.where(up, mid, lo)
+                    hi = np.where(up, hi, mid)
+                out[hit] = 0.5 * (lo + hi)
+            active &= ~hit & ~lost & (t_new < max_range)
+            t = t_new
+        out[(out < min_range)] = np.nan
+        return out
+
+    def _gap(self, o, d, t):
+        """Seafloor depth minus point depth at o + t d (> 0: above the bottom)."""
+        p = o[None, :] + t[:, None] * d if np.ndim(t) else o + t * d
+        return self.depth_at(p[..., 0], p[..., 1]) - p[..., 2]
+
+
+def _resample(src: SourceGrid, frame, res: float | None) -> LocalDem:
+    """Resample a source grid onto a regular local-frame grid (bilinear; a nan-aware box filter
+    first when downsampling so each target node is a cell average)."""
+    from pyproj import Transformer
+    from scipy.interpolate import RegularGridInterpolator
+
+    if src.geographic:
+        # Source spacing in metres at the grid centre (for the default resolution).
+        lat_c = 0.5 * (src.y[0] + src.y[-1])
+        dy = (src.y[1] - src.y[0]) * 111_320.0
+        dx = (src.x[1] - src.x[0]) * 111_320.0 * math.cos(math.radians(lat_c))
+    else:
+        dx, dy = src.x[1] - src.x[0], src.y[1] - src.y[0]
+    src_res = float(min(abs(dx), abs(dy)))
+    if res is None:
+        res = min(src_res, 10.0)
+    # Boundary of the source in the local frame -> bounding box of the local grid.
+    X, Y = src.x, src.y
+    bx = np.concatenate([X, np.full(len(Y), X[-1]), X[::-1], np.full(len(Y), X[0])])
+    by = np.concatenate([np.full(len(X), Y[0]), Y, np.full(len(X), Y[-1]), Y[::-1]])
+    if src.geographic:
+        to_src = None
+        bn, be = frame.to_ne(by, bx)
+    else:
+        to_src = Transformer.from_crs("EPSG:4326", src.crs, always_xy=True)
+        blon, blat = Transformer.from_crs(src.crs, "EPSG:4326", always_xy=True).transform(bx, by)
+        bn, be = frame.to_ne(blat, blon)
+    n0 = math.ceil(np.min(bn) / res) * res
+    e0 = math.ceil(np.min(be) / res) * res
+    nN = int(math.floor((np.max(bn) - n0) / res)) + 1
+    nE = int(math.floor((np.max(be) - e0) / res)) + 1
+    if nN < 2 or nE < 2:
+        raise InputError("DEM is smaller than one cell of the local grid", file=src.source)
+    z = src.depth
+    factor = res / src_res
+    if factor >= 2.0:
+        from scipy import ndimage
+        k = int(round(factor))
+        valid = np.isfinite(z)
+        zs = ndimage.uniform_filter(np.where(valid, z, 0.0), size=k, mode="nearest")
+        ws = ndimage.uniform_filter(valid.astype(float), size=k, mode="nearest")
+        z = np.where(ws > 0.5, zs / np.maximum(ws, 1e-12), np.nan)
+    interp = RegularGridInterpolator((src.y, src.x), z, method="linear", bounds_error=False,
+                                     fill_value=np.nan)
+    nn = n0 + res * np.arange(nN)
+    ee = e0 + res * np.arange(nE)
+    NN, EE = np.meshgrid(nn, ee, indexing="ij")
+    lat, lon = frame.to_latlon(NN.ravel(), EE.ravel())
+    if to_src is None:
+        qx, qy = np.asarray(lon), np.asarray(lat)
+    else:
+        qx, qy = to_src.transform(lon, lat)
+    depth = interp(np.column_stack([qy, qx])).reshape(nN, nE)
+    return LocalDem(float(n0), float(e0), float(res), depth, src.source, src.checksum)
+
+
+def flat_dem(depth_m: float, half_size_m: float = 50_000.0, res: float = 500.0) -> LocalDem:
+    """An analytic flat bottom (a plane is exact on any grid, so a coarse one serves)."""
+    n = int(round(2 * half_size_m / res)) + 1
+    return LocalDem(-half_size_m, -half_size_m, res, np.full((n, n), float(depth_m)),
+                    source=f"flat:{depth_m}", checksum=f"flat-{depth_m}-{half_size_m}-{res}")
+
+
+def load_dem(cfg: DemConfig, frame) -> LocalDem:
+    """Read, clean and project the configured DEM into ``frame`` (an augdrake.geo.LocalFrame)."""
+    if cfg.flat_depth_m is not None:
+        return flat_dem(cfg.flat_depth_m)
+    src = read_source(cfg)
+    src.depth = fill_small_holes(src.depth, cfg.fill_max_cells)
+    dem = _resample(src, frame, cfg.resolution_m)
+    if cfg.datum_offset_m:
+        dem = LocalDem(dem.north0, dem.east0, dem.res, dem.depth + cfg.datum_offset_m,
+                       dem.source, dem.checksum)
+    if not np.isfinite(dem.depth).any():
+        raise InputError("DEM does not overlap the mission frame (no valid node after "
+                         "projection)", file=src.source)
+    return dem
+
+
+def check_coverage(dem: LocalDem, points_ne, cfg: DemConfig, margin_m: float = 0.0) -> LocalDem:
+    """Before a run: every mission point (n, e) must lie on the DEM with ``margin_m`` to spare.
+
+    Raises InputError, or with ``fallback_depth_m`` returns a flat bottom at that depth and warns
+    (documented fallback for scenarios that ask for it).
+    """
+    pts = np.atleast_2d(np.asarray(points_ne, float))
+    bad = [tuple(p) for p in pts if not dem.covers(p[0], p[1], margin_m)]
+    if not bad:
+        return dem
+    msg = (f"DEM {dem.source} (north {dem.north0:.0f}..{dem.north_max:.0f} m, east "
+           f"{dem.east0:.0f}..{dem.east_max:.0f} m) does not cover mission point "
+           f"n={bad[0][0]:.0f} e={bad[0][1]:.0f} m (+{margin_m:.0f} m margin)")
+    if cfg.fallback_depth_m is None:
+        raise InputError(msg + "; set bathymetry.fallback_depth_m for a flat bottom",
+                         field="bathymetry.file")
+    warnings.warn(msg + f"; using a flat bottom at {cfg.fallback_depth_m} m", stacklevel=2)
+    return flat_dem(cfg.fallback_depth_m)
+
+
+# Module-level convenience for tests and the kinematic path.
+_DEFAULT: dict = {}
+
+
+def seafloor_depth(n, e, dem: LocalDem | None = None):
+    """Seafloor depth (m, + down) at local (north, east) by bilinear DEM interpolation; NaN
+    outside the DEM or over unknown bottom. Without ``dem``, the shipped Woods Hole grid in the
+    frame centred at :data:`DEFAULT_ORIGIN` (loaded once)."""
+    if dem is None:
+        if "dem" not in _DEFAULT:
+            from ..geo import LocalFrame
+            _DEFAULT["dem"] = load_dem(DemConfig(), LocalFrame(*DEFAULT_ORIGIN))
+        dem = _DEFAULT["dem"]
+    out = dem.depth_at(n, e)
+    return float(out) if np.ndim(out) == 0 else out

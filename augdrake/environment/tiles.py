@@ -1,0 +1,266 @@
+"""Seafloor tiles on demand: cutting a LocalDem into square tiles, meshing them (cached on disk),
+per-tile depth bounds, and the keep-N LRU + pinning policy that decides which tiles are loaded.
+
+Pure Python (no Drake): ``systems/bathymetry.py`` turns the decisions into SceneGraph
+registrations. Tiles are squares of ``tile_m`` true local metres keyed ``(i, j) = (floor(e / L),
+floor(n / L))`` with an ``overlap_m`` margin on every side (environment.md section 7.3). Two tiles
+share the exact DEM nodes of their overlap, so the surfaces coincide there and a ray sees the same
+seafloor whichever tile answers it.
+
+Meshes are written in Drake's z-up world frame, which augdrake fixes to ENU (x east, y north,
+z up): ``(e, n, -depth)``. That conversion lives here for vertices and in
+``augdrake.systems.bathymetry.ned_to_world`` for poses; nothing else converts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .dem import LocalDem
+
+TileKey = tuple  # (i, j) = (floor(e / L), floor(n / L))
+
+
+def default_cache_dir() -> Path:
+    base = os.environ.get("AUGDRAKE_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "augdrake")
+    return Path(base) / "tiles"
+
+
+@dataclass(frozen=True)
+class Tile:
+    key: TileKey
+    dem: LocalDem                # the tile's nodes including the overlap
+    min_depth: float             # over valid nodes (m); +inf when none
+    max_depth: float
+    valid_fraction: float
+
+
+class TileGrid:
+    """Cuts a LocalDem into tiles and meshes them (OBJ files cached by content hash)."""
+
+    def __init__(self, dem: LocalDem, tile_m: float = 1500.0, overlap_m: float = 50.0,
+                 cache_dir: Path | None = None, block_cells: int = 16):
+        self.dem = dem
+        self.L = float(tile_m)
+        self.overlap = float(overlap_m)
+        self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        self._tiles: dict = {}
+        # Coarse min/max-depth pyramid (one level) for "provably out of range" tests.
+        b = int(block_cells)
+        self._b = b
+        D = dem.depth
+        H, W = D.shape
+        hb, wb = -(-H // b), -(-W // b)
+        pad = np.full((hb * b, wb * b), np.nan)
+        pad[:H, :W] = D
+        blocks = pad.reshape(hb, b, wb, b)
+        with np.errstate(all="ignore"):
+            import warnings
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                self._bmin = np.nanmin(blocks, axis=(1, 3))
+                self._bmax = np.nanmax(blocks, axis=(1, 3))
+        self._bmin = np.where(np.isnan(self._bmin), np.inf, self._bmin)
+        self._bmax = np.where(np.isnan(self._bmax), -np.inf, self._bmax)
+
+    # ---- keys and extents
+
+    def key_at(self, n: float, e: float) -> TileKey:
+        return (int(math.floor(e / self.L)), int(math.floor(n / self.L)))
+
+    def keys_in_disc(self, n: float, e: float, r: float) -> list:
+        """Keys of every tile whose nominal square intersects the disc, that holds DEM data."""
+        L = self.L
+        out = []
+        for i in range(int(math.floor((e - r) / L)), int(math.floor((e + r) / L)) + 1):
+            for j in range(int(math.floor((n - r) / L)), int(math.floor((n + r) / L)) + 1):
+                # distance from the disc centre to the square [iL,(i+1)L] x [jL,(j+1)L]
+                de = max(i * L - e, 0.0, e - (i + 1) * L)
+                dn = max(j * L - n, 0.0, n - (j + 1) * L)
+                if de * de + dn * dn <= r * r and self.exists((i, j)):
+                    out.append((i, j))
+        return out
+
+    def exists(self, key: TileKey) -> bool:
+        i, j = key
+        d = self.dem
+        return not ((i + 1) * self.L < d.east0 or i * self.L > d.east_max
+                    or (j + 1) * self.L < d.north0 or j * self.L > d.north_max)
+
+    def tile(self, key: TileKey) -> Tile:
+        t = self._tiles.get(key)
+        if t is None:
+            i, j = key
+            d = self.dem
+            e_lo, e_hi = i * self.L - self.overlap, (i + 1) * self.L + self.overlap
+            n_lo, n_hi = j * self.L - self.overlap, (j + 1) * self.L + self.overlap
+            j0 = int(math.floor((e_lo - d.east0) / d.res))
+            j1 = int(math.ceil((e_hi - d.east0) / d.res)) + 1
+            i0 = int(math.floor((n_lo - d.north0) / d.res))
+            i1 = int(math.ceil((n_hi - d.north0) / d.res)) + 1
+            sub = d.subgrid(i0, i1, j0, j1)
+            v = sub.depth[np.isfinite(sub.depth)]
+            t = Tile(key, sub, float(v.min()) if v.size else math.inf,
+                     float(v.max()) if v.size else -math.inf, v.size / max(sub.depth.size, 1))
+            self._tiles[key] = t
+        return t
+
+    def forget(self, key: TileKey):
+        """Drop the in-memory arrays of a tile (the mesh stays cached on disk)."""
+        self._tiles.pop(key, None)
+
+    # ---- depth bounds under a footprint
+
+    def min_depth_in_disc(self, n: float, e: float, r: float) -> float:
+        """A lower bound of the seafloor depth within the horizontal disc (m): the minimum over
+        coarse blocks touching the disc's bounding square. +inf when the footprint has no known
+        bottom at all (unknown bottom or off the DEM)."""
+        d = self.dem
+        s = d.res * self._b
+        i0 = int(math.floor((n - r - d.north0) / s))
+        i1 = int(math.floor((n + r - d.north0) / s)) + 1
+        j0 = int(math.floor((e - r - d.east0) / s))
+        j1 = int(math.floor((e + r - d.east0) / s)) + 1
+        hb, wb = self._bmin.shape
+        i0, i1, j0, j1 = max(i0, 0), min(i1, hb), max(j0, 0), min(j1, wb)
+        if i0 >= i1 or j0 >= j1:
+            return math.inf
+        return float(self._bmin[i0:i1, j0:j1].min())
+
+    # ---- meshes
+
+    def mesh_path(self, key: TileKey) -> Path | None:
+        """OBJ file of the tile in Drake world (ENU) coordinates, built once and cached by a hash
+        of its exact content. None when the tile holds no complete cell (all unknown bottom)."""
+        t = self.tile(key)
+        sub = t.dem
+        h = hashlib.sha1()
+        h.update(np.ascontiguousarray(sub.depth).tobytes())
+        h.update(np.array([sub.north0, sub.east0, sub.res, *sub.depth.shape], float).tobytes())
+        name = f"tile_{key[0]}_{key[1]}_{h.hexdigest()[:16]}.obj"
+        path = self.cache_dir / name
+        if path.exists():
+            return path
+        text = mesh_obj_text(sub)
+        if text is None:
+            return None
+        self.cache_dir.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(text)
+        os.replace(tmp, path)   # atomic: parallel runs never read a half-written mesh
+        return path
+
+
+def mesh_arrays(dem: LocalDem):
+    """Vertices [k, 3] (ENU: e, n, -depth), unit normals [k, 3] and triangles [m, 3] (0-based)
+    of the grid surface. Only cells with four valid corners are meshed, so no vertex ever
+    carries NoData; each cell is split along the same diagonal everywhere."""
+    D = dem.depth
+    H, W = D.shape
+    valid = np.isfinite(D)
+    cell = valid[:-1, :-1] & valid[1:, :-1] & valid[:-1, 1:] & valid[1:, 1:]
+    if not cell.any():
+        return None
+    used = np.zeros_like(valid)
+    used[:-1, :-1] |= cell
+    used[1:, :-1] |= cell
+    used[:-1, 1:] |= cell
+    used[1:, 1:] |= cell
+    index = np.full(D.shape, -1, dtype=np.int64)
+    index[used] = np.arange(int(used.sum()))
+    ii, jj = np.nonzero(used)
+    n = dem.north0 + dem.res * ii
+    e = dem.east0 + dem.res * jj
+    verts = np.column_stack([e, n, -D[ii, jj]])
+    # Normals from central differences of the depth (one-sided at edges / next to NoData).
+    Df = np.where(valid, D, np.nan)
+    with np.errstate(invalid="ignore"):
+        dn = np.gradient(np.where(valid, D, np.nanmean(Df)), dem.res, axis=0)
+        de = np.gradient(np.where(valid, D, np.nanmean(Df)), dem.res, axis=1)
+    # up = -depth, so d(up)/de = -de; normal of z = f(x, y) is (-fx, -fy, 1)
+    nrm = np.column_stack([de[ii, jj], dn[ii, jj], np.ones(len(ii))])
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    ci, cj = np.nonzero(cell)
+    a = index[ci, cj]
+    b = index[ci, cj + 1]      # east neighbour
+    c = index[ci + 1, cj]      # north neighbour
+    d = index[ci + 1, cj + 1]
+    # Counter-clockwise seen from above (+z) in ENU: a(e,n) -> b(e+1,n) -> d(e+1,n+1)
+    tris = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+    return verts, nrm, tris
+
+
+def mesh_obj_text(dem: LocalDem) -> str | None:
+    m = mesh_arrays(dem)
+    if m is None:
+        return None
+    verts, nrm, tris = m
+    lines = ["# augdrake seafloor tile, Drake world frame (ENU: x east, y north, z up), metres"]
+    lines += [f"v {x:.3f} {y:.3f} {z:.3f}" for x, y, z in verts]
+    lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in nrm]
+    t1 = tris + 1
+    lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in t1]
+    return "\n".join(lines) + "\n"
+
+
+class TileManager:
+    """Which tiles should be loaded: keep-N LRU with pinning (environment.md section 7.3).
+
+    ``update(positions_ne)`` returns ``(load, evict)`` key lists. Pinned = every tile that
+    intersects the disc of radius ``pin_radius_m`` (largest sensor range + margin) around any
+    vehicle, plus the 3 x 3 block around it; prefetch = tiles within ``prefetch_m`` more. Pinned
+    and prefetched tiles are never evicted; beyond those the least recently needed tiles go once
+    more than ``keep_n`` are loaded. Several vehicles share tiles (a set, not a per-vehicle list).
+    """
+
+    def __init__(self, grid: TileGrid, *, keep_n: int = 16, pin_radius_m: float = 200.0,
+                 prefetch_m: float = 300.0):
+        self.grid = grid
+        self.keep_n = int(keep_n)
+        self.pin_radius = float(pin_radius_m)
+        self.prefetch = float(prefetch_m)
+        self.loaded: OrderedDict = OrderedDict()   # key -> None, most recently needed last
+        self.pinned: set = set()
+        self.loads = 0
+        self.evictions = 0
+
+    def needed(self, positions_ne) -> tuple[set, set]:
+        g = self.grid
+        pinned, wanted = set(), set()
+        for n, e in positions_ne:
+            i, j = g.key_at(n, e)
+            pinned.update(k for k in ((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
+                          if g.exists(k))
+            pinned.update(g.keys_in_disc(n, e, self.pin_radius))
+            wanted.update(g.keys_in_disc(n, e, self.pin_radius + self.prefetch))
+        return pinned, wanted | pinned
+
+    def update(self, positions_ne) -> tuple[list, list]:
+        pinned, wanted = self.needed(positions_ne)
+        self.pinned = pinned
+        load = sorted(k for k in wanted if k not in self.loaded)
+        for k in sorted(wanted):
+            self.loaded[k] = None
+            self.loaded.move_to_end(k)
+        evict = []
+        excess = len(self.loaded) - self.keep_n
+        if excess > 0:
+            for k in list(self.loaded):
+                if excess <= 0:
+                    break
+                if k in wanted:
+                    continue
+                evict.append(k)
+                del self.loaded[k]
+                excess -= 1
+        self.loads += len(load)
+        self.evictions += len(evict)
+        return load, evict

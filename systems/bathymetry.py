@@ -1,0 +1,270 @@
+"""Bathymetry in SceneGraph: the NED -> Drake-world converter, vehicle poses as a FramePoseVector
+source, and ``BathymetryTiles``, which registers and removes seafloor tiles while the run goes on.
+
+**Drake world frame = ENU** (x east, y north, z up, metres, origin at the mission origin). The
+plant is NED (x north, y east, z down = depth) with a body frame FRD. :func:`ned_to_world` is the
+single conversion point for poses (``augdrake.environment.tiles`` writes mesh vertices with the
+same rule, ``(e, n, -depth)``). Body frames keep their FRD axes in SceneGraph, so a sensor mount
+given in body FRD is used unchanged.
+
+Tile swaps. SceneGraph geometry lives in SceneGraph's Context; a LeafSystem's events may only
+change their own Context, so tiles cannot be added from inside an event. ``BathymetryTiles``
+therefore has the vehicles' ``state`` inputs and the tile policy, and applies its decisions to the
+SceneGraph Context *between* simulation steps: ``tiles.install(simulator)`` sets the Simulator's
+monitor (called after every step), which every ``update_period_s`` of simulated time evaluates the
+positions, asks the pure ``TileManager`` what to load and evict, and registers/removes the meshes
+(``SceneGraph.RegisterGeometry(context, ...)`` / ``RemoveGeometry(context, ...)``). Tile arrays are
+immutable and a step never sees a half-swapped tile (environment.md section 7.3). The range
+sensors check that every tile under their footprint is registered and raise rather than ever
+reporting a missing tile as "no bottom".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    FramePoseVector,
+    GeometryFrame,
+    GeometryInstance,
+    MakePhongIllustrationProperties,
+    MakeRenderEngineVtk,
+    Mesh,
+    PerceptionProperties,
+    RenderEngineVtkParams,
+    Rgba,
+    Role,
+    SceneGraph,
+)
+from pydrake.geometry import RenderLabel
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from augdrake.environment.dem import DemConfig, LocalDem, load_dem
+from augdrake.environment.tiles import TileGrid, TileManager
+
+# R_WN: NED axes expressed in the ENU world (columns are n, e, d in world coordinates).
+R_WN = np.array([[0.0, 1.0, 0.0],
+                 [1.0, 0.0, 0.0],
+                 [0.0, 0.0, -1.0]])
+_R_WN = RotationMatrix(R_WN)
+
+RENDERER = "augdrake_vtk"
+TILE_PREFIX = "seafloor_"
+SEAFLOOR_LABEL = 1
+
+
+def rotation_ned_body(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_NB for Z-Y-X Euler angles (roll phi, pitch theta, yaw psi): body FRD -> NED."""
+    return RollPitchYaw(phi, theta, psi).ToRotationMatrix().matrix()
+
+
+def ned_to_world(state) -> RigidTransform:
+    """X_WB from a plant ``state`` (or at least its first 6 entries: NED position, Z-Y-X Euler).
+
+    The one NED -> Drake-world converter: p_W = (e, n, -d) and R_WB = R_WN R_NB, body axes FRD.
+    """
+    x, y, z, phi, theta, psi = (float(v) for v in state[:6])
+    R_NB = RollPitchYaw(phi, theta, psi).ToRotationMatrix()
+    return RigidTransform(_R_WN.multiply(R_NB), [y, x, -z])
+
+
+def ned_point_to_world(p_ned) -> np.ndarray:
+    p = np.asarray(p_ned, float)
+    return p[..., [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
+
+
+def world_point_to_ned(p_w) -> np.ndarray:
+    p = np.asarray(p_w, float)
+    return p[..., [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
+
+
+def add_vtk_renderer(scene_graph: SceneGraph, name: str = RENDERER) -> str:
+    """Add the headless VTK render engine (EGL) the range sensors render depth with, once."""
+    if not scene_graph.HasRenderer(name):
+        scene_graph.AddRenderer(name, MakeRenderEngineVtk(RenderEngineVtkParams(backend="EGL")))
+    return name
+
+
+class VehiclePose(LeafSystem):
+    """FramePoseVector source for one vehicle: registers a body frame (FRD axes) in SceneGraph
+    and publishes its pose from the plant's ``state`` through :func:`ned_to_world`.
+
+    Connect ``geometry_pose`` to ``scene_graph.get_source_pose_port(system.source_id)``.
+    Optional ``visual`` geometry (e.g. a Capsule) is attached with an illustration role.
+    """
+
+    def __init__(self, scene_graph: SceneGraph, name: str, visual=None):
+        super().__init__()
+        self.set_name(f"{name}/pose")
+        self.source_id = scene_graph.RegisterSource(f"{name}/pose")
+        self.frame_id = scene_graph.RegisterFrame(self.source_id, GeometryFrame(f"{name}/body"))
+        if visual is not None:
+            gid = scene_graph.RegisterGeometry(
+                self.source_id, self.frame_id,
+                GeometryInstance(RigidTransform(RotationMatrix.MakeYRotation(math.pi / 2)),
+                                 visual, f"{name}/hull"))
+            scene_graph.AssignRole(self.source_id, gid,
+                                   MakePhongIllustrationProperties([0.9, 0.8, 0.1, 1.0]))
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self.DeclareAbstractOutputPort(
+            "geometry_pose", lambda: AbstractValue.Make(FramePoseVector()), self._calc,
+            prerequisites_of_calc={self._state.ticket()})
+
+    def _calc(self, context, output):
+        poses = output.get_mutable_value()
+        poses.clear()
+        poses.set_value(self.frame_id, ned_to_world(self._state.Eval(context)))
+
+
+def _perception_props(renderer: str) -> PerceptionProperties:
+    p = PerceptionProperties()
+    p.AddProperty("label", "id", RenderLabel(SEAFLOOR_LABEL))
+    p.AddProperty("phong", "diffuse", Rgba(0.55, 0.5, 0.4, 1.0))
+    return p
+
+
+class BathymetryTiles(LeafSystem):
+    """Keeps the seafloor tiles around every vehicle registered in SceneGraph.
+
+    Inputs: ``<vehicle>_state`` (12) for each name in ``vehicles`` (only the NED position is
+    used). Call :meth:`install` on the Simulator before ``Initialize()``/``AdvanceTo()``; the
+    swaps happen between steps (see the module docstring), at most every ``update_period_s`` of
+    simulated time. Tiles get a perception role (for the range sensors' depth rendering) and,
+    with ``illustration=True``, an illustration role (Meshcat).
+    """
+
+    def __init__(self, scene_graph: SceneGraph, grid: TileGrid, manager: TileManager,
+                 vehicles=("glider",), update_period_s: float = 1.0,
+                 renderer: str = RENDERER, illustration: bool = False):
+        super().__init__()
+        self.set_name("bathymetry/tiles")
+        self.scene_graph = scene_graph
+        self.grid = grid
+        self.manager = manager
+        self.period = float(update_period_s)
+        self.renderer = renderer
+        self.illustration = illustration
+        self.source_id = scene_graph.RegisterSource("bathymetry")
+        self.vehicles = tuple(vehicles)
+        self._ports = [self.DeclareVectorInputPort(f"{v}_state", 12) for v in self.vehicles]
+        self._gids: dict = {}      # key -> GeometryId (for the one Context being simulated)
+        self._next_t = -math.inf
+        self.swap_log: list = []   # (t, loaded keys, evicted keys)
+
+    # ---- applying decisions to SceneGraph's Context
+
+    def positions(self, root_context):
+        ctx = self.GetMyContextFromRoot(root_context)
+        out = []
+        for p in self._ports:
+            x = p.Eval(ctx)
+            out.append((float(x[0]), float(x[1])))
+        return out
+
+    def apply(self, root_context) -> bool:
+        """Register/remove tiles for the vehicles' current positions. Returns True if changed."""
+        load, evict = self.manager.update(self.positions(root_context))
+        if not load and not evict:
+            return False
+        sg = self.scene_graph
+        sgc = sg.GetMyMutableContextFromRoot(root_context)
+        for k in evict:
+            gid = self._gids.pop(k, None)
+            if gid is not None:
+                sg.RemoveGeometry(sgc, self.source_id, gid)
+            self.grid.forget(k)
+        for k in load:
+            path = self.grid.mesh_path(k)
+            if path is None:   # the tile is all unknown bottom: nothing to render
+                continue
+            gi = GeometryInstance(RigidTransform(), Mesh(str(path)), tile_name(k))
+            gi.set_perception_properties(_perception_props(self.renderer))
+            if self.illustration:
+                gi.set_illustration_properties(
+                    MakePhongIllustrationProperties([0.55, 0.5, 0.4, 1.0]))
+            self._gids[k] = sg.RegisterGeometry(sgc, self.source_id, sg.world_frame_id(), gi)
+        self.swap_log.append((root_context.get_time(), list(load), list(evict)))
+        return True
+
+    def install(self, simulator, chain=None):
+        """Load the initial tiles now and keep them updated from the Simulator's monitor.
+
+        ``chain``: an optional monitor of your own, called first (its status is returned when it
+        is not successful)."""
+        root = simulator.get_mutable_context()
+        self._gids.clear()
+        self.apply(root)
+        self._next_t = root.get_time() + self.period
+
+        def monitor(ctx):
+            if chain is not None:
+                st = chain(ctx)
+                if st is not None and st.severity() != EventStatus.Severity.kDidNothing \
+                        and st.severity() != EventStatus.Severity.kSucceeded:
+                    return st
+            t = ctx.get_time()
+            if t >= self._next_t:
+                self.apply(ctx)
+                self._next_t = t + self.period
+            return EventStatus.Succeeded()
+
+        simulator.set_monitor(monitor)
+
+    @property
+    def loaded_keys(self):
+        return sorted(self._gids)
+
+
+def tile_name(key) -> str:
+    return f"{TILE_PREFIX}{key[0]}_{key[1]}"
+
+
+@dataclass
+class BathymetryHandles:
+    dem: LocalDem
+    grid: TileGrid
+    manager: TileManager
+    tiles: BathymetryTiles
+    renderer: str
+    poses: dict     # vehicle name -> VehiclePose
+
+
+def add_bathymetry(builder, scene_graph: SceneGraph, dem_cfg: DemConfig, frame, *,
+                   vehicles=("glider",), max_sensor_range_m: float = 100.0,
+                   dem: LocalDem | None = None, illustration: bool = False,
+                   vehicle_poses: bool = True) -> BathymetryHandles:
+    """Add the seafloor to a diagram: the VTK renderer, the tile grid and ``BathymetryTiles``
+    (inputs ``<vehicle>_state`` left for the caller to connect), and one ``VehiclePose`` per
+    vehicle wired to SceneGraph (its ``state`` input also left to connect).
+
+    After ``Build()`` and creating the Simulator call ``handles.tiles.install(simulator)``.
+    """
+    if dem is None:
+        dem = load_dem(dem_cfg, frame)
+    renderer = add_vtk_renderer(scene_graph)
+    grid = TileGrid(dem, dem_cfg.tile_m, dem_cfg.overlap_m, dem_cfg.cache_dir)
+    manager = TileManager(grid, keep_n=dem_cfg.keep_tiles,
+                          pin_radius_m=max_sensor_range_m + dem_cfg.pin_margin_m,
+                          prefetch_m=dem_cfg.prefetch_m)
+    tiles = builder.AddSystem(BathymetryTiles(scene_graph, grid, manager, vehicles,
+                                              dem_cfg.update_period_s, renderer, illustration))
+    poses = {}
+    if vehicle_poses:
+        for v in vehicles:
+            vp = builder.AddSystem(VehiclePose(scene_graph, v))
+            builder.Connect(vp.get_output_port(), scene_graph.get_source_pose_port(vp.source_id))
+            poses[v] = vp
+    return BathymetryHandles(dem, grid, manager, tiles, renderer, poses)
+
+
+def is_tile_registered(inspector, key) -> bool:
+    try:
+        inspector.GetGeometryIdByName(inspector.world_frame_id(), Role.kPerception,
+                                      tile_name(key))
+        return True
+    except RuntimeError:
+        return False

@@ -1,0 +1,364 @@
+"""Range sensors that look at the seafloor mesh in SceneGraph: Altimeter, Dvl, Multibeam.
+
+Each sensor is a small LeafSystem with inputs ``query_object`` (connect
+``scene_graph.get_query_output_port()``) and ``state`` (the plant's 12-vector), a periodic
+discrete update (its ping period) and outputs read from its discrete state (so no direct
+feedthrough: downstream systems see the last ping, held).
+
+How a ping is measured. SceneGraph has no ray-cast query, and its distance/penetration queries
+treat a mesh as its convex hull; depth rendering through the VTK engine sees the real mesh. Each
+ping renders one tiny depth image whose pixel rays *are* the beams: a pinhole camera's pixel
+(u, v) looks along ``((u + 0.5 - W/2) / f, (v + 0.5 - H/2) / f, 1)`` in the camera frame, and the
+rendered depth is the z-distance along the optical axis, so a beam's slant range is
+``depth * |ray|``. Altimeter and DVL use 3 x 3 images (centre and the four edge pixels), the
+multibeam one 1 x N row. Before rendering, a cheap bound from the DEM (the shallowest seafloor
+under the footprint disc) proves "no bottom within range" in deep water and skips the render.
+Every tile under the footprint must be registered in SceneGraph, else the ping raises
+(a missing tile is never reported as "no bottom").
+
+Noise is drawn from ``numpy.random.Philox(key=seed, counter=ping index)``: the same seed gives
+bit-identical readings whatever the order or number of Contexts, and no global RNG is touched.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    ClippingRange,
+    DepthRange,
+    DepthRenderCamera,
+    QueryObject,
+    RenderCameraCore,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.sensors import CameraInfo
+
+from augdrake.config import check
+from augdrake.environment.tiles import TileGrid
+
+from .bathymetry import RENDERER, R_WN, is_tile_registered, ned_to_world, rotation_ned_body
+
+
+@dataclass
+class AltimeterConfig:
+    """Single-beam altimeter (environment.md 8.4)."""
+    period_s: float = field(default=4.0, metadata=check(gt=0.0))
+    tilt_forward_deg: float = 26.0       # beam tilted forward of body-down (vertical at -26 pitch)
+    cone_half_angle_deg: float = field(default=5.0, metadata=check(min=0.0, lt=45.0))
+    min_range_m: float = field(default=2.0, metadata=check(gt=0.0))
+    max_range_m: float = field(default=100.0, metadata=check(gt=0.0))
+    sigma_m: float = field(default=0.1, metadata=check(min=0.0))
+    sigma_fraction: float = field(default=0.005, metadata=check(min=0.0))
+    dropout: float = field(default=0.02, metadata=check(min=0.0, max=1.0))
+    seed: int = 0
+
+
+@dataclass
+class DvlConfig:
+    """Four-beam Janus DVL looking down (environment.md 8.5)."""
+    period_s: float = field(default=1.0, metadata=check(gt=0.0))
+    beam_angle_deg: float = field(default=30.0, metadata=check(gt=0.0, lt=60.0))
+    mount_yaw_deg: float = 45.0          # beam azimuths = mount_yaw + k*90 from body forward
+    min_range_m: float = field(default=0.7, metadata=check(gt=0.0))
+    max_range_m: float = field(default=90.0, metadata=check(gt=0.0))
+    sigma_mps: float = field(default=0.005, metadata=check(min=0.0))   # per beam, radial
+    sigma_range_m: float = field(default=0.0, metadata=check(min=0.0))
+    water_track: bool = True             # fall back to velocity through the water (needs current)
+    seed: int = 0
+
+
+@dataclass
+class MultibeamConfig:
+    """Across-track swath (equidistant beam mode: beams are a pinhole camera's pixel rays)."""
+    period_s: float = field(default=1.0, metadata=check(gt=0.0))
+    beams: int = field(default=128, metadata=check(min=2))
+    swath_deg: float = field(default=120.0, metadata=check(gt=0.0, lt=160.0))
+    min_range_m: float = field(default=0.5, metadata=check(gt=0.0))
+    max_range_m: float = field(default=150.0, metadata=check(gt=0.0))
+    sigma_m: float = field(default=0.05, metadata=check(min=0.0))
+    sigma_fraction: float = field(default=0.002, metadata=check(min=0.0))
+    seed: int = 0
+
+
+def _frame_from_axis(z_axis_b, x_hint_b) -> np.ndarray:
+    """R_BC whose columns are the camera axes (x, y, z) in body coordinates."""
+    z = np.asarray(z_axis_b, float)
+    z /= np.linalg.norm(z)
+    x = np.asarray(x_hint_b, float)
+    x = x - z * (x @ z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+class _DepthBeams:
+    """A pinhole depth camera whose selected pixels are the beams of a sensor."""
+
+    def __init__(self, renderer, W, H, fx, fy, R_BC, min_range, max_range, pixels):
+        self.R_BC = R_BC
+        self.X_BC = RigidTransform(RotationMatrix(R_BC), [0.0, 0.0, 0.0])
+        self.pixels = np.asarray(pixels, int)          # [(u, v)] beam pixels
+        u = self.pixels[:, 0] + 0.5 - W / 2.0
+        v = self.pixels[:, 1] + 0.5 - H / 2.0
+        rays = np.column_stack([u / fx, v / fy, np.ones(len(u))])
+        self.scale = np.linalg.norm(rays, axis=1)      # slant range = depth * scale
+        self.dirs_b = (R_BC @ (rays / self.scale[:, None]).T).T   # unit beam directions (body)
+        self.max_off_axis = float(np.arccos(1.0 / self.scale.max()))
+        near = max(0.05, 0.5 * min_range / self.scale.max())
+        far_depth = max_range * 1.05
+        core = RenderCameraCore(renderer, CameraInfo(W, H, fx, fy, W / 2.0, H / 2.0),
+                                ClippingRange(near * 0.9, far_depth * 1.01), RigidTransform())
+        self.camera = DepthRenderCamera(core, DepthRange(near, far_depth))
+        self.min_range = min_range
+        self.max_range = max_range
+        self._uv = (self.pixels[:, 1], self.pixels[:, 0])
+
+    def ranges(self, query: QueryObject, X_WB: RigidTransform) -> np.ndarray:
+        img = query.RenderDepthImage(self.camera, query.inspector().world_frame_id(),
+                                     X_WB.multiply(self.X_BC))
+        d = np.asarray(img.data)[:, :, 0][self._uv].astype(np.float64)
+        r = d * self.scale
+        r[~np.isfinite(r) | (d <= 0) | (r < self.min_range) | (r > self.max_range)] = np.nan
+        return r
+
+
+class _RangeSensor(LeafSystem):
+    """Common ports, footprint bound and tile check."""
+
+    def __init__(self, name, grid: TileGrid | None, period, max_range, renderer):
+        super().__init__()
+        self.set_name(name)
+        self.grid = grid
+        self.period = float(period)
+        self.max_range = float(max_range)
+        self.renderer = renderer
+        self._query = self.DeclareAbstractInputPort("query_object",
+                                                    AbstractValue.Make(QueryObject()))
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self.renders = 0
+        self.skips = 0
+
+    def provably_out_of_range(self, state) -> bool:
+        """True when the shallowest seafloor under the footprint disc (radius = max range) lies
+        deeper than max range below the sensor: then no beam can reach the bottom."""
+        if self.grid is None:
+            return False
+        n, e, d = float(state[0]), float(state[1]), float(state[2])
+        return self.grid.min_depth_in_disc(n, e, self.max_range) - d > self.max_range
+
+    def check_tiles(self, query, state):
+        if self.grid is None:
+            return
+        insp = query.inspector()
+        n, e = float(state[0]), float(state[1])
+        for k in self.grid.keys_in_disc(n, e, self.max_range):
+            if not is_tile_registered(insp, k) and self.grid.mesh_path(k) is not None:
+                raise RuntimeError(
+                    f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
+                    f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "
+                    "or shorten bathymetry.update_period_s)")
+
+    def _rng(self, seed, t):
+        k = int(round(t / self.period))
+        return np.random.Generator(np.random.Philox(key=seed, counter=k))
+
+
+class Altimeter(_RangeSensor):
+    """Single-beam altimeter.
+
+    Outputs (held between pings, period ``cfg.period_s``): ``altitude_m`` (slant range to the
+    seafloor along the beam cone, the shortest of its centre ray and four rays on the cone, with
+    noise sigma_m + sigma_fraction * r; NaN when invalid) and ``altitude_valid`` (1/0: a return
+    within [min_range, max_range] and no dropout).
+    """
+
+    def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
+                 name="glider/altimeter", renderer=RENDERER):
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        self.cfg = cfg
+        tilt = math.radians(cfg.tilt_forward_deg)
+        z_b = [math.sin(tilt), 0.0, math.cos(tilt)]        # forward of body-down
+        R_BC = _frame_from_axis(z_b, [0.0, 1.0, 0.0])
+        t = max(math.tan(math.radians(cfg.cone_half_angle_deg)), 1e-6)
+        f = 1.0 / t
+        self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
+                                 [(1, 1), (2, 1), (0, 1), (1, 2), (1, 0)])
+        self.beam_dir_body = np.array(z_b)
+        self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
+        self.DeclareVectorOutputPort("altitude_m", 1, lambda c, o: o.SetAtIndex(
+            0, c.get_discrete_state(self._xd).GetAtIndex(0)), prerequisites_of_calc={
+            self.xd_ticket()})
+        self.DeclareVectorOutputPort("altitude_valid", 1, lambda c, o: o.SetAtIndex(
+            0, c.get_discrete_state(self._xd).GetAtIndex(1)), prerequisites_of_calc={
+            self.xd_ticket()})
+
+    def measure(self, query, state) -> float:
+        """Noiseless slant range (m) of the cone return, NaN for no bottom in range."""
+        if self.provably_out_of_range(state):
+            self.skips += 1
+            return math.nan
+        self.check_tiles(query, state)
+        self.renders += 1
+        r = self.beams.ranges(query, ned_to_world(state))
+        return float(np.nanmin(r)) if np.isfinite(r).any() else math.nan
+
+    def _ping(self, context, discrete_state):
+        state = self._state.Eval(context)
+        r = self.measure(self._query.Eval(context), state)
+        c = self.cfg
+        valid = 0.0
+        if math.isfinite(r):
+            g = self._rng(c.seed, context.get_time())
+            if g.random() >= c.dropout:
+                r = r + g.standard_normal() * (c.sigma_m + c.sigma_fraction * r)
+                valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(
+            [r if valid else math.nan, valid])
+
+
+class Dvl(_RangeSensor):
+    """Four-beam Janus DVL.
+
+    Outputs (period ``cfg.period_s``): ``dvl_velocity_body`` (3, m/s, body FRD; over ground in
+    bottom track, through the water in water track; NaN with no solution), ``dvl_valid`` (1/0),
+    ``dvl_mode`` (0 none, 1 bottom track, 2 water track), ``dvl_altitude_m`` (mean valid beam
+    range x cos(beam angle); NaN without bottom lock) and ``dvl_ranges_m`` (4 slant ranges).
+    Bottom track needs >= 3 beams with a return; each beam's radial velocity (velocity over ground
+    projected on the beam, plus noise sigma_mps) enters a least-squares solve. Input
+    ``current_velocity_ned`` (3, optional) enables the water-track fallback.
+    """
+
+    def __init__(self, cfg: DvlConfig = DvlConfig(), grid: TileGrid | None = None,
+                 name="glider/dvl", renderer=RENDERER):
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        self.cfg = cfg
+        yaw = math.radians(cfg.mount_yaw_deg)
+        R_BC = _frame_from_axis([0.0, 0.0, 1.0], [math.cos(yaw), math.sin(yaw), 0.0])
+        f = 1.0 / math.tan(math.radians(cfg.beam_angle_deg))
+        self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
+                                 [(2, 1), (1, 2), (0, 1), (1, 0)])
+        self._current = self.DeclareVectorInputPort("current_velocity_ned", 3)
+        init = np.full(6, np.nan)
+        init[3] = 0.0
+        init[4] = 0.0
+        self._xd = self.DeclareDiscreteState(BasicVector(init))
+        self._xr = self.DeclareDiscreteState(BasicVector(np.full(4, np.nan)))
+        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
+        tk = {self.xd_ticket()}
+        self._out(("dvl_velocity_body", 0, 3), ("dvl_valid", 3, 1), ("dvl_mode", 4, 1),
+                  ("dvl_altitude_m", 5, 1))
+        self.DeclareVectorOutputPort("dvl_ranges_m", 4, self._ranges_out,
+                                     prerequisites_of_calc=tk)
+        self._last_ranges = {}
+
+    def _out(self, *specs):
+        for name, i0, n in specs:
+            self.DeclareVectorOutputPort(
+                name, n, lambda c, o, i0=i0, n=n: o.SetFromVector(
+                    c.get_discrete_state(self._xd).value()[i0:i0 + n]),
+                prerequisites_of_calc={self.xd_ticket()})
+
+    def _ranges_out(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._xr).value())
+
+    def measure_ranges(self, query, state) -> np.ndarray:
+        if self.provably_out_of_range(state):
+            self.skips += 1
+            return np.full(4, np.nan)
+        self.check_tiles(query, state)
+        self.renders += 1
+        return self.beams.ranges(query, ned_to_world(state))
+
+    def _ping(self, context, discrete_state):
+        state = self._state.Eval(context)
+        c = self.cfg
+        ranges = self.measure_ranges(self._query.Eval(context), state)
+        ok = np.isfinite(ranges)
+        g = self._rng(c.seed, context.get_time())
+        B = self.beams.dirs_b
+        v_b = np.asarray(state[6:9], float)
+        out = np.full(6, np.nan)
+        out[3] = 0.0
+        out[4] = 0.0
+        noise = g.standard_normal(4) * c.sigma_mps
+        if ok.sum() >= 3:
+            radial = B @ v_b + noise
+            sol, *_ = np.linalg.lstsq(B[ok], radial[ok], rcond=None)
+            out[0:3] = sol
+            out[3], out[4] = 1.0, 1.0
+            out[5] = float(np.mean(ranges[ok])) * math.cos(math.radians(c.beam_angle_deg))
+        elif c.water_track and self._current.HasValue(context):
+            R_NB = rotation_ned_body(*state[3:6])
+            v_rel = v_b - R_NB.T @ np.asarray(self._current.Eval(context), float)
+            radial = B @ v_rel + noise
+            out[0:3], *_ = np.linalg.lstsq(B, radial, rcond=None)
+            out[3], out[4] = 1.0, 2.0
+        if c.sigma_range_m > 0:
+            ranges = ranges + g.standard_normal(4) * c.sigma_range_m
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
+        discrete_state.get_mutable_vector(self._xr).SetFromVector(ranges)
+
+
+class Multibeam(_RangeSensor):
+    """Across-track multibeam echosounder (fan of ``cfg.beams`` beams in the body y-z plane).
+
+    Outputs (period ``cfg.period_s``): ``multibeam_ranges_m`` (N slant ranges, NaN = no return)
+    and ``multibeam_points_ned`` (3N seafloor points in NED, [n0, e0, d0, n1, ...], NaN with no
+    return). Beam i points ``beam_angles_rad[i]`` from body-down toward starboard; beams are
+    equidistant on a flat bottom (tangent-spaced), the pixel rays of a 1 x N pinhole camera.
+    """
+
+    def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
+                 name="glider/multibeam", renderer=RENDERER):
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        self.cfg = cfg
+        N = cfg.beams
+        R_BC = _frame_from_axis([0.0, 0.0, 1.0], [0.0, 1.0, 0.0])   # image row -> starboard
+        fx = (N - 1) / (2.0 * math.tan(math.radians(cfg.swath_deg) / 2.0))
+        # The single image row sees a thin slab along track; a tall fy keeps it narrow.
+        self.beams = _DepthBeams(renderer, N, 1, fx, fx * 10.0, R_BC, cfg.min_range_m,
+                                 cfg.max_range_m, [(i, 0) for i in range(N)])
+        self.beam_angles_rad = np.arctan((np.arange(N) + 0.5 - N / 2.0) / fx)
+        self._xd = self.DeclareDiscreteState(BasicVector(np.full(N, np.nan)))
+        self._xp = self.DeclareDiscreteState(BasicVector(np.full(3 * N, np.nan)))
+        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
+        self.DeclareVectorOutputPort(
+            "multibeam_ranges_m", N,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._xd).value()),
+            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareVectorOutputPort(
+            "multibeam_points_ned", 3 * N,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._xp).value()),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    def measure(self, query, state) -> np.ndarray:
+        if self.provably_out_of_range(state):
+            self.skips += 1
+            return np.full(self.cfg.beams, np.nan)
+        self.check_tiles(query, state)
+        self.renders += 1
+        return self.beams.ranges(query, ned_to_world(state))
+
+    def _ping(self, context, discrete_state):
+        state = self._state.Eval(context)
+        c = self.cfg
+        r = self.measure(self._query.Eval(context), state)
+        ok = np.isfinite(r)
+        if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
+            g = self._rng(c.seed, context.get_time())
+            r = r + g.standard_normal(len(r)) * (c.sigma_m + c.sigma_fraction * np.where(ok, r, 0))
+        R_NB = rotation_ned_body(*state[3:6])
+        dirs_n = (R_NB @ self.beams.dirs_b.T).T
+        pts = np.asarray(state[0:3], float)[None, :] + r[:, None] * dirs_n
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(r)
+        discrete_state.get_mutable_vector(self._xp).SetFromVector(pts.ravel())
+
+
+__all__ = ["Altimeter", "AltimeterConfig", "Dvl", "DvlConfig", "Multibeam", "MultibeamConfig",
+           "R_WN"]
