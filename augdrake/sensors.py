@@ -1,0 +1,423 @@
+"""Navigation-sensor models (pure, Drake-free): pressure <-> depth, GPS acquisition, compass,
+attitude, USBL, battery energy, and the seeded noise they share.
+
+Conventions (spec environment.md section 8): SI units and NED inside; depth is +down; headings
+in [0, 2 pi); pressures are *gauge* (sea pressure, no atmosphere) in Pa. The glider's own
+quirks are reproduced on purpose: ``m_depth`` is ``m_pressure / u_bar_per_meter`` clipped at 0,
+which over-reads true depth in sea water by about 1 %; the GPS only fixes with the antenna out
+of the water after an acquisition delay.
+
+Randomness: every stochastic value is a pure function of (seed, stream, sample index), drawn
+with ``numpy.random.default_rng([seed, stream, k])``. The Drake systems evaluate sensors as
+functions of the plant state at the sample times, so no generator state has to be carried in
+the Context and re-evaluating an output (Drake does, for caching and for each consumer) gives
+bit-identical numbers. Same seed -> same results; another seed -> other results.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import gsw  # noqa: F401  (TEOS-10 pressure <-> height, gravity from latitude)
+import numpy as np
+
+from .config import check
+from .errors import InputError
+
+TWO_PI = 2.0 * math.pi
+PA_PER_BAR = 1.0e5
+PA_PER_DBAR = 1.0e4
+
+# Stream identifiers keep the noise of different quantities of one sensor independent.
+STREAM_PRESSURE, STREAM_ATTITUDE, STREAM_COMPASS, STREAM_GPS, STREAM_GPS_TTFF, STREAM_USBL = \
+    range(1, 7)
+
+
+def wrap_2pi(a: float) -> float:
+    """Angle in [0, 2 pi)."""
+    a = math.fmod(a, TWO_PI)
+    if a < 0.0:
+        a += TWO_PI
+    return 0.0 if a >= TWO_PI else a
+
+
+def wrap_pi(a: float) -> float:
+    """Angle in [-pi, pi)."""
+    return wrap_2pi(a + math.pi) - math.pi
+
+
+def quantize(x: float, resolution: float) -> float:
+    return round(x / resolution) * resolution if resolution > 0.0 else x
+
+
+def sample_index(t: float, period: float) -> int:
+    """Index of the sample period containing t; robust to t = k * period rounding."""
+    return int(math.floor(t / period + 1e-9))
+
+
+class NoiseStream:
+    """Standard normals (and uniforms) as a pure function of (seed, stream, k).
+
+    Memoizes the last sample index, because one Drake tick evaluates each output several
+    times (cache misses, several consumers) and constructing a generator costs ~10 us.
+    """
+
+    __slots__ = ("seed", "stream", "n", "_k", "_z")
+
+    def __init__(self, seed: int, stream: int, n: int):
+        if seed < 0:
+            raise InputError(f"seed must be >= 0, got {seed}", field="seed")
+        self.seed, self.stream, self.n = int(seed), int(stream), int(n)
+        self._k = None
+        self._z = None
+
+    def normals(self, k: int) -> np.ndarray:
+        if k != self._k:
+            rng = np.random.default_rng([self.seed, self.stream, k & 0xFFFFFFFFFFFF])
+            self._z = rng.standard_normal(self.n)
+            self._k = k
+        return self._z
+
+
+def draw(seed: int, stream: int, k: int) -> np.random.Generator:
+    """A generator for one event (e.g. the k-th surfacing's GPS acquisition time)."""
+    return np.random.default_rng([int(seed), int(stream), int(k)])
+
+
+# --------------------------------------------------------------------------------------------
+# Pressure and depth
+# --------------------------------------------------------------------------------------------
+
+def gravity(lat_deg: float) -> float:
+    """Gravity at the sea surface at latitude lat (TEOS-10 gsw.grav, m/s^2)."""
+    return float(gsw.grav(lat_deg, 0.0))
+
+
+def gauge_pressure_pa(depth_m: float, lat_deg: float, model: str = "teos10",
+                      density_kg_m3: float = 1025.0) -> float:
+    """True gauge (sea) pressure at ``depth_m`` below the surface.
+
+    ``teos10``: gsw.p_from_z for the standard ocean at this latitude (compressibility and
+    gravity included). ``hydrostatic``: rho g(lat) z with the given density, for fresh or
+    brackish water where the standard ocean is wrong.
+    """
+    if model == "teos10":
+        return float(gsw.p_from_z(-depth_m, lat_deg)) * PA_PER_DBAR
+    if model == "hydrostatic":
+        return density_kg_m3 * gravity(lat_deg) * depth_m
+    raise InputError(f"unknown pressure model '{model}' (teos10 or hydrostatic)", field="model")
+
+
+def depth_from_gauge_pressure(p_pa: float, lat_deg: float, model: str = "teos10",
+                              density_kg_m3: float = 1025.0) -> float:
+    """Exact inverse of :func:`gauge_pressure_pa` (true depth from pressure)."""
+    if model == "teos10":
+        return -float(gsw.z_from_p(p_pa / PA_PER_DBAR, lat_deg))
+    if model == "hydrostatic":
+        return p_pa / (density_kg_m3 * gravity(lat_deg))
+    raise InputError(f"unknown pressure model '{model}' (teos10 or hydrostatic)", field="model")
+
+
+def glider_depth_m(p_pa: float, bar_per_meter: float = 0.1) -> float:
+    """The glider's own m_depth = m_pressure / u_bar_per_meter, clipped at 0 (slocum.md 14.2)."""
+    d = p_pa / PA_PER_BAR / bar_per_meter
+    return d if d > 0.0 else 0.0
+
+
+@dataclass
+class PressureSensorConfig:
+    model: str = field(default="teos10", metadata=check(choices=("teos10", "hydrostatic")))
+    density_kg_m3: float = field(default=1025.0, metadata=check(
+        gt=900.0, lt=1100.0, doc="hydrostatic model when no density input is connected"))
+    bar_per_meter: float = field(default=0.1, metadata=check(gt=0, doc="u_bar_per_meter"))
+    sigma_bar: float = field(default=0.002, metadata=check(min=0))
+    resolution_bar: float = field(default=0.0001, metadata=check(min=0))
+    sample_period_s: float = field(default=4.0, metadata=check(
+        gt=0, doc="noise is drawn once per sample period (aligned with u_cycle_time)"))
+    seed: int = field(default=1, metadata=check(min=0))
+
+
+def measure_pressure(cfg: PressureSensorConfig, depth_m: float, lat_deg: float,
+                     density_kg_m3: float, z: float) -> tuple[float, float]:
+    """(m_pressure Pa, m_depth m) for true depth, given one standard normal ``z``."""
+    p = gauge_pressure_pa(max(depth_m, 0.0), lat_deg, cfg.model, density_kg_m3)
+    p = quantize(p + cfg.sigma_bar * PA_PER_BAR * z, cfg.resolution_bar * PA_PER_BAR)
+    return p, glider_depth_m(p, cfg.bar_per_meter)
+
+
+# --------------------------------------------------------------------------------------------
+# Attitude (IMU) and compass
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class ImuConfig:
+    sigma_attitude_rad: float = field(default=math.radians(0.1), metadata=check(min=0))
+    bias_roll_rad: float = 0.0
+    bias_pitch_rad: float = 0.0
+    bias_heading_rad: float = 0.0
+    sigma_rate_rad_s: float = field(default=math.radians(0.05), metadata=check(min=0))
+    bias_rate_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    sample_period_s: float = field(default=4.0, metadata=check(gt=0))
+    seed: int = field(default=2, metadata=check(min=0))
+
+
+def measure_attitude(cfg: ImuConfig, phi, theta, psi, p, q, r, z) -> tuple:
+    """(roll, pitch, true heading in [0, 2pi), p, q, r) with bias and noise (z: 6 normals)."""
+    s, sr = cfg.sigma_attitude_rad, cfg.sigma_rate_rad_s
+    b = cfg.bias_rate_rad_s
+    return (phi + cfg.bias_roll_rad + s * z[0],
+            theta + cfg.bias_pitch_rad + s * z[1],
+            wrap_2pi(psi + cfg.bias_heading_rad + s * z[2]),
+            p + b[0] + sr * z[3], q + b[1] + sr * z[4], r + b[2] + sr * z[5])
+
+
+@dataclass
+class CompassConfig:
+    declination_deg: float = field(default=0.0, metadata=check(
+        min=-180, max=180, doc="magnetic declination D, east-positive; m_gps_mag_var = -D"))
+    sigma_rad: float = field(default=math.radians(0.5), metadata=check(min=0))
+    # Deviation a1 sin psi + b1 cos psi + a2 sin 2psi + b2 cos 2psi (rad), default none.
+    deviation_rad: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    sample_period_s: float = field(default=4.0, metadata=check(gt=0))
+    seed: int = field(default=3, metadata=check(min=0))
+
+    @property
+    def mag_var_rad(self) -> float:
+        """The glider's m_gps_mag_var (magnetic = true + mag_var)."""
+        return -math.radians(self.declination_deg)
+
+
+def magnetic_heading(cfg: CompassConfig, psi_true: float, z: float = 0.0) -> float:
+    """m_heading = wrap(psi - D + deviation(psi) + noise) (environment.md 8.2)."""
+    a1, b1, a2, b2 = cfg.deviation_rad
+    dev = a1 * math.sin(psi_true) + b1 * math.cos(psi_true) \
+        + a2 * math.sin(2 * psi_true) + b2 * math.cos(2 * psi_true)
+    return wrap_2pi(psi_true - math.radians(cfg.declination_deg) + dev + cfg.sigma_rad * z)
+
+
+# --------------------------------------------------------------------------------------------
+# GPS: fixes only with the antenna out of the water, after an acquisition delay
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class GpsConfig:
+    max_depth_m: float = field(default=0.5, metadata=check(
+        min=0, doc="antenna out of the water when the plant depth is at most this"))
+    time_to_first_fix_s: float = field(default=45.0, metadata=check(min=0))
+    ttff_log_sigma: float = field(default=0.0, metadata=check(
+        min=0, doc="> 0: TTFF per surfacing log-normal around time_to_first_fix_s"))
+    ttff_min_s: float = field(default=20.0, metadata=check(min=0))
+    ttff_max_s: float = field(default=120.0, metadata=check(min=0))
+    sigma_m: float = field(default=2.5, metadata=check(min=0, doc="horizontal noise per axis"))
+    correlation_time_s: float = field(default=300.0, metadata=check(
+        min=0, doc="first-order Gauss-Markov error; 0 = white. Receiver errors (atmosphere, "
+                   "ephemeris, multipath) vary over minutes, so fixes a minute apart share "
+                   "most of their error, which is what the post-fix drift correction sees"))
+    check_period_s: float = field(default=4.0, metadata=check(
+        gt=0, doc="how often the antenna is checked / a fix is taken (u_cycle_time)"))
+    seed: int = field(default=4, metadata=check(min=0))
+
+    def validate(self):
+        if self.ttff_max_s < self.ttff_min_s:
+            raise InputError("ttff_max_s must be >= ttff_min_s", field="ttff_max_s")
+
+
+def time_to_first_fix(cfg: GpsConfig, surfacing: int) -> float:
+    """Acquisition delay of the ``surfacing``-th surface interval (seeded, reproducible)."""
+    if cfg.ttff_log_sigma <= 0.0:
+        return cfg.time_to_first_fix_s
+    z = draw(cfg.seed, STREAM_GPS_TTFF, surfacing).standard_normal()
+    t = cfg.time_to_first_fix_s * math.exp(cfg.ttff_log_sigma * z)
+    return min(max(t, cfg.ttff_min_s), cfg.ttff_max_s)
+
+
+# GPS acquisition state (a plain float vector so Drake can hold it as discrete state).
+G_T_PREV, G_DEPTH_PREV, G_SURFACE_SINCE, G_N_SURFACINGS, G_TTFF = range(5)
+G_LAST_TIME, G_LAST_LAT, G_LAST_LON, G_LAST_N, G_LAST_E, G_VALID = range(5, 11)
+G_ERR_N, G_ERR_E, G_ERR_TIME = range(11, 14)
+GPS_STATE_SIZE = 14
+
+
+def gps_initial_state(depth_m: float = 0.0, t: float = 0.0) -> np.ndarray:
+    s = np.full(GPS_STATE_SIZE, np.nan)
+    s[G_T_PREV], s[G_DEPTH_PREV] = t, depth_m
+    s[G_N_SURFACINGS], s[G_VALID] = -1.0, 0.0
+    s[G_ERR_N] = s[G_ERR_E] = 0.0
+    s[G_ERR_TIME] = -np.inf
+    return s
+
+
+def gps_advance(cfg: GpsConfig, s: np.ndarray, t: float, depth_m: float):
+    """Advance the acquisition logic to time t for true plant depth ``depth_m``.
+
+    Returns (new_state, fix_due): fix_due is True when a fix is taken at t. The time the
+    antenna broke the surface is interpolated between samples, so the fix comes within one
+    check period after surface-time + TTFF rather than quantised to the start of a period.
+    Dipping below the threshold at a sample resets the acquisition. Idempotent at fixed t
+    (Drake evaluates the output before and after the discrete update at the same time).
+    """
+    s = s.copy()
+    t_prev, d_prev = s[G_T_PREV], s[G_DEPTH_PREV]
+    up = depth_m <= cfg.max_depth_m
+    if not up:
+        s[G_SURFACE_SINCE] = np.nan
+    elif math.isnan(s[G_SURFACE_SINCE]):
+        if d_prev > cfg.max_depth_m and t > t_prev:
+            t_up = t_prev + (t - t_prev) * (d_prev - cfg.max_depth_m) / (d_prev - depth_m)
+        else:
+            t_up = t  # first sample (mission start at the surface)
+        s[G_SURFACE_SINCE] = t_up
+        s[G_N_SURFACINGS] += 1.0
+        s[G_TTFF] = time_to_first_fix(cfg, int(s[G_N_SURFACINGS]))
+    s[G_T_PREV], s[G_DEPTH_PREV] = t, depth_m
+    fix_due = bool(up and t >= s[G_SURFACE_SINCE] + s[G_TTFF] - 1e-9)
+    s[G_VALID] = 1.0 if fix_due else 0.0
+    return s, fix_due
+
+
+def gps_take_fix(cfg: GpsConfig, s: np.ndarray, t: float, north: float, east: float,
+                 z, frame) -> np.ndarray:
+    """Record a fix at t: true (north, east) plus the Gauss-Markov error advanced with the
+    innovations ``z`` (2 normals), and its lat/lon through the mission's geodetic frame
+    (``augdrake.geo.LocalFrame``). Exact discretisation, so any fix spacing is correct."""
+    dt = t - s[G_ERR_TIME]
+    if cfg.correlation_time_s > 0.0 and math.isfinite(dt):
+        phi = math.exp(-dt / cfg.correlation_time_s)
+    else:
+        phi = 0.0
+    q = cfg.sigma_m * math.sqrt(max(1.0 - phi * phi, 0.0))
+    s[G_ERR_N] = phi * s[G_ERR_N] + q * z[0]
+    s[G_ERR_E] = phi * s[G_ERR_E] + q * z[1]
+    s[G_ERR_TIME] = t
+    n = north + s[G_ERR_N]
+    e = east + s[G_ERR_E]
+    lat, lon = frame.to_latlon(n, e)
+    s[G_LAST_TIME], s[G_LAST_LAT], s[G_LAST_LON] = t, float(lat), float(lon)
+    s[G_LAST_N], s[G_LAST_E], s[G_VALID] = n, e, 1.0
+    return s
+
+
+# --------------------------------------------------------------------------------------------
+# USBL
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class UsblConfig:
+    period_s: float = field(default=8.0, metadata=check(gt=0, doc="ping interval"))
+    max_range_m: float = field(default=3000.0, metadata=check(gt=0))
+    sigma_range_m: float = field(default=0.5, metadata=check(min=0))
+    sigma_range_frac: float = field(default=0.002, metadata=check(min=0, doc="of slant range"))
+    sigma_bearing_rad: float = field(default=math.radians(0.5), metadata=check(min=0))
+    sigma_depth_m: float = field(default=0.1, metadata=check(min=0))
+    dropout_prob: float = field(default=0.0, metadata=check(min=0, max=1))
+    transceiver_ned: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    sound_speed_m_s: float = field(default=1500.0, metadata=check(gt=0))
+    seed: int = field(default=6, metadata=check(min=0))
+
+
+# USBL measurement layout.
+U_VALID, U_RANGE, U_BEARING, U_DEPTH, U_NORTH, U_EAST, U_TIME = range(7)
+USBL_SIZE = 7
+
+
+def usbl_measure(cfg: UsblConfig, vehicle_ned, transceiver_ned, t: float, k: int) -> np.ndarray:
+    """Slant range, true bearing (from the transceiver, clockwise from north) and depth of the
+    vehicle with range-dependent noise; the implied north/east fix; invalid beyond range."""
+    out = np.full(USBL_SIZE, np.nan)
+    out[U_TIME] = t
+    dn = vehicle_ned[0] - transceiver_ned[0]
+    de = vehicle_ned[1] - transceiver_ned[1]
+    dd = vehicle_ned[2] - transceiver_ned[2]
+    rng = math.sqrt(dn * dn + de * de + dd * dd)
+    g = draw(cfg.seed, STREAM_USBL, k)
+    z = g.standard_normal(3)
+    if rng > cfg.max_range_m or g.random() < cfg.dropout_prob:
+        out[U_VALID] = 0.0
+        return out
+    r = max(rng + (cfg.sigma_range_m + cfg.sigma_range_frac * rng) * z[0], 0.0)
+    brg = wrap_2pi(math.atan2(de, dn) + cfg.sigma_bearing_rad * z[1])
+    depth = vehicle_ned[2] + cfg.sigma_depth_m * z[2]
+    h = math.sqrt(max(r * r - (depth - transceiver_ned[2]) ** 2, 0.0))
+    out[U_VALID], out[U_RANGE], out[U_BEARING], out[U_DEPTH] = 1.0, r, brg, depth
+    out[U_NORTH] = transceiver_ned[0] + h * math.cos(brg)
+    out[U_EAST] = transceiver_ned[1] + h * math.sin(brg)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Energy: battery charge and voltage from actuator work, thruster power and hotel loads
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class EnergyConfig:
+    capacity_ah: float = field(default=150.0, metadata=check(gt=0, doc="usable charge"))
+    voltage_full_v: float = field(default=15.0, metadata=check(gt=0))
+    voltage_empty_v: float = field(default=10.0, metadata=check(gt=0))
+    internal_resistance_ohm: float = field(default=0.1, metadata=check(min=0))
+    pump_efficiency: float = field(default=0.3, metadata=check(
+        gt=0, max=1, doc="hydraulic work p dV (pumping out) / electrical energy"))
+    pump_energy_per_m3_j: float = field(default=2.0e5, metadata=check(
+        min=0, doc="pressure-independent pump cost per m^3 moved either way"))
+    battery_motor_energy_per_m_j: float = field(default=200.0, metadata=check(min=0))
+    fin_energy_per_rad_j: float = field(default=2.0, metadata=check(min=0))
+    hotel_power_w: float = field(default=0.6, metadata=check(min=0, doc="flight computer etc."))
+    sensor_power_w: dict[str, float] = field(default_factory=lambda: {
+        "pressure": 0.05, "attitude": 0.1, "compass": 0.05, "gps": 0.6})
+    update_period_s: float = field(default=4.0, metadata=check(gt=0))
+
+    def validate(self):
+        if self.voltage_empty_v >= self.voltage_full_v:
+            raise InputError("voltage_empty_v must be < voltage_full_v", field="voltage_empty_v")
+        for k, v in self.sensor_power_w.items():
+            if not (v >= 0.0 and math.isfinite(v)):
+                raise InputError(f"must be a finite number >= 0, got {v}",
+                                 field=f"sensor_power_w.{k}")
+
+
+# Energy state layout.
+E_T_PREV, E_BALLAST_PREV, E_BATTERY_PREV, E_FIN_PREV, E_ENERGY_J, E_CHARGE_AH, E_POWER_W = \
+    range(7)
+ENERGY_STATE_SIZE = 7
+
+
+def energy_initial_state(ballast_m3=0.0, battery_m=0.0, fin_rad=0.0, t=0.0) -> np.ndarray:
+    return np.array([t, ballast_m3, battery_m, fin_rad, 0.0, 0.0, 0.0])
+
+
+def energy_advance(cfg: EnergyConfig, s: np.ndarray, t: float, ballast_m3: float,
+                   battery_m: float, fin_rad: float, ambient_pa: float,
+                   thruster_w: float) -> np.ndarray:
+    """Charge drawn from the battery since the previous sample.
+
+    Pumping water/oil *out* (ballast V_b decreasing, + heavier) works against the ambient
+    pressure: p |dV| / efficiency; moving it in is pressure-assisted and costs only the
+    pressure-independent term. Battery and fin motors cost energy per distance moved; the
+    thruster and hotel loads are powers held over the sample interval.
+    """
+    s = s.copy()
+    dt = t - s[E_T_PREV]
+    if dt <= 0.0:
+        return s
+    dv = ballast_m3 - s[E_BALLAST_PREV]
+    e = abs(dv) * cfg.pump_energy_per_m3_j
+    if dv < 0.0:
+        e += max(ambient_pa, 0.0) * (-dv) / cfg.pump_efficiency
+    e += abs(battery_m - s[E_BATTERY_PREV]) * cfg.battery_motor_energy_per_m_j
+    e += abs(fin_rad - s[E_FIN_PREV]) * cfg.fin_energy_per_rad_j
+    e += (max(thruster_w, 0.0) + cfg.hotel_power_w + sum(cfg.sensor_power_w.values())) * dt
+    v = battery_voltage(cfg, s[E_CHARGE_AH], 0.0)
+    s[E_ENERGY_J] += e
+    s[E_CHARGE_AH] += e / v / 3600.0
+    s[E_POWER_W] = e / dt
+    s[E_T_PREV], s[E_BALLAST_PREV], s[E_BATTERY_PREV], s[E_FIN_PREV] = \
+        t, ballast_m3, battery_m, fin_rad
+    return s
+
+
+def battery_voltage(cfg: EnergyConfig, charge_used_ah: float, power_w: float) -> float:
+    """Terminal voltage: linear open-circuit discharge curve minus the I R drop (m_battery)."""
+    frac = min(max(charge_used_ah / cfg.capacity_ah, 0.0), 1.0)
+    v_oc = cfg.voltage_full_v - (cfg.voltage_full_v - cfg.voltage_empty_v) * frac
+    current = power_w / v_oc
+    return v_oc - current * cfg.internal_resistance_ohm
