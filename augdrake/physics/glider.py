@@ -117,7 +117,11 @@ class GliderConstants:
         f = p.fin
         return GliderConstants(
             m_h=mp.hull_mass_kg, m_s=mp.battery_mass_kg, m_w0=mp.neutral_ballast_mass_kg,
-            x_s0=mp.battery_x0_m, x_h=-(mp.battery_mass_kg / mp.hull_mass_kg) * mp.battery_x0_m,
+            x_s0=mp.battery_x0_m,
+            # Hull mass centre that puts the CG at the CB at neutral (d_b = 0, V_b = 0); with
+            # water in the tank at neutral (m_w0) it must balance that too.
+            x_h=-(mp.battery_mass_kg * mp.battery_x0_m
+                  + mp.neutral_ballast_mass_kg * p.ballast.x0_m) / mp.hull_mass_kg,
             x_w0=p.ballast.x0_m, tank_area=math.pi * p.ballast.radius_m ** 2,
             z_g=mp.cg_below_cb_m, dx_v=mp.trim_offset_x_m,
             rho_ref=p.reference_density_kg_m3, grav=p.gravity_m_s2,

@@ -4,8 +4,9 @@ name: verification
 description: >
   Hybrid glider of the paper's verification cases (Table 1). Hull length 2.0 m (a = 1.0 m).
   The reference curves were produced with m_w = rho V_b (zero at neutral) and no trim offset,
-  so neutral_ballast_mass_kg and trim_offset_x_m are 0 here (the paper lists 0.4 kg and 1e-4 m;
-  they change the Table 1 results by less than the tolerances, see tests/test_verification.py).
+  so neutral_ballast_mass_kg and trim_offset_x_m are 0 here. The paper lists 0.4 kg and 1e-4 m:
+  with this vehicle's small static pitch stiffness (z_g W ~ 3 N m/rad) they would move the
+  steady pitch of Table 1 by about 0.6 and 0.7 deg (tests/core/test_verification_table1.py).
 model: dynamic
 reference_density_kg_m3: 1024.0
 gravity_m_s2: 9.81
