@@ -268,3 +268,34 @@ def is_tile_registered(inspector, key) -> bool:
         return True
     except RuntimeError:
         return False
+
+
+class ReplayedState(LeafSystem):
+    """A plant ``state`` (12) replayed from a function of time, ``fn(t) -> 12 values``: a
+    kinematic vehicle for sensor tests, benchmarks and replaying recorded tracks."""
+
+    def __init__(self, fn, name="replay/state"):
+        super().__init__()
+        self.set_name(name)
+        self._fn = fn
+        self.DeclareVectorOutputPort("state", 12, self._calc,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._fn(context.get_time()))
+
+
+def straight_track(start_ned, heading_rad, speed_mps, pitch_rad=0.0):
+    """fn(t) for ReplayedState: constant heading and speed along body x, fixed pitch."""
+    p0 = np.asarray(start_ned, float)
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    vn = np.array([c * math.cos(pitch_rad), s * math.cos(pitch_rad), -math.sin(pitch_rad)])
+
+    def fn(t):
+        x = np.zeros(12)
+        x[0:3] = p0 + speed_mps * t * vn
+        x[4] = pitch_rad
+        x[5] = heading_rad
+        x[6] = speed_mps
+        return x
+    return fn

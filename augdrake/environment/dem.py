@@ -37,6 +37,8 @@ from ..errors import InputError
 SENTINEL_ABS_M = 12_000.0
 _SENTINELS = (-9999.0, -32768.0, 32767.0, -99999.0)
 
+MAX_RADIUS_M = 150_000.0
+MAX_NODES = 60_000_000          # ~0.5 GB of float64: beyond that the user must choose
 DEFAULT_DEM_RESOURCE = "woods_hole_buzzbay_9m.nc"
 # Origin of the default scenario: the centre of the shipped Woods Hole grid.
 DEFAULT_ORIGIN = (41.53, -70.675)
@@ -556,12 +558,21 @@ def _resample(src: SourceGrid, frame, res: float | None) -> LocalDem:
         to_src = Transformer.from_crs("EPSG:4326", src.crs, always_xy=True)
         blon, blat = Transformer.from_crs(src.crs, "EPSG:4326", always_xy=True).transform(bx, by)
         bn, be = frame.to_ne(blat, blon)
+    # The tangent plane is accurate to ~0.1 % within ~150 km of the origin (geodesy.max_radius_km)
+    far = float(np.max(np.hypot(bn, be)))
+    if far > MAX_RADIUS_M:
+        raise InputError(f"DEM reaches {far / 1000:.0f} km from the mission origin (more than "
+                         f"{MAX_RADIUS_M / 1000:.0f} km: the local frame would distort it); crop "
+                         "the DEM or move the origin", file=src.source)
     n0 = math.ceil(np.min(bn) / res) * res
     e0 = math.ceil(np.min(be) / res) * res
     nN = int(math.floor((np.max(bn) - n0) / res)) + 1
     nE = int(math.floor((np.max(be) - e0) / res)) + 1
     if nN < 2 or nE < 2:
         raise InputError("DEM is smaller than one cell of the local grid", file=src.source)
+    if nN * nE > MAX_NODES:
+        raise InputError(f"local DEM grid would have {nN} x {nE} nodes at {res:g} m: set a "
+                         "coarser bathymetry.resolution_m or crop the DEM", file=src.source)
     z = src.depth
     factor = res / src_res
     if factor >= 2.0:

@@ -1,0 +1,220 @@
+"""Rendered range sensors vs analytic geometry (flat, sloped, stepped seafloors).
+
+Done-when target: altimeter and DVL beams within 0.5 % of range + 0.1 m.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.geometry import SceneGraph
+from pydrake.systems.primitives import ConstantVectorSource
+
+from augdrake.environment.dem import DemConfig, LocalDem
+from augdrake.geo import LocalFrame
+from augdrake.systems.bathymetry import ReplayedState, add_bathymetry, rotation_ned_body
+from augdrake.systems.range_sensors import (Altimeter, AltimeterConfig, Dvl, DvlConfig,
+                                            Multibeam, MultibeamConfig)
+
+FRAME = LocalFrame(41.5, -70.7)
+RES = 5.0
+
+
+def grid_dem(fn, half=1200.0, res=RES):
+    n = np.arange(-half, half + res / 2, res)
+    N, E = np.meshgrid(n, n, indexing="ij")
+    return LocalDem(-half, -half, res, fn(N, E).astype(float))
+
+
+def tol(r):
+    return 0.005 * r + 0.1
+
+
+class Rig:
+    """Seafloor + one vehicle with altimeter, DVL and multibeam (noise off unless given)."""
+
+    def __init__(self, dem, state, tmp, alt=None, dvl=None, mb=None, current=None):
+        b = DiagramBuilder()
+        sg = b.AddSystem(SceneGraph())
+        self.h = add_bathymetry(b, sg, DemConfig(tile_m=600.0, overlap_m=20.0, cache_dir=tmp),
+                                FRAME, dem=dem, max_sensor_range_m=150.0)
+        src = b.AddSystem(ConstantVectorSource(np.asarray(state, float))) \
+            if not callable(state) else b.AddSystem(ReplayedState(state))
+        self.alt = b.AddSystem(Altimeter(alt or AltimeterConfig(sigma_m=0, sigma_fraction=0,
+                                                                 dropout=0), self.h.grid))
+        self.dvl = b.AddSystem(Dvl(dvl or DvlConfig(sigma_mps=0), self.h.grid))
+        self.mb = b.AddSystem(Multibeam(mb or MultibeamConfig(sigma_m=0, sigma_fraction=0),
+                                        self.h.grid))
+        out = src.get_output_port()
+        b.Connect(out, self.h.tiles.get_input_port(0))
+        b.Connect(out, self.h.poses["glider"].get_input_port())
+        for s in (self.alt, self.dvl, self.mb):
+            b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
+            b.Connect(out, s.GetInputPort("state"))
+        if current is not None:
+            c = b.AddSystem(ConstantVectorSource(np.asarray(current, float)))
+            b.Connect(c.get_output_port(), self.dvl.GetInputPort("current_velocity_ned"))
+        self.diagram = b.Build()
+        self.sim = Simulator(self.diagram)
+        self.h.tiles.install(self.sim)
+
+    def at(self, t):
+        self.sim.AdvanceTo(t)
+        return self
+
+    def out(self, sys, port):
+        return sys.GetOutputPort(port).Eval(sys.GetMyContextFromRoot(self.sim.get_context()))
+
+
+def beams_ned(sensor, state):
+    return (rotation_ned_body(*state[3:6]) @ sensor.beams.dirs_b.T).T
+
+
+def step_raycast(o, dirs, e_step, d_west, d_east):
+    """Exact ranges to a vertical step at e = e_step (depth d_west for e < e_step)."""
+    out = []
+    for d in dirs:
+        best = math.inf
+        for depth, west in ((d_west, True), (d_east, False)):
+            if d[2] > 0:
+                t = (depth - o[2]) / d[2]
+                e = o[1] + t * d[1]
+                if (e < e_step) == west and t > 0:
+                    best = min(best, t)
+        if d[1] != 0:   # the wall face
+            t = (e_step - o[1]) / d[1]
+            z = o[2] + t * d[2]
+            if t > 0 and min(d_west, d_east) <= z <= max(d_west, d_east):
+                best = min(best, t)
+        out.append(best)
+    return np.array(out)
+
+
+def test_flat_bottom_all_sensors(tmp_path):
+    depth = 60.0
+    x = np.zeros(12)
+    x[0:3] = [30.0, -40.0, 12.0]
+    x[4] = math.radians(-26)          # nominal dive: the altimeter beam is vertical
+    x[5] = math.radians(70)
+    x[6:9] = [0.35, 0.02, -0.01]
+    rig = Rig(grid_dem(lambda N, E: np.full_like(N, depth)), x, tmp_path).at(0.5)
+    h = depth - x[2]
+    # Altimeter: vertical centre ray; the cone's shortest ray is the centre one on a flat bottom.
+    alt = rig.out(rig.alt, "altitude_m")[0]
+    assert alt == pytest.approx(h, abs=tol(h))
+    assert rig.out(rig.alt, "altitude_valid")[0] == 1.0
+    # DVL: beam ranges = h / (vertical component of each beam)
+    B = beams_ned(rig.dvl, x)
+    ref = h / B[:, 2]
+    r = rig.out(rig.dvl, "dvl_ranges_m")
+    assert np.all(np.abs(r - ref) <= tol(ref))
+    assert rig.out(rig.dvl, "dvl_valid")[0] == 1.0
+    assert rig.out(rig.dvl, "dvl_mode")[0] == 1.0
+    assert rig.out(rig.dvl, "dvl_velocity_body") == pytest.approx(x[6:9], abs=1e-9)
+    assert rig.out(rig.dvl, "dvl_altitude_m")[0] == pytest.approx(
+        np.mean(ref) * math.cos(math.radians(30)), abs=tol(h))
+    # Multibeam: every beam and its seafloor point.
+    Bm = beams_ned(rig.mb, x)
+    refm = h / Bm[:, 2]
+    rm = rig.out(rig.mb, "multibeam_ranges_m")
+    inr = refm <= rig.mb.cfg.max_range_m
+    assert np.all(np.abs(rm[inr] - refm[inr]) <= tol(refm[inr]))
+    assert np.isnan(rm[~inr]).all()
+    pts = rig.out(rig.mb, "multibeam_points_ned").reshape(-1, 3)
+    assert np.abs(pts[inr, 2] - depth).max() < 0.1
+
+
+def test_sloped_bottom_with_roll_and_pitch(tmp_path):
+    slope = 0.15                      # 8.5 deg, deepening to the east
+    dem = grid_dem(lambda N, E: 50.0 + slope * E)
+    x = np.zeros(12)
+    x[0:3] = [-100.0, 150.0, 20.0]
+    x[3:6] = [math.radians(4), math.radians(-20), math.radians(135)]
+    rig = Rig(dem, x, tmp_path).at(0.5)
+    for sensor, port in ((rig.dvl, "dvl_ranges_m"), (rig.mb, "multibeam_ranges_m")):
+        B = beams_ned(sensor, x)
+        ref = dem.raycast(x[:3], B, 400.0)
+        # Exact plane intersection (the grid raycast agrees with it too).
+        plane = (50.0 + slope * x[1] - x[2]) / (B[:, 2] - slope * B[:, 1])
+        assert ref == pytest.approx(plane, abs=1e-5)
+        r = rig.out(sensor, port)
+        ok = plane <= sensor.max_range
+        assert np.all(np.abs(r[ok] - plane[ok]) <= tol(plane[ok]))
+        worst = np.max(np.abs(r[ok] - plane[ok]) / plane[ok])
+        assert worst < 1e-3
+    # Altimeter = shortest of centre + 4 cone rays.
+    B = beams_ned(rig.alt, x)
+    plane = (50.0 + slope * x[1] - x[2]) / (B[:, 2] - slope * B[:, 1])
+    assert rig.out(rig.alt, "altitude_m")[0] == pytest.approx(plane.min(), abs=tol(plane.min()))
+
+
+def test_stepped_bottom(tmp_path):
+    # 15 m step at e = 0: 40 m deep to the west, a 25 m shelf to the east. On a 1 m grid the wall
+    # is a one-cell ramp, so only beams that land on the floors (not on the wall) are compared.
+    idx = np.arange(301)
+    E = np.meshgrid(idx, idx, indexing="ij")[1] * 1.0 - 150.0
+    dem = LocalDem(-150.0, -150.0, 1.0, np.where(E < 0, 40.0, 25.0))
+    x = np.zeros(12)
+    x[0:3] = [0.0, -6.0, 5.0]         # 6 m west of the step, flying north, level
+    rig = Rig(dem, x, tmp_path).at(0.5)
+    for sensor, port in ((rig.alt, "altitude_m"), (rig.dvl, "dvl_ranges_m"),
+                         (rig.mb, "multibeam_ranges_m")):
+        B = beams_ned(sensor, x)
+        ref = step_raycast(x[:3], B, 0.0, 40.0, 25.0)
+        hit_e = x[1] + ref * B[:, 1]
+        hit_d = x[2] + ref * B[:, 2]
+        on_floor = (np.abs(hit_e) > 1.5) & np.isclose(hit_d, np.where(hit_e < 0, 40.0, 25.0))
+        r = rig.out(sensor, port)
+        if sensor is rig.alt:        # centre + cone rays all land on the 40 m floor
+            assert on_floor.all()
+            assert r[0] == pytest.approx(ref.min(), abs=tol(ref.min()))
+            continue
+        sel = on_floor & (ref <= sensor.max_range)
+        assert np.all(np.abs(r[sel] - ref[sel]) <= tol(ref[sel])), (sensor.get_name(), r, ref)
+        # Both levels are seen: beams to the east land on the shelf, to the west on the floor.
+        assert (hit_d[sel] == 25.0).any() and (hit_d[sel] == 40.0).any()
+
+
+def test_water_track_fallback_and_no_bottom(tmp_path):
+    x = np.zeros(12)
+    x[0:3] = [0.0, 0.0, 30.0]
+    x[5] = math.radians(90)           # heading east
+    x[6:9] = [0.4, 0.0, 0.05]
+    current = [0.1, -0.2, 0.0]        # NED
+    rig = Rig(grid_dem(lambda N, E: np.full_like(N, 400.0)), x, tmp_path, current=current).at(0.5)
+    assert rig.out(rig.dvl, "dvl_mode")[0] == 2.0
+    v_rel = x[6:9] - rotation_ned_body(*x[3:6]).T @ np.array(current)
+    assert rig.out(rig.dvl, "dvl_velocity_body") == pytest.approx(v_rel, abs=1e-9)
+    assert math.isnan(rig.out(rig.dvl, "dvl_altitude_m")[0])
+    assert rig.out(rig.alt, "altitude_valid")[0] == 0.0
+    assert math.isnan(rig.out(rig.alt, "altitude_m")[0])
+    # 370 m of water below: every sensor proved "no bottom" from the DEM bound, no render at all.
+    assert rig.alt.renders == 0 and rig.dvl.renders == 0 and rig.mb.renders == 0
+    assert rig.alt.skips >= 1
+
+
+def test_noise_is_seeded_and_bit_identical(tmp_path):
+    x = np.zeros(12)
+    x[2] = 10.0
+    x[4] = math.radians(-26)
+    dem = grid_dem(lambda N, E: np.full_like(N, 50.0))
+
+    def run(seed):
+        cfg = AltimeterConfig(period_s=1.0, seed=seed, dropout=0.2)
+        rig = Rig(dem, x, tmp_path, alt=cfg)
+        out = []
+        for k in range(40):
+            rig.at(k + 0.5)
+            out.append((rig.out(rig.alt, "altitude_m")[0], rig.out(rig.alt, "altitude_valid")[0]))
+        return np.array(out)
+
+    a, b, c = run(7), run(7), run(8)
+    assert np.array_equal(a, b, equal_nan=True)
+    assert not np.array_equal(a, c, equal_nan=True)
+    valid = a[:, 1] == 1
+    assert 20 <= valid.sum() < 40     # ~20 % dropouts
+    err = a[valid, 0] - 40.0
+    sigma = 0.1 + 0.005 * 40.0
+    assert np.abs(err).max() < 5 * sigma and np.std(err) > 0.3 * sigma
