@@ -1,0 +1,120 @@
+"""Slocum ASCII ``dba`` files: header of ``key: value`` tags, three label lines (names, units,
+bytes per value), then one row of space-separated values per cycle. Written as it goes, so an
+interrupted run keeps its data, and readable by existing glider tools (dbdreader-style)."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+_EIGHT_BYTE_UNITS = ("timestamp", "lat", "lon", "dtime")
+_ONE_BYTE_UNITS = ("enum", "bool", "byte")
+
+
+def sensor_bytes(unit: str) -> int:
+    if unit in _EIGHT_BYTE_UNITS:
+        return 8
+    if unit in _ONE_BYTE_UNITS:
+        return 1
+    return 4
+
+
+class DbaWriter:
+    def __init__(self, path, names, units, *, mission_name="unknown.mi", glider="augdrake",
+                 open_time_unix: float = 0.0, flush_every: int = 50):
+        if len(names) != len(units):
+            raise ValueError("names and units differ in length")
+        self.path = Path(path)
+        self.names = list(names)
+        self.units = list(units)
+        self.bytes = [sensor_bytes(u) for u in units]
+        self._fmt = ["{:.15g}" if b == 8 else "{:.7g}" for b in self.bytes]
+        self.flush_every = flush_every
+        self._n = 0
+        stamp = time.strftime("%a_%b_%d_%H:%M:%S_%Y", time.gmtime(open_time_unix))
+        tags = [
+            ("dbd_label", "DBD_ASC(dinkum_binary_data_ascii)file"),
+            ("encoding_ver", "2"),
+            ("num_ascii_tags", "14"),
+            ("all_sensors", "0"),
+            ("filename", f"{glider}-{self.path.stem}"),
+            ("the8x3_filename", self.path.stem[:8].upper()),
+            ("filename_extension", "dba"),
+            ("filename_label", f"{glider}-{self.path.stem}-dba(00000000)"),
+            ("mission_name", mission_name.upper()),
+            ("fileopen_time", stamp),
+            ("sensors_per_cycle", str(len(self.names))),
+            ("num_label_lines", "3"),
+            ("num_segments", "1"),
+            ("segment_filename_0", f"{glider}-{self.path.stem}"),
+        ]
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(self.path, "w", newline="\n")
+        for k, v in tags:
+            self._f.write(f"{k}: {v}\n")
+        self._f.write(" ".join(self.names) + " \n")
+        self._f.write(" ".join(self.units) + " \n")
+        self._f.write(" ".join(str(b) for b in self.bytes) + " \n")
+
+    def write_row(self, values) -> None:
+        parts = []
+        for fmt, v in zip(self._fmt, values):
+            parts.append("NaN" if v is None or (isinstance(v, float) and math.isnan(v))
+                         else fmt.format(v))
+        self._f.write(" ".join(parts) + " \n")
+        self._n += 1
+        if self._n % self.flush_every == 0:
+            self._f.flush()
+
+    def close(self) -> None:
+        if not self._f.closed:
+            self._f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def read_dba(path):
+    """(tags dict, names, units, data array rows x sensors). Bad files raise InputError."""
+    path = Path(path)
+    lines = path.read_text().splitlines()
+    tags = {}
+    i = 0
+    while i < len(lines) and ":" in lines[i] and not lines[i].startswith(" "):
+        k, v = lines[i].split(":", 1)
+        if " " in k.strip():
+            break
+        tags[k.strip()] = v.strip()
+        i += 1
+        if len(tags) == int(tags.get("num_ascii_tags", 10**6)):
+            break
+    try:
+        n = int(tags["sensors_per_cycle"])
+        nlabel = int(tags["num_label_lines"])
+    except (KeyError, ValueError):
+        raise InputError("not a dba file: missing sensors_per_cycle / num_label_lines tags",
+                         file=str(path), line=i + 1)
+    names = lines[i].split()
+    units = lines[i + 1].split()
+    if len(names) != n or len(units) != n:
+        raise InputError(f"label lines list {len(names)} names and {len(units)} units, header "
+                         f"says {n}", file=str(path), line=i + 1)
+    rows = []
+    for j, ln in enumerate(lines[i + nlabel:], start=i + nlabel + 1):
+        parts = ln.split()
+        if not parts:
+            continue
+        if len(parts) != n:
+            raise InputError(f"row has {len(parts)} values, expected {n}", file=str(path),
+                             line=j)
+        rows.append([float(p) for p in parts])
+    data = np.array(rows, dtype=float).reshape(len(rows), n)
+    return tags, names, units, data

@@ -1,0 +1,1403 @@
+"""The Slocum onboard controller as a pure-Python engine (spec sections 9-13, 15.1, 15.4).
+
+``SlocumEngine(mission).step(t, sensors)`` runs one control cycle: clocks, sensor processing,
+LMC navigation and waypoint metrics, queued inputs (``put``, keystrokes), the layered behavior
+sweep with the spec's arbitration, the idle-stack check, and dynamic control (pitch servo on the
+battery, heading autopilot on the fin, pump/battery sequencing at inflections, thruster modes).
+It returns the ``c_*`` commands in Slocum units. ``actuator_commands`` converts them to the
+plant's SI inputs; ``sensors_from_status`` builds the ``m_*`` dictionary from the SI
+``glider_status`` vector.
+
+All mutable state lives in the engine object, and ``copy.deepcopy`` copies only that state
+(the parsed mission and the geodetic frame are shared), so a Drake Context can hold an engine
+as an abstract state value and clone it cheaply.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+from ..geo import LocalFrame
+from ..status import STATUS_INDEX as SI
+from . import defaults as D
+from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
+
+# x_mission_status codes (spec 13.3)
+MS_COMPLETED_NORMALLY = -1
+MS_IN_PROGRESS = 0
+MS_ABORT_STACK_IS_IDLE = 1
+MS_ABORT_HEADING_IS_IDLE = 2
+MS_ABORT_PITCH_IS_IDLE = 3
+MS_ABORT_BPUMP_IS_IDLE = 4
+MS_ABORT_DE_PUMP_IS_IDLE = 28
+MS_ABORT_OVERDEPTH = 7
+MS_ABORT_OVERTIME = 8
+MS_ABORT_UNDERVOLTS = 9
+MS_ABORT_SAMEDEPTH_FOR = 10
+MS_ABORT_USER_INTERRUPT = 11
+MS_ABORT_NO_TICKLE = 14
+MS_ABORT_WPT_TOOFAR = 18
+MS_ABORT_LEAK = 24
+MS_ABORT_VACUUM = 25
+MS_ABORT_STALLED = 27
+MS_ABORT_NO_ABEND_BEHAVIOR = 31
+MS_ABORT_NO_COMMS_TICKLE = 37
+
+ABORT_NAMES = {
+    1: "MS_ABORT_STACK_IS_IDLE", 2: "MS_ABORT_HEADING_IS_IDLE", 3: "MS_ABORT_PITCH_IS_IDLE",
+    4: "MS_ABORT_BPUMP_IS_IDLE", 7: "MS_ABORT_OVERDEPTH", 8: "MS_ABORT_OVERTIME",
+    9: "MS_ABORT_UNDERVOLTS", 10: "MS_ABORT_SAMEDEPTH_FOR", 11: "MS_ABORT_USER_INTERRUPT",
+    14: "MS_ABORT_NO_TICKLE", 18: "MS_ABORT_WPT_TOOFAR", 24: "MS_ABORT_LEAK",
+    25: "MS_ABORT_VACUUM", 27: "MS_ABORT_STALLED", 28: "MS_ABORT_DE_PUMP_IS_IDLE",
+    31: "MS_ABORT_NO_ABEND_BEHAVIOR", 37: "MS_ABORT_NO_COMMS_TICKLE",
+}
+
+# behavior states (spec 9.2)
+UNINITIATED, WAITING, ACTIVE, COMPLETE, MISSION_COMPLETE = 1, 2, 3, 4, 5
+STATE_NAMES = {1: "Uninitiated", 2: "Waiting for Activation", 3: "Active", 4: "Complete",
+               5: "Mission Complete"}
+
+# depth_state channel values used to detect inflections (Slocum m_depth_state codes)
+DS_DIVING, DS_CLIMBING, DS_HOVER = 1, 2, 3
+
+DEFAULT_EPOCH = 1767225600.0       # 2026-01-01T00:00:00Z: m_present_time at t = 0
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+def wrap_2pi(a: float) -> float:
+    return a % TWO_PI
+
+
+def clip(v: float, lo: float, hi: float) -> float:
+    return lo if v < lo else hi if v > hi else v
+
+
+def utc_code_to_epoch(code: float, year_base: int = 2000) -> float:
+    """when_utc_timestamp ``yymmddhhmm`` -> Unix seconds."""
+    import calendar
+    c = int(round(code))
+    mi, c = c % 100, c // 100
+    hh, c = c % 100, c // 100
+    dd, c = c % 100, c // 100
+    mo, yy = c % 100, c // 100
+    return float(calendar.timegm((year_base + yy, mo, dd, hh, mi, 0)))
+
+
+# --------------------------------------------------------------------------------------------
+# behaviors
+
+class _Static:
+    """Immutable per-behavior data, shared between engine copies."""
+
+    def __init__(self, spec):
+        self.spec = spec
+        self.values = {k: av.value for k, av in spec.args.items()}
+        self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
+
+
+class Behavior:
+    run_at_once = False      # abend, sensors_in, nop_cmds: straight to Active (spec 9.2)
+
+    def __init__(self, spec):
+        self.k = _Static(spec)
+        self.name = spec.instance
+        self.id = spec.index
+        self.state = UNINITIATED
+        self.t_start: float | None = None      # last activation
+        self.t_end: float | None = None        # last end
+
+    # argument read with u_mission_param dereference every cycle (spec 7)
+    def arg(self, eng: "SlocumEngine", name: str) -> float:
+        ref = self.k.refs.get(name)
+        if ref is not None:
+            return eng.s.get(ref, 0.0)
+        return self.k.values[name]
+
+    def iarg(self, eng, name) -> int:
+        return int(round(self.arg(eng, name)))
+
+    def has(self, name) -> bool:
+        return name in self.k.values
+
+    def set_state(self, eng, new: int) -> None:
+        if new != self.state:
+            eng.event(f"behavior {self.name}: STATE {STATE_NAMES[self.state]} -> "
+                      f"{STATE_NAMES[new]}")
+            self.state = new
+
+    # hooks
+    def init(self, eng) -> None:
+        pass
+
+    def can_start(self, eng) -> bool:
+        return True
+
+    def on_start(self, eng) -> None:
+        pass
+
+    def run(self, eng) -> bool:
+        """One Active cycle: write channels; return True if the behavior completed on its own
+        (detected before writing, so a completing behavior leaves its channels idle)."""
+        return False
+
+    def on_end(self, eng) -> None:
+        pass
+
+    def start_code(self, eng) -> int:
+        return self.iarg(eng, "start_when") if self.has("start_when") else 0
+
+    def stop_code(self, eng) -> int:
+        return self.iarg(eng, "stop_when") if self.has("stop_when") else 0
+
+    def step(self, eng: "SlocumEngine") -> None:
+        t = eng.t
+        if self.state == UNINITIATED:
+            self.init(eng)
+            if self.run_at_once:
+                self.set_state(eng, ACTIVE)
+                self.t_start = t
+                self.on_start(eng)
+            else:
+                self.set_state(eng, WAITING)
+        if self.state == WAITING:
+            if self.can_start(eng) and eng.when(self, self.start_code(eng), start=True):
+                self.set_state(eng, ACTIVE)
+                self.t_start = t
+                self.on_start(eng)
+        if self.state == ACTIVE:
+            sc = self.stop_code(eng)
+            if sc != 0 and eng.when(self, sc, start=False):
+                self.finish(eng)
+                return
+            if self.run(eng):
+                self.finish(eng)
+
+    def end_action(self, eng) -> int:
+        return self.iarg(eng, "end_action") if self.has("end_action") else 0
+
+    def finish(self, eng) -> None:
+        self.t_end = eng.t
+        self.on_end(eng)
+        if self.state != ACTIVE:       # on_end may have ended the mission
+            return
+        if self.end_action(eng) == 2:
+            self.set_state(eng, WAITING)
+        else:
+            self.set_state(eng, COMPLETE)
+
+
+class Abend(Behavior):
+    run_at_once = True
+
+    def init(self, eng):
+        self.t_od = -1e18
+        self.t_same_ref = eng.t
+        self.same_ref_depth = eng.s["m_depth"]
+        self.t_same_check = eng.t
+        self.t_moving = eng.t
+
+    def run(self, eng):
+        s, t = eng.s, eng.t
+        depth = s["m_depth"]
+        od = self.arg(eng, "overdepth")
+        if od >= 0 and t - self.t_od >= self.arg(eng, "overdepth_sample_time"):
+            self.t_od = t
+            limit = min(od, s["f_max_working_depth"])
+            if depth > limit:
+                return eng.abort(MS_ABORT_OVERDEPTH, f"depth {depth:.1f} m > {limit:g} m")
+        ot = self.arg(eng, "overtime")
+        if ot >= 0 and s["m_present_secs_into_mission"] > ot:
+            return eng.abort(MS_ABORT_OVERTIME,
+                             f"{s['m_present_secs_into_mission']:.0f} s > {ot:g} s")
+        at_surface = depth <= s["u_reqd_depth_at_surface"]
+        sd = self.arg(eng, "samedepth_for")
+        if sd > 0:
+            if at_surface:
+                self.t_same_ref, self.same_ref_depth = t, depth
+            elif t - self.t_same_check >= self.arg(eng, "samedepth_for_sample_time"):
+                self.t_same_check = t
+                if abs(depth - self.same_ref_depth) > 0.5:
+                    self.t_same_ref, self.same_ref_depth = t, depth
+                elif t - self.t_same_ref > sd:
+                    return eng.abort(MS_ABORT_SAMEDEPTH_FOR,
+                                     f"depth within 0.5 m of {self.same_ref_depth:.1f} m for "
+                                     f"{t - self.t_same_ref:.0f} s")
+        st = self.arg(eng, "stalled_for")
+        if st > 0:
+            if at_surface or s["m_speed"] >= 0.01:
+                self.t_moving = t
+            elif t - self.t_moving > st:
+                return eng.abort(MS_ABORT_STALLED, f"m_speed < 0.01 m/s for "
+                                 f"{t - self.t_moving:.0f} s")
+        nc = self.arg(eng, "no_comms_tickle_for")
+        if nc > 0 and s["m_present_time"] - s["m_comms_tickle_timestamp"] > nc * 3600.0:
+            return eng.abort(MS_ABORT_NO_COMMS_TICKLE, f"no comms for more than {nc:g} h")
+        cop = self.arg(eng, "no_cop_tickle_for")
+        if cop > 0 and t - eng.t_last_surface > cop:
+            return eng.abort(MS_ABORT_NO_TICKLE, f"watchdog not serviced for {cop:g} s")
+        mw = self.arg(eng, "max_wpt_distance")
+        if mw > 0 and s["m_dist_to_wpt"] > mw:
+            return eng.abort(MS_ABORT_WPT_TOOFAR,
+                             f"m_dist_to_wpt {s['m_dist_to_wpt']:.0f} m > {mw:g} m")
+        if "m_battery" in eng.provided and s["m_battery"] < self.arg(eng, "undervolts"):
+            return eng.abort(MS_ABORT_UNDERVOLTS, f"m_battery {s['m_battery']:.2f} V")
+        if not (self.arg(eng, "vacuum_min") <= s["m_vacuum"] <= self.arg(eng, "vacuum_max")):
+            return eng.abort(MS_ABORT_VACUUM, f"m_vacuum {s['m_vacuum']:.2f} inHg")
+        if s["m_leak"] != 0:
+            return eng.abort(MS_ABORT_LEAK, "leak detected")
+        return False
+
+
+def _posture(eng, b) -> None:
+    """Surface posture (spec 11.2): buoyancy max, battery full forward (antenna up), fin 0."""
+    eng.cmd("bpump", 2, 1000.0)
+    eng.cmd("pitch", 1, eng.s["x_battpos_max"])
+    eng.cmd("heading", 4, 0.0)
+    eng.cmd("depth_state", DS_CLIMBING, 0.0)
+    eng.s["c_gps_on"] = 1.0
+    eng.s["c_air_pump"] = 1.0
+
+
+class Surface(Behavior):
+    def init(self, eng):
+        self.sub = 0
+        self.t_sub = eng.t
+        self.hold_heading = 0.0
+        self.dialog_done = False
+        self.t_fix = None
+
+    def can_start(self, eng):
+        xa = eng.s["x_surface_active"]
+        return xa == 0 or xa == self.id
+
+    def _go(self, eng, sub):
+        if sub != self.sub:
+            eng.event(f"behavior {self.name}: SUBSTATE {self.sub} -> {sub}")
+        self.sub, self.t_sub = sub, eng.t
+        eng.s["x_surface_substate"] = float(sub)
+
+    def on_start(self, eng):
+        eng.s["x_surface_active"] = float(self.id)
+        self.hold_heading = eng.s["m_heading"]
+        self.t_fix = None
+        self._go(eng, 1)
+
+    def run(self, eng):
+        s, t = eng.s, eng.t
+        dt_sub = t - self.t_sub
+        if self.sub == 1:
+            if s["m_depth"] <= s["u_reqd_depth_at_surface"]:
+                eng.surfaced()
+                self._go(eng, 2)
+                _posture(eng, self)
+                return False
+            else:
+                eng.cmd("pitch", self.iarg(eng, "c_use_pitch"), self.arg(eng, "c_pitch_value"))
+                eng.cmd("bpump", self.iarg(eng, "c_use_bpump"), self.arg(eng, "c_bpump_value"))
+                eng.cmd("thruster", self.iarg(eng, "c_use_thruster"),
+                        self.arg(eng, "c_thruster_value"))
+                eng.cmd("depth_state", DS_CLIMBING, 0.0)
+                if eng.cc_mode["heading"] == -1:
+                    eng.cmd("heading", 1, self.hold_heading)
+                return False
+        gps_ok = s["m_gps_status"] == 0
+        if gps_ok and self.t_fix is None:
+            self.t_fix = t
+        if self.sub == 2 and dt_sub >= self.arg(eng, "sensor_input_wait_time"):
+            self._go(eng, 3)
+        elif self.sub == 3:
+            wait = max(self.arg(eng, "gps_wait_time"), s["u_gps_min_wait_time"])
+            if gps_ok or dt_sub >= wait:
+                if not gps_ok:
+                    eng.event(f"behavior {self.name}: no GPS fix after {dt_sub:.0f} s")
+                self._go(eng, 4)
+        elif self.sub == 4:
+            if s["m_console_cd"] != 0 or dt_sub >= 120.0:
+                self._go(eng, 5)
+        elif self.sub == 5:
+            if s.get("x_dr_state", 0.0) == 4 or dt_sub >= self.arg(eng, "gps_postfix_wait_time"):
+                ea = self.end_action(eng)
+                if ea in (1, 5) or (ea == 4 and not self.dialog_done):
+                    s["x_in_surface_dialog"] = 1.0
+                    self.wait_until = t + self.arg(eng, "keystroke_wait_time")
+                    self._go(eng, 7)
+                else:
+                    self._go(eng, 13)
+        elif self.sub == 7:
+            key = eng.take_key()
+            if key == "^E":
+                self.wait_until += 300.0
+            if key in ("^R", "^P") or t >= self.wait_until:
+                s["x_in_surface_dialog"] = 0.0
+                self.dialog_done = True
+                if t >= self.wait_until and self.end_action(eng) == 5 and key is None:
+                    eng.end_mission(MS_COMPLETED_NORMALLY, f"{self.name}: dialog timed out")
+                    return False
+                self._go(eng, 13)
+            elif key == "^C":
+                s["x_in_surface_dialog"] = 0.0
+                eng.end_mission(MS_ABORT_USER_INTERRUPT, f"{self.name}: ^C at the dialog")
+                return False
+        elif self.sub == 13:
+            ea = self.end_action(eng)
+            if ea == 3 and not (s["m_dist_to_wpt"] > self.arg(eng, "end_wpt_dist")):
+                pass            # drift at the surface until the current carries us away
+            else:
+                return True
+        _posture(eng, self)
+        return False
+
+    def end_action(self, eng):
+        ea = super().end_action(eng)
+        if ea == 4 and self.dialog_done:
+            return 2
+        return ea
+
+    def on_end(self, eng):
+        eng.t_surface_end = eng.t
+        eng.s["x_surface_active"] = 0.0
+        eng.s["x_surface_substate"] = 0.0
+        ea = self.end_action(eng)
+        self.sub = 0
+        if ea == 0:
+            eng.end_mission(MS_COMPLETED_NORMALLY, f"{self.name}: surfaced, end_action 0")
+            self.set_state(eng, MISSION_COMPLETE)
+        elif ea in (1, 2, 3, 4, 5):
+            self.set_state(eng, WAITING)
+
+
+class _Nav(Behavior):
+    """Common waypoint steering for goto_list / goto_wpt."""
+
+    def aim(self, eng, wx, wy) -> float:
+        s = eng.s
+        dx, dy = wx - s["m_x_lmc"], wy - s["m_y_lmc"]
+        bearing = math.atan2(dx, dy)
+        if s["u_use_current_correction"] != 0:
+            # crab angle against the current estimate (spec 15.4 project rule)
+            sp = max(s["m_avg_speed"], 0.1)
+            bperp_x, bperp_y = math.cos(bearing), -math.sin(bearing)
+            cross = s["m_water_vx"] * bperp_x + s["m_water_vy"] * bperp_y
+            bearing += math.asin(clip(-cross / sp, -1.0, 1.0))
+        return wrap_2pi(bearing)
+
+    def metrics(self, eng, wx, wy) -> float:
+        s = eng.s
+        dist = math.hypot(wx - s["m_x_lmc"], wy - s["m_y_lmc"])
+        prev = s["m_dist_to_wpt"]
+        dt = eng.dt
+        vmg = (prev - dist) / dt if prev >= 0 and dt > 0 else 0.0
+        s["m_dist_to_wpt"] = dist
+        s["m_vmg_to_wpt"] = vmg
+        s["m_time_til_wpt"] = dist / vmg if vmg > 1e-3 else -1.0
+        s["c_wpt_x_lmc"], s["c_wpt_y_lmc"] = wx, wy
+        lat, lon = eng.lmc_to_latlon(wx, wy)
+        s["c_wpt_lat"], s["c_wpt_lon"] = deg_to_ddmm(lat), deg_to_ddmm(lon)
+        return dist
+
+    def hit(self, eng, wx, wy) -> None:
+        s = eng.s
+        s["x_hit_a_waypoint"] = 1.0
+        s["x_last_wpt_lat"], s["x_last_wpt_lon"] = s["c_wpt_lat"], s["c_wpt_lon"]
+
+
+class GotoList(_Nav):
+    def init(self, eng):
+        self.wpts = [eng.waypoint_lmc(w) for w in self.k.spec.waypoints]
+        self.i = 0
+        self.legs = 0
+
+    def on_start(self, eng):
+        self.legs = 0
+        self.i = self._initial(eng)
+        eng.event(f"behavior {self.name}: first waypoint {self.i}")
+
+    def _closest(self, eng):
+        x, y = eng.s["m_x_lmc"], eng.s["m_y_lmc"]
+        return min(range(len(self.wpts)),
+                   key=lambda j: math.hypot(self.wpts[j][0] - x, self.wpts[j][1] - y))
+
+    def _initial(self, eng):
+        iw = self.iarg(eng, "initial_wpt")
+        n = len(self.wpts)
+        if 0 <= iw < n:
+            return iw
+        if iw == -1:
+            s = eng.s
+            for j, w in enumerate(self.k.spec.waypoints):
+                lat, lon = eng.lmc_to_latlon(*self.wpts[j])
+                if (abs(deg_to_ddmm(lat) - s["x_last_wpt_lat"]) < 1e-3
+                        and abs(deg_to_ddmm(lon) - s["x_last_wpt_lon"]) < 1e-3):
+                    return (j + 1) % n
+            eng.event(f"behavior {self.name}: initial_wpt -1 without an achieved waypoint in "
+                      "the list; using the closest")
+        return self._closest(eng)
+
+    def _stop(self, eng, dist) -> bool:
+        code = self.iarg(eng, "list_stop_when")
+        if code == 7:
+            return dist < self.arg(eng, "list_when_wpt_dist")
+        if code == 15:
+            return dist > self.arg(eng, "list_when_wpt_dist")
+        return eng.when(self, code, start=False)
+
+    def run(self, eng):
+        n = len(self.wpts)
+        wx, wy = self.wpts[self.i]
+        dist = self.metrics(eng, wx, wy)
+        if self._stop(eng, dist):
+            self.hit(eng, wx, wy)
+            self.legs += 1
+            eng.event(f"behavior {self.name}: reached waypoint {self.i} "
+                      f"(dist {dist:.1f} m, leg {self.legs})")
+            nl = self.iarg(eng, "num_legs_to_run")
+            if (nl > 0 and self.legs >= nl) or (nl == -2 and self.i == n - 1):
+                return True
+            self.i = (self.i + 1) % n
+            wx, wy = self.wpts[self.i]
+            eng.s["m_dist_to_wpt"] = -1.0
+            self.metrics(eng, wx, wy)
+        eng.cmd("heading", 1, self.aim(eng, wx, wy))
+        return False
+
+
+class GotoWpt(_Nav):
+    def on_start(self, eng):
+        self.wpt = self._target(eng)
+
+    def _target(self, eng):
+        from .mission import Waypoint
+        return eng.waypoint_lmc(Waypoint(self.arg(eng, "wpt_x"), self.arg(eng, "wpt_y"),
+                                         self.iarg(eng, "wpt_units")))
+
+    def run(self, eng):
+        if self.k.refs:                   # a BSD may move the target every cycle
+            self.wpt = self._target(eng)
+        wx, wy = self.wpt
+        dist = self.metrics(eng, wx, wy)
+        if self.iarg(eng, "stop_when") == 7 and dist < self.arg(eng, "when_wpt_dist"):
+            self.hit(eng, wx, wy)
+            return True
+        eng.cmd("heading", 1, self.aim(eng, wx, wy))
+        return False
+
+    def stop_code(self, eng):
+        code = super().stop_code(eng)
+        return 0 if code == 7 else code    # handled in run() so the hit is flagged
+
+
+class Yo(Behavior):
+    """Alternates dive and climb halves (spec 11.5)."""
+    prefixes = ("d_", "c_")
+
+    def init(self, eng):
+        self.phase = "d"
+        self.half = 0
+        self.t_phase = eng.t
+        self.t_quiet = None
+
+    def on_start(self, eng):
+        sd = self.iarg(eng, "start_diving") if self.has("start_diving") else 1
+        if sd == 1:
+            self.phase = "d"
+        elif sd == 0:
+            self.phase = "c"
+        self.half = 0
+        self._new_phase(eng)
+        eng.s["x_yo_active"] = 1.0
+
+    def _new_phase(self, eng):
+        self.t_phase = eng.t
+        self.t_quiet = None
+        eng.s["c_dive_target_depth" if self.phase == "d" else "c_climb_target_depth"] = \
+            self.target_depth(eng)
+
+    def p(self, eng, name):
+        return self.arg(eng, self.phase + "_" + name)
+
+    def target_depth(self, eng):
+        return self.p(eng, "target_depth")
+
+    def reached(self, eng) -> bool:
+        s = eng.s
+        depth = s["m_depth"]
+        alt = s["m_altitude"]
+        alt_ok = (s["m_altimeter_status"] == 0 and s["u_min_altimeter"] <= alt
+                  <= s["u_max_altimeter"])
+        if self.phase == "d":
+            ta = self.p(eng, "target_altitude")
+            if depth >= self.target_depth(eng) or (ta > 0 and alt_ok and alt <= ta):
+                return True
+        else:
+            ta = self.p(eng, "target_altitude")
+            if depth <= self.target_depth(eng) or (ta > 0 and alt_ok and alt >= ta):
+                return True
+        # hover / stall timeouts, counted only away from the surface and outside inflections
+        quiet = (abs(s["m_depth_rate"]) < s["u_hovering_frac_nom_dive_rate"]
+                 * s["f_nominal_dive_rate"] or s["m_speed"] < 0.01)
+        if (quiet and s["x_inflecting"] == 0 and depth > s["u_reqd_depth_at_surface"]):
+            if self.t_quiet is None:
+                self.t_quiet = eng.t
+            q = eng.t - self.t_quiet
+            hv, stl = self.p(eng, "stop_when_hover_for"), self.p(eng, "stop_when_stalled_for")
+            if (hv > 0 and q >= hv) or (stl > 0 and q >= stl):
+                eng.event(f"behavior {self.name}: {'dive' if self.phase == 'd' else 'climb'} "
+                          f"ended by hover/stall timeout at {depth:.1f} m")
+                return True
+        else:
+            self.t_quiet = None
+        return False
+
+    def _count_inflection(self, eng):
+        s = eng.s
+        self.half += 1
+        s["m_num_half_yos_in_segment"] += 1
+        s["m_tot_num_inflections"] += 1
+        s["m_num_dc_in_segment"] += 1
+        s["m_inflection_depth"] = s["m_depth"]
+        eng.event(f"behavior {self.name}: inflection at {s['m_depth']:.1f} m "
+                  f"({'dive' if self.phase == 'd' else 'climb'} half {self.half} done)")
+
+    def half_limit(self, eng) -> int:
+        return self.iarg(eng, "num_half_cycles_to_do")
+
+    def run(self, eng):
+        if self.reached(eng):
+            self._count_inflection(eng)
+            nh = self.half_limit(eng)
+            if nh >= 0 and self.half >= nh:
+                return True
+            self.phase = "c" if self.phase == "d" else "d"
+            self._new_phase(eng)
+        self.write(eng)
+        return False
+
+    def write(self, eng):
+        eng.cmd("pitch", int(round(self.p(eng, "use_pitch"))), self.p(eng, "pitch_value"))
+        eng.cmd("bpump", int(round(self.p(eng, "use_bpump"))), self.p(eng, "bpump_value"))
+        eng.cmd("thruster", int(round(self.p(eng, "use_thruster"))),
+                self.p(eng, "thruster_value"))
+        eng.cmd("depth_state", DS_DIVING if self.phase == "d" else DS_CLIMBING, 0.0)
+
+    def on_end(self, eng):
+        eng.s["x_yo_active"] = 0.0
+
+
+class DiveClimbTo(Yo):
+    """Top-level dive_to / climb_to: one half of a yo with un-prefixed arguments."""
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        self.fixed_phase = "d" if spec.name == "dive_to" else "c"
+
+    def on_start(self, eng):
+        self.phase = self.fixed_phase
+        self.half = 0
+        self._new_phase(eng)
+
+    def p(self, eng, name):
+        return self.arg(eng, name)
+
+    def half_limit(self, eng):
+        return 1
+
+
+class PrepareToDive(Behavior):
+    def on_start(self, eng):
+        self.gps_good_s = 0.0
+
+    def run(self, eng):
+        s = eng.s
+        if s["m_gps_status"] == 0:
+            self.gps_good_s += eng.dt
+        else:
+            self.gps_good_s = 0.0
+        if self.gps_good_s >= s["u_gps_reqd_valid_fixes"] or \
+                eng.t - self.t_start >= self.arg(eng, "wait_time"):
+            eng.event(f"behavior {self.name}: done "
+                      f"({'GPS fix' if self.gps_good_s > 0 else 'wait_time elapsed'})")
+            return True
+        _posture(eng, self)
+        return False
+
+
+class SensorsIn(Behavior):
+    run_at_once = True
+
+    def on_start(self, eng):
+        for k in self.k.values:
+            eng.s[k] = self.arg(eng, k)
+
+
+class SetHeading(Behavior):
+    def run(self, eng):
+        eng.cmd("heading", self.iarg(eng, "use_heading"), self.arg(eng, "heading_value"))
+        return False
+
+
+class DriftAtDepth(Behavior):
+    def on_start(self, eng):
+        self.hovering = False
+        self.t_hover = None
+        self.t_nudge = eng.t
+        self.ierr = 0.0
+        self.prev_err = None
+        eng.s["x_hover_ballast"] = 0.0
+
+    def run(self, eng):
+        s, t = eng.s, eng.t
+        depth = s["m_depth"]
+        tgt, band = self.arg(eng, "target_depth"), self.arg(eng, "target_deadband")
+        ta = self.arg(eng, "target_altitude")
+        alt = s["m_altitude"]
+        too_low = ta > 0 and s["m_altimeter_status"] == 0 and 0 < alt < ta
+        if not self.hovering:
+            if abs(depth - tgt) <= band or too_low:
+                self.hovering, self.t_hover = True, t
+                s["x_hover_active"] = 1.0
+                eng.event(f"behavior {self.name}: hovering at {depth:.1f} m")
+            else:
+                ph = "d" if depth < tgt else "c"
+                eng.cmd("pitch", self.iarg(eng, ph + "_use_pitch"),
+                        self.arg(eng, ph + "_pitch_value"))
+                eng.cmd("bpump", self.iarg(eng, ph + "_use_bpump"),
+                        self.arg(eng, ph + "_bpump_value"))
+                eng.cmd("depth_state", DS_DIVING if ph == "d" else DS_CLIMBING, 0.0)
+                return False
+        if t - self.t_hover >= self.arg(eng, "stop_when_hover_for"):
+            s["x_hover_active"] = 0.0
+            return True
+        mode = self.iarg(eng, "depth_ctrl")
+        err = tgt - depth
+        if mode == 2:
+            # pitch from a PID on depth error while the thruster gives speed (spec 11.10)
+            dt = eng.dt
+            self.ierr += err * dt
+            derr = 0.0 if self.prev_err is None or dt <= 0 else (err - self.prev_err) / dt
+            self.prev_err = err
+            lim = self.arg(eng, "depth_pitch_limit")
+            pc = clip(self.arg(eng, "depth_p_gain") * err + self.arg(eng, "depth_i_gain")
+                      * self.ierr + self.arg(eng, "depth_d_gain") * derr, -lim, lim)
+            eng.cmd("pitch", 3, pc)
+            eng.cmd("bpump", 2, s["x_hover_ballast"])
+        else:
+            # nudge the hover ballast against the measured depth rate and depth error
+            if t - self.t_nudge >= max(self.arg(eng, "bpump_delay"), eng.dt):
+                self.t_nudge = t
+                rate = s["m_depth_rate"]
+                step = self.arg(eng, "bpump_delta_value")
+                if mode == 1:
+                    step *= min(10.0, 1.0 + abs(err) / max(band, 1.0))
+                if rate > 0.01 or err < -band:
+                    s["x_hover_ballast"] += step
+                elif rate < -0.01 or err > band:
+                    s["x_hover_ballast"] -= step
+            eng.cmd("pitch", self.iarg(eng, "use_pitch"), self.arg(eng, "pitch_value"))
+            eng.cmd("bpump", 2, s["x_hover_ballast"])
+        eng.cmd("depth_state", DS_HOVER, 0.0)
+        if self.arg(eng, "use_thruster") != 0:
+            eng.cmd("thruster", self.iarg(eng, "use_thruster"), self.arg(eng, "thruster_value"))
+        if self.arg(eng, "enable_steering") == 0:
+            eng.cmd("heading", 4, 0.0)
+        return False
+
+    def on_end(self, eng):
+        eng.s["x_hover_active"] = 0.0
+
+
+class Sample(Behavior):
+    """Science sampling: no flight effect; switches c_science_all_on (spec 11.11)."""
+    run_at_once = True
+
+    def run(self, eng):
+        s = eng.s
+        bits = self.iarg(eng, "state_to_sample")
+        ds = eng.cc_final_mode_prev.get("depth_state", -1)
+        at_surface = s["m_depth"] <= s["u_reqd_depth_at_surface"]
+        cur = 8 if at_surface else {DS_DIVING: 1, DS_HOVER: 2, DS_CLIMBING: 4}.get(ds, 0)
+        on = bool(bits & cur) and self.arg(eng, "min_depth") <= s["m_depth"] <= \
+            self.arg(eng, "max_depth")
+        name = "c_science_all_on" if self.iarg(eng, "sensor_type") == 0 else "c_extctl_on"
+        s[name] = self.arg(eng, "intersample_time") if on else -1.0
+        return False
+
+
+class NopCmds(Behavior):
+    run_at_once = True
+
+    def run(self, eng):
+        str_ = self.arg(eng, "secs_to_run")
+        if str_ >= 0 and eng.t - self.t_start >= str_:
+            return True
+        for ch in ("pitch", "bpump", "heading", "threng"):
+            if self.arg(eng, "nop_" + ch) != 0:
+                eng.cmd(ch, 99, 0.0)
+        return False
+
+
+class MissionEnder(Behavior):
+    def on_start(self, eng):
+        eng.end_mission(MS_COMPLETED_NORMALLY, f"{self.name}: start condition met")
+
+
+class NotSimulated(Behavior):
+    def init(self, eng):
+        eng.event(f"behavior {self.name}: not simulated (parsed, never commands)")
+
+    def start_code(self, eng):
+        return 5
+
+
+BEHAVIOR_CLASSES = {
+    "abend": Abend, "surface": Surface, "goto_list": GotoList, "goto_wpt": GotoWpt,
+    "yo": Yo, "dive_to": DiveClimbTo, "climb_to": DiveClimbTo,
+    "prepare_to_dive": PrepareToDive, "sensors_in": SensorsIn, "set_heading": SetHeading,
+    "drift_at_depth": DriftAtDepth, "sample": Sample, "nop_cmds": NopCmds,
+    "mission_ender": MissionEnder,
+}
+
+
+# --------------------------------------------------------------------------------------------
+# the engine
+
+@dataclass
+class _Seq:
+    """Inflection sequencing state (spec 12.3)."""
+    first: str            # "bat" | "pump"
+    stage: int
+    t_stage: float
+    bat: float            # final targets
+    pump: float
+
+
+class SlocumEngine:
+    """The glider's control loop. ``step(t, sensors)`` once per ``u_cycle_time``."""
+
+    _SHARED = ("mission", "frame")
+
+    def __init__(self, mission: Mission, *, origin_latlon: tuple[float, float] | None = None,
+                 profile: str = "twr-10.5", epoch: float = DEFAULT_EPOCH,
+                 comms_delay_s: float = 60.0):
+        if profile not in ("twr-10.5", "bsd"):
+            raise ValueError(f"unknown firmware profile {profile!r} (twr-10.5 or bsd)")
+        mission.raise_errors()
+        self.mission = mission
+        self.profile = profile
+        self.epoch = float(epoch)
+        self.comms_delay_s = comms_delay_s
+        self.origin_latlon = origin_latlon
+        self.frame: LocalFrame | None = None
+        s = {k: v.default for k, v in D.SENSORS.items()}
+        for k, av in mission.sensors.items():
+            s[k] = av.value
+        if profile == "bsd":
+            s.setdefault("u_mission_mode", 0.0)
+        self.s = s
+        self.deep = mission.deep_pump
+        self.pump_c = "c_de_oil_vol" if self.deep else "c_ballast_pumped"
+        self.pump_m = "m_de_oil_vol" if self.deep else "m_ballast_pumped"
+        if self.deep:
+            s["x_de_oil_vol_max"] = s["f_de_oil_vol_safety_max"] - s["f_de_oil_vol_deadz_width"]
+            self.pump_max = s["x_de_oil_vol_max"]
+        else:
+            s["x_ballast_pumped_max"] = (s["f_ballast_pumped_safety_max"]
+                                         - s["f_ballast_pumped_deadz_width"])
+            self.pump_max = s["x_ballast_pumped_max"]
+        s["x_battpos_max"] = s["f_battpos_safety_max"] - s["f_battpos_deadzone_width"]
+        s["x_fin_max"] = s["f_fin_safety_max"] - s["f_fin_deadzone_width"]
+        self.behaviors = [BEHAVIOR_CLASSES.get(b.name, NotSimulated)(b)
+                          for b in mission.behaviors]
+        self.cc_mode = {ch: -1 for ch in D.CHANNELS}
+        self.cc_value = {ch: 0.0 for ch in D.CHANNELS}
+        self.cc_final_mode_prev = dict(self.cc_mode)
+        self.t: float = 0.0
+        self.t0: float | None = None
+        self.t_prev: float | None = None
+        self.dt: float = 0.0
+        self.t_last_surface = 0.0
+        self.t_surface_fix: float | None = None
+        self.t_surface_end = -1e18
+        self.status = "running"         # running | aborting | ended
+        self.abort_code: int | None = None
+        self.result: int | None = None
+        self.provided: frozenset = frozenset()
+        self.events: list[tuple[float, str]] = []   # this cycle's events (drained by callers)
+        self.keys: list[str] = []
+        self.pending_puts: list[tuple[str, float]] = []
+        self.t_last_cycle = -1e18
+        self.commands: dict[str, float] = {}
+        # dynamic-control state
+        self.dir = DS_CLIMBING           # glider starts at the surface
+        self.seq: _Seq | None = None
+        self.dc_bat = 0.0
+        self.dc_pump = 0.0
+        self.pitch_mode_prev = -1
+        self.pitch_value_prev = None
+        self.pitch_err_prev = None
+        self.hd_int = 0.0
+        self.hd_err_prev = None
+        self.t_hardover = -1e18
+        self.t_thr = -1e18
+        self.thr_on = 0.0
+        self.warned: set[str] = set()
+
+    def __deepcopy__(self, memo):
+        for name in self._SHARED:
+            obj = getattr(self, name)
+            memo[id(obj)] = obj
+        for b in self.behaviors:
+            memo[id(b.k)] = b.k
+        new = self.__class__.__new__(self.__class__)
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            setattr(new, k, copy.deepcopy(v, memo))
+        return new
+
+    # ---------------------------------------------------------------- small API
+    def event(self, text: str) -> None:
+        self.events.append((self.t, text))
+
+    def put(self, name: str, value: float) -> None:
+        """Console ``put`` / extctl ``$SW``: applied at step 3 of the next cycle."""
+        self.pending_puts.append((name.lower(), float(value)))
+
+    def keystroke(self, key: str) -> None:
+        if key not in ("^C", "^R", "^E", "^P", "^F"):
+            raise ValueError(f"unknown keystroke {key!r}")
+        self.keys.append(key)
+
+    def take_key(self) -> str | None:
+        return self.keys.pop(0) if self.keys else None
+
+    def cmd(self, ch: str, mode: int, value: float) -> None:
+        self.cc_mode[ch] = mode
+        self.cc_value[ch] = value
+
+    @property
+    def cycle_time(self) -> float:
+        return self.s["u_abort_cycle_time"] if self.status == "aborting" else \
+            self.s["u_cycle_time"]
+
+    # ---------------------------------------------------------------- geodesy
+    def latlon_to_lmc(self, lat: float, lon: float) -> tuple[float, float]:
+        n, e = self.frame._tf.transform(lon, lat)[::-1]
+        d = self._magvar
+        return e * math.cos(d) + n * math.sin(d), -e * math.sin(d) + n * math.cos(d)
+
+    def lmc_to_latlon(self, x: float, y: float) -> tuple[float, float]:
+        d = self._magvar
+        e, n = x * math.cos(d) - y * math.sin(d), x * math.sin(d) + y * math.cos(d)
+        lon, lat = self.frame._tf.transform(e, n, direction="INVERSE")
+        return lat, lon
+
+    def waypoint_lmc(self, w) -> tuple[float, float]:
+        if w.units == 2:
+            return self.latlon_to_lmc(ddmm_to_deg(w.y), ddmm_to_deg(w.x))
+        if w.units == 0:
+            return (w.x, w.y)
+        raise ValueError("UTM waypoints are not supported")
+
+    # ---------------------------------------------------------------- activation codes
+    def when(self, b: Behavior, code: int, *, start: bool) -> bool:
+        s, t = self.s, self.t
+        if code == 0:
+            return start
+        if code == 1:
+            return self.stack_idle()
+        if code == 2:
+            return self.cc_mode["pitch"] == -1
+        if code == 3:
+            return self.cc_mode["heading"] == -1
+        if code == 4:
+            return self.cc_mode["bpump"] == -1 and self.cc_mode["threng"] == -1
+        if code == 5:
+            return False
+        if code in (6, 9, 10):
+            if not start:
+                ref = b.t_start
+            elif code == 6:
+                # "every N s of underwater time" (project rule): count from this behavior's
+                # last end or the end of any other surfacing, whichever is later
+                ref = max(b.t_end if b.t_end is not None else self.t0, self.t_surface_end)
+            else:
+                ref = b.t_start if b.t_start is not None else self.t0
+            ok = t - ref >= b.arg(self, "when_secs")
+            return ok and (code != 10 or self.cc_mode["bpump"] == -1)
+        if code == 7:
+            return 0 <= s["m_dist_to_wpt"] < b.arg(self, "when_wpt_dist")
+        if code == 8:
+            return s["x_hit_a_waypoint"] != 0
+        if code == 11:
+            return s["sci_wants_surface"] != 0
+        if code == 12:
+            return s["m_present_time"] - s["m_comms_tickle_timestamp"] >= b.arg(self,
+                                                                                "when_secs")
+        if code == 13:
+            return self._utc(b)
+        if code == 14:
+            return s.get("x_hover_active", 0.0) != 0
+        if code == 15:
+            if self.profile == "bsd":
+                bits = int(b.arg(self, "when_secs")) & int(s["u_mission_mode"])
+                return bits != 0 if start else bits == 0
+            return s["m_dist_to_wpt"] > b.arg(self, "when_wpt_dist")
+        if code == 16:
+            return s["m_num_dc_in_segment"] > b.arg(self, "when_num_inflections")
+        if code in (17, 18):
+            d = s.get("m_dist_to_primary_wpt", -1.0)
+            lim = b.arg(self, "when_wpt_dist")
+            return 0 <= d < lim if code == 17 else d > lim
+        return False
+
+    def _utc(self, b) -> bool:
+        ts = b.arg(self, "when_utc_timestamp")
+        if ts < 0:
+            return False
+        at = utc_code_to_epoch(ts)
+        now = self.s["m_present_time"]
+        rep = b.arg(self, "when_secs")
+        if now < at:
+            return False
+        if rep == -1:
+            return True
+        if rep == 0:
+            return b.t_start is None
+        last = self.epoch + b.t_start if b.t_start is not None else None
+        return last is None or now - last >= rep
+
+    def stack_idle(self) -> bool:
+        return (self.cc_mode["pitch"] == -1 or self.cc_mode["heading"] == -1
+                or self.cc_mode["bpump"] == -1)
+
+    # ---------------------------------------------------------------- mission state
+    def abort(self, code: int, why: str = "") -> bool:
+        if self.status == "running":
+            self.status = "aborting"
+            self.abort_code = code
+            self.s["x_cycle_time"] = self.s["u_abort_cycle_time"]
+            self.event(f"ABORT {code} {ABORT_NAMES.get(code, '')}: {why} "
+                       f"(at depth {self.s['m_depth']:.1f} m)")
+        return False
+
+    def end_mission(self, code: int, why: str = "") -> None:
+        if self.status == "ended":
+            return
+        self.status = "ended"
+        self.result = code
+        self.s["x_mission_status"] = float(code)
+        self.event(f"MISSION ENDED status {code} "
+                   f"{'MS_COMPLETED_NORMALLY' if code == -1 else ABORT_NAMES.get(code, '')}: "
+                   f"{why}")
+
+    def surfaced(self) -> None:
+        self.t_last_surface = self.t
+
+    @property
+    def running(self) -> bool:
+        return self.status != "ended"
+
+    # ---------------------------------------------------------------- the cycle
+    def step(self, t: float, sensors: dict[str, float]) -> dict[str, float]:
+        """One control cycle at simulation time ``t`` (s) with measured ``m_*`` values."""
+        if self.status == "aborting" and t - self.t_last_cycle < self.cycle_time - 1e-9:
+            return self.commands        # the abort sequence runs on a 15 s cycle
+        self.events = []
+        s = self.s
+        self.t = t
+        self.dt = 0.0 if self.t_prev is None else t - self.t_prev
+        self.t_prev = t
+        self.t_last_cycle = t
+        # 1. clocks and sensor processing
+        for k, v in sensors.items():
+            s[k] = v
+        first = self.t0 is None
+        if first:
+            self.provided = frozenset(sensors)
+            self._start(t)
+        s["m_present_time"] = self.epoch + t
+        s["m_present_secs_into_mission"] = t - self.t0
+        s["m_cycle_number"] += 1
+        s["m_depth"] = max(0.0, s["m_depth"])
+        s["x_hit_a_waypoint"] = 0.0
+        self._navigation(first)
+        self._comms()
+        # 3. inputs received since the last cycle
+        for name, value in self.pending_puts:
+            s[name] = value
+        self.pending_puts = []
+        if self.profile == "bsd" and s["u_mission_mode_clear"] != 0:
+            s["u_mission_mode"] = 0.0
+        # 4. layered control
+        if self.status == "running":
+            self._layered_control()
+        # 5. dynamic control
+        if self.status == "aborting":
+            self._abort_sequence()
+        elif self.status == "ended":
+            self._ended_posture()
+        else:
+            self._dynamic_control()
+        s["x_inflecting"] = 1.0 if self.seq is not None else 0.0
+        self.commands = {
+            "c_battpos": s["c_battpos"], self.pump_c: s[self.pump_c], "c_fin": s["c_fin"],
+            "c_thruster_on": s["c_thruster_on"], "c_heading": s["c_heading"],
+            "c_pitch": s["c_pitch"], "x_inflecting": s["x_inflecting"],
+            "x_mission_status": s["x_mission_status"],
+        }
+        return self.commands
+
+    def _start(self, t):
+        s = self.s
+        self.t0 = t
+        s["m_mission_start_time"] = self.epoch + t
+        s["m_comms_tickle_timestamp"] = self.epoch + t
+        self.t_last_surface = t
+        s["x_mission_status"] = float(MS_IN_PROGRESS)
+        self.event(f"mission {self.mission.name} started")
+        if self.origin_latlon is None:
+            for la, lo in (("m_gps_lat", "m_gps_lon"), ("m_lat", "m_lon")):
+                if s[la] != INVALID_LATLON and s[lo] != INVALID_LATLON and \
+                        (la != "m_gps_lat" or s["m_gps_status"] == 0):
+                    self.origin_latlon = (ddmm_to_deg(s[la]), ddmm_to_deg(s[lo]))
+                    break
+        if self.origin_latlon is None:
+            self.event("no position at mission start: LMC origin set to 0 N 0 E")
+            self.origin_latlon = (0.0, 0.0)
+        self.frame = LocalFrame(*self.origin_latlon)
+        self._magvar = s["m_gps_mag_var"]
+        if not any(b.k.spec.name == "abend" for b in self.behaviors):
+            self.abort(MS_ABORT_NO_ABEND_BEHAVIOR, "mission has no abend behavior")
+
+    def _navigation(self, first):
+        s = self.s
+        self._magvar = s["m_gps_mag_var"]
+        if s["m_lat"] != INVALID_LATLON and s["m_lon"] != INVALID_LATLON:
+            s["m_x_lmc"], s["m_y_lmc"] = self.latlon_to_lmc(ddmm_to_deg(s["m_lat"]),
+                                                            ddmm_to_deg(s["m_lon"]))
+            s["x_lmc_xy_source"] = 3.0 if s["m_gps_status"] == 0 else 2.0
+        vx, vy = s["m_water_vx"], s["m_water_vy"]
+        s["m_water_vel_mag"] = math.hypot(vx, vy)
+        s["m_water_vel_dir"] = wrap_2pi(math.atan2(vx, vy))
+        if s["m_depth"] > s["u_reqd_depth_at_surface"] and s["m_speed"] > 0:
+            a = s["u_avg_speed_alpha"]
+            s["m_avg_speed"] = (1 - a) * s["m_avg_speed"] + a * s["m_speed"]
+
+    def _comms(self):
+        """Default comms model (spec 16) unless the caller provides m_console_cd."""
+        s = self.s
+        if "m_console_cd" not in self.provided:
+            at_surface = s["m_depth"] <= s["u_reqd_depth_at_surface"]
+            if at_surface and s["m_gps_status"] == 0 and self.t_surface_fix is None:
+                self.t_surface_fix = self.t
+            if not at_surface:
+                self.t_surface_fix = None
+            s["m_console_cd"] = 1.0 if (self.t_surface_fix is not None and self.t
+                                        - self.t_surface_fix >= self.comms_delay_s) else 0.0
+        if s["m_console_cd"] != 0:
+            s["m_comms_tickle_timestamp"] = s["m_present_time"]
+
+    def _layered_control(self):
+        cm, cv = self.cc_mode, self.cc_value
+        for ch in cm:
+            cm[ch] = -1
+            cv[ch] = 0.0
+        for b in reversed(self.behaviors):
+            b.step(self)
+            if self.status != "running":
+                return
+        s = self.s
+        for ch in cm:
+            s[f"cc_final_{ch}_mode"] = float(cm[ch])
+            s[f"cc_final_{ch}_value"] = cv[ch]
+            s[f"cc_{ch}_mode"] = float(cm[ch])
+            s[f"cc_{ch}_value"] = cv[ch]
+        self.cc_final_mode_prev = dict(cm)
+        # idle-stack abort (spec 9.3): pitch, heading and buoyancy must be commanded
+        if cm["heading"] == -1:
+            self.abort(MS_ABORT_HEADING_IS_IDLE, "nobody commands heading")
+        elif cm["pitch"] == -1:
+            self.abort(MS_ABORT_PITCH_IS_IDLE, "nobody commands pitch")
+        elif cm["bpump"] == -1:
+            self.abort(MS_ABORT_DE_PUMP_IS_IDLE if self.deep else MS_ABORT_BPUMP_IS_IDLE,
+                       "nobody commands buoyancy")
+
+    # ---------------------------------------------------------------- dynamic control
+    def _clip_bat(self, v):
+        m = self.s["x_battpos_max"]
+        return clip(v, -m, m)
+
+    def _clip_pump(self, v):
+        return clip(v, -self.pump_max, self.pump_max)
+
+    def _pitch_guess(self, pitch: float) -> float:
+        s = self.s
+        return self._clip_bat((pitch - s["f_pitch_battpos_cal_b"]) / s["f_pitch_battpos_cal_m"])
+
+    def _warn_once(self, key, text):
+        if key not in self.warned:
+            self.warned.add(key)
+            self.event(text)
+
+    def _dynamic_control(self):
+        s, cm, cv = self.s, self.cc_mode, self.cc_value
+        # direction and inflection detection
+        ds = cm["depth_state"]
+        flipped = ds in (DS_DIVING, DS_CLIMBING) and ds != self.dir
+        if flipped:
+            mem = "c_climb_battpos" if self.dir == DS_CLIMBING else "c_dive_battpos"
+            if self.dir in (DS_DIVING, DS_CLIMBING) and self.pitch_mode_prev == 3:
+                s[mem] = s["c_battpos"]     # servo memory: what held this pitch last time
+            old_dir = self.dir
+            self.dir = ds
+        # buoyancy target
+        bm, bv = cm["bpump"], cv["bpump"]
+        if bm in (0, 1, 2, 3):
+            if bm in (0, 1):
+                self._warn_once(f"bpump{bm}", f"bpump mode {bm} not implemented: flown as "
+                                "absolute (mode 2)")
+            self.dc_pump = self._clip_pump(bv)
+        elif bm == 5:
+            self._warn_once("bpump5", "bpump mode 5 (speed) not implemented: holding")
+        # pitch target
+        pm, pv = cm["pitch"], cv["pitch"]
+        new_pitch_cmd = pm != self.pitch_mode_prev or pv != self.pitch_value_prev or flipped
+        if pm == 1:
+            self.dc_bat = self._clip_bat(pv)
+        elif pm == 2 and new_pitch_cmd:
+            s["c_pitch"] = pv
+            self.dc_bat = self._pitch_guess(pv)
+        elif pm == 3:
+            s["c_pitch"] = pv
+            if new_pitch_cmd:
+                mem = s["c_dive_battpos" if pv < 0 else "c_climb_battpos"]
+                if s["u_use_pitch_servo_memory"] != 0 and mem != 1000.0:
+                    self.dc_bat = self._clip_bat(mem)
+                else:
+                    self.dc_bat = self._pitch_guess(pv)
+                self.pitch_err_prev = None
+            elif self.seq is None:
+                self._pitch_servo()
+        elif pm == 4:
+            self._warn_once("pitch4", "pitch mode 4 (fluid pumped) not implemented: holding")
+        self.pitch_mode_prev, self.pitch_value_prev = pm, pv
+        # inflection sequencing
+        if flipped and old_dir in (DS_DIVING, DS_CLIMBING):
+            newer = self.dc_bat > s["c_battpos"]
+            bat_first = (newer if self.dir == DS_CLIMBING else not newer)
+            self.seq = _Seq("bat" if bat_first else "pump", 0, self.t, self.dc_bat,
+                            self.dc_pump)
+            self.event(f"inflection to {'climb' if self.dir == DS_CLIMBING else 'dive'}: "
+                       f"{'battery' if bat_first else 'pump'} first")
+            if s["u_hd_fin_ap_inflection_holdoff"] >= 0:
+                self.hd_int = 0.0
+        if self.seq is not None:
+            self._sequence()
+        else:
+            s["c_battpos"] = self.dc_bat
+            s[self.pump_c] = self.dc_pump
+        s["dc_c_battpos"] = self.dc_bat
+        s["dc_" + self.pump_c] = self.dc_pump
+        self._heading_control()
+        self._thruster_control()
+
+    def _reached(self, which: str) -> bool:
+        s = self.s
+        if which == "bat":
+            if "m_battpos" not in self.provided:
+                return True
+            return abs(s["m_battpos"] - s["c_battpos"]) < 0.05
+        if self.pump_m not in self.provided:
+            return True
+        return abs(s[self.pump_m] - s[self.pump_c]) < 10.0
+
+    def _sequence(self):
+        s, q = self.s, self.seq
+        q.bat, q.pump = self.dc_bat, self.dc_pump
+        order = (q.first, "pump" if q.first == "bat" else "bat")
+        moving = order[q.stage]
+        if moving == "bat":
+            s["c_battpos"] = q.bat
+        else:
+            s[self.pump_c] = q.pump
+        timeout = 120.0 if moving == "bat" else 900.0
+        if self._reached(moving) or self.t - q.t_stage > timeout:
+            if q.stage == 0:
+                q.stage, q.t_stage = 1, self.t
+                if order[1] == "bat":
+                    s["c_battpos"] = q.bat
+                else:
+                    s[self.pump_c] = q.pump
+            else:
+                self.seq = None
+
+    def _pitch_servo(self):
+        """Battery PD servo on pitch error (spec 12.2)."""
+        s = self.s
+        err = s["m_pitch"] - s["c_pitch"]
+        s["m_pitch_error"] = err
+        derr = 0.0
+        if self.pitch_err_prev is not None and self.dt > 0:
+            derr = (err - self.pitch_err_prev) / self.dt
+        self.pitch_err_prev = err
+        if abs(err) <= s["u_pitch_ap_deadband"]:
+            return
+        if "m_battpos" in self.provided and abs(s["m_battpos"] - s["c_battpos"]) > 0.05:
+            return                        # battery still moving
+        frac = -s["u_pitch_ap_gain"] * err + s["u_pitch_ap_dgain"] * derr
+        step = clip(frac * s["x_battpos_max"], -s["u_pitch_max_delta_battpos"],
+                    s["u_pitch_max_delta_battpos"])
+        self.dc_bat = self._clip_bat(self.dc_bat + step)
+
+    def _heading_control(self):
+        s, m, v = self.s, self.cc_mode["heading"], self.cc_value["heading"]
+        fmax = s["x_fin_max"]
+        if m in (1, 5):
+            c_hdg = wrap_2pi(v + (s["m_water_vel_dir"] if m == 5 else 0.0))
+            s["c_heading"] = c_hdg
+            e = wrap_pi(s["m_heading"] - c_hdg)
+            dt = self.dt
+            de = 0.0 if self.hd_err_prev is None or dt <= 0 else wrap_pi(e - self.hd_err_prev) / dt
+            self.hd_err_prev = e
+            s["m_hdg_error"], s["m_hdg_derror"] = e, de
+            if abs(e) <= s["u_heading_deadband"] and abs(de) <= s["u_heading_rate_deadband"]:
+                return
+            holdoff = (self.t - self.t_hardover < s["u_hd_fin_ap_hardover_holdoff"]
+                       or (self.seq is not None and s["u_hd_fin_ap_inflection_holdoff"] >= 0))
+            if holdoff:
+                self.hd_int = 0.0
+            else:
+                self.hd_int += e * dt
+            s["m_hdg_ierror"] = self.hd_int
+            u = (s["u_hd_fin_ap_gain"] * e + s["u_hd_fin_ap_igain"] * self.hd_int
+                 - s["u_hd_fin_ap_dgain"] * de)
+            if abs(u) >= 1.0:
+                self.t_hardover = self.t
+                self.hd_int = 0.0
+            s["c_fin"] = -fmax * clip(u, -1.0, 1.0) + s["f_fin_offset"]
+        elif m == 4:
+            s["c_fin"] = clip(v, -fmax, fmax)
+            self.hd_int, self.hd_err_prev = 0.0, None
+        elif m in (2, 3):
+            self._warn_once("hdg23", f"heading mode {m} (roll) not simulated: fin centred")
+            s["c_fin"] = 0.0
+
+    def _thruster_control(self):
+        s, m, v = self.s, self.cc_mode["thruster"], self.cc_value["thruster"]
+        t = self.t
+        wrong_pitch = (self.dir == DS_DIVING and s["m_pitch"] > 0) or \
+            (self.dir == DS_CLIMBING and s["m_pitch"] < 0 and s["m_depth"] > 1.0)
+        if m in (-1, 0, 99) or (self.seq is not None and s["u_thruster_inflection_holdoff"]):
+            s["c_thruster_on"] = 0.0 if m != 99 else s["c_thruster_on"]
+            if m in (-1, 0):
+                self.thr_on = 0.0
+            return
+        if m == 1:
+            self.thr_on = clip(v, 0.0, 100.0)
+        elif m == 2:
+            self.thr_on = clip(v * s["f_thruster_max_v"] / max(s["m_battery"], 1e-3), 0.0, 100.0)
+        elif m in (3, 4, 5) and t - self.t_thr >= s["u_thruster_ap_period"]:
+            self.t_thr = t
+            d = s["u_ap_thruster_delta_cmd"]
+            if m == 3:            # depth rate (m/s, > 0 down)
+                err = v - s["m_depth_rate"]
+                if abs(err) > 0.02:
+                    self.thr_on += d if (err > 0) == (v > 0) else -d
+            elif m == 4:          # power (W)
+                target = clip(v, s["f_thruster_power_min"], s["f_thruster_power_max"])
+                err = target - s["m_thruster_power"]
+                if abs(err) > 0.5:
+                    self.thr_on += d if err > 0 else -d
+            else:                 # horizontal speed through water
+                err = v - s["m_speed"]
+                if abs(err) > 0.02:
+                    self.thr_on += d if err > 0 else -d
+            self.thr_on = clip(self.thr_on, 0.0, 100.0)
+        s["c_thruster_on"] = 0.0 if wrong_pitch else self.thr_on
+
+    def _abort_sequence(self):
+        s = self.s
+        s[self.pump_c] = self.pump_max
+        ab = s["u_abort_c_battpos"]
+        s["c_battpos"] = self._clip_bat(ab) if ab != 1000.0 else -s["x_battpos_max"]
+        s["c_fin"] = 0.0
+        s["c_thruster_on"] = 0.0
+        s["c_gps_on"] = 1.0
+        s["c_air_pump"] = 1.0
+        s["c_pressure_time"] = 0.0
+        self.seq = None
+        if s["m_depth"] <= s["u_reqd_depth_at_surface"]:
+            self.end_mission(self.abort_code, "abort sequence reached the surface")
+            s["x_mission_status"] = float(self.abort_code)
+
+    def _ended_posture(self):
+        s = self.s
+        s[self.pump_c] = self.pump_max
+        if self.abort_code is None:
+            s["c_battpos"] = s["x_battpos_max"]
+        s["c_fin"] = 0.0
+        s["c_thruster_on"] = 0.0
+        self.seq = None
+
+
+# --------------------------------------------------------------------------------------------
+# the boundary to the SI plant
+
+INCH = 0.0254
+
+
+def actuator_commands(engine: SlocumEngine, cmds: dict[str, float] | None = None):
+    """(battery_position_cmd_m, ballast_volume_cmd_m3, fin_angle_cmd_rad, thruster_cmd) from
+    the engine's c_* commands. battery + forward; ballast V_b + heavier (= -pumped cc * 1e-6);
+    fin + starboard; thruster = commanded voltage as a fraction of f_thruster_max_v (0..1)."""
+    c = engine.commands if cmds is None else cmds
+    s = engine.s
+    volts = c["c_thruster_on"] * 0.01 * s["m_battery"]
+    return (c["c_battpos"] * INCH, -c[engine.pump_c] * 1e-6, c["c_fin"],
+            clip(volts / s["f_thruster_max_v"], 0.0, 1.0))
+
+
+def sensors_from_status(status) -> dict[str, float]:
+    """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
+    g = status
+    nan = math.isnan
+
+    def latlon(v):
+        return INVALID_LATLON if nan(v) else deg_to_ddmm(float(v))
+
+    alt = float(g[SI["altitude_m"]])
+    alt_ok = g[SI["altitude_valid"]] > 0.5 and not nan(alt)
+    gps_ok = g[SI["gps_valid"]] > 0.5 and not nan(g[SI["gps_lat_deg"]])
+    pumped = -float(g[SI["ballast_volume_m3"]]) * 1e6
+    return {
+        "m_depth": float(g[SI["depth_m"]]),
+        "m_pressure": float(g[SI["pressure_pa"]]) * 1e-5,
+        "m_altitude": alt if alt_ok else -1.0,
+        "m_altimeter_status": 0.0 if alt_ok else 1.0,
+        "m_roll": float(g[SI["roll_rad"]]),
+        "m_pitch": float(g[SI["pitch_rad"]]),
+        "m_heading": wrap_2pi(float(g[SI["magnetic_heading_rad"]])),
+        "m_hdg_rate": float(g[SI["yaw_rate_rad_s"]]),
+        "m_depth_rate": float(g[SI["depth_rate_m_s"]]),
+        "m_speed": float(g[SI["speed_m_s"]]),
+        "m_lat": latlon(g[SI["dr_lat_deg"]]),
+        "m_lon": latlon(g[SI["dr_lon_deg"]]),
+        "m_gps_lat": latlon(g[SI["gps_lat_deg"]]),
+        "m_gps_lon": latlon(g[SI["gps_lon_deg"]]),
+        "m_gps_status": 0.0 if gps_ok else 1.0,
+        "m_water_vx": float(g[SI["water_vx_m_s"]]),
+        "m_water_vy": float(g[SI["water_vy_m_s"]]),
+        "m_fin": float(g[SI["fin_angle_rad"]]),
+        "m_battpos": float(g[SI["battery_position_m"]]) / INCH,
+        "m_de_oil_vol": pumped,
+        "m_ballast_pumped": pumped,
+        "m_thruster_power": float(g[SI["thruster_power_w"]]),
+        "xs_true_lat": latlon(g[SI["true_lat_deg"]]),
+        "xs_true_lon": latlon(g[SI["true_lon_deg"]]),
+    }
