@@ -285,17 +285,20 @@ class ReplayedState(LeafSystem):
         output.SetFromVector(self._fn(context.get_time()))
 
 
-def straight_track(start_ned, heading_rad, speed_mps, pitch_rad=0.0):
-    """fn(t) for ReplayedState: constant heading and speed along body x, fixed pitch."""
+def straight_track(start_ned, heading_rad, speed_mps, pitch_rad=0.0, depth_rate_mps=0.0):
+    """fn(t) for ReplayedState: constant heading, horizontal speed and depth rate, with a fixed
+    attitude (pitch need not match the path, as for a glider flying at an angle of attack).
+    Body velocities are the ground velocity rotated into the body frame."""
     p0 = np.asarray(start_ned, float)
-    c, s = math.cos(heading_rad), math.sin(heading_rad)
-    vn = np.array([c * math.cos(pitch_rad), s * math.cos(pitch_rad), -math.sin(pitch_rad)])
+    v_n = np.array([speed_mps * math.cos(heading_rad), speed_mps * math.sin(heading_rad),
+                    depth_rate_mps])
+    v_b = rotation_ned_body(0.0, pitch_rad, heading_rad).T @ v_n
 
     def fn(t):
         x = np.zeros(12)
-        x[0:3] = p0 + speed_mps * t * vn
+        x[0:3] = p0 + t * v_n
         x[4] = pitch_rad
         x[5] = heading_rad
-        x[6] = speed_mps
+        x[6:9] = v_b
         return x
     return fn
