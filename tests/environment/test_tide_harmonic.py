@@ -1,0 +1,170 @@
+"""Harmonic tidal-current predictions: regression values, independent references, bad input."""
+import math
+
+import numpy as np
+import pytest
+
+from augdrake.environment import tidal as T
+from augdrake.errors import InputError
+
+START = "2021-04-10T00:00:00Z"
+# README "Regression values" (30 days from 2021-04-10 in 6 min steps), knots
+REGRESSION = {"ACT1616_1": (2.44, -2.20), "ACT3401_1": (4.07, -5.35), "PUG1616_31": (3.67, -4.41),
+              "PCT0031_1": (2.12, -2.75), "ACT4996_1": (1.31, -1.17), "ACT8926_1": (0.97, -1.11)}
+
+
+@pytest.fixture(scope="module")
+def stations_file(shared_data):
+    return shared_data / "tidal" / "harmonic_current_stations.yaml"
+
+
+@pytest.fixture(scope="module")
+def times():
+    t0 = T.parse_utc(START)
+    return t0 + np.arange(0, 30 * 86400 + 1, 360.0)
+
+
+def _series(st, ts):
+    return np.array([st.speed_major(float(t)) for t in ts])
+
+
+@pytest.mark.parametrize("nodal", ["file", "auto", "computed"])
+def test_regression_extremes(stations_file, times, nodal):
+    stations = T.load_harmonic_stations(stations_file, nodal="file" if nodal == "file" else
+                                        "computed")
+    for sid, (hi, lo) in REGRESSION.items():
+        st = stations[sid]
+        st.nodal = nodal
+        u = _series(st, times) / T.KNOT
+        # 'file' is XTide's own astronomy: exact to the printed digits; our astronomy differs
+        # by < 0.4 deg per constituent
+        tol = 0.006 if nodal != "computed" else 0.08
+        assert u.max() == pytest.approx(hi, abs=tol), sid
+        assert u.min() == pytest.approx(lo, abs=tol), sid
+
+
+def test_pollock_rip_peaks_on_2021_04_10(stations_file):
+    st = T.load_harmonic_stations(stations_file)["ACT1616_1"]
+    t0 = T.parse_utc(START)
+    ts = t0 + np.arange(0, 86400, 360.0)
+    u = _series(st, ts) / T.KNOT
+    assert T.iso_utc(ts[np.argmax(u)]) == "2021-04-10T22:54:00Z"
+    assert T.iso_utc(ts[np.argmin(u)]) == "2021-04-10T16:30:00Z"
+    assert u.max() == pytest.approx(2.20, abs=0.006)
+    assert u.min() == pytest.approx(-1.73, abs=0.006)
+
+
+def _utide_sum(st, ts):
+    """The same constants reconstructed by utide (independent astronomy and nodal model)."""
+    from utide import reconstruct
+    from utide._ut_constants import constit_index_dict, ut_constants
+    from utide.utilities import Bunch
+    # utide names NOS M1 'NO1' and 2MK3 (same frequency as M2+O1) 'MO3'; its SA is the
+    # Doodson Sa (h - p1) where NOS uses h: shift that phase by the solar perigee p1.
+    alias = {"M1": "NO1", "2MK3": "MO3"}
+    names = [alias.get(c.name, c.name) for c in st.constituents]
+    lind = np.array([constit_index_dict[n] for n in names])
+    p1 = T.astronomical_arguments(float(ts[0]))["p1"]
+    g = np.array([c.phase_gmt_deg - (p1 if c.name == "SA" else 0.0) for c in st.constituents])
+    coef = Bunch(name=np.array(names), A=np.array([c.amplitude for c in st.constituents]), g=g,
+                 mean=0.0, slope=0.0,
+                 aux=Bunch(reftime=738000.0, lind=lind, frq=ut_constants.const.freq[lind],
+                           lat=st.latitude,
+                           opt=Bunch(twodim=False, nodsatlint=0, nodsatnone=0, gwchlint=0,
+                                     gwchnone=0, prefilt=[], notrend=True, nodiagn=True)))
+    return reconstruct((ts * 1e9).astype("datetime64[ns]"), coef, verbose=False).h
+
+
+@pytest.mark.slow
+def test_every_station_agrees_with_utide(stations_file, times):
+    stations = T.load_harmonic_stations(stations_file)
+    for sid, st in stations.items():
+        mine = _series(st, times)
+        S = _utide_sum(st, times)
+        if st.units == "knots^2":
+            # compare the harmonic sums: the signed square root amplifies any difference
+            # without bound near slack
+            ours = np.array([st.harmonic_sum(float(t)) for t in times])
+            assert np.sqrt(np.mean((ours - S) ** 2)) < 0.02 * np.abs(S).max(), sid
+            S = np.sign(S) * np.sqrt(np.abs(S))
+        ref = (S + st.mean) * T.KNOT
+        rms = np.sqrt(np.mean((mine - ref) ** 2))
+        if st.units == "knots":
+            assert rms < 0.01, (sid, rms)
+        ours_sl = T.find_slacks(st.speed_major, times[0], times[-1])
+        ref_sl = T.find_slacks(lambda t: float(np.interp(t, times, ref)), times[0], times[-1])
+        # slacks where the current crosses zero decisively (> 1 cm/s per 10 min on both
+        # sides) must match within 5 min; a grazing near-zero minimum may appear in one and not
+        # the other
+        for ts_ in ours_sl:
+            slope = abs(st.speed_major(ts_ + 300) - st.speed_major(ts_ - 300))
+            inside = times[0] + 600 < ts_ < times[-1] - 600  # a window edge cuts crossings
+            if slope > 0.01 and inside:
+                assert min(abs(np.array(ref_sl) - ts_)) < 300.0, (sid, T.iso_utc(ts_))
+
+
+def test_computed_astronomy_reproduces_xtide_tables(stations_file, times):
+    """Our astronomy against XTide's own per-year arguments on the same constants."""
+    a = T.load_harmonic_stations(stations_file, nodal="file")
+    b = T.load_harmonic_stations(stations_file, nodal="computed")
+    for sid in a:
+        ua, ub = _series(a[sid], times), _series(b[sid], times)
+        if a[sid].units == "knots":
+            assert np.sqrt(np.mean((ua - ub) ** 2)) < 0.01, sid
+        sa = T.find_slacks(a[sid].speed_major, times[0], times[-1])
+        sb = T.find_slacks(b[sid].speed_major, times[0], times[-1])
+        assert len(sa) == len(sb), sid
+        assert max(abs(np.array(sa) - np.array(sb))) < 300.0, sid
+
+
+def test_m2_only_flood_time_against_utide(stations_file):
+    st = T.load_harmonic_stations(stations_file)["ACT1616_1"]
+    m2 = [c for c in st.constituents if c.name == "M2"]
+    one = T.HarmonicStation(id="m2", name="m2", constituents=m2, mean=0.0, units="knots",
+                            flood_deg=35, ebb_deg=215, latitude=st.latitude,
+                            longitude=st.longitude, depth_m=None)
+    ts = T.parse_utc("2021-06-01T00:00:00Z") + np.arange(0, 13 * 3600, 30.0)
+    ours = ts[np.argmax([one.harmonic_sum(float(t)) for t in ts])]
+    ref = ts[np.argmax(_utide_sum(one, ts))]
+    assert abs(ours - ref) <= 120.0
+
+
+def test_hydraulic_station_is_signed_square_root(stations_file):
+    st = T.load_harmonic_stations(stations_file)["ACT3401_1"]
+    assert st.units == "knots^2"
+    for t in T.parse_utc(START) + np.arange(0, 86400, 3571.0):
+        s = st.harmonic_sum(float(t))
+        assert st.speed_major(float(t)) == pytest.approx(
+            (st.mean + math.copysign(math.sqrt(abs(s)), s)) * T.KNOT)
+
+
+def test_predict_series_vectors(stations_file):
+    st = T.load_harmonic_stations(stations_file)["ACT1616_1"]
+    rows = T.predict_series(st, START, hours=25, step_min=30)
+    assert len(rows) == 51 and rows[0]["time"] == "2021-04-10T00:00:00Z"
+    for r in rows:
+        u = r["speed_major_m_s"]
+        d = math.radians(35 if u >= 0 else 225)
+        assert r["north_m_s"] == pytest.approx(abs(u) * math.cos(d))
+        assert r["east_m_s"] == pytest.approx(abs(u) * math.sin(d))
+    assert any(r["speed_major_m_s"] > 0 for r in rows) and any(r["speed_major_m_s"] < 0
+                                                               for r in rows)
+
+
+def test_bad_station_files(tmp_path, stations_file):
+    text = stations_file.read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace('["LDA2", 0.0130', '["XX9", 0.0130', 1))
+    with pytest.raises(InputError, match="unknown constituent 'XX9'") as e:
+        T.load_harmonic_stations(bad)
+    assert e.value.file == str(bad) and e.value.line is not None
+    assert 'XX9' in bad.read_text().splitlines()[e.value.line - 1]
+    bad.write_text(text.replace('["M2", 1.8180, 177.40, 322.32, 28.9841042]',
+                                '["M2", 1.8180, 177.40, 322.32, 28.0]', 1))
+    with pytest.raises(InputError, match="speed"):
+        T.load_harmonic_stations(bad)
+    st = T.load_harmonic_stations(stations_file, nodal="file")["ACT1616_1"]
+    with pytest.raises(InputError, match="year 2040 outside"):
+        st.speed_major(T.parse_utc("2040-03-01T00:00:00Z"))
+    with pytest.raises(InputError, match="UTC designator"):
+        T.parse_utc("2021-04-10T00:00:00")
