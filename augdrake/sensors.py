@@ -56,26 +56,51 @@ def sample_index(t: float, period: float) -> int:
     return int(math.floor(t / period + 1e-9))
 
 
-class NoiseStream:
-    """Standard normals (and uniforms) as a pure function of (seed, stream, k).
+_M64 = 0xFFFFFFFFFFFFFFFF
 
-    Memoizes the last sample index, because one Drake tick evaluates each output several
-    times (cache misses, several consumers) and constructing a generator costs ~10 us.
+
+def _splitmix64(x: int) -> int:
+    x = (x + 0x9E3779B97F4A7C15) & _M64
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & _M64
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & _M64
+    return x ^ (x >> 31)
+
+
+class NoiseStream:
+    """Standard normals as a pure function of (seed, stream, k): a counter-based generator
+    (SplitMix64 hash of the counter, Box-Muller), so there is no generator state to carry in
+    the Context, any sample can be recomputed exactly, and the numbers do not depend on the
+    numpy version.
+
+    Costs ~2 us per sample (numpy's default_rng([seed, stream, k]) costs ~10-20 us to build),
+    and memoizes the last sample index, because one Drake tick evaluates each output several
+    times (before and after updates, several consumers).
     """
 
-    __slots__ = ("seed", "stream", "n", "_k", "_z")
+    __slots__ = ("seed", "stream", "n", "_key", "_k", "_z")
 
     def __init__(self, seed: int, stream: int, n: int):
         if seed < 0:
             raise InputError(f"seed must be >= 0, got {seed}", field="seed")
         self.seed, self.stream, self.n = int(seed), int(stream), int(n)
+        self._key = _splitmix64(_splitmix64(self.seed & _M64) ^ (self.stream * 0x632BE59BD9B4E019
+                                                                 & _M64))
         self._k = None
         self._z = None
 
-    def normals(self, k: int) -> np.ndarray:
+    def normals(self, k: int) -> tuple:
         if k != self._k:
-            rng = np.random.default_rng([self.seed, self.stream, k & 0xFFFFFFFFFFFF])
-            self._z = rng.standard_normal(self.n)
+            base = _splitmix64(self._key ^ (k & _M64))
+            z = []
+            for i in range((self.n + 1) // 2):
+                a = _splitmix64(base + 2 * i)
+                b = _splitmix64(base + 2 * i + 1)
+                u1 = ((a >> 11) + 1) * 2.0 ** -53          # (0, 1]
+                u2 = (b >> 11) * 2.0 ** -53                # [0, 1)
+                r = math.sqrt(-2.0 * math.log(u1))
+                z.append(r * math.cos(TWO_PI * u2))
+                z.append(r * math.sin(TWO_PI * u2))
+            self._z = tuple(z[:self.n])
             self._k = k
         return self._z
 
@@ -119,6 +144,31 @@ def depth_from_gauge_pressure(p_pa: float, lat_deg: float, model: str = "teos10"
     raise InputError(f"unknown pressure model '{model}' (teos10 or hydrostatic)", field="model")
 
 
+class Teos10Table:
+    """gsw.p_from_z at one latitude, tabulated every 10 m to 12 km and interpolated linearly.
+
+    gsw.p_from_z inverts z_from_p iteratively and costs ~200 us per scalar call, too much at
+    every sensor evaluation. The pressure-depth curve is so nearly linear (d2p/dz2 = g
+    drho/dz ~ 0.05 Pa/m^2) that linear interpolation over 10 m is off by < 1 Pa (0.1 mm).
+    """
+
+    STEP_M = 10.0
+
+    def __init__(self, lat_deg: float, max_depth_m: float = 12000.0):
+        self.lat = float(lat_deg)
+        z = np.arange(0.0, max_depth_m + self.STEP_M, self.STEP_M)
+        self._p = (gsw.p_from_z(-z, self.lat) * PA_PER_DBAR).tolist()
+        self._n = len(self._p) - 1
+
+    def pressure_pa(self, depth_m: float) -> float:
+        x = depth_m / self.STEP_M
+        i = int(x)
+        if i >= self._n or i < 0:
+            return gauge_pressure_pa(depth_m, self.lat)
+        p0 = self._p[i]
+        return p0 + (self._p[i + 1] - p0) * (x - i)
+
+
 def glider_depth_m(p_pa: float, bar_per_meter: float = 0.1) -> float:
     """The glider's own m_depth = m_pressure / u_bar_per_meter, clipped at 0 (slocum.md 14.2)."""
     d = p_pa / PA_PER_BAR / bar_per_meter
@@ -139,9 +189,15 @@ class PressureSensorConfig:
 
 
 def measure_pressure(cfg: PressureSensorConfig, depth_m: float, lat_deg: float,
-                     density_kg_m3: float, z: float) -> tuple[float, float]:
-    """(m_pressure Pa, m_depth m) for true depth, given one standard normal ``z``."""
-    p = gauge_pressure_pa(max(depth_m, 0.0), lat_deg, cfg.model, density_kg_m3)
+                     density_kg_m3: float, z: float, table: Teos10Table | None = None
+                     ) -> tuple[float, float]:
+    """(m_pressure Pa, m_depth m) for true depth, given one standard normal ``z``
+    (``table``: a Teos10Table for this latitude, to make the TEOS-10 model cheap)."""
+    d = max(depth_m, 0.0)
+    if table is not None and cfg.model == "teos10":
+        p = table.pressure_pa(d)
+    else:
+        p = gauge_pressure_pa(d, lat_deg, cfg.model, density_kg_m3)
     p = quantize(p + cfg.sigma_bar * PA_PER_BAR * z, cfg.resolution_bar * PA_PER_BAR)
     return p, glider_depth_m(p, cfg.bar_per_meter)
 

@@ -61,6 +61,7 @@ class PressureSensor(LeafSystem):
         self.cfg = cfg or S.PressureSensorConfig()
         self.lat = float(lat_deg)
         self._noise = S.NoiseStream(self.cfg.seed, S.STREAM_PRESSURE, 1)
+        self._table = S.Teos10Table(self.lat) if self.cfg.model == "teos10" else None
         self.state_in = self.DeclareVectorInputPort("state", STATE_SIZE)
         self.rho_in = self.DeclareVectorInputPort("water_density_kg_m3", 1)
         self.DeclareVectorOutputPort(
@@ -73,7 +74,7 @@ class PressureSensor(LeafSystem):
         if self.rho_in.HasValue(context):
             rho = self.rho_in.Eval(context)[0]
         z = self._noise.normals(S.sample_index(context.get_time(), self.cfg.sample_period_s))
-        p, d = S.measure_pressure(self.cfg, depth, self.lat, rho, z[0])
+        p, d = S.measure_pressure(self.cfg, depth, self.lat, rho, z[0], self._table)
         out.SetFromVector([p, d, 1.0])
 
 

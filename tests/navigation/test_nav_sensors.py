@@ -27,6 +27,14 @@ def test_pressure_depth_round_trip_below_1cm(model, lat):
     assert worst < 0.01
 
 
+def test_teos10_table_matches_gsw_within_a_millimetre():
+    tab = S.Teos10Table(54.75)
+    depths = np.concatenate([np.linspace(0.0, 50.0, 501), np.linspace(50.0, 11990.0, 997)])
+    worst = max(abs(tab.pressure_pa(d) - S.gauge_pressure_pa(d, 54.75)) for d in depths)
+    assert worst < 10.0  # Pa, i.e. < 1 mm of water
+    assert tab.pressure_pa(12500.0) == S.gauge_pressure_pa(12500.0, 54.75)  # beyond: exact
+
+
 def test_glider_depth_rule_bias_in_sea_and_fresh_water():
     # m_depth = m_pressure / 0.1 bar/m over-reads depth in sea water (~0.8 % at 10 m, ~1 % at
     # 1000 m with TEOS-10) and under-reads in fresh water (rho g < 1e4 Pa/m).
@@ -165,13 +173,13 @@ def test_gps_noise_is_gauss_markov_with_the_configured_sigma():
     noise = S.NoiseStream(cfg.seed, S.STREAM_GPS, 2)
     errs = []
     for k in range(20000):
-        s = S.gps_take_fix(cfg, s, 4.0 * k, 0.0, 0.0, noise.normals(k), frame)
+        s = S.gps_take_fix(cfg, s, 30.0 * k, 0.0, 0.0, noise.normals(k), frame)
         errs.append((s[S.G_LAST_N], s[S.G_LAST_E]))
     e = np.array(errs)
-    assert np.std(e[:, 0]) == pytest.approx(2.5, rel=0.1)
-    lag = 75  # 300 s
+    assert np.std(e[:, 0]) == pytest.approx(2.5, rel=0.06)
+    lag = 10  # 300 s
     rho = np.corrcoef(e[:-lag, 1], e[lag:, 1])[0, 1]
-    assert rho == pytest.approx(math.exp(-1.0), abs=0.08)
+    assert rho == pytest.approx(math.exp(-1.0), abs=0.06)
     # The fix's lat/lon is the noisy north/east through the mission frame.
     lat, lon = frame.to_latlon(s[S.G_LAST_N], s[S.G_LAST_E])
     assert s[S.G_LAST_LAT] == lat and s[S.G_LAST_LON] == lon
@@ -274,9 +282,9 @@ def test_noise_streams_reproducible_and_seed_dependent():
     a = S.NoiseStream(42, S.STREAM_COMPASS, 3)
     b = S.NoiseStream(42, S.STREAM_COMPASS, 3)
     c = S.NoiseStream(43, S.STREAM_COMPASS, 3)
-    za = np.array([a.normals(k).copy() for k in range(50)])
-    zb = np.array([b.normals(k).copy() for k in range(50)])
-    zc = np.array([c.normals(k).copy() for k in range(50)])
+    za = np.array([a.normals(k) for k in range(50)])
+    zb = np.array([b.normals(k) for k in range(50)])
+    zc = np.array([c.normals(k) for k in range(50)])
     assert np.array_equal(za, zb)
     assert not np.allclose(za, zc)
     assert abs(np.corrcoef(za.ravel(), zc.ravel())[0, 1]) < 0.2
