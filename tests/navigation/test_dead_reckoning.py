@@ -222,3 +222,20 @@ def test_current_estimate_is_clipped_to_max_water_speed():
     s = N.nav_advance(cfg, s, 104.0, 0.0, 0.0, 0.0, True, 600.0, 800.0)  # 1000 m error / 100 s
     assert math.hypot(s[N.N_WATER_VX], s[N.N_WATER_VY]) == pytest.approx(2.8)
     assert s[N.N_WATER_VY] / s[N.N_WATER_VX] == pytest.approx(800.0 / 600.0)
+
+
+def test_navigation_config_loads_strictly_from_yaml():
+    from augdrake import config
+    from augdrake.errors import InputError
+    text = ("gps: {time_to_first_fix_s: 60}\n"
+            "compass: {declination_deg: -14.5}\n"
+            "energy: {capacity_ah: 120, sensor_power_w: {gps: 0.5}}\n")
+    c = config.from_dict(NavigationConfig, config.loads_yaml(text, "nav.yaml"), file="nav.yaml")
+    assert c.gps.time_to_first_fix_s == 60.0 and c.energy.sensor_power_w == {"gps": 0.5}
+    assert c.compass.mag_var_rad == pytest.approx(math.radians(14.5))
+    with pytest.raises(InputError, match=r"nav.yaml:1: gps.ttff: unknown key"):
+        config.from_dict(NavigationConfig, config.loads_yaml("gps: {ttff: 3}\n", "nav.yaml"),
+                         file="nav.yaml")
+    with pytest.raises(InputError, match="dead_reckoning.dive_depth_m"):
+        config.from_dict(NavigationConfig, config.loads_yaml(
+            "dead_reckoning: {surface_depth_m: 3}\n", "nav.yaml"), file="nav.yaml")
