@@ -168,6 +168,9 @@ class BathymetryTiles(LeafSystem):
     def apply(self, root_context) -> bool:
         """Register/remove tiles for the vehicles' current positions. Returns True if changed."""
         load, evict = self.manager.update(self.positions(root_context))
+        # Prefetch: mesh files of the cached neighbourhood are written ahead of need, so a
+        # registration only parses a cached file (cheap when nothing changed: paths are memoised).
+        self.manager.prepare()
         if not load and not evict:
             return False
         sg = self.scene_graph
@@ -176,7 +179,6 @@ class BathymetryTiles(LeafSystem):
             gid = self._gids.pop(k, None)
             if gid is not None:
                 sg.RemoveGeometry(sgc, self.source_id, gid)
-            self.grid.forget(k)
         for k in load:
             path = self.grid.mesh_path(k)
             if path is None:   # the tile is all unknown bottom: nothing to render

@@ -53,6 +53,7 @@ class TileGrid:
         self.overlap = float(overlap_m)
         self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
         self._tiles: dict = {}
+        self._paths: dict = {}
         # Coarse min/max-depth pyramid (one level) for "provably out of range" tests.
         b = int(block_cells)
         self._b = b
@@ -116,6 +117,7 @@ class TileGrid:
     def forget(self, key: TileKey):
         """Drop the in-memory arrays of a tile (the mesh stays cached on disk)."""
         self._tiles.pop(key, None)
+        self._paths.pop(key, None)
 
     # ---- depth bounds under a footprint
 
@@ -140,6 +142,8 @@ class TileGrid:
     def mesh_path(self, key: TileKey) -> Path | None:
         """OBJ file of the tile in Drake world (ENU) coordinates, built once and cached by a hash
         of its exact content. None when the tile holds no complete cell (all unknown bottom)."""
+        if key in self._paths:
+            return self._paths[key]
         t = self.tile(key)
         sub = t.dem
         h = hashlib.sha1()
@@ -148,14 +152,17 @@ class TileGrid:
         name = f"tile_{key[0]}_{key[1]}_{h.hexdigest()[:16]}.obj"
         path = self.cache_dir / name
         if path.exists():
+            self._paths[key] = path
             return path
         text = mesh_obj_text(sub)
         if text is None:
+            self._paths[key] = None
             return None
         self.cache_dir.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         tmp.write_text(text)
         os.replace(tmp, path)   # atomic: parallel runs never read a half-written mesh
+        self._paths[key] = path
         return path
 
 
@@ -212,32 +219,46 @@ def mesh_obj_text(dem: LocalDem) -> str | None:
 
 
 class TileManager:
-    """Which tiles should be loaded: keep-N LRU with pinning (environment.md section 7.3).
+    """Which tiles are prepared and which are registered for rendering (environment.md 7.3).
 
-    ``update(positions_ne)`` returns ``(load, evict)`` key lists. Pinned = every tile that
-    intersects the disc of radius ``pin_radius_m`` (largest sensor range + margin) around any
-    vehicle, plus the 3 x 3 block around it; prefetch = tiles within ``prefetch_m`` more. Pinned
-    and prefetched tiles are never evicted; beyond those the least recently needed tiles go once
-    more than ``keep_n`` are loaded. Several vehicles share tiles (a set, not a per-vehicle list).
+    Two levels, because a registered tile costs render time on every ping (the VTK engine draws
+    every registered triangle, ~0.45 ms per 1500 m tile at 9 m) while a prepared one costs only
+    memory:
+
+    * **cache** (keep-N LRU, ``keep_n``): tiles whose arrays and mesh file are ready: the 3 x 3
+      block around every vehicle plus every tile within ``pin_radius_m + prefetch_m``. Needed
+      tiles are never evicted; beyond them the least recently needed go once more than
+      ``keep_n`` are cached.
+    * **active** (registered in SceneGraph): the pinned tiles, those intersecting the disc of
+      ``pin_radius_m`` (largest sensor range + margin) around any vehicle. A tile leaves the
+      active set only once it is ``hysteresis_m`` farther, so a vehicle on an edge does not
+      make it flap.
+
+    ``update(positions_ne)`` returns ``(register, unregister)`` key lists; several vehicles share
+    tiles (sets, not per-vehicle lists).
     """
 
     def __init__(self, grid: TileGrid, *, keep_n: int = 16, pin_radius_m: float = 200.0,
-                 prefetch_m: float = 300.0):
+                 prefetch_m: float = 300.0, hysteresis_m: float = 50.0):
         self.grid = grid
         self.keep_n = int(keep_n)
         self.pin_radius = float(pin_radius_m)
         self.prefetch = float(prefetch_m)
-        self.loaded: OrderedDict = OrderedDict()   # key -> None, most recently needed last
+        self.hysteresis = float(hysteresis_m)
+        self.cache: OrderedDict = OrderedDict()    # key -> None, most recently needed last
+        self.active: set = set()
         self.pinned: set = set()
-        self.loads = 0
-        self.evictions = 0
+        self.loads = 0          # registrations
+        self.unloads = 0
+        self.evictions = 0      # cache evictions
 
     def needed(self, positions_ne) -> tuple[set, set]:
+        """(pinned, wanted-in-cache) for these vehicle positions."""
         g = self.grid
         pinned, wanted = set(), set()
         for n, e in positions_ne:
             i, j = g.key_at(n, e)
-            pinned.update(k for k in ((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
+            wanted.update(k for k in ((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
                           if g.exists(k))
             pinned.update(g.keys_in_disc(n, e, self.pin_radius))
             wanted.update(g.keys_in_disc(n, e, self.pin_radius + self.prefetch))
@@ -246,21 +267,32 @@ class TileManager:
     def update(self, positions_ne) -> tuple[list, list]:
         pinned, wanted = self.needed(positions_ne)
         self.pinned = pinned
-        load = sorted(k for k in wanted if k not in self.loaded)
+        keep_active = set()
+        if self.active - pinned:
+            for n, e in positions_ne:
+                keep_active.update(self.grid.keys_in_disc(n, e, self.pin_radius + self.hysteresis))
+        unregister = sorted(k for k in self.active if k not in pinned and k not in keep_active)
+        register = sorted(k for k in pinned if k not in self.active)
+        self.active = (self.active - set(unregister)) | pinned
         for k in sorted(wanted):
-            self.loaded[k] = None
-            self.loaded.move_to_end(k)
-        evict = []
-        excess = len(self.loaded) - self.keep_n
+            self.cache[k] = None
+            self.cache.move_to_end(k)
+        excess = len(self.cache) - self.keep_n
         if excess > 0:
-            for k in list(self.loaded):
+            for k in list(self.cache):
                 if excess <= 0:
                     break
-                if k in wanted:
+                if k in wanted or k in self.active:
                     continue
-                evict.append(k)
-                del self.loaded[k]
+                del self.cache[k]
+                self.grid.forget(k)
+                self.evictions += 1
                 excess -= 1
-        self.loads += len(load)
-        self.evictions += len(evict)
-        return load, evict
+        self.loads += len(register)
+        self.unloads += len(unregister)
+        return register, unregister
+
+    def prepare(self):
+        """Build the mesh files of every cached tile (call outside the hot path)."""
+        for k in self.cache:
+            self.grid.mesh_path(k)

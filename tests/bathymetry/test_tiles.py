@@ -77,27 +77,37 @@ def test_mesh_cache_reused_and_keyed_by_content(tmp_path):
 def test_lru_keeps_pinned_tiles_and_shares_between_vehicles(tmp_path):
     g = TileGrid(sine_dem(half_n=5000.0, half_e=5000.0, res=50.0), tile_m=500.0, overlap_m=20.0,
                  cache_dir=tmp_path)
-    m = TileManager(g, keep_n=12, pin_radius_m=200.0, prefetch_m=100.0)
+    m = TileManager(g, keep_n=12, pin_radius_m=200.0, prefetch_m=100.0, hysteresis_m=50.0)
     seen_max = 0
     for k in range(200):                      # fly east 4 km, 20 m per update
         pos = [(120.0, -2000.0 + 20.0 * k)]
-        load, evict = m.update(pos)
+        register, unregister = m.update(pos)
         pinned, wanted = m.needed(pos)
-        assert pinned <= set(m.loaded)        # pinned tiles always loaded
-        assert not (set(evict) & wanted)      # never evict what is needed now
-        seen_max = max(seen_max, len(m.loaded))
-    assert m.evictions > 0 and seen_max <= 12
-    # Two vehicles 60 m apart share one 3 x 3 neighbourhood: no duplicate keys, no growth.
+        assert pinned <= m.active             # pinned tiles are always registered
+        assert not (set(unregister) & pinned)
+        assert set(m.active) <= set(m.cache)  # registered tiles are never evicted from the cache
+        assert wanted <= set(m.cache)         # prefetch: the neighbourhood is prepared
+        # Only tiles the sensors could reach (+ hysteresis) stay registered.
+        assert m.active <= set(g.keys_in_disc(120.0, -2000.0 + 20.0 * k, 250.0))
+        seen_max = max(seen_max, len(m.cache))
+    assert m.evictions > 0 and m.unloads > 0 and seen_max <= 12
+    # Hysteresis: moving back and forth by 10 m across the pin radius does not re-register.
+    m.update([(120.0, 1000.0 - 295.0)])
+    before = m.loads
+    for k in range(10):
+        m.update([(120.0, 1000.0 - 295.0 + 10.0 * (k % 2))])
+    assert m.loads - before <= 1
+    # Two vehicles 60 m apart share their tiles: no duplicate keys.
     m2 = TileManager(g, keep_n=9, pin_radius_m=50.0, prefetch_m=0.0)
     m2.update([(250.0, 250.0), (250.0, 310.0)])
-    assert len(m2.loaded) == 9
-    # Returning to a tile after it was evicted loads it again (the earlier simulator could not).
+    assert len(m2.cache) == 9 and m2.active == {(0, 0)}
+    # Returning to a tile after it was dropped registers it again (the earlier simulator could not).
     m3 = TileManager(g, keep_n=9, pin_radius_m=50.0, prefetch_m=0.0)
     m3.update([(250.0, 250.0)])
     m3.update([(250.0, 3250.0)])
-    assert (0, 0) not in m3.loaded
-    load, _ = m3.update([(250.0, 250.0)])
-    assert (0, 0) in load and (0, 0) in m3.loaded
+    assert (0, 0) not in m3.cache and (0, 0) not in m3.active
+    register, _ = m3.update([(250.0, 250.0)])
+    assert register == [(0, 0)]
 
 
 def test_grid_ray_across_tile_boundary_equals_merged(tmp_path):

@@ -1,0 +1,247 @@
+"""Range-sensor and tile benchmarks (issue 3).
+
+  python benchmarks/range_sensors.py ping     cost per ping: altimeter, DVL, 128-beam multibeam
+  python benchmarks/range_sensors.py flight   10 km across 1500 m tiles: continuity, swaps, RSS
+  python benchmarks/range_sensors.py mission  24 h yo mission in 1000 m water, altimeter at 4 s
+  --json prints one JSON object; --plot PATH (flight) saves the altitude plot.
+
+Each case runs in its own process when called from the command line, so peak RSS is the case's.
+The vehicle is a ReplayedState (kinematic), so the realtime factor of "mission" is what the
+bathymetry + altimeter cost on their own; the plant adds its own cost on top.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import sys
+import tempfile
+import time
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from augdrake.environment.dem import DEFAULT_ORIGIN, DemConfig, LocalDem, load_dem
+from augdrake.geo import LocalFrame
+from augdrake.systems.bathymetry import (ReplayedState, add_bathymetry, rotation_ned_body,
+                                         straight_track)
+from augdrake.systems.range_sensors import (Altimeter, AltimeterConfig, Dvl, DvlConfig,
+                                            Multibeam, MultibeamConfig)
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def sine_dem(n_range, e_range, res, avg, delta, wavelength):
+    n = np.arange(n_range[0], n_range[1] + res / 2, res)
+    e = np.arange(e_range[0], e_range[1] + res / 2, res)
+    N, E = np.meshgrid(n, e, indexing="ij")
+    return LocalDem(n[0], e[0], res, avg - delta * np.sin(2 * np.pi * np.hypot(N, E) / wavelength))
+
+
+def rig(dem, fn, sensors, cfg, max_range=150.0):
+    b = DiagramBuilder()
+    sg = b.AddSystem(SceneGraph())
+    h = add_bathymetry(b, sg, cfg, LocalFrame(*DEFAULT_ORIGIN), dem=dem,
+                       max_sensor_range_m=max_range)
+    src = b.AddSystem(ReplayedState(fn))
+    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
+    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
+    out = []
+    for s in sensors:
+        s = b.AddSystem(s)
+        b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
+        b.Connect(src.get_output_port(), s.GetInputPort("state"))
+        out.append(s)
+    sim = Simulator(b.Build())
+    t0 = time.perf_counter()
+    h.tiles.install(sim)
+    sim.Initialize()
+    return sim, h, out, time.perf_counter() - t0
+
+
+def case_ping(args):
+    """Per-ping cost on the real Woods Hole DEM (1500 m tiles, 9 m mesh), vehicle at 3 m depth
+    over ~15-25 m of water, plus the skipped-ping cost in deep water."""
+    frame = LocalFrame(*DEFAULT_ORIGIN)
+    cfg = DemConfig(cache_dir=args.cache)
+    dem = load_dem(cfg, frame)
+    x = np.zeros(12)
+    x[0:3] = [1500.0, -1200.0, 3.0]        # Buzzards Bay side, ~20 m deep
+    x[4] = math.radians(-26)
+    x[6] = 0.5
+    fn = lambda t: x
+    alt = Altimeter(AltimeterConfig(), None, name="alt")
+    dvl = Dvl(DvlConfig(), None, name="dvl")
+    mb = Multibeam(MultibeamConfig(beams=128), None, name="mb")
+    sim, h, (alt, dvl, mb), t_install = rig(dem, fn, [alt, dvl, mb], cfg)
+    for s in (alt, dvl, mb):
+        s.grid = h.grid
+    root = sim.get_context()
+    res = {"dem": "woods_hole_buzzbay_9m", "tiles_loaded": len(h.tiles.loaded_keys),
+           "install_s": round(t_install, 3)}
+    N = args.n
+    for s, key in ((alt, "altimeter"), (dvl, "dvl"), (mb, "multibeam128")):
+        ctx = s.GetMyContextFromRoot(root)
+        q = s.GetInputPort("query_object").Eval(ctx)
+        measure = s.measure if hasattr(s, "measure") else s.measure_ranges
+        measure(q, x)                           # warm the render pipeline
+        t = time.perf_counter()
+        for _ in range(N):
+            r = measure(q, x)
+        ms = (time.perf_counter() - t) / N * 1e3
+        # Whole ping (discrete update: input evaluation, noise, state write) through the system.
+        st = s.AllocateDiscreteVariables()
+        t = time.perf_counter()
+        for _ in range(N):
+            s._ping(ctx, st)
+        ms_full = (time.perf_counter() - t) / N * 1e3
+        res[key] = {"render_ms": round(ms, 3), "ping_ms": round(ms_full, 3),
+                    "valid_beams": int(np.isfinite(np.atleast_1d(r)).sum())}
+    # Skipped ping: deep water proves no bottom without rendering.
+    deep = sine_dem((-3000, 3000), (-3000, 3000), 50.0, 1000.0, 20.0, 800.0)
+    g = type(h.grid)(deep, 1500.0, 50.0, args.cache)
+    alt.grid = g
+    xd = x.copy()
+    xd[2] = 500.0
+    ctx = alt.GetMyContextFromRoot(root)
+    q = alt.GetInputPort("query_object").Eval(ctx)
+    t = time.perf_counter()
+    for _ in range(N * 20):
+        alt.measure(q, xd)
+    res["altimeter_skipped_us"] = round((time.perf_counter() - t) / (N * 20) * 1e6, 2)
+    res["peak_rss_mb"] = round(peak_rss_mb(), 1)
+    return res
+
+
+def case_flight(args):
+    """10 km east at 1 m/s, 20 m depth, over the vendor sine bottom (45 +- 8 m... deepened to
+    60 +- 12 m), 1500 m tiles, altimeter at 4 s and DVL at 1 s, checked at every ping against
+    the merged-grid ray cast."""
+    dem = sine_dem((-1000, 1000), (-1000, 11500), 10.0, 60.0, 12.0, 900.0)
+    cfg = DemConfig(cache_dir=args.cache, keep_tiles=args.keep)
+    speed = 1.0
+    fn = straight_track([0.0, -200.0, 20.0], math.radians(90), speed, math.radians(-26))
+    alt = Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0))
+    dvl = Dvl(DvlConfig(sigma_mps=0))
+    rss0 = peak_rss_mb()
+    sim, h, (alt, dvl), t_install = rig(dem, fn, [alt, dvl], cfg, max_range=100.0)
+    alt.grid = dvl.grid = h.grid
+    T = 10_000.0 / speed
+    rows = []
+    n_loaded = []
+    t0 = time.perf_counter()
+    t = 0.0
+    while t < T:
+        t = min(t + 4.0, T)
+        sim.AdvanceTo(t + 1e-6)
+        c = sim.get_context()
+        x = fn(4.0 * math.floor((t + 1e-6) / 4.0))
+        a = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0]
+        da = dvl.GetOutputPort("dvl_altitude_m").Eval(dvl.GetMyContextFromRoot(c))[0]
+        rows.append((x[1], a, da))
+        n_loaded.append(len(h.tiles.loaded_keys))
+    wall = time.perf_counter() - t0
+    rows = np.array(rows)
+    # Reference ranges from the merged grid (independent of tiles and rendering).
+    ref = []
+    for e in rows[:, 0]:
+        x = fn((e + 200.0) / speed)
+        R = rotation_ned_body(*x[3:6])
+        ref.append(np.nanmin(dem.raycast(x[:3], (R @ alt.beams.dirs_b.T).T, 100.0)))
+    ref = np.array(ref)
+    err = np.abs(rows[:, 1] - ref)
+    loads = sum(len(l) for _, l, _ in h.tiles.swap_log)
+    evicts = sum(len(e) for _, _, e in h.tiles.swap_log)
+    res = {"distance_m": 10_000, "pings": len(rows), "altimeter_valid": int(np.isfinite(rows[:, 1]).sum()),
+           "dvl_valid": int(np.isfinite(rows[:, 2]).sum()),
+           "max_altimeter_error_m": float(np.nanmax(err)),
+           "max_error_over_tolerance": float(np.nanmax(err / (0.005 * ref + 0.1))),
+           "max_ping_to_ping_jump_m": float(np.nanmax(np.abs(np.diff(rows[:, 1])))),
+           "tile_loads": loads, "tile_evictions": evicts, "max_tiles_loaded": max(n_loaded),
+           "keep_tiles": args.keep, "wall_s": round(wall, 2), "install_s": round(t_install, 2),
+           "realtime_factor": round(T / wall, 1), "peak_rss_mb": round(peak_rss_mb(), 1),
+           "rss_before_diagram_mb": round(rss0, 1)}
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+        ax[0].plot(rows[:, 0] / 1000, rows[:, 1], ".", ms=2, label="altimeter (rendered)")
+        ax[0].plot(rows[:, 0] / 1000, ref, "-", lw=0.8, label="grid ray cast")
+        ax[0].plot(rows[:, 0] / 1000, rows[:, 2], ",", label="DVL altitude")
+        for k in range(0, 12):
+            ax[0].axvline(k * 1.5, color="0.8", lw=0.5)
+            ax[1].axvline(k * 1.5, color="0.8", lw=0.5)
+        ax[0].set_ylabel("range (m)")
+        ax[0].legend(fontsize=7)
+        ax[1].plot(rows[:, 0] / 1000, rows[:, 1] - ref, ".", ms=2)
+        ax[1].set_ylabel("rendered - ref (m)")
+        ax[1].set_xlabel("east (km); grey lines = tile edges")
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=110)
+    return res
+
+
+def case_mission(args):
+    """24 h of 0-950 m yos (0.2 m/s vertical, 0.35 m/s horizontal) over a 1000 +- 20 m bottom,
+    altimeter every 4 s (in range only near the bottom of each yo)."""
+    dem = sine_dem((-2000, 2000), (-1000, 32000), 50.0, 1000.0, 20.0, 2000.0)
+    cfg = DemConfig(cache_dir=args.cache)
+    w, top, bottom, vh = 0.2, 2.0, 950.0, 0.35
+    period = 2 * (bottom - top) / w
+
+    def fn(t):
+        ph = (t % period) / period
+        z = top + (bottom - top) * (2 * ph if ph < 0.5 else 2 - 2 * ph)
+        x = np.zeros(12)
+        x[0:3] = [0.0, vh * t, z]
+        x[4] = math.radians(-26 if ph < 0.5 else 26)
+        x[5] = math.radians(90)
+        x[6] = 0.4
+        return x
+
+    alt = Altimeter(AltimeterConfig(period_s=4.0))
+    sim, h, (alt,), t_install = rig(dem, fn, [alt], cfg, max_range=100.0)
+    alt.grid = h.grid
+    T = args.hours * 3600.0
+    t0 = time.perf_counter()
+    sim.AdvanceTo(T)
+    wall = time.perf_counter() - t0
+    return {"sim_hours": args.hours, "wall_s": round(wall, 2), "realtime_factor": round(T / wall),
+            "pings": alt.renders + alt.skips, "rendered": alt.renders, "skipped": alt.skips,
+            "tile_loads": h.manager.loads, "install_s": round(t_install, 2),
+            "peak_rss_mb": round(peak_rss_mb(), 1)}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("case", choices=["ping", "flight", "mission"])
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--n", type=int, default=200, help="pings per sensor (ping case)")
+    p.add_argument("--keep", type=int, default=16, help="keep_tiles (flight case)")
+    p.add_argument("--hours", type=float, default=24.0)
+    p.add_argument("--plot", default=None)
+    p.add_argument("--cache", default=None, help="tile cache dir (default: a temporary one)")
+    args = p.parse_args(argv)
+    tmp = None
+    if args.cache is None:
+        tmp = tempfile.TemporaryDirectory()
+        args.cache = tmp.name
+    res = {"ping": case_ping, "flight": case_flight, "mission": case_mission}[args.case](args)
+    res["case"] = args.case
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res.items():
+            print(f"{k:28s} {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
