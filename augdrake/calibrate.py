@@ -1,0 +1,374 @@
+"""Calibration of the flight models against real glider data (spec glider-model.md sec. 6, 8).
+
+Kinematic mode, as the published steady-state calibration (gliderflight): with the measured
+(sensor-corrected) pitch, fit C_D0 and m_g (or V_g, eps) so that the steady-glide vertical
+velocity matches the depth rate -dP/dt/(rho g) in least squares over the calibration window;
+then fit the trim relation tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) to steady segments, its
+first-order lag to the whole record, and the fin -> turn-rate gain.
+
+Dynamic mode: the 6-DOF model (augdrake.physics.glider) is driven with the measured battery,
+pump and fin histories (augdrake.validate.replay_dynamic) and its hull drag scale, lift slope
+and neutral-buoyancy density are fitted to the same depth rate; the pitch-trim geometry (z_cg,
+battery mass, trim offset) comes from the static moment balance matched to T1, T2, T3.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .errors import InputError
+from .io.flightdata import FlightData
+from .physics import flight_model as fm
+from .vehicles.flight_params import FlightModelParams, PitchSensor
+from .vehicles.params import VehicleParams
+
+FIT_NAMES = {"cd0": "cd0", "mg": "glider_mass_kg", "vg": "glider_volume_m3",
+             "eps": "compressibility_per_pa", "ah": "hull_lift_slope_per_rad"}
+_SCALE = {"cd0": 0.1, "glider_mass_kg": 1.0, "glider_volume_m3": 1e-3,
+          "compressibility_per_pa": 1e-10, "hull_lift_slope_per_rad": 1.0}
+
+
+@dataclass
+class Series:
+    """A flight record prepared for the models (SI, corrected pitch, observed w)."""
+    data: FlightData
+    t: np.ndarray
+    p: np.ndarray
+    theta: np.ndarray      # corrected pitch
+    dV: np.ndarray         # pumped volume, m^3, + buoyant
+    d_b: np.ndarray        # battery, m
+    fin: np.ndarray
+    rho: np.ndarray
+    z: np.ndarray          # depth from pressure, m
+    w_obs: np.ndarray      # + up, m/s
+
+
+def prepare(data: FlightData, pitch_sensor: PitchSensor, rho0: float | None = None) -> Series:
+    theta = pitch_sensor.gain * data.pitch + pitch_sensor.offset_rad
+    rho = data.density
+    return Series(data=data, t=data.time, p=data.pressure, theta=theta, dV=data.pumped,
+                  d_b=data.battery, fin=data.fin, rho=rho,
+                  z=data.pressure / (np.nanmedian(rho) * 9.81),
+                  w_obs=data.depth_rate_up(rho0))
+
+
+def running_mean(x, t, window_s=60.0):
+    """Centred box mean over +-window/2 in time (NaN-aware)."""
+    ok = np.isfinite(x)
+    c = np.concatenate([[0.0], np.cumsum(np.where(ok, x, 0.0))])
+    n = np.concatenate([[0], np.cumsum(ok)])
+    lo = np.searchsorted(t, t - 0.5 * window_s)
+    hi = np.searchsorted(t, t + 0.5 * window_s, side="right")
+    cnt = n[hi] - n[lo]
+    out = (c[hi] - c[lo]) / np.maximum(cnt, 1)
+    out[cnt == 0] = np.nan
+    return out
+
+
+def depth_window(s: Series, zmin=10.0, zmax=None, min_pitch_deg=10.0):
+    """The steady-flight calibration window: zmin..zmax (default: 5 m above the deepest
+    point) and |pitch| > min_pitch_deg (excludes inflections and the surface)."""
+    if zmax is None:
+        zmax = np.nanmax(s.z) - 5.0
+    m = (s.z >= zmin) & (s.z <= zmax) & (np.abs(s.theta) > math.radians(min_pitch_deg))
+    return m & np.isfinite(s.w_obs) & np.isfinite(s.theta) & np.isfinite(s.dV)
+
+
+def steady_w(k: fm.FlightConstants, s: Series, theta=None):
+    th = s.theta if theta is None else theta
+    return fm.steady_glide(fm.NUMPY, k, th, s.dV, s.p, s.rho)
+
+
+def fit_steady_state(s: Series, mask, fp: FlightModelParams, fit=("cd0", "mg")):
+    """Least-squares fit of the named parameters of the steady-state model to w_obs."""
+    names = []
+    for f in fit:
+        key = f.strip().lower()
+        if key not in FIT_NAMES:
+            raise InputError(f"unknown fit parameter {f!r} (choose from "
+                             f"{', '.join(FIT_NAMES)})", field="--fit")
+        names.append(FIT_NAMES[key])
+    if not names:
+        raise InputError("nothing to fit", field="--fit")
+    if "glider_mass_kg" in names and "glider_volume_m3" in names:
+        raise InputError("mg and Vg cannot both be fitted: only their ratio (the glider "
+                         "density) is observable; fix one", field="--fit")
+    # Start at neutral buoyancy in the median water of the window.
+    rho_med = float(np.nanmedian(s.rho[mask]))
+    start = dataclasses.replace(fp)
+    if "glider_mass_kg" in names:
+        start.glider_mass_kg = rho_med * fp.glider_volume_m3
+    if "glider_volume_m3" in names:
+        start.glider_volume_m3 = fp.glider_mass_kg / rho_med
+    x0 = np.array([getattr(start, n) for n in names])
+    scale = np.array([_SCALE[n] for n in names])
+    k0 = fm.FlightConstants.from_params(start)
+    sel = np.flatnonzero(mask)
+    sub = Series(*(getattr(s, f.name)[sel] if isinstance(getattr(s, f.name), np.ndarray)
+                   else getattr(s, f.name) for f in dataclasses.fields(Series)))
+
+    def resid(x):
+        k = k0.replace(**{_KEY[n]: v for n, v in zip(names, x)})
+        return steady_w(k, sub)[2] - sub.w_obs
+
+    lo = np.array([1e-3 if n == "cd0" else 0.0 for n in names])
+    res = least_squares(resid, x0, x_scale=scale, bounds=(lo, np.inf), method="trf")
+    out = dataclasses.replace(start, **{n: float(v) for n, v in zip(names, res.x)})
+    return out, {"n": int(sel.size), "mse": float(np.mean(res.fun ** 2)),
+                 "fitted": dict(zip(names, map(float, res.x)))}
+
+
+_KEY = {"cd0": "cd0", "glider_mass_kg": "m_g", "glider_volume_m3": "V_g",
+        "compressibility_per_pa": "eps", "hull_lift_slope_per_rad": "a"}
+
+
+def _past_window_max(x, t, window_s):
+    """max of boolean x over [t - window, t]."""
+    c = np.concatenate([[0], np.cumsum(x.astype(int))])
+    lo = np.searchsorted(t, t - window_s)
+    return (c[np.arange(len(t)) + 1] - c[lo]) > 0
+
+
+def steady_segments(s: Series, settle_s=40.0, zmin=3.0, min_pitch_deg=10.0):
+    """Samples whose pump and battery have not moved in the last settle_s seconds."""
+    dt = np.gradient(s.t)
+    moving = ((np.abs(np.gradient(s.dV)) / dt > 0.5e-6)
+              | (np.abs(np.gradient(s.d_b)) / dt > 0.002 * 0.0254))
+    recent = _past_window_max(moving, s.t, settle_s)
+    return (~recent & (s.z > zmin) & (np.abs(s.theta) > math.radians(min_pitch_deg))
+            & np.isfinite(s.theta))
+
+
+def fit_trim(s: Series, steady, with_pressure=False):
+    """tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) on the steady samples. When the battery is
+    (nearly) collinear with the pump, as on gliders whose battery only flips between dive and
+    climb positions, T2 is not identifiable: it is fixed at 0 and T1 absorbs the battery."""
+    y = np.tan(s.theta[steady])
+    cols = [s.dV[steady], s.d_b[steady], np.ones(y.size)]
+    if with_pressure:
+        cols.append(s.p[steady])
+    A = np.column_stack(cols)
+    note = ""
+    r = np.corrcoef(s.dV[steady], s.d_b[steady])[0, 1] if np.std(s.d_b[steady]) > 0 else 1.0
+    if not np.isfinite(r) or abs(r) > 0.97:
+        A[:, 1] = 0.0
+        note = (f"battery collinear with pump on steady segments (r = {r:.3f}): T2 not "
+                "identifiable, fixed at 0")
+    coef = np.linalg.lstsq(A, y, rcond=None)[0]
+    pred = np.arctan(A @ coef)
+    rms = float(np.degrees(np.sqrt(np.mean((pred - s.theta[steady]) ** 2))))
+    t4 = float(coef[3]) if with_pressure else 0.0
+    return (float(coef[0]), float(coef[1]), float(coef[2]), t4), rms, int(y.size), note
+
+
+def modelled_pitch(k: fm.FlightConstants, s: Series, tau_pitch=None, tau_v=None):
+    """Pitch of the kinematic mode replayed from the actuators: trim -> lag tau_pitch on theta
+    and the short rate lag tau_v of flight_derivatives (both exact for inputs held over a
+    sample), started from the first measured pitch."""
+    tau_p = k.tau_pitch if tau_pitch is None else tau_pitch
+    tv = k.tau_v if tau_v is None else tau_v
+    target = fm.trim_pitch(fm.NUMPY, k, s.dV, s.d_b, s.p)
+    n = len(s.t)
+    th = np.empty(n)
+    th[0] = s.theta[0] if np.isfinite(s.theta[0]) else target[0]
+    q = 0.0
+    dts = np.diff(s.t)
+    # theta' = q, q' = ((target - theta)/tau_p - q)/tv: integrated in exact sub-steps.
+    for i in range(1, n):
+        dt = dts[i - 1]
+        nsub = max(1, int(math.ceil(dt / (0.5 * tv))))
+        h = dt / nsub
+        x, qq, tg = th[i - 1], q, target[i - 1]
+        for _ in range(nsub):
+            # semi-implicit Euler on the 2x2 linear system (stable for h < tv)
+            qq = (qq + h * (tg - x) / (tau_p * tv)) / (1.0 + h / tv)
+            x = x + h * qq
+        th[i], q = x, qq
+    return th
+
+
+def fit_pitch_lag(k: fm.FlightConstants, s: Series, mask):
+    """Lag time constant minimising the pitch RMS (golden search on 1..120 s)."""
+    from scipy.optimize import minimize_scalar
+
+    def cost(log_tau):
+        th = modelled_pitch(k, s, tau_pitch=math.exp(log_tau))
+        return float(np.mean((th[mask] - s.theta[mask]) ** 2))
+    r = minimize_scalar(cost, bounds=(math.log(1.0), math.log(120.0)), method="bounded",
+                        options={"xatol": 0.02})
+    return math.exp(r.x), math.degrees(math.sqrt(r.fun))
+
+
+def fit_turn(k: fm.FlightConstants, s: Series, mask):
+    """psi' = K U (fin - fin0): linear regression of the smoothed heading rate on U fin."""
+    hd = s.data.heading
+    ok = np.isfinite(hd)
+    if ok.sum() < 100 or not np.isfinite(s.fin).any():
+        return None
+    psi = np.unwrap(np.interp(s.t, s.t[ok], hd[ok]))
+    rate = running_mean(np.gradient(psi) / np.gradient(s.t), s.t, 30.0)
+    U = steady_w(k, s)[1]
+    fin_s = running_mean(s.fin, s.t, 30.0)
+    sel = mask & np.isfinite(rate) & np.isfinite(fin_s) & (U > 0.05)
+    if sel.sum() < 50:
+        return None
+    A = np.column_stack([U[sel] * fin_s[sel], U[sel]])
+    (K, c), *_ = np.linalg.lstsq(A, rate[sel], rcond=None)
+    pred = A @ np.array([K, c])
+    r = float(np.corrcoef(pred, rate[sel])[0, 1])
+    fin0 = float(-c / K) if K != 0 else 0.0
+    return float(K), float(np.clip(fin0, -0.5, 0.5)), r
+
+
+@dataclass
+class KinematicFit:
+    params: FlightModelParams
+    steady: dict
+    trim_rms_deg: float
+    trim_n: int
+    trim_note: str
+    lag_rms_deg: float
+    turn_r: float | None
+    notes: list = field(default_factory=list)
+
+
+def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", "mg"),
+                        zmin=10.0, zmax=None, rho0=None, trim_pressure=False) -> KinematicFit:
+    s = prepare(data, fp.pitch_sensor, rho0)
+    win = depth_window(s, zmin, zmax)
+    if win.sum() < 50:
+        raise InputError(f"only {int(win.sum())} samples in the calibration window "
+                         f"({zmin}..{zmax} m, |pitch| > 10 deg); too few to fit",
+                         file=data.path)
+    fitted, info = fit_steady_state(s, win, fp, fit)
+    steady = steady_segments(s)
+    if steady.sum() < 30:
+        raise InputError(f"only {int(steady.sum())} steady samples (actuators still for "
+                         "40 s below 3 m); cannot fit the trim relation", file=data.path)
+    (t1, t2, t3, t4), trim_rms, ntrim, note = fit_trim(s, steady, trim_pressure)
+    fitted = dataclasses.replace(fitted, pitch_t1_per_m3=t1, pitch_t2_per_m=t2, pitch_t3=t3,
+                                 pitch_t4_per_pa=t4)
+    k = fm.FlightConstants.from_params(fitted)
+    deep = (s.z > 2.0) & np.isfinite(s.theta)
+    tau, lag_rms = fit_pitch_lag(k, s, deep)
+    fitted = dataclasses.replace(fitted, pitch_time_constant_s=tau)
+    turn = fit_turn(k, s, win)
+    turn_r = None
+    if turn is not None:
+        K, fin0, turn_r = turn
+        fitted = dataclasses.replace(fitted, turn_gain_per_m=K, fin_neutral_rad=fin0)
+    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn_r,
+                        list(data.notes))
+
+
+# ------------------------------------------------------------------------------------------
+# Dynamic (6-DOF) mode
+# ------------------------------------------------------------------------------------------
+
+def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams) -> VehicleParams:
+    """6-DOF parameters consistent with a kinematic calibration: total mass m_g, neutral
+    density m_g / V_g, and the static pitch balance tan(theta) = -x_g / z_g matched to the
+    trim relation (T1 -> z_cg, T2 -> battery mass, T3 -> trim offset)."""
+    m = fp.glider_mass_kg
+    rho = m / fp.glider_volume_m3
+    x_w = base.ballast.x0_m
+    z_g = x_w * rho / (m * fp.pitch_t1_per_m3) if fp.pitch_t1_per_m3 > 0 else \
+        base.mass.cg_below_cb_m
+    m_s = -fp.pitch_t2_per_m * m * z_g
+    if not 0.5 < m_s < 0.5 * m:  # T2 fixed at 0 or implausible: keep the base battery
+        m_s = base.mass.battery_mass_kg
+    dx = -fp.pitch_t3 * z_g
+    # The neutral ballast water is folded into the hull (m_w0 = 0): with m_w0 > 0 it would
+    # sit at the tank, ahead of the CB, and the static balance above would not hold.
+    mass = dataclasses.replace(base.mass, hull_mass_kg=m - m_s, neutral_ballast_mass_kg=0.0,
+                               battery_mass_kg=m_s, cg_below_cb_m=z_g, trim_offset_x_m=dx)
+    return dataclasses.replace(base, mass=mass, model="dynamic",
+                               reference_density_kg_m3=m / fp.glider_volume_m3,
+                               flight_model=fp)
+
+
+@dataclass
+class DynamicFit:
+    vehicle: VehicleParams
+    n: int
+    mse: float
+    fitted: dict
+    pitch_bias_deg: float
+
+
+def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehicleParams:
+    """One Newton-like step of the 6-DOF trim geometry toward the kinematic trim relation:
+    regress the replayed pitch like the measured one and rescale z_cg (T1), the battery mass
+    (T2) and shift the trim offset (T3)."""
+    sub = dataclasses.replace(s, theta=sim["theta"])
+    (t1, t2, t3, _), _, _, note = fit_trim(sub, steady)
+    T1, T2, T3 = target
+    mp = v.mass
+    z_g = mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0)
+    m_s = mp.battery_mass_kg
+    if not note and T2 != 0 and t2 != 0:
+        m_s = float(np.clip(m_s * T2 / t2, 0.5, 0.5 * (mp.hull_mass_kg + m_s)))
+    dx = mp.trim_offset_x_m + (t3 - T3) * z_g
+    total = mp.hull_mass_kg + mp.battery_mass_kg
+    return dataclasses.replace(v, mass=dataclasses.replace(
+        mp, cg_below_cb_m=z_g, battery_mass_kg=m_s, hull_mass_kg=total - m_s,
+        trim_offset_x_m=dx))
+
+
+def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
+                      zmin=10.0, zmax=None, rho0=None, max_nfev=12) -> DynamicFit:
+    """Fit hull drag scale, lift slope and neutral density of the 6-DOF model with the
+    measured actuators replayed (fp: a kinematic calibration of the same record, for the
+    trim relation, the glider density and the compressibility)."""
+    from .validate import replay_dynamic
+    s = prepare(data, fp.pitch_sensor, rho0)
+    win = depth_window(s, zmin, zmax)
+    steady = steady_segments(s)
+    v = dynamic_vehicle_from_trim(base, fp)
+    # Start the polar where hull drag and lift equal the kinematic polar's at alpha = 2.5 deg.
+    h = v.hull_hydrodynamics
+    A = math.pi * v.hull.radius_m ** 2
+    al = math.radians(2.5)
+    ds = fp.reference_area_m2 * (fp.cd0 + fp.cd1_per_rad2 * al * al) / (
+        A * (h.cd0 + h.cd_alpha2_per_rad2 * al * al))
+    cl = fp.reference_area_m2 * (fp.hull_lift_slope_per_rad + fp.wing_lift_slope_per_rad) / A
+    v = dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
+        h, drag_scale=ds, cl_per_rad=cl, cl_per_rad2=0.0))
+    target = (fp.pitch_t1_per_m3, fp.pitch_t2_per_m, fp.pitch_t3)
+
+    def replay(vv):
+        return replay_dynamic(s, vv, rtol=1e-4, lateral=False)
+
+    for _ in range(2):
+        v = _match_trim(s, v, target, steady, replay(v))
+    h0 = v.hull_hydrodynamics
+
+    def vehicle(x):
+        hh = dataclasses.replace(h0, drag_scale=float(x[0]), cl_per_rad=float(x[1]))
+        return dataclasses.replace(v, hull_hydrodynamics=hh,
+                                   reference_density_kg_m3=float(x[2]))
+
+    def resid(x):
+        return (replay(vehicle(x))["w_up"] - s.w_obs)[win]
+
+    x0 = np.array([h0.drag_scale, h0.cl_per_rad, v.reference_density_kg_m3])
+    res = least_squares(resid, x0, x_scale=[0.2, 2.0, 0.05], diff_step=[1e-3, 1e-3, 1e-6],
+                        bounds=([0.05, 0.5, 950.0], [20.0, 80.0, 1090.0]), max_nfev=max_nfev)
+    v = vehicle(res.x)
+    sim = replay(v)
+    v = _match_trim(s, v, target, steady, sim)
+    sim = replay(v)
+    pb = float(np.degrees(np.nanmean(sim["theta"][win] - s.theta[win])))
+    r = (sim["w_up"] - s.w_obs)[win]
+    return DynamicFit(v, int(win.sum()), float(np.mean(r ** 2)),
+                      {"drag_scale": float(res.x[0]), "cl_per_rad": float(res.x[1]),
+                       "reference_density_kg_m3": float(res.x[2]),
+                       "cg_below_cb_m": v.mass.cg_below_cb_m,
+                       "battery_mass_kg": v.mass.battery_mass_kg,
+                       "trim_offset_x_m": v.mass.trim_offset_x_m,
+                       "nfev": int(res.nfev)}, pb)

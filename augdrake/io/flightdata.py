@@ -1,0 +1,179 @@
+"""Reader for glider flight-model input CSVs (../shared/data/flight/*_ctd.csv layout).
+
+One row per sample, a header of column names. A column name may carry its unit in brackets,
+``m_battpos [in]`` or ``sci_water_pressure (dbar)``; without one the Slocum unit is assumed.
+Everything is converted to SI once here (seconds, Pa, rad, m, m^3, kg/m^3) so the models never
+see Slocum units. Bad files raise InputError naming the file, line and column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from ..errors import InputError
+
+INCH_M = 0.0254
+
+# quantity -> accepted column names (first present wins) and the default (Slocum) unit.
+_COLUMNS = {
+    "time": (("time", "m_present_time", "sci_ctd41cp_timestamp"), "s"),
+    "pressure": (("sci_water_pressure", "m_pressure", "pressure_bar", "pressure"), "bar"),
+    "pitch": (("m_pitch", "pitch"), "rad"),
+    "battery": (("m_battpos", "battpos"), "in"),
+    "pumped": (("m_ballast_pumped", "m_de_oil_vol", "buoyancy_change_cc"), "cc"),
+    "fin": (("m_fin", "fin"), "rad"),
+    "heading": (("m_heading", "heading"), "rad"),
+    "roll": (("m_roll", "roll"), "rad"),
+    "depth": (("m_depth", "depth"), "m"),
+    "density": (("rho_insitu", "rho_insitu_constTS", "density"), "kg/m3"),
+    "speed_dvl": (("U_dvl",), "m/s"),
+}
+REQUIRED = ("time", "pressure", "pitch", "pumped")
+
+# unit -> factor to SI, per kind of quantity.
+_UNITS = {
+    "s": {"s": 1.0},
+    "bar": {"bar": 1e5, "dbar": 1e4, "pa": 1.0, "kpa": 1e3, "mbar": 100.0},
+    "rad": {"rad": 1.0, "deg": math.pi / 180.0},
+    "in": {"in": INCH_M, "inch": INCH_M, "m": 1.0, "mm": 1e-3, "cm": 1e-2},
+    "cc": {"cc": 1e-6, "cm3": 1e-6, "ml": 1e-6, "m3": 1.0, "l": 1e-3},
+    "m": {"m": 1.0},
+    "kg/m3": {"kg/m3": 1.0, "kg m-3": 1.0, "kg/m^3": 1.0},
+    "m/s": {"m/s": 1.0, "cm/s": 0.01},
+}
+_HEADER = re.compile(r"^\s*([^\[\(]+?)\s*(?:[\[\(]\s*([^\]\)]*?)\s*[\]\)])?\s*$")
+
+
+@dataclass
+class FlightData:
+    """SI time series on one time base (NaN where a sensor had no value)."""
+    path: str
+    time: np.ndarray          # s
+    pressure: np.ndarray      # Pa (gauge)
+    pitch: np.ndarray         # rad, as measured (sensor correction not applied)
+    pumped: np.ndarray        # m^3, + buoyant (= -V_b)
+    battery: np.ndarray       # m, + forward
+    fin: np.ndarray           # rad
+    heading: np.ndarray       # rad
+    roll: np.ndarray          # rad
+    depth: np.ndarray         # m
+    density: np.ndarray       # kg/m^3 in situ
+    speed_dvl: Optional[np.ndarray]   # m/s or None
+    columns: dict             # quantity -> column name used
+    notes: list
+
+    def __len__(self):
+        return len(self.time)
+
+    def depth_rate_up(self, rho0: Optional[float] = None) -> np.ndarray:
+        """Observed vertical velocity (m/s, + up) from the pressure: -dP/dt / (rho g), with
+        the in-situ density or a constant rho0 (gliderflight uses a constant)."""
+        rho = self.density if rho0 is None else rho0
+        return -np.gradient(self.pressure) / np.gradient(self.time) / (rho * 9.81)
+
+
+def _parse_header(name: str, file: str):
+    m = _HEADER.match(name)
+    if not m:
+        raise InputError(f"cannot parse column header {name!r}", file=file, line=1)
+    return m.group(1).strip(), (m.group(2) or "").strip().lower() or None
+
+
+def read_flight_csv(path: str | Path, *, default_density: float | None = None) -> FlightData:
+    path = Path(path)
+    f = str(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or not any(c.strip() for c in rows[0]):
+        raise InputError("empty file (expected a header line of column names)", file=f, line=1)
+    header = [_parse_header(h, f) for h in rows[0]]
+    names = [h[0] for h in header]
+    body = [r for r in rows[1:] if r and any(c.strip() for c in r)]
+    if len(body) < 10:
+        raise InputError(f"only {len(body)} data rows; a flight record needs many", file=f)
+
+    found, notes, out = {}, [], {}
+    for q, (cands, kind) in _COLUMNS.items():
+        col = next((c for c in cands if c in names), None)
+        if col is None:
+            if q in REQUIRED:
+                raise InputError(f"missing required column (one of: {', '.join(cands)})",
+                                 file=f, line=1, field=q)
+            continue
+        j = names.index(col)
+        unit = header[j][1] or kind
+        table = _UNITS[kind]
+        if unit not in table:
+            raise InputError(f"unknown unit {unit!r} (accepted: {', '.join(table)})",
+                             file=f, line=1, field=col)
+        vals = np.empty(len(body))
+        for i, r in enumerate(body):
+            cell = r[j].strip() if j < len(r) else ""
+            try:
+                vals[i] = float(cell) if cell else np.nan
+            except ValueError:
+                raise InputError(f"not a number: {cell!r}", file=f, line=rows.index(r) + 1,
+                                 field=col) from None
+        if not np.isfinite(vals).any():
+            if q in REQUIRED or q == "density":
+                raise InputError("column has no finite value (all NaN)", file=f, line=2,
+                                 field=col)
+            notes.append(f"{col}: all NaN, ignored")
+            continue
+        found[q] = col
+        out[q] = vals * table[unit]
+
+    t = out["time"]
+    bad_t = np.flatnonzero(~np.isfinite(t))
+    if bad_t.size:
+        raise InputError("time is NaN", file=f, line=int(bad_t[0]) + 2, field=found["time"])
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise InputError(f"time goes backwards or repeats ({t[i]:.3f} after {t[i - 1]:.3f})",
+                         file=f, line=i + 2, field=found["time"])
+
+    n = len(t)
+
+    def filled(q, default=None):
+        if q not in out:
+            if default is None:
+                return np.full(n, np.nan)
+            return np.full(n, float(default))
+        return _interp_gaps(t, out[q])
+
+    if "density" not in out:
+        if default_density is None:
+            raise InputError("missing in-situ density column (rho_insitu); give "
+                             "--density to assume a constant", file=f, line=1, field="density")
+        notes.append(f"no density column: constant {default_density} kg/m^3 assumed")
+    if "battery" not in out:
+        notes.append("no battery-position column: battery fixed at 0")
+    if "fin" not in out:
+        notes.append("no fin column: fin fixed at 0")
+    return FlightData(
+        path=f, time=t, pressure=filled("pressure"), pitch=filled("pitch"),
+        pumped=filled("pumped"), battery=filled("battery", 0.0), fin=filled("fin", 0.0),
+        heading=out.get("heading", np.full(n, np.nan)), roll=filled("roll", 0.0),
+        depth=filled("depth") if "depth" in out else filled("pressure") / (1025 * 9.81),
+        density=filled("density", default_density),
+        speed_dvl=out.get("speed_dvl"), columns=found, notes=notes)
+
+
+def _interp_gaps(t, x):
+    """Linear interpolation over interior NaN gaps, edge values held (Slocum logs a sensor
+    only when it changes); never extrapolates beyond the nearest real value."""
+    ok = np.isfinite(x)
+    if ok.all():
+        return x.copy()
+    return np.interp(t, t[ok], x[ok])

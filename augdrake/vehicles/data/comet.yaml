@@ -1,0 +1,99 @@
+# augdrake calibrate /work/shared/data/flight/comet-2016-174_ctd.csv
+# kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
+# trim: T1=1756/m3 T2=0.00/m T3=0.0038 T4=0/Pa rms=0.53 deg (n=8712); lag tau=3.0 s (rms 2.60 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
+# note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, fixed at 0
+name: field
+mass:
+  hull_mass_kg: 43.8
+  battery_mass_kg: 7.8
+  battery_x0_m: 0.4
+  cg_below_cb_m: 0.008
+  neutral_ballast_mass_kg: 0.4
+  trim_offset_x_m: 0.0001
+  inertia_kg_m2: null
+hull:
+  length_m: 1.5
+  radius_m: 0.105
+ballast:
+  x0_m: 0.75
+  radius_m: 0.07
+actuators:
+  battery_position_m:
+    min: -0.0254
+    max: 0.0254
+    rate_per_s: 0.00087
+    time_constant_s: 1.0
+  ballast_volume_m3:
+    min: -0.00023
+    max: 0.00023
+    rate_per_s: 3.9e-05
+    time_constant_s: 1.0
+  fin_angle_rad:
+    min: -0.45
+    max: 0.45
+    rate_per_s: 0.02
+    time_constant_s: 1.0
+  thruster:
+    command: voltage
+    power_poly_w:
+    - 0.08
+    - 0.4
+    - 0.0
+    command_max: 15.0
+    efficiency: 0.3
+    prop_diameter_m: 0.1
+    spin_up_time_s: 1.0
+model: kinematic
+added_mass:
+  eccentricity: paper
+  explicit:
+    X_udot_kg: -1.82
+    Y_vdot_kg: -48.57
+    Z_wdot_kg: -48.57
+    K_pdot_kg_m2: 0.0
+    M_qdot_kg_m2: -4.93
+    N_rdot_kg_m2: -4.93
+damping:
+  X_u_n_s_m: 0.0
+  Y_v_n_s_m: -50.0
+  Z_w_n_s_m: -14.0
+  K_p_n_m_s_rad: -5.0
+  M_q_n_m_s_rad: -12.0
+  N_r_n_m_s_rad: -12.0
+hull_hydrodynamics:
+  cd0: 0.214
+  cd_alpha2_per_rad2: 32.3
+  cl_per_rad: 11.76
+  cl_per_rad2: 4.6
+  cm_per_rad: 0.63
+  drag_scale: 1.0
+fin:
+  area_m2: 0.012
+  lift_slope_per_rad: 3.0
+  cd0: 0.01
+  x_m: -0.7
+  z_m: -0.1
+reference_density_kg_m3: 1025.0
+gravity_m_s2: 9.81
+description: calibrated (kinematic) on /work/shared/data/flight/comet-2016-174_ctd.csv
+flight_model:
+  glider_mass_kg: 70.10149091548153
+  glider_volume_m3: 0.06972
+  compressibility_per_pa: 5.0e-10
+  cd0: 0.1496448051516401
+  cd1_per_rad2: 10.5
+  wing_lift_slope_per_rad: 3.734
+  hull_lift_slope_per_rad: 3.8
+  reference_area_m2: 0.1
+  pitch_t1_per_m3: 1755.7139751202637
+  pitch_t2_per_m: 0.0
+  pitch_t3: 0.003783792536138244
+  pitch_t4_per_pa: 0.0
+  pitch_time_constant_s: 3.0177637492435982
+  turn_gain_per_m: 0.15137920951041367
+  fin_neutral_rad: 0.00830526071929995
+  turn_time_constant_s: 5.0
+  velocity_time_constant_s: 2.0
+  pitch_sensor:
+    gain: 0.86
+    offset_rad: -0.004
