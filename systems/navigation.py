@@ -32,9 +32,8 @@ from .nav_sensors import (A_HEADING, A_P, A_PITCH, A_Q, A_R, A_ROLL, ATTITUDE_SI
                           STATE_SIZE, BatteryMonitor, Compass, Gps, Imu, PressureSensor,
                           _optional, _ticket)
 
-# ``navigation`` output: the DR state (augdrake.navigation.NAV_FIELDS) then DR lat, lon.
-NAVIGATION_SIZE = N.NAV_SIZE + 2
-NAV_OUT_LAT, NAV_OUT_LON = N.NAV_SIZE, N.NAV_SIZE + 1
+# ``navigation`` output: the DR state, fields augdrake.navigation.NAV_FIELDS (N_* indices).
+NAVIGATION_SIZE = N.NAV_SIZE
 
 # A thruster drawing more than this is "on" for the speed estimate.
 _THRUSTER_ON_W = 0.5
@@ -47,8 +46,9 @@ class DeadReckoning(LeafSystem):
     (Compass), ``gps_fix`` (Gps); optional ``electrical_power_w`` (thruster; > 0.5 W selects
     the thruster speed estimate) and ``current_velocity_ned`` (truth, only for the logged
     score ``true_avg_vn/ve``). Output ``navigation`` (``NAVIGATION_SIZE``): the fields of
-    ``augdrake.navigation.NAV_FIELDS`` (x/y_lmc, m_water_vx/vy, x_dr_state, ...) then the DR
-    latitude and longitude (deg).
+    ``augdrake.navigation.NAV_FIELDS`` (x/y_lmc, m_water_vx/vy, x_dr_state, ...). The DR
+    latitude/longitude are in ``glider_status`` (one geodesy call per tick for DR and truth)
+    or from :meth:`dr_latlon`.
     """
 
     def __init__(self, cfg: N.NavConfig | None = None, frame: LocalFrame | None = None,
@@ -71,8 +71,6 @@ class DeadReckoning(LeafSystem):
         self.DeclareVectorOutputPort(
             "navigation", NAVIGATION_SIZE, self._calc,
             {self.time_ticket(), self.xd_ticket(), self.all_input_ports_ticket()})
-        self._latlon_key = None
-        self._latlon = (math.nan, math.nan)
 
     def _init(self, context, xd):
         depth = self.pressure_in.Eval(context)[P_DEPTH_M]
@@ -99,19 +97,13 @@ class DeadReckoning(LeafSystem):
         return EventStatus.Succeeded()
 
     def dr_latlon(self, x_lmc: float, y_lmc: float):
-        """LMC -> (lat, lon) deg; memoized because several consumers read one tick."""
-        key = (x_lmc, y_lmc)
-        if key != self._latlon_key:
-            n, e = N.ne_from_lmc(x_lmc, y_lmc, self.mag_var)
-            lat, lon = self.frame.to_latlon(n, e)
-            self._latlon_key, self._latlon = key, (float(lat), float(lon))
-        return self._latlon
+        """LMC -> (lat, lon) in degrees."""
+        n, e = N.ne_from_lmc(x_lmc, y_lmc, self.mag_var)
+        lat, lon = self.frame.to_latlon(n, e)
+        return float(lat), float(lon)
 
     def _calc(self, context, out):
-        s = self._advance(context)
-        v = out.get_mutable_value()
-        v[:N.NAV_SIZE] = s
-        v[NAV_OUT_LAT], v[NAV_OUT_LON] = self.dr_latlon(s[N.N_X_LMC], s[N.N_Y_LMC])
+        out.SetFromVector(self._advance(context))
 
 
 def vertical_speed_up(x) -> float:
@@ -133,9 +125,10 @@ class GliderStatus(LeafSystem):
     Unconnected optional inputs give NaN (altitude, battery, true speed) or 0 (thruster).
     """
 
-    def __init__(self, frame: LocalFrame | None = None):
+    def __init__(self, frame: LocalFrame | None = None, mag_var_rad: float = 0.0):
         super().__init__()
         self.frame = frame or LocalFrame(0.0, 0.0)
+        self.mag_var = float(mag_var_rad)  # LMC -> true axes for the DR lat/lon
         d = self.DeclareVectorInputPort
         self.state_in = d("state", STATE_SIZE)
         self.pressure_in = d("pressure", PRESSURE_SIZE)
@@ -152,14 +145,19 @@ class GliderStatus(LeafSystem):
         self.battery_in = d("battery", BATTERY_SIZE)
         self.DeclareVectorOutputPort("glider_status", ST.STATUS_SIZE, self._calc,
                                      {self.time_ticket(), self.all_input_ports_ticket()})
-        self._true_key = None
-        self._true_ll = (math.nan, math.nan)
+        self._ll_key = None
+        self._ll = (math.nan,) * 4
 
-    def _true_latlon(self, n, e):
-        if (n, e) != self._true_key:
-            lat, lon = self.frame.to_latlon(n, e)
-            self._true_key, self._true_ll = (n, e), (float(lat), float(lon))
-        return self._true_ll
+    def _latlons(self, n_true, e_true, x_lmc, y_lmc):
+        """(true lat, true lon, DR lat, DR lon): one pyproj call for both points (~40 us a
+        call dominates this system), memoized for repeated reads of one tick."""
+        key = (n_true, e_true, x_lmc, y_lmc)
+        if key != self._ll_key:
+            n_dr, e_dr = N.ne_from_lmc(x_lmc, y_lmc, self.mag_var)
+            lat, lon = self.frame.to_latlon(np.array([n_true, n_dr]), np.array([e_true, e_dr]))
+            self._ll_key = key
+            self._ll = (float(lat[0]), float(lon[0]), float(lat[1]), float(lon[1]))
+        return self._ll
 
     def _calc(self, context, out):
         x = self.state_in.Eval(context)
@@ -183,15 +181,14 @@ class GliderStatus(LeafSystem):
         v[ST.S_YAW_RATE_RAD_S] = a[A_R]
         v[ST.S_DEPTH_RATE_M_S] = nav[N.N_DEPTH_RATE]
         v[ST.S_SPEED_M_S] = nav[N.N_SPEED]
-        v[ST.S_DR_LAT_DEG] = nav[NAV_OUT_LAT]
-        v[ST.S_DR_LON_DEG] = nav[NAV_OUT_LON]
         v[ST.S_GPS_LAT_DEG] = g[F_LAT]
         v[ST.S_GPS_LON_DEG] = g[F_LON]
         v[ST.S_GPS_VALID] = g[F_VALID]
         v[ST.S_GPS_FIX_TIME_S] = g[F_TIME]
         v[ST.S_WATER_VX_M_S] = nav[N.N_WATER_VX]
         v[ST.S_WATER_VY_M_S] = nav[N.N_WATER_VY]
-        v[ST.S_TRUE_LAT_DEG], v[ST.S_TRUE_LON_DEG] = self._true_latlon(x[0], x[1])
+        (v[ST.S_TRUE_LAT_DEG], v[ST.S_TRUE_LON_DEG], v[ST.S_DR_LAT_DEG],
+         v[ST.S_DR_LON_DEG]) = self._latlons(x[0], x[1], nav[N.N_X_LMC], nav[N.N_Y_LMC])
         v[ST.S_FIN_ANGLE_RAD] = self.fin_in.Eval(context)[0]
         v[ST.S_BATTERY_POSITION_M] = self.batt_in.Eval(context)[0]
         v[ST.S_BALLAST_VOLUME_M3] = self.ballast_in.Eval(context)[0]
@@ -251,7 +248,7 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state, 
     gps = add(f"{name}/gps", Gps(cfg.gps, frame))
     dr = add(f"{name}/dead_reckoning", DeadReckoning(cfg.dead_reckoning, frame,
                                                      cfg.compass.mag_var_rad, initial_north_east))
-    st = add(f"{name}/glider_status", GliderStatus(frame))
+    st = add(f"{name}/glider_status", GliderStatus(frame, cfg.compass.mag_var_rad))
     c = builder.Connect
     for sys in (ps, imu, comp, gps, st):
         c(state, sys.GetInputPort("state"))

@@ -13,7 +13,7 @@ from augdrake import navigation as N
 from augdrake import sensors as S
 from augdrake import status as ST
 from augdrake.geo import LocalFrame
-from augdrake.systems.navigation import NAV_OUT_LAT, NAV_OUT_LON, NavigationConfig, add_navigation
+from augdrake.systems.navigation import NavigationConfig, add_navigation
 
 FRAME = LocalFrame(41.5, -70.7)
 
@@ -41,7 +41,7 @@ def run(make_yo, cfg, *, current_ne=(0.0, 0.2), z_max=40.0, n_yos=2, heading_deg
                            battery_position=const(0.01), ballast_volume=const(-1e-4),
                            fin_angle=const(0.02),
                            current_velocity=const([current_ne[0], current_ne[1], 0.0]))
-    nlog = b.AddSystem(VectorLogSink(N.NAV_SIZE + 2, 4.0))
+    nlog = b.AddSystem(VectorLogSink(N.NAV_SIZE, 4.0))
     slog = b.AddSystem(VectorLogSink(ST.STATUS_SIZE, 4.0))
     b.Connect(ports.navigation, nlog.get_input_port())
     b.Connect(ports.glider_status, slog.get_input_port())
@@ -152,6 +152,14 @@ def test_current_estimate_with_declination_and_oblique_current(make_yo):
     assert math.hypot(vn - cur[0], ve - cur[1]) < 0.01
     # Without the rotation the components would be 15 deg off: about 0.05 m/s here.
     assert math.hypot(vx - cur[1], vy - cur[0]) > 0.04
+    # glider_status DR lat/lon undo the same rotation: at the first fix DR = GPS position.
+    st, nav = r["status"], r["nav"]
+    n, e = N.ne_from_lmc(nav[N.N_X_LMC], nav[N.N_Y_LMC], cfg.compass.mag_var_rad)
+    lat, lon = FRAME.to_latlon(n, e)
+    assert np.allclose(st[ST.S_DR_LAT_DEG], lat, rtol=0, atol=1e-10)
+    assert np.allclose(st[ST.S_DR_LON_DEG], lon, rtol=0, atol=1e-10)
+    fix = st[ST.S_GPS_VALID] > 0.5
+    assert np.allclose(st[ST.S_DR_LAT_DEG][fix], st[ST.S_GPS_LAT_DEG][fix], rtol=0, atol=1e-9)
 
 
 def test_seeds_reproduce_and_differ(make_yo):
@@ -173,7 +181,6 @@ def test_glider_status_fields(make_yo):
     assert np.allclose(st[ST.S_PITCH_RAD], true[4])
     lat, lon = FRAME.to_latlon(true[0], true[1])
     assert np.allclose(st[ST.S_TRUE_LAT_DEG], lat) and np.allclose(st[ST.S_TRUE_LON_DEG], lon)
-    assert np.array_equal(st[ST.S_DR_LAT_DEG], nav[NAV_OUT_LAT], equal_nan=True)
     dlat, dlon = FRAME.to_latlon(nav[N.N_Y_LMC], nav[N.N_X_LMC])  # declination 0: LMC = (e, n)
     assert np.allclose(st[ST.S_DR_LAT_DEG], dlat) and np.allclose(st[ST.S_DR_LON_DEG], dlon)
     assert np.array_equal(st[ST.S_X_LMC_M], nav[N.N_X_LMC])
