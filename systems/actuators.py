@@ -6,8 +6,8 @@ command through ``augdrake.physics.actuators``; limits and rates come from the v
 
 from __future__ import annotations
 
-import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.framework import DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import Adder, Gain, Integrator, Saturation
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.physics import actuators as law
@@ -15,59 +15,54 @@ from augdrake.physics.scalar import math_for
 from augdrake.vehicles.params import ServoLimits, ThrusterParams
 
 
-@TemplateSystem.define("RateLimitedServo_")
-def RateLimitedServo_(T):
+def RateLimitedServo(limits: ServoLimits, quantity: str, unit: str):
+    """A rate-limited first-order servo, x' = clip((clip(cmd, min, max) - x)/tau, -rate, rate),
+    as a small Diagram of Drake's C++ primitives (Saturation, Adder, Gain, Integrator).
 
-    class Impl(LeafSystem_[T]):
-        """Input ``<quantity>_cmd_<unit>``, output ``<quantity>_<unit>`` (no feedthrough)."""
-
-        def _construct(self, limits: ServoLimits, quantity: str, unit: str, initial=0.0,
-                       converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._args = (limits, quantity, unit, initial)
-            self._lim = limits
-            self._m = math_for(T)
-            self.DeclareContinuousState(1)
-            self._cmd = self.DeclareVectorInputPort(f"{quantity}_cmd_{unit}", 1)
-            self.DeclareVectorOutputPort(f"{quantity}_{unit}", 1, self._calc_output,
-                                         prerequisites_of_calc={self.xc_ticket()})
-            self._initial = float(np.clip(initial, limits.min, limits.max))
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, *other._args, converter=converter)
-
-        def SetDefaultState(self, context, state):
-            state.get_mutable_continuous_state().SetFromVector([T(self._initial)])
-
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            lim = self._lim
-            x = context.get_continuous_state_vector().GetAtIndex(0)
-            xdot = law.servo_rate(self._m, x, self._cmd.Eval(context)[0], lim.min, lim.max,
-                                  lim.rate_per_s, lim.time_constant_s)
-            derivatives.get_mutable_vector().SetAtIndex(0, xdot)
-
-        def _calc_output(self, context, output):
-            output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
-
-    return Impl
+    Same law as ``augdrake.physics.actuators.servo_rate`` (a test checks they agree), but
+    evaluated in C++: ~3 us per derivative instead of ~12 us for a Python LeafSystem, and
+    scalar-convertible (AutoDiffXd, Expression) for free. Input ``<quantity>_cmd_<unit>``,
+    output ``<quantity>_<unit>`` (the integrator state: no feedthrough).
+    """
+    b = DiagramBuilder()
+    command_limit = b.AddNamedSystem("command_limit", Saturation([limits.min], [limits.max]))
+    error = b.AddNamedSystem("error", Adder(2, 1))
+    negate = b.AddNamedSystem("negate", Gain(-1.0, 1))
+    gain = b.AddNamedSystem("inverse_time_constant", Gain(1.0 / limits.time_constant_s, 1))
+    rate_limit = b.AddNamedSystem("rate_limit",
+                                  Saturation([-limits.rate_per_s], [limits.rate_per_s]))
+    position = b.AddNamedSystem("position", Integrator(1))
+    b.Connect(command_limit.get_output_port(), error.get_input_port(0))
+    b.Connect(position.get_output_port(), negate.get_input_port())
+    b.Connect(negate.get_output_port(), error.get_input_port(1))
+    b.Connect(error.get_output_port(), gain.get_input_port())
+    b.Connect(gain.get_output_port(), rate_limit.get_input_port())
+    b.Connect(rate_limit.get_output_port(), position.get_input_port())
+    b.ExportInput(command_limit.get_input_port(), f"{quantity}_cmd_{unit}")
+    b.ExportOutput(position.get_output_port(), f"{quantity}_{unit}")
+    diagram = b.Build()
+    diagram.set_name(quantity)
+    return diagram
 
 
-RateLimitedServo = RateLimitedServo_[None]
+def set_servo_position(servo, root_context, value: float):
+    """Set a servo's current position (e.g. to start a glider mid-mission)."""
+    servo.GetMyMutableContextFromRoot(root_context).SetContinuousState([value])
 
 
-def BatteryDrive(limits: ServoLimits, initial=0.0):
+def BatteryDrive(limits: ServoLimits):
     """Moving battery: ``battery_position_cmd_m`` -> ``battery_position_m`` (+ forward)."""
-    return RateLimitedServo(limits, "battery_position", "m", initial)
+    return RateLimitedServo(limits, "battery_position", "m")
 
 
-def BuoyancyPump(limits: ServoLimits, initial=0.0):
+def BuoyancyPump(limits: ServoLimits):
     """Buoyancy engine: ``ballast_volume_cmd_m3`` -> ``ballast_volume_m3`` (V_b, + heavier)."""
-    return RateLimitedServo(limits, "ballast_volume", "m3", initial)
+    return RateLimitedServo(limits, "ballast_volume", "m3")
 
 
-def FinServo(limits: ServoLimits, initial=0.0):
+def FinServo(limits: ServoLimits):
     """Fin/rudder: ``fin_angle_cmd_rad`` -> ``fin_angle_rad`` (+ turns to starboard)."""
-    return RateLimitedServo(limits, "fin_angle", "rad", initial)
+    return RateLimitedServo(limits, "fin_angle", "rad")
 
 
 @TemplateSystem.define("Thruster_")
@@ -89,6 +84,7 @@ def Thruster_(T):
             self._rho = water_density_kg_m3
             self._area = law.disk_area(params.prop_diameter_m)
             self._m = math_for(T)
+            self._is_float = T is float
             self.DeclareContinuousState(1)
             self._cmd = self.DeclareVectorInputPort("thruster_cmd", 1)
             self._speed = self.DeclareVectorInputPort("speed_through_water_m_s", 1)
@@ -113,6 +109,11 @@ def Thruster_(T):
 
         def _calc_thrust(self, context, output):
             P = context.get_continuous_state_vector().GetAtIndex(0)
+            if self._is_float and P <= 0.0:
+                # Exactly what the general law gives at zero power (s = V, T = 0), without
+                # pulling the speed through the water: most of a glider's life is unpowered.
+                output.SetAtIndex(0, 0.0)
+                return
             output.SetAtIndex(0, law.actuator_disk_thrust_n(
                 self._m, self._p.efficiency * P, self._speed.Eval(context)[0], self._rho,
                 self._area))

@@ -1,17 +1,17 @@
 """YoController: the minimal open-loop dive/climb mission (until the Slocum controller runs).
 
 Two modes, dive and climb, each with fixed battery/ballast commands; the glider inflects when
-its depth crosses the target. The switch is a *witness function* on depth rather than a periodic
-check, so it costs the integrator nothing between inflections (a periodic event would cap every
-step at its period) and still inflects at the crossing to within Drake's witness localization.
+its depth is past the target at a control cycle, as the Slocum firmware does (every
+``cycle_s``, 4 s by default). A witness function on depth was tried first: Drake's witness
+isolation re-integrates ~130 bisection sub-steps per inflection, which made the whole run 3x
+slower than this periodic check (measured on the default scenario).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pydrake.systems.framework import (BasicVector, EventStatus, LeafSystem,
-                                       UnrestrictedUpdateEvent, WitnessFunctionDirection)
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 DIVE, CLIMB = 1.0, -1.0
 
@@ -29,7 +29,7 @@ class YoController(LeafSystem):
 
     def __init__(self, *, dive_to_m: float, climb_to_m: float, dive: YoCommands,
                  climb: YoCommands, fin_angle_rad: float = 0.0, thruster_cmd: float = 0.0,
-                 start_mode: float = DIVE):
+                 start_mode: float = DIVE, cycle_s: float = 4.0):
         super().__init__()
         if not 0.0 <= climb_to_m < dive_to_m:
             raise ValueError("need 0 <= climb_to_m < dive_to_m")
@@ -55,23 +55,15 @@ class YoController(LeafSystem):
         self.DeclareVectorOutputPort(
             "mode", 2, lambda c, o: o.SetFromVector(c.get_discrete_state(self._mode).value()),
             prerequisites_of_calc=deps)
-        self._witness = self.MakeWitnessFunction(
-            "yo inflection", WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._distance_to_inflection, UnrestrictedUpdateEvent(self._inflect))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(cycle_s, 0.0, self._cycle)
 
     def _mode_of(self, context) -> float:
         return DIVE if context.get_discrete_state(self._mode).GetAtIndex(0) > 0 else CLIMB
 
-    def _distance_to_inflection(self, context) -> float:
+    def _cycle(self, context, state):
         z = self._state.Eval(context)[2]
-        return self._dive_to - z if self._mode_of(context) == DIVE else z - self._climb_to
-
-    def _inflect(self, context, event, state):
-        v = context.get_discrete_state(self._mode).value()
-        state.get_mutable_discrete_state(self._mode).SetFromVector([-v[0], v[1] + 1.0])
+        mode = self._mode_of(context)
+        if (mode == DIVE and z >= self._dive_to) or (mode == CLIMB and z <= self._climb_to):
+            count = context.get_discrete_state(self._mode).GetAtIndex(1)
+            state.get_mutable_discrete_state(self._mode).SetFromVector([-mode, count + 1.0])
         return EventStatus.Succeeded()
-
-    def DoGetWitnessFunctions(self, context):
-        return [self._witness]
-
-
