@@ -232,6 +232,9 @@ def measure_attitude(cfg: ImuConfig, phi, theta, psi, p, q, r, z) -> tuple:
 class CompassConfig:
     declination_deg: float = field(default=0.0, metadata=check(
         min=-180, max=180, doc="magnetic declination D, east-positive; m_gps_mag_var = -D"))
+    declination_model: str = field(default="fixed", metadata=check(
+        choices=("fixed", "wmm"), doc="wmm: D from the World Magnetic Model at the mission "
+                                      "origin and start date (replaces declination_deg)"))
     sigma_rad: float = field(default=math.radians(0.5), metadata=check(min=0))
     # Deviation a1 sin psi + b1 cos psi + a2 sin 2psi + b2 cos 2psi (rad), default none.
     deviation_rad: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
@@ -242,6 +245,37 @@ class CompassConfig:
     def mag_var_rad(self) -> float:
         """The glider's m_gps_mag_var (magnetic = true + mag_var)."""
         return -math.radians(self.declination_deg)
+
+
+def wmm_declination_deg(lat_deg: float, lon_deg: float, when) -> float:
+    """Declination (deg, east-positive) from the World Magnetic Model (pygeomag, WMM2025 and
+    earlier coefficient sets shipped with it) at sea level, for a ``datetime`` (UTC).
+
+    One value per mission: D changes by ~0.1 deg/year and by a fraction of a degree over a
+    glider's 100 km, well inside the compass's own error, and the glider's m_gps_mag_var is
+    also a single value from its last fix.
+    """
+    from pygeomag import GeoMag, decimal_year_from_date
+    year = decimal_year_from_date(when)
+    for model in ("WMM_2025", "WMM_2020", "WMM_2015v2", "WMM_2010"):
+        gm = GeoMag(coefficients_file=f"wmm/{model}.COF")
+        if gm.life_span[0] <= year <= gm.life_span[1]:
+            return float(gm.calculate(glat=lat_deg, glon=lon_deg, alt=0.0, time=year).d)
+    raise InputError(f"no World Magnetic Model covers {when:%Y-%m-%d}; give declination_deg",
+                     field="declination_model")
+
+
+def resolve_declination(cfg: CompassConfig, lat_deg: float, lon_deg: float, when=None
+                        ) -> CompassConfig:
+    """The config with a numeric declination (evaluates the WMM when asked for)."""
+    if cfg.declination_model == "fixed":
+        return cfg
+    if when is None:
+        raise InputError("declination_model wmm needs the mission start date",
+                         field="declination_model")
+    import dataclasses
+    return dataclasses.replace(cfg, declination_deg=wmm_declination_deg(lat_deg, lon_deg, when),
+                               declination_model="fixed")
 
 
 def magnetic_heading(cfg: CompassConfig, psi_true: float, z: float = 0.0) -> float:

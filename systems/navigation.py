@@ -236,11 +236,16 @@ class NavigationPorts:
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state, battery_position,
                    ballast_volume, fin_angle, thruster_power=None, speed_through_water=None,
                    water_density=None, current_velocity=None, altitude=None,
-                   initial_north_east=(0.0, 0.0), name: str = "glider") -> NavigationPorts:
+                   initial_north_east=(0.0, 0.0), start_utc=None,
+                   name: str = "glider") -> NavigationPorts:
     """Add and wire Gps, Imu, Compass, PressureSensor, DeadReckoning, BatteryMonitor and
     GliderStatus for one vehicle. Port arguments are OutputPorts of the plant, actuators and
-    environment (None leaves an optional input unconnected)."""
+    environment (None leaves an optional input unconnected). ``start_utc`` (a datetime) is
+    needed when the compass declination comes from the World Magnetic Model."""
     lat0 = frame.lat0_deg
+    import dataclasses
+    cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
+        cfg.compass, frame.lat0_deg, frame.lon0_deg, start_utc))
     add = builder.AddNamedSystem
     ps = add(f"{name}/pressure_sensor", PressureSensor(cfg.pressure, lat0))
     imu = add(f"{name}/imu", Imu(cfg.imu))

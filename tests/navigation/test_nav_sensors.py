@@ -75,6 +75,20 @@ def test_compass_is_true_minus_declination_wrapped():
                                                          + 0.02 * math.cos(2 * psi))
 
 
+def test_wmm_declination_at_woods_hole_and_limits():
+    import datetime as dt
+    when = dt.datetime(2021, 4, 10, 14, 52, tzinfo=dt.timezone.utc)
+    d = S.wmm_declination_deg(41.535, -70.685, when)
+    assert -15.0 < d < -13.5          # about 14 deg west off Cape Cod
+    assert 3.0 < S.wmm_declination_deg(54.75, 15.10, when) < 6.5   # Bornholm: east
+    cfg = S.resolve_declination(S.CompassConfig(declination_model="wmm"), 41.535, -70.685, when)
+    assert cfg.declination_deg == d and cfg.mag_var_rad == pytest.approx(-math.radians(d))
+    with pytest.raises(InputError, match="start date"):
+        S.resolve_declination(S.CompassConfig(declination_model="wmm"), 41.5, -70.7)
+    with pytest.raises(InputError, match="no World Magnetic Model"):
+        S.wmm_declination_deg(41.5, -70.7, dt.datetime(2045, 1, 1, tzinfo=dt.timezone.utc))
+
+
 def _state_source(builder, x):
     return builder.AddSystem(ConstantVectorSource(np.asarray(x, float))).get_output_port()
 
