@@ -66,6 +66,8 @@ NAV_FIELDS: tuple[tuple[str, str], ...] = (
     ("coast_since", "time the speed estimate started coasting (s); NaN when not"),
     ("coast_speed", "speed at the start of coasting (m/s)"),
     ("n_estimates", "number of completed current estimates"),
+    ("dive_x", "LMC x where the segment started"),
+    ("dive_y", "LMC y where the segment started"),
     ("true_cur_int_n", "truth: integral of the current, north, underwater (m)"),
     ("true_cur_int_e", "truth: integral of the current, east, underwater (m)"),
     ("true_cur_time", "truth: time integrated (s)"),
@@ -103,6 +105,8 @@ class NavConfig:
         min=0, doc="m_depth above this: diving (hysteresis over surface_depth_m)"))
     min_postfix_time_s: float = field(default=1.0, metadata=check(
         min=0, doc="shorter post-fix intervals keep the initial estimate"))
+    calc_water_vel_min_dist_m: float = field(default=0.0, metadata=check(
+        min=0, doc="u_calc_water_vel_min_dist: no estimate from shorter DR segments (0 = off)"))
 
     def validate(self):
         from .errors import InputError
@@ -174,6 +178,7 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
             if math.isfinite(s[N_LAST_GPS_TIME]) and s[N_LAST_GPS_TIME] < t:
                 s[N_T_PREV], s[N_DEPTH_PREV] = s[N_LAST_GPS_TIME], s[N_LAST_GPS_DEPTH]
             s[N_T_DIVE] = s[N_T_PREV]
+            s[N_DIVE_X], s[N_DIVE_Y] = s[N_X_LMC], s[N_Y_LMC]
             s[N_TRUE_CUR_INT_N] = s[N_TRUE_CUR_INT_E] = s[N_TRUE_CUR_TIME] = 0.0
         state = UNDERWATER
         s[N_DR_STATE] = state
@@ -255,9 +260,12 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
 
 def _estimate(cfg: NavConfig, s, err_x, err_y):
     """Current from a DR error over the time underwater, plus the prior when the DR already
-    used it; clipped to u_max_water_speed keeping the direction."""
+    used it; clipped to u_max_water_speed keeping the direction. Too short a segment (in
+    time, or in DR distance below u_calc_water_vel_min_dist) keeps the current estimate."""
     T = s[N_DR_TIME]
-    if not T > 0.0:
+    seg = math.hypot(s[N_DR_SURF_X] - s[N_DIVE_X], s[N_DR_SURF_Y] - s[N_DIVE_Y])
+    if not T > 0.0 or (cfg.calc_water_vel_min_dist_m > 0.0
+                       and not seg >= cfg.calc_water_vel_min_dist_m):
         return s[N_WATER_VX], s[N_WATER_VY]
     vx, vy = err_x / T, err_y / T
     if cfg.use_current_correction:

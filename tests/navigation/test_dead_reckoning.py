@@ -246,3 +246,17 @@ def test_navigation_config_loads_strictly_from_yaml():
     with pytest.raises(InputError, match="dead_reckoning.dive_depth_m"):
         config.from_dict(NavigationConfig, config.loads_yaml(
             "dead_reckoning: {surface_depth_m: 3}\n", "nav.yaml"), file="nav.yaml")
+
+
+@pytest.mark.parametrize("min_dist, dr_dist, expect_vx", [(0.0, 100.0, 0.5),
+                                                          (500.0, 100.0, 0.0),
+                                                          (500.0, 600.0, 0.5)])
+def test_min_segment_distance_gate(min_dist, dr_dist, expect_vx):
+    cfg = N.NavConfig(use_current_correction=False, calc_water_vel_min_dist_m=min_dist)
+    s = N.nav_initial_state(cfg)
+    s[N.N_DR_STATE], s[N.N_T_DIVE] = N.UNDERWATER, 0.0
+    s[N.N_DIVE_X] = s[N.N_DIVE_Y] = 0.0
+    s[N.N_T_PREV], s[N.N_X_LMC] = 96.0, dr_dist   # DR thinks it went dr_dist m east
+    s = N.nav_advance(cfg, s, 100.0, 0.0, 0.0, 0.0, False, 0.0, 0.0)            # surfaced
+    s = N.nav_advance(cfg, s, 104.0, 0.0, 0.0, 0.0, True, dr_dist + 50.0, 0.0)  # 50 m off
+    assert s[N.N_WATER_VX] == pytest.approx(expect_vx)
