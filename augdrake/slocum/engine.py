@@ -113,6 +113,14 @@ class Behavior:
         self.t_start: float | None = None      # last activation
         self.t_end: float | None = None        # last end
 
+    def copy(self) -> "Behavior":
+        """Independent copy sharing the immutable static data (all leaves are immutable)."""
+        new = copy.copy(self)
+        for k, v in self.__dict__.items():
+            if isinstance(v, (dict, list, set)):
+                setattr(new, k, type(v)(v))
+        return new
+
     # argument read with u_mission_param dereference every cycle (spec 7)
     def arg(self, eng: "SlocumEngine", name: str) -> float:
         ref = self.k.refs.get(name)
@@ -849,15 +857,21 @@ class SlocumEngine:
         self.warned: set[str] = set()
 
     def __deepcopy__(self, memo):
-        for name in self._SHARED:
-            obj = getattr(self, name)
-            memo[id(obj)] = obj
-        for b in self.behaviors:
-            memo[id(b.k)] = b.k
-        new = self.__class__.__new__(self.__class__)
+        # Every leaf value of the engine is immutable (floats, ints, strings, tuples), so a
+        # structural copy of the containers is a deep copy; the mission and the geodetic
+        # frame are shared. ~20x cheaper than generic deepcopy, and Drake copies abstract
+        # state on every unrestricted update in the diagram.
+        new = copy.copy(self)
         memo[id(self)] = new
         for k, v in self.__dict__.items():
-            setattr(new, k, copy.deepcopy(v, memo))
+            if k in self._SHARED:
+                continue
+            if k == "behaviors":
+                new.behaviors = [b.copy() for b in v]
+            elif isinstance(v, (dict, list, set)):
+                setattr(new, k, type(v)(v))
+            elif isinstance(v, _Seq):
+                new.seq = copy.copy(v)
         return new
 
     # ---------------------------------------------------------------- small API
@@ -1352,15 +1366,24 @@ class SlocumEngine:
 INCH = 0.0254
 
 
-def actuator_commands(engine: SlocumEngine, cmds: dict[str, float] | None = None):
+def actuator_commands(engine: SlocumEngine, cmds: dict[str, float] | None = None, *,
+                      thruster_command: str = "voltage", thruster_command_max: float = 20.0):
     """(battery_position_cmd_m, ballast_volume_cmd_m3, fin_angle_cmd_rad, thruster_cmd) from
-    the engine's c_* commands. battery + forward; ballast V_b + heavier (= -pumped cc * 1e-6);
-    fin + starboard; thruster = commanded voltage as a fraction of f_thruster_max_v (0..1)."""
+    the engine's c_* commands: battery + forward; ballast V_b + heavier (= -pumped cc * 1e-6);
+    fin + starboard. ``thruster_cmd`` is in the vehicle thruster's command units
+    (``ThrusterParams.command``): "voltage" -> volts = c_thruster_on % of m_battery, "power" ->
+    watts = c_thruster_on % of ``thruster_command_max``; clipped to 0..thruster_command_max."""
     c = engine.commands if cmds is None else cmds
-    s = engine.s
-    volts = c["c_thruster_on"] * 0.01 * s["m_battery"]
+    pct = c["c_thruster_on"] * 0.01
+    if thruster_command == "voltage":
+        thr = pct * engine.s["m_battery"]
+    elif thruster_command == "power":
+        thr = pct * thruster_command_max
+    else:
+        raise ValueError(f"thruster_command must be 'voltage' or 'power', not "
+                         f"{thruster_command!r}")
     return (c["c_battpos"] * INCH, -c[engine.pump_c] * 1e-6, c["c_fin"],
-            clip(volts / s["f_thruster_max_v"], 0.0, 1.0))
+            clip(thr, 0.0, thruster_command_max))
 
 
 def sensors_from_status(status) -> dict[str, float]:

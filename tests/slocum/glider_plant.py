@@ -3,6 +3,7 @@ engine in tests (not a model of the engine: it only turns actuator positions int
 
 from __future__ import annotations
 
+import copy
 import math
 
 from augdrake.geo import LocalFrame
@@ -29,6 +30,11 @@ class CrudePlant:
         self.pitch = 0.0
         self.stuck_after = None           # entangled: no motion after this time
         self.t = 0.0
+
+    def __deepcopy__(self, memo):
+        new = copy.copy(self)        # all leaves immutable; the pyproj frame is shared
+        memo[id(self)] = new
+        return new
 
     def _toward(self, x, target, rate, dt):
         d = target - x

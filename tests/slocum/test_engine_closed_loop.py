@@ -454,8 +454,11 @@ def test_sensors_from_status_and_actuator_commands():
               c_thruster_on=50.0)
     bat, vb, fin, thr = actuator_commands(eng, cm)
     assert bat == pytest.approx(0.0127) and vb == pytest.approx(-2.0e-4)
-    assert fin == -0.2 and thr == pytest.approx(0.5 * 15.0 / 9.0 if 7.5 / 9 > 1 else
-                                                min(1.0, 0.5 * 15.0 / 9.0))
+    assert fin == -0.2 and thr == pytest.approx(0.5 * 15.0)       # volts of a 15 V battery
+    assert actuator_commands(eng, cm, thruster_command="power",
+                             thruster_command_max=10.0)[3] == pytest.approx(5.0)
+    with pytest.raises(ValueError):
+        actuator_commands(eng, cm, thruster_command="rpm")
 
 
 def test_engine_deepcopy_is_independent_and_shares_the_mission():

@@ -1,0 +1,87 @@
+"""SlocumController: the glider's onboard controller running a real .mi/.ma mission.
+
+A thin LeafSystem around ``augdrake.slocum.engine.SlocumEngine``: one periodic unrestricted
+update every ``u_cycle_time`` (default 4 s) reads ``glider_status``, converts it to the m_*
+sensors the firmware sees, steps the engine, and stores the SI actuator commands in a discrete
+state vector that the four command outputs read (so the outputs never depend on the input: no
+direct feedthrough, and the actuator targets are held between cycles). The whole engine (behavior
+stack, autopilot integrators, sequencing, clocks) is an abstract state value in the Context,
+cloned with the Context; the parsed mission and geodetic frame are shared, not copied.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from augdrake.slocum.engine import (DEFAULT_EPOCH, SlocumEngine, actuator_commands,
+                                    sensors_from_status)
+from augdrake.slocum.mission import Mission
+from augdrake.status import STATUS_SIZE
+
+_OUTPUTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
+            "thruster_cmd")
+
+
+class SlocumController(LeafSystem):
+    """Input ``glider_status`` (augdrake/status.py layout). Outputs (size 1 each)
+    ``battery_position_cmd_m`` (+ forward), ``ballast_volume_cmd_m3`` (V_b, + heavier),
+    ``fin_angle_cmd_rad`` (+ starboard), ``thruster_cmd`` (volts or watts, see
+    ``actuator_commands``) and ``mission_status`` (size 2: x_mission_status, 1 while the
+    mission runs / 0 once it has ended).
+
+    ``log_dir``: write the dba mission log and the behavior-transition log as the mission runs
+    (a side channel of this system instance; use it with one Context at a time).
+    """
+
+    def __init__(self, mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
+                 epoch: float = DEFAULT_EPOCH, thruster_command: str = "voltage",
+                 thruster_command_max: float = 20.0, log_dir=None):
+        super().__init__()
+        engine = SlocumEngine(mission, origin_latlon=origin_latlon, profile=profile,
+                              epoch=epoch)
+        self._thr = (thruster_command, float(thruster_command_max))
+        self.cycle_time = float(engine.s["u_cycle_time"])
+        self._status = self.DeclareVectorInputPort("glider_status", STATUS_SIZE)
+        self._engine = self.DeclareAbstractState(AbstractValue.Make(engine))
+        # SI commands + [x_mission_status, running]; the glider starts on the surface, neutral
+        self._cmds = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]))
+        deps = {self.discrete_state_ticket(self._cmds)}
+        for i, name in enumerate(_OUTPUTS):
+            self.DeclareVectorOutputPort(
+                name, 1, lambda c, o, i=i: o.SetAtIndex(0, c.get_discrete_state(
+                    self._cmds).GetAtIndex(i)), prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort(
+            "mission_status", 2,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._cmds).value()[4:6]),
+            prerequisites_of_calc=deps)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
+        self._log_dir = log_dir
+        self._log = None
+
+    def engine(self, context) -> SlocumEngine:
+        """The engine in this Context (read-only use: inspect s, events, status)."""
+        return context.get_abstract_state(self._engine).get_value()
+
+    def _cycle(self, context, state):
+        eng = state.get_mutable_abstract_state(self._engine).get_mutable_value()
+        if eng.running:
+            sensors = sensors_from_status(self._status.Eval(context))
+            eng.step(context.get_time(), sensors)
+            if self._log_dir is not None:
+                if self._log is None:
+                    from augdrake.slocum.mlog import MissionLog
+                    self._log = MissionLog(self._log_dir, eng)
+                self._log.record(eng)
+            bat, vb, fin, thr = actuator_commands(eng, thruster_command=self._thr[0],
+                                                  thruster_command_max=self._thr[1])
+            state.get_mutable_discrete_state(self._cmds).SetFromVector(
+                np.array([bat, vb, fin, thr, eng.s["x_mission_status"],
+                          1.0 if eng.running else 0.0]))
+        return EventStatus.Succeeded()
+
+    def close_log(self) -> None:
+        if self._log is not None:
+            self._log.close()
+            self._log = None
