@@ -36,8 +36,9 @@ NUMPY = SimpleNamespace(
     exp=np.exp, log=np.log, min=np.minimum, max=np.maximum, abs=np.abs, is_float=False,
 )
 
-# Newton iterations for alpha: < 1e-10 rad residual for 0.5 < |theta| < 85 deg
-# (tests/flight/test_flight_physics.py checks this).
+# Newton iterations for alpha: residual < 1e-6 rad for 1 < |theta| < 85 deg when
+# C_D0 >= 0.12 (tests/flight/test_flight_physics.py). With lower C_D0 the polar has no unique
+# root below |theta| ~ 8 deg (stall); alpha then stays bounded but is not a root.
 _NEWTON_ITERS = 16
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 NUM_STATES = 12

@@ -1,0 +1,88 @@
+"""Calibration + validation against the real Slocum records in ../shared/data/flight, with
+the targets of issue 9 and the reference numbers of the data README."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from augdrake.calibrate import calibrate_kinematic, dynamic_vehicle_from_trim
+from augdrake.io.flightdata import read_flight_csv
+from augdrake.validate import validate
+from augdrake.vehicles.flight_params import FlightModelParams, PitchSensor
+from augdrake.vehicles.params import load_vehicle
+
+pytestmark = pytest.mark.slow
+
+
+def _comet(shared_data):
+    return read_flight_csv(shared_data / "flight" / "comet-2016-174_ctd.csv")
+
+
+def _comet_fit(shared_data, rho0=1004.0):
+    fp = FlightModelParams(glider_volume_m3=69.72e-3, pitch_sensor=PitchSensor(0.86, -0.004))
+    return calibrate_kinematic(_comet(shared_data), fp, zmin=10, zmax=35, rho0=rho0)
+
+
+def test_comet_reproduces_published_steady_state_calibration(shared_data):
+    """README: C_D0 = 0.1496, m_g = 70.103 kg (V_g 69.72 L fixed), RMS_raw 3.92, RMS_60s
+    0.31 cm/s, with the depth rate from a constant 1004 kg/m^3 as gliderflight used."""
+    kf = _comet_fit(shared_data)
+    assert kf.params.cd0 == pytest.approx(0.1496, abs=0.001)
+    assert kf.params.glider_mass_kg == pytest.approx(70.103, abs=0.01)
+    assert 100 * kf.steady["mse"] ** 0.5 == pytest.approx(3.92, abs=0.05)
+
+
+def test_comet_kinematic_mode_targets(shared_data):
+    kf = _comet_fit(shared_data)
+    v = dataclasses.replace(load_vehicle("field"), flight_model=kf.params, model="kinematic")
+    m, _, _ = validate(_comet(shared_data), v, "kinematic", zmin=10, zmax=35, rho0=1004.0)
+    assert m["w_rms60_cm_s"] <= 0.40
+    assert m["speed_rms_cm_s"] <= 3.0
+    assert abs(m["speed_bias_cm_s"]) < 2.0
+    assert m["pitch_rms_deg"] <= 2.0
+    assert len(m["casts"]) >= 30
+
+
+def test_shipped_comet_vehicle_validates(shared_data):
+    v = load_vehicle(str(load_vehicle.__globals__["DATA_DIR"] / "comet.yaml"))
+    m, _, _ = validate(_comet(shared_data), v, "kinematic", zmin=10, zmax=35, rho0=1004.0)
+    assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
+
+
+@pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
+def test_pitch_servo_gliders_kinematic(shared_data, name):
+    """README: m_g = 60 kg fixed, V_g 58.68 L, C_D0 0.137/0.138; pitch RMS target 2 deg."""
+    d = read_flight_csv(shared_data / "flight" / f"{name}_ctd.csv")
+    kf = calibrate_kinematic(d, FlightModelParams(glider_mass_kg=60.0), fit=("cd0", "vg"))
+    assert kf.params.glider_volume_m3 == pytest.approx(58.68e-3, abs=0.05e-3)
+    assert kf.params.cd0 == pytest.approx(0.138, abs=0.01)
+    v = dataclasses.replace(load_vehicle("field"), flight_model=kf.params, model="kinematic")
+    m, _, _ = validate(d, v, "kinematic")
+    assert m["pitch_rms_deg"] <= 2.0
+    assert m["w_rms60_cm_s"] <= 1.0
+
+
+def test_ammonite_deep_glider_compressibility(shared_data):
+    """README: V_g 58.34 L, eps 5.28e-10 /Pa, C_D0 0.095; trim T4 1.89 /kbar."""
+    d = read_flight_csv(shared_data / "flight" / "ammonite-2008-028_flightinput.csv")
+    kf = calibrate_kinematic(d, FlightModelParams(glider_mass_kg=60.0),
+                             fit=("cd0", "vg", "eps"), trim_pressure=True)
+    p = kf.params
+    assert p.glider_volume_m3 == pytest.approx(58.34e-3, abs=0.1e-3)
+    assert p.compressibility_per_pa == pytest.approx(5.28e-10, rel=0.15)
+    assert p.pitch_t4_per_pa * 1e8 == pytest.approx(1.89, rel=0.2)
+    v = dataclasses.replace(load_vehicle("field"), flight_model=p, model="kinematic")
+    m, _, _ = validate(d, v, "kinematic")
+    assert m["w_rms60_cm_s"] <= 1.0 and m["pitch_rms_deg"] <= 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="6-DOF mode misses the issue-9 target on comet: "
+                   "~8 cm/s with the trim-matched geometry used here (the least-squares drag "
+                   "fit takes minutes, too slow for CI) and 1.80 cm/s after "
+                   "`augdrake calibrate --mode dynamic`")
+def test_comet_dynamic_mode_target(shared_data):
+    kf = _comet_fit(shared_data)
+    v = dynamic_vehicle_from_trim(load_vehicle("field"), kf.params)
+    m, _, _ = validate(_comet(shared_data), v, "dynamic", zmin=10, zmax=35, rho0=1004.0)
+    assert m["w_rms60_cm_s"] <= 0.40
