@@ -180,8 +180,8 @@ class BathymetryTiles(LeafSystem):
             if gid is not None:
                 sg.RemoveGeometry(sgc, self.source_id, gid)
         for k in load:
-            path = self.grid.mesh_path(k)
-            if path is None:   # the tile is all unknown bottom: nothing to render
+            path = self.grid.chunk_mesh_path(k)
+            if path is None:   # the chunk is all unknown bottom: nothing to render
                 continue
             gi = GeometryInstance(RigidTransform(), Mesh(str(path)), tile_name(k))
             gi.set_perception_properties(_perception_props(self.renderer))
@@ -222,6 +222,7 @@ class BathymetryTiles(LeafSystem):
 
 
 def tile_name(key) -> str:
+    """SceneGraph name of a registered render chunk (global chunk key)."""
     return f"{TILE_PREFIX}{key[0]}_{key[1]}"
 
 
@@ -248,7 +249,8 @@ def add_bathymetry(builder, scene_graph: SceneGraph, dem_cfg: DemConfig, frame, 
     if dem is None:
         dem = load_dem(dem_cfg, frame)
     renderer = add_vtk_renderer(scene_graph)
-    grid = TileGrid(dem, dem_cfg.tile_m, dem_cfg.overlap_m, dem_cfg.cache_dir)
+    grid = TileGrid(dem, dem_cfg.tile_m, dem_cfg.overlap_m, dem_cfg.cache_dir,
+                    chunk_m=dem_cfg.chunk_m)
     manager = TileManager(grid, keep_n=dem_cfg.keep_tiles,
                           pin_radius_m=max_sensor_range_m + dem_cfg.pin_margin_m,
                           prefetch_m=dem_cfg.prefetch_m)

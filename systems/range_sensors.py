@@ -156,8 +156,8 @@ class _RangeSensor(LeafSystem):
             return
         insp = query.inspector()
         n, e = float(state[0]), float(state[1])
-        for k in self.grid.keys_in_disc(n, e, self.max_range):
-            if not is_tile_registered(insp, k) and self.grid.mesh_path(k) is not None:
+        for k in self.grid.chunk_keys_in_disc(n, e, self.max_range):
+            if not is_tile_registered(insp, k) and self.grid.chunk_mesh_path(k) is not None:
                 raise RuntimeError(
                     f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
                     f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "

@@ -68,6 +68,7 @@ class DemConfig:
     prefetch_m: float = field(default=300.0, metadata=check(min=0.0))
     pin_margin_m: float = field(default=100.0, metadata=check(min=0.0))
     update_period_s: float = field(default=1.0, metadata=check(gt=0.0))
+    chunk_m: float = field(default=375.0, metadata=check(gt=0.0))   # render chunk (tile / k)
     cache_dir: Path | None = None        # None = ~/.cache/augdrake/tiles
     # Flat analytic bottom instead of a file (tests, deep-water scenarios).
     flat_depth_m: float | None = field(default=None, metadata=check(gt=0.0))

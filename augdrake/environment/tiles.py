@@ -47,13 +47,20 @@ class TileGrid:
     """Cuts a LocalDem into tiles and meshes them (OBJ files cached by content hash)."""
 
     def __init__(self, dem: LocalDem, tile_m: float = 1500.0, overlap_m: float = 50.0,
-                 cache_dir: Path | None = None, block_cells: int = 16):
+                 cache_dir: Path | None = None, block_cells: int = 16,
+                 chunk_m: float | None = 375.0):
         self.dem = dem
         self.L = float(tile_m)
         self.overlap = float(overlap_m)
+        # Render chunks: a tile is registered in SceneGraph as k x k chunk meshes, so only the
+        # chunks a sensor can reach cost render time (the renderer draws every registered
+        # triangle; a whole 1500 m tile at 9 m is ~0.45 ms per ping on this machine).
+        self.k = max(1, int(round(self.L / chunk_m))) if chunk_m else 1
+        self.C = self.L / self.k
         self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
         self._tiles: dict = {}
         self._paths: dict = {}
+        self._cpaths: dict = {}
         # Coarse min/max-depth pyramid (one level) for "provably out of range" tests.
         b = int(block_cells)
         self._b = b
@@ -90,24 +97,48 @@ class TileGrid:
                     out.append((i, j))
         return out
 
+    def chunk_keys_in_disc(self, n: float, e: float, r: float) -> list:
+        """Global chunk keys (ci, cj) = (floor(e / C), floor(n / C)) of chunks whose square
+        intersects the disc and holds DEM data. Chunk (ci, cj) belongs to tile
+        (ci // k, cj // k)."""
+        C = self.C
+        out = []
+        for i in range(int(math.floor((e - r) / C)), int(math.floor((e + r) / C)) + 1):
+            for j in range(int(math.floor((n - r) / C)), int(math.floor((n + r) / C)) + 1):
+                de = max(i * C - e, 0.0, e - (i + 1) * C)
+                dn = max(j * C - n, 0.0, n - (j + 1) * C)
+                if de * de + dn * dn <= r * r and self._overlaps(i * C, (i + 1) * C, j * C,
+                                                                 (j + 1) * C):
+                    out.append((i, j))
+        return out
+
+    def chunk_tile(self, ckey) -> TileKey:
+        return (ckey[0] // self.k, ckey[1] // self.k)
+
+    def _overlaps(self, e_lo, e_hi, n_lo, n_hi) -> bool:
+        d = self.dem
+        return not (e_hi < d.east0 or e_lo > d.east_max or n_hi < d.north0 or n_lo > d.north_max)
+
     def exists(self, key: TileKey) -> bool:
         i, j = key
         d = self.dem
         return not ((i + 1) * self.L < d.east0 or i * self.L > d.east_max
                     or (j + 1) * self.L < d.north0 or j * self.L > d.north_max)
 
+    def _sub(self, e_lo, e_hi, n_lo, n_hi) -> LocalDem:
+        d = self.dem
+        j0 = int(math.floor((e_lo - d.east0) / d.res))
+        j1 = int(math.ceil((e_hi - d.east0) / d.res)) + 1
+        i0 = int(math.floor((n_lo - d.north0) / d.res))
+        i1 = int(math.ceil((n_hi - d.north0) / d.res)) + 1
+        return d.subgrid(i0, i1, j0, j1)
+
     def tile(self, key: TileKey) -> Tile:
         t = self._tiles.get(key)
         if t is None:
             i, j = key
-            d = self.dem
-            e_lo, e_hi = i * self.L - self.overlap, (i + 1) * self.L + self.overlap
-            n_lo, n_hi = j * self.L - self.overlap, (j + 1) * self.L + self.overlap
-            j0 = int(math.floor((e_lo - d.east0) / d.res))
-            j1 = int(math.ceil((e_hi - d.east0) / d.res)) + 1
-            i0 = int(math.floor((n_lo - d.north0) / d.res))
-            i1 = int(math.ceil((n_hi - d.north0) / d.res)) + 1
-            sub = d.subgrid(i0, i1, j0, j1)
+            sub = self._sub(i * self.L - self.overlap, (i + 1) * self.L + self.overlap,
+                            j * self.L - self.overlap, (j + 1) * self.L + self.overlap)
             v = sub.depth[np.isfinite(sub.depth)]
             t = Tile(key, sub, float(v.min()) if v.size else math.inf,
                      float(v.max()) if v.size else -math.inf, v.size / max(sub.depth.size, 1))
@@ -118,6 +149,8 @@ class TileGrid:
         """Drop the in-memory arrays of a tile (the mesh stays cached on disk)."""
         self._tiles.pop(key, None)
         self._paths.pop(key, None)
+        for ck in [c for c in self._cpaths if self.chunk_tile(c) == key]:
+            del self._cpaths[ck]
 
     # ---- depth bounds under a footprint
 
@@ -140,29 +173,45 @@ class TileGrid:
     # ---- meshes
 
     def mesh_path(self, key: TileKey) -> Path | None:
-        """OBJ file of the tile in Drake world (ENU) coordinates, built once and cached by a hash
-        of its exact content. None when the tile holds no complete cell (all unknown bottom)."""
+        """OBJ file of the whole tile (with its overlap) in Drake world (ENU) coordinates."""
         if key in self._paths:
             return self._paths[key]
-        t = self.tile(key)
-        sub = t.dem
+        return self._mesh_file(key, self._paths, self.tile(key).dem, "tile")
+
+    def chunk_mesh_path(self, ckey) -> Path | None:
+        """OBJ file of one render chunk: the nodes covering its square (neighbouring chunks
+        share their boundary cells, so the surface is watertight). None if all unknown bottom."""
+        if ckey in self._cpaths:
+            return self._cpaths[ckey]
+        i, j = ckey
+        C = self.C
+        sub = self._sub(i * C, (i + 1) * C, j * C, (j + 1) * C)
+        return self._mesh_file(ckey, self._cpaths, sub, "chunk")
+
+    def _mesh_file(self, key, memo, sub: LocalDem, kind: str) -> Path | None:
+        """Mesh ``sub`` to an OBJ file, built once and cached on disk by a hash of its exact
+        content. None when it holds no complete cell."""
+        path = memo.get(key, False)
+        if path is not False:
+            return path
+        _paths = memo
         h = hashlib.sha1()
         h.update(np.ascontiguousarray(sub.depth).tobytes())
         h.update(np.array([sub.north0, sub.east0, sub.res, *sub.depth.shape], float).tobytes())
-        name = f"tile_{key[0]}_{key[1]}_{h.hexdigest()[:16]}.obj"
+        name = f"{kind}_{key[0]}_{key[1]}_{h.hexdigest()[:16]}.obj"
         path = self.cache_dir / name
         if path.exists():
-            self._paths[key] = path
+            _paths[key] = path
             return path
         text = mesh_obj_text(sub)
         if text is None:
-            self._paths[key] = None
+            _paths[key] = None
             return None
         self.cache_dir.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         tmp.write_text(text)
         os.replace(tmp, path)   # atomic: parallel runs never read a half-written mesh
-        self._paths[key] = path
+        _paths[key] = path
         return path
 
 
@@ -219,23 +268,22 @@ def mesh_obj_text(dem: LocalDem) -> str | None:
 
 
 class TileManager:
-    """Which tiles are prepared and which are registered for rendering (environment.md 7.3).
+    """Which tiles are prepared and which chunks are registered for rendering (section 7.3).
 
-    Two levels, because a registered tile costs render time on every ping (the VTK engine draws
-    every registered triangle, ~0.45 ms per 1500 m tile at 9 m) while a prepared one costs only
-    memory:
+    Two levels, because a registered triangle costs render time on every ping (the VTK engine
+    draws all of them) while a prepared tile costs only memory:
 
-    * **cache** (keep-N LRU, ``keep_n``): tiles whose arrays and mesh file are ready: the 3 x 3
-      block around every vehicle plus every tile within ``pin_radius_m + prefetch_m``. Needed
-      tiles are never evicted; beyond them the least recently needed go once more than
-      ``keep_n`` are cached.
-    * **active** (registered in SceneGraph): the pinned tiles, those intersecting the disc of
-      ``pin_radius_m`` (largest sensor range + margin) around any vehicle. A tile leaves the
-      active set only once it is ``hysteresis_m`` farther, so a vehicle on an edge does not
-      make it flap.
+    * **cache** (keep-N LRU of tiles, ``keep_n``): tiles kept ready: the 3 x 3 block around
+      every vehicle plus every tile within ``pin_radius_m + prefetch_m``; the chunk meshes within
+      that prefetch disc are written ahead of need. Needed tiles are never evicted; beyond them
+      the least recently needed go once more than ``keep_n`` are cached.
+    * **active** (render chunks registered in SceneGraph): the pinned chunks, those intersecting
+      the disc of ``pin_radius_m`` (largest sensor range + margin) around any vehicle. A chunk
+      leaves only once it is ``hysteresis_m`` farther, so a vehicle on an edge does not make it
+      flap. Tiles holding an active chunk stay cached.
 
-    ``update(positions_ne)`` returns ``(register, unregister)`` key lists; several vehicles share
-    tiles (sets, not per-vehicle lists).
+    ``update(positions_ne)`` returns ``(register, unregister)`` chunk-key lists; several vehicles
+    share tiles and chunks (sets, not per-vehicle lists).
     """
 
     def __init__(self, grid: TileGrid, *, keep_n: int = 16, pin_radius_m: float = 200.0,
@@ -245,36 +293,41 @@ class TileManager:
         self.pin_radius = float(pin_radius_m)
         self.prefetch = float(prefetch_m)
         self.hysteresis = float(hysteresis_m)
-        self.cache: OrderedDict = OrderedDict()    # key -> None, most recently needed last
-        self.active: set = set()
+        self.cache: OrderedDict = OrderedDict()    # tile key -> None, most recently needed last
+        self.active: set = set()                   # chunk keys
         self.pinned: set = set()
-        self.loads = 0          # registrations
+        self.prefetch_chunks: set = set()
+        self.loads = 0          # chunk registrations
         self.unloads = 0
-        self.evictions = 0      # cache evictions
+        self.evictions = 0      # tile cache evictions
 
     def needed(self, positions_ne) -> tuple[set, set]:
-        """(pinned, wanted-in-cache) for these vehicle positions."""
+        """(pinned chunk keys, wanted tile keys) for these vehicle positions."""
         g = self.grid
         pinned, wanted = set(), set()
+        self.prefetch_chunks = set()
         for n, e in positions_ne:
             i, j = g.key_at(n, e)
             wanted.update(k for k in ((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
                           if g.exists(k))
-            pinned.update(g.keys_in_disc(n, e, self.pin_radius))
+            pinned.update(g.chunk_keys_in_disc(n, e, self.pin_radius))
+            self.prefetch_chunks.update(g.chunk_keys_in_disc(n, e, self.pin_radius + self.prefetch))
             wanted.update(g.keys_in_disc(n, e, self.pin_radius + self.prefetch))
-        return pinned, wanted | pinned
+        return pinned, wanted
 
     def update(self, positions_ne) -> tuple[list, list]:
+        g = self.grid
         pinned, wanted = self.needed(positions_ne)
         self.pinned = pinned
         keep_active = set()
         if self.active - pinned:
             for n, e in positions_ne:
-                keep_active.update(self.grid.keys_in_disc(n, e, self.pin_radius + self.hysteresis))
+                keep_active.update(g.chunk_keys_in_disc(n, e, self.pin_radius + self.hysteresis))
         unregister = sorted(k for k in self.active if k not in pinned and k not in keep_active)
         register = sorted(k for k in pinned if k not in self.active)
         self.active = (self.active - set(unregister)) | pinned
-        for k in sorted(wanted):
+        busy = {g.chunk_tile(c) for c in self.active}
+        for k in sorted(wanted | busy):
             self.cache[k] = None
             self.cache.move_to_end(k)
         excess = len(self.cache) - self.keep_n
@@ -282,10 +335,10 @@ class TileManager:
             for k in list(self.cache):
                 if excess <= 0:
                     break
-                if k in wanted or k in self.active:
+                if k in wanted or k in busy:
                     continue
                 del self.cache[k]
-                self.grid.forget(k)
+                g.forget(k)
                 self.evictions += 1
                 excess -= 1
         self.loads += len(register)
@@ -293,6 +346,7 @@ class TileManager:
         return register, unregister
 
     def prepare(self):
-        """Build the mesh files of every cached tile (call outside the hot path)."""
-        for k in self.cache:
-            self.grid.mesh_path(k)
+        """Write the chunk meshes of the prefetch disc ahead of need (memoised: cheap when
+        nothing changed)."""
+        for c in self.prefetch_chunks:
+            self.grid.chunk_mesh_path(c)

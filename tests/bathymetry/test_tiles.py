@@ -76,19 +76,21 @@ def test_mesh_cache_reused_and_keyed_by_content(tmp_path):
 
 def test_lru_keeps_pinned_tiles_and_shares_between_vehicles(tmp_path):
     g = TileGrid(sine_dem(half_n=5000.0, half_e=5000.0, res=50.0), tile_m=500.0, overlap_m=20.0,
-                 cache_dir=tmp_path)
+                 cache_dir=tmp_path, chunk_m=125.0)
+    assert g.k == 4 and g.chunk_tile((5, -1)) == (1, -1)
     m = TileManager(g, keep_n=12, pin_radius_m=200.0, prefetch_m=100.0, hysteresis_m=50.0)
     seen_max = 0
     for k in range(200):                      # fly east 4 km, 20 m per update
         pos = [(120.0, -2000.0 + 20.0 * k)]
         register, unregister = m.update(pos)
         pinned, wanted = m.needed(pos)
-        assert pinned <= m.active             # pinned tiles are always registered
+        assert pinned <= m.active             # pinned chunks are always registered
         assert not (set(unregister) & pinned)
-        assert set(m.active) <= set(m.cache)  # registered tiles are never evicted from the cache
-        assert wanted <= set(m.cache)         # prefetch: the neighbourhood is prepared
-        # Only tiles the sensors could reach (+ hysteresis) stay registered.
-        assert m.active <= set(g.keys_in_disc(120.0, -2000.0 + 20.0 * k, 250.0))
+        # Tiles holding a registered chunk are never evicted; the neighbourhood is prepared.
+        assert {g.chunk_tile(c) for c in m.active} <= set(m.cache)
+        assert wanted <= set(m.cache)
+        # Only chunks the sensors could reach (+ hysteresis) stay registered.
+        assert m.active <= set(g.chunk_keys_in_disc(120.0, -2000.0 + 20.0 * k, 250.0))
         seen_max = max(seen_max, len(m.cache))
     assert m.evictions > 0 and m.unloads > 0 and seen_max <= 12
     # Hysteresis: moving back and forth by 10 m across the pin radius does not re-register.
@@ -97,17 +99,41 @@ def test_lru_keeps_pinned_tiles_and_shares_between_vehicles(tmp_path):
     for k in range(10):
         m.update([(120.0, 1000.0 - 295.0 + 10.0 * (k % 2))])
     assert m.loads - before <= 1
-    # Two vehicles 60 m apart share their tiles: no duplicate keys.
+    # Two vehicles 60 m apart share their tiles and chunks: no duplicate keys.
     m2 = TileManager(g, keep_n=9, pin_radius_m=50.0, prefetch_m=0.0)
     m2.update([(250.0, 250.0), (250.0, 310.0)])
-    assert len(m2.cache) == 9 and m2.active == {(0, 0)}
-    # Returning to a tile after it was dropped registers it again (the earlier simulator could not).
+    assert len(m2.cache) == 9
+    assert m2.active == set(g.chunk_keys_in_disc(250.0, 250.0, 50.0)) | set(
+        g.chunk_keys_in_disc(250.0, 310.0, 50.0))
+    # Returning after the tiles were dropped registers them again (the earlier simulator could
+    # not).
     m3 = TileManager(g, keep_n=9, pin_radius_m=50.0, prefetch_m=0.0)
-    m3.update([(250.0, 250.0)])
+    first, _ = m3.update([(250.0, 250.0)])
     m3.update([(250.0, 3250.0)])
-    assert (0, 0) not in m3.cache and (0, 0) not in m3.active
+    assert (0, 0) not in m3.cache and not (set(first) & m3.active)
     register, _ = m3.update([(250.0, 250.0)])
-    assert register == [(0, 0)]
+    assert register == first
+
+
+def test_chunks_tile_the_surface_watertight(tmp_path):
+    dem = sine_dem()
+    g = TileGrid(dem, tile_m=500.0, overlap_m=20.0, cache_dir=tmp_path, chunk_m=125.0)
+    # Neighbouring chunks share their boundary nodes: the union of chunk meshes covers every
+    # cell of the region exactly as one mesh of the region would.
+    keys = g.chunk_keys_in_disc(60.0, 60.0, 10.0)
+    assert sorted(keys) == [(0, 0)]
+    cells = set()
+    for ck in [(0, 0), (1, 0), (0, 1), (1, 1)]:
+        sub = g._sub(ck[0] * g.C, (ck[0] + 1) * g.C, ck[1] * g.C, (ck[1] + 1) * g.C)
+        i0 = int(round((sub.north0 - dem.north0) / dem.res))
+        j0 = int(round((sub.east0 - dem.east0) / dem.res))
+        H, W = sub.depth.shape
+        cells |= {(i0 + a, j0 + b) for a in range(H - 1) for b in range(W - 1)}
+        assert g.chunk_mesh_path(ck).exists()
+    i_lo = int(round((0 - dem.north0) / dem.res))
+    j_lo = int(round((0 - dem.east0) / dem.res))
+    n_cells = int(round(250 / dem.res))
+    assert {(i_lo + a, j_lo + b) for a in range(n_cells) for b in range(n_cells)} <= cells
 
 
 def test_grid_ray_across_tile_boundary_equals_merged(tmp_path):
