@@ -90,18 +90,25 @@ def case_ping(args):
         ctx = s.GetMyContextFromRoot(root)
         q = s.GetInputPort("query_object").Eval(ctx)
         measure = s.measure if hasattr(s, "measure") else s.measure_ranges
-        measure(q, x)                           # warm the render pipeline
-        t = time.perf_counter()
-        for _ in range(N):
-            r = measure(q, x)
-        ms = (time.perf_counter() - t) / N * 1e3
-        # Whole ping (discrete update: input evaluation, noise, state write) through the system.
+        r = measure(q, x)                       # warm the render pipeline
         st = s.AllocateDiscreteVariables()
-        t = time.perf_counter()
-        for _ in range(N):
-            s._ping(ctx, st)
-        ms_full = (time.perf_counter() - t) / N * 1e3
-        res[key] = {"render_ms": round(ms, 3), "ping_ms": round(ms_full, 3),
+        # Blocks of N/5: the machine is shared, so the fastest block is the cost and the median
+        # shows the contention.
+        blocks, full = [], []
+        for _ in range(5):
+            t = time.perf_counter()
+            for _ in range(max(N // 5, 1)):
+                measure(q, x)
+            blocks.append((time.perf_counter() - t) / max(N // 5, 1) * 1e3)
+            # Whole ping (the periodic discrete update: inputs, bound, render, noise, state).
+            t = time.perf_counter()
+            for _ in range(max(N // 5, 1)):
+                s._ping(ctx, st)
+            full.append((time.perf_counter() - t) / max(N // 5, 1) * 1e3)
+        res[key] = {"measure_ms_min": round(min(blocks), 3),
+                    "measure_ms_median": round(float(np.median(blocks)), 3),
+                    "ping_ms_min": round(min(full), 3),
+                    "ping_ms_median": round(float(np.median(full)), 3),
                     "valid_beams": int(np.isfinite(np.atleast_1d(r)).sum())}
     # Skipped ping: deep water proves no bottom without rendering.
     deep = sine_dem((-3000, 3000), (-3000, 3000), 50.0, 1000.0, 20.0, 800.0)

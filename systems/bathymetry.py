@@ -306,3 +306,57 @@ def straight_track(start_ned, heading_rad, speed_mps, pitch_rad=0.0, depth_rate_
         x[6:9] = v_b
         return x
     return fn
+
+
+class SeafloorContact(LeafSystem):
+    """Bottom-contact detector (issue 3, item 5): a witness function on the clearance
+    ``D(n, e) - z - hull_clearance_m`` from the DEM grid (environment.md 7.4: contact uses grid
+    queries, not SceneGraph's convex-hull proximity).
+
+    Output ``bottom_clearance_m`` (1): the current clearance (m; +inf over unknown bottom or off
+    the DEM). When the clearance crosses zero the Simulator isolates the instant, the contact
+    ``(t, n, e, depth, seafloor_depth)`` is appended to ``contacts``, ``on_contact(t, state)``
+    (the mission-abort hook) is called, and with ``terminate=True`` the run stops there
+    (``AdvanceTo`` returns at the contact time), so a vehicle is never flown through the bottom
+    silently. Keeping it physically above the bottom is the plant's business (a contact force or
+    constraint); this system is the detector and the hook. Witness isolation needs an
+    error-controlled integrator or ``context.SetAccuracy(...)``.
+    """
+
+    def __init__(self, dem: LocalDem, hull_clearance_m: float = 0.3, *, terminate: bool = False,
+                 on_contact=None, name="glider/seafloor_contact"):
+        super().__init__()
+        self.set_name(name)
+        self.dem = dem
+        self.clearance = float(hull_clearance_m)
+        self.terminate = terminate
+        self.on_contact = on_contact
+        self.contacts: list = []
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self.DeclareVectorOutputPort(
+            "bottom_clearance_m", 1,
+            lambda c, o: o.SetAtIndex(0, self._clearance(self._state.Eval(c))),
+            prerequisites_of_calc={self._state.ticket()})
+        from pydrake.systems.framework import PublishEvent, WitnessFunctionDirection
+        self._witness = self.MakeWitnessFunction(
+            "bottom contact", WitnessFunctionDirection.kPositiveThenNonPositive,
+            lambda c: self._clearance(self._state.Eval(c)), PublishEvent(self._touch))
+
+    def _clearance(self, x) -> float:
+        d = float(self.dem.depth_at(float(x[0]), float(x[1])))
+        if not math.isfinite(d):
+            return math.inf
+        return d - float(x[2]) - self.clearance
+
+    def DoGetWitnessFunctions(self, context):
+        return [self._witness]
+
+    def _touch(self, context, event):
+        x = np.array(self._state.Eval(context))
+        t = context.get_time()
+        self.contacts.append((t, x[0], x[1], x[2], float(self.dem.depth_at(x[0], x[1]))))
+        if self.on_contact is not None:
+            self.on_contact(t, x)
+        if self.terminate:
+            return EventStatus.ReachedTermination(self, f"bottom contact at t={t:.1f} s")
+        return EventStatus.Succeeded()

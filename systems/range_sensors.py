@@ -151,6 +151,32 @@ class _RangeSensor(LeafSystem):
         n, e, d = float(state[0]), float(state[1]), float(state[2])
         return self.grid.min_depth_in_disc(n, e, self.max_range) - d > self.max_range
 
+    def beam_ranges(self, query, state) -> np.ndarray:
+        """Noiseless slant ranges of every beam (NaN = no return in range).
+
+        With a QueryObject: rendered against the SceneGraph mesh. With ``query=None`` (the
+        ``query_object`` port left unconnected, e.g. a kinematic run without SceneGraph): the
+        grid ray cast on the DEM, which is the reference the rendering is tested against."""
+        beams = self.beams
+        if self.provably_out_of_range(state):
+            self.skips += 1
+            return np.full(len(beams.scale), np.nan)
+        self.renders += 1
+        if query is None:
+            if self.grid is None:
+                raise RuntimeError(f"{self.get_name()}: query_object is not connected and no "
+                                   "TileGrid was given: nothing to measure against")
+            R_NB = rotation_ned_body(*state[3:6])
+            r = self.grid.dem.raycast(np.asarray(state[0:3], float), (R_NB @ beams.dirs_b.T).T,
+                                      beams.max_range)
+            r[r < beams.min_range] = np.nan
+            return r
+        self.check_tiles(query, state)
+        return beams.ranges(query, ned_to_world(state))
+
+    def _query_or_none(self, context):
+        return self._query.Eval(context) if self._query.HasValue(context) else None
+
     def check_tiles(self, query, state):
         if self.grid is None:
             return
@@ -200,17 +226,12 @@ class Altimeter(_RangeSensor):
 
     def measure(self, query, state) -> float:
         """Noiseless slant range (m) of the cone return, NaN for no bottom in range."""
-        if self.provably_out_of_range(state):
-            self.skips += 1
-            return math.nan
-        self.check_tiles(query, state)
-        self.renders += 1
-        r = self.beams.ranges(query, ned_to_world(state))
+        r = self.beam_ranges(query, state)
         return float(np.nanmin(r)) if np.isfinite(r).any() else math.nan
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
-        r = self.measure(self._query.Eval(context), state)
+        r = self.measure(self._query_or_none(context), state)
         c = self.cfg
         valid = 0.0
         if math.isfinite(r):
@@ -268,17 +289,12 @@ class Dvl(_RangeSensor):
         output.SetFromVector(context.get_discrete_state(self._xr).value())
 
     def measure_ranges(self, query, state) -> np.ndarray:
-        if self.provably_out_of_range(state):
-            self.skips += 1
-            return np.full(4, np.nan)
-        self.check_tiles(query, state)
-        self.renders += 1
-        return self.beams.ranges(query, ned_to_world(state))
+        return self.beam_ranges(query, state)
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
         c = self.cfg
-        ranges = self.measure_ranges(self._query.Eval(context), state)
+        ranges = self.measure_ranges(self._query_or_none(context), state)
         ok = np.isfinite(ranges)
         g = self._rng(c.seed, context.get_time())
         B = self.beams.dirs_b
@@ -338,17 +354,12 @@ class Multibeam(_RangeSensor):
             prerequisites_of_calc={self.xd_ticket()})
 
     def measure(self, query, state) -> np.ndarray:
-        if self.provably_out_of_range(state):
-            self.skips += 1
-            return np.full(self.cfg.beams, np.nan)
-        self.check_tiles(query, state)
-        self.renders += 1
-        return self.beams.ranges(query, ned_to_world(state))
+        return self.beam_ranges(query, state)
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
         c = self.cfg
-        r = self.measure(self._query.Eval(context), state)
+        r = self.measure(self._query_or_none(context), state)
         ok = np.isfinite(r)
         if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
             g = self._rng(c.seed, context.get_time())

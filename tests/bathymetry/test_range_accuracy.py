@@ -218,3 +218,52 @@ def test_noise_is_seeded_and_bit_identical(tmp_path):
     err = a[valid, 0] - 40.0
     sigma = 0.1 + 0.005 * 40.0
     assert np.abs(err).max() < 5 * sigma and np.std(err) > 0.3 * sigma
+
+
+def test_grid_backend_without_scenegraph_matches_plane():
+    """Sensors with the query port unconnected ray-cast the DEM grid (kinematic runs)."""
+    from augdrake.environment.tiles import TileGrid
+    slope = 0.1
+    dem = grid_dem(lambda N, E: 40.0 + slope * N)
+    x = np.zeros(12)
+    x[0:3] = [50.0, 0.0, 10.0]
+    x[4] = math.radians(-26)
+    b = DiagramBuilder()
+    src = b.AddSystem(ConstantVectorSource(x))
+    grid = TileGrid(dem, 600.0, 20.0)
+    alt = b.AddSystem(Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0), grid))
+    dvl = b.AddSystem(Dvl(DvlConfig(sigma_mps=0), grid))
+    for s in (alt, dvl):
+        b.Connect(src.get_output_port(), s.GetInputPort("state"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(0.5)
+    c = sim.get_context()
+    B = beams_ned(alt, x)
+    plane = (40.0 + slope * x[0] - x[2]) / (B[:, 2] - slope * B[:, 0])
+    got = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0]
+    assert got == pytest.approx(plane.min(), abs=1e-6)
+    v = dvl.GetOutputPort("dvl_velocity_body").Eval(dvl.GetMyContextFromRoot(c))
+    assert v == pytest.approx(x[6:9], abs=1e-9)
+
+
+def test_seafloor_contact_is_isolated_and_can_stop_the_run():
+    from augdrake.systems.bathymetry import SeafloorContact, straight_track
+    dem = grid_dem(lambda N, E: 30.0 + 0.0 * N)
+    fn = straight_track([0.0, 0.0, 10.0], 0.0, 0.5, 0.0, depth_rate_mps=0.2)  # sinking 0.2 m/s
+    hits = []
+    for terminate in (False, True):
+        b = DiagramBuilder()
+        src = b.AddSystem(ReplayedState(fn))
+        sc = b.AddSystem(SeafloorContact(dem, 0.5, terminate=terminate,
+                                         on_contact=lambda t, x: hits.append(t)))
+        b.Connect(src.get_output_port(), sc.get_input_port(0))
+        sim = Simulator(b.Build())
+        sim.get_mutable_integrator().set_maximum_step_size(10.0)
+        sim.get_mutable_context().SetAccuracy(1e-4)   # witness isolation needs an accuracy
+        st = sim.AdvanceTo(300.0)
+        # 19.5 m of clearance at 0.2 m/s: contact at t = 97.5 s
+        assert len(sc.contacts) == 1
+        assert sc.contacts[0][0] == pytest.approx(97.5, abs=0.05)
+        end = sim.get_context().get_time()
+        assert (end == pytest.approx(97.5, abs=0.05)) if terminate else end == 300.0
+    assert len(hits) == 2

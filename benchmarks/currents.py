@@ -1,0 +1,217 @@
+"""Benchmark: cost of the ocean environment (us per current lookup) and its effect on a glider.
+
+Prints microseconds per ``velocity_ned`` call for each source and the composite
+stratified + tide fields (target < 20 us), the gridded ROMS lookup cost and memory (lazy tiles),
+the Drake ``OceanCurrent`` port evaluation, and the realtime factor of one glider gliding for
+``--hours`` in still water versus in stratified + tidal current (AUG Sim's Buzzards Bay setup:
+NOAA table ACT1951, flood 255 deg, ebb 69 deg, start 2021-04-10 14:52 UTC). ``--json`` prints
+one JSON object; ``--plot FILE.png`` draws the tide, its slack times and the glider's drift.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+from augdrake.config import from_dict
+from augdrake.environment.currents import CurrentConfig, make_current_source
+from augdrake.geo import LocalFrame
+
+DATA = Path(os.environ.get("AUGDRAKE_SHARED_DATA",
+                           Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+START = "2021-04-10T14:52:00Z"
+FRAME = LocalFrame(41.52, -70.67)
+
+LAYERS = {
+    "stratified": {"type": "profile", "format": "legacy",
+                   "file": str(DATA / "currents/kolumbo/ocean_current_avg_dive_a_mean.csv")},
+    "tide_events": {"type": "tide_events", "file": str(DATA / "tidal/ACT1951_1_Annual_2021.csv"),
+                    "flood_toward_deg": 255.0, "ebb_toward_deg": 69.0},
+    "tide_harmonic": {"type": "tide_harmonic", "station": "ACT1616_1",
+                      "file": str(DATA / "tidal/harmonic_current_stations.yaml"),
+                      "ratio": {"depth_m": [0, 20, 40], "value": [1.0, 0.8, 0.5]}},
+    "gauss_markov": {"type": "gauss_markov", "tau_s": 1800.0, "sigma_mps": [0.03, 0.03, 0.0],
+                     "seed": 7},
+}
+CASES = {
+    "stratified": ["stratified"],
+    "tide_events": ["tide_events"],
+    "tide_harmonic": ["tide_harmonic"],
+    "gauss_markov": ["gauss_markov"],
+    "stratified+tide_events": ["stratified", "tide_events"],
+    "stratified+tide_harmonic": ["stratified", "tide_harmonic"],
+    "stratified+tide_harmonic+gauss_markov": ["stratified", "tide_harmonic", "gauss_markov"],
+}
+
+
+def field(names):
+    return make_current_source(from_dict(CurrentConfig, {"layers": [LAYERS[n] for n in names]}),
+                               FRAME, START)
+
+
+def us_per_call(f, n=20000, repeats=3):
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(n):
+            # a glider-like path: time advances, depth sweeps 0-200 m
+            f.velocity_ned(k * 0.5, 0.3 * k, -0.1 * k, (k * 0.2) % 200.0)
+        best = min(best, (time.perf_counter() - t0) / n * 1e6)
+    return best
+
+
+def drake_eval_us(f, n=20000):
+    from augdrake.systems.ocean import OceanCurrent
+    sys = OceanCurrent(f)
+    ctx = sys.CreateDefaultContext()
+    port = sys.get_output_port()
+    sys.get_input_port().FixValue(ctx, [0.0, 0.0, 30.0])
+    t0 = time.perf_counter()
+    for k in range(n):
+        ctx.SetTime(k * 0.5)  # invalidates the cache like an integrator step does
+        port.Eval(ctx)
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def gridded_case():
+    from augdrake.environment.gridded import GriddedCurrent
+    path = DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc"
+    frame = LocalFrame(74.02497, 17.622372)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    g = GriddedCurrent(path, frame, 1454328000.0, chunk=16)  # 2016-02-01 12:00 UTC
+    open_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    g.velocity_ned(0.0, 0.0, 0.0, 10.0)
+    first_ms = (time.perf_counter() - t0) * 1e3
+    n = 20000
+    t0 = time.perf_counter()
+    for k in range(n):  # 4 days at 0.25 m/s: crosses cells and all 5 records
+        g.velocity_ned(k * 17.0, k * 3.0, k * 2.0, (k * 0.7) % 400.0)
+    steady = (time.perf_counter() - t0) / n * 1e6
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return dict(file_mb=round(path.stat().st_size / 1e6, 2), open_s=round(open_s, 3),
+                first_lookup_ms=round(first_ms, 1), us_per_lookup=round(steady, 1),
+                tiles_read=g.reads, cache_mb=round(g.cached_megabytes(), 3),
+                python_peak_alloc_mb=round(peak / 1e6, 2))
+
+
+def glider_case(hours, with_current, record=False):
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+    from augdrake.diagrams.glider import add_glider
+    from augdrake.linearize import trim_and_linearize
+    from augdrake.systems.ocean import OceanCurrent
+    from augdrake.vehicles.params import load_vehicle
+    params = load_vehicle("verification")
+    trim = trim_and_linearize(params, ballast_m3=1.576e-4, pitch_rad=math.radians(-26)).trim
+    b = DiagramBuilder()
+    g = add_glider(b, params, "g", current="external" if with_current else "still")
+    cur = None
+    if with_current:
+        cur = b.AddSystem(OceanCurrent(field(["stratified", "tide_events"])))
+        b.Connect(g.position_ned, cur.get_input_port())
+        b.Connect(cur.get_output_port(), g.current_velocity_ned)
+    for port, value in ((g.battery_position_cmd_m, trim.battery_m),
+                        (g.ballast_volume_cmd_m3, trim.ballast_m3),
+                        (g.fin_angle_cmd_rad, 0.0), (g.thruster_cmd, 0.0)):
+        b.Connect(b.AddSystem(ConstantVectorSource([value])).get_output_port(), port)
+    log = None
+    if record:
+        log = b.AddSystem(VectorLogSink(3, publish_period=60.0))
+        b.Connect(g.position_ned, log.get_input_port())
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    g.set_initial_state(ctx, trim.state())
+    for sys_, v in ((g.battery, trim.battery_m), (g.pump, trim.ballast_m3), (g.fin, 0.0)):
+        sys_.GetMyMutableContextFromRoot(ctx).SetContinuousState([v])
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(hours * 3600.0)
+    wall = time.perf_counter() - t0
+    out = dict(realtime_factor=round(hours * 3600.0 / wall), steps=sim.get_num_steps_taken())
+    if record:
+        data = log.FindLog(ctx)
+        out["log"] = (data.sample_times(), data.data())
+        out["field"] = cur.source
+    return out
+
+
+def plot(path, hours, drifting):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from augdrake.environment import tidal
+    t, pos = drifting["log"]
+    tide = drifting["field"].layers[1].source
+    epoch = tidal.parse_utc(START)
+    ts = np.arange(0.0, hours * 3600.0, 60.0)
+    u = [tide.speed_major(x) for x in ts]
+    slacks = [s - epoch for s in tide.signal.slack_times() if 0 <= s - epoch <= hours * 3600]
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].plot(ts / 3600, u, label="ACT1951 major-axis speed (flood + toward 255 deg)")
+    for s in slacks:
+        ax[0].axvline(s / 3600, color="k", lw=0.6, ls=":")
+    ax[0].set_ylabel("m/s")
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[0].set_title(f"Tidal current from {START} (dotted: NOAA slack times)")
+    ax[1].plot(t / 3600, pos[0], label="north")
+    ax[1].plot(t / 3600, pos[1], label="east")
+    for s in slacks:
+        ax[1].axvline(s / 3600, color="k", lw=0.6, ls=":")
+    ax[1].set_xlabel("hours since start")
+    ax[1].set_ylabel("glider position (m)")
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--hours", type=float, default=1.0, help="glider run length (0 = skip)")
+    ap.add_argument("--plot", type=Path, default=None)
+    args = ap.parse_args()
+    lookups = {name: round(us_per_call(field(layers)), 2) for name, layers in CASES.items()}
+    res = {"us_per_call": lookups,
+           "drake_port_eval_us_stratified+tide_events": round(
+               drake_eval_us(field(["stratified", "tide_events"])), 2),
+           "gridded_roms_arctic20": gridded_case()}
+    if args.hours > 0:
+        still = glider_case(args.hours, False)
+        cur = glider_case(args.hours, True, record=args.plot is not None)
+        if args.plot is not None:
+            plot(args.plot, args.hours, cur)
+        cur.pop("log", None), cur.pop("field", None)
+        res["glider"] = {"still_water": still, "stratified+tide_events": cur}
+    res["target_us_per_call"] = 20.0
+    res["stratified+tide_us_per_call"] = max(lookups["stratified+tide_events"],
+                                             lookups["stratified+tide_harmonic"])
+    if args.json:
+        print(json.dumps(res))
+        return
+    for k, v in lookups.items():
+        print(f"{k:42s} {v:7.2f} us/call")
+    print(f"{'Drake OceanCurrent port Eval':42s} {res['drake_port_eval_us_stratified+tide_events']:7.2f}"
+          " us/call")
+    print("gridded ROMS (Arctic20):", res["gridded_roms_arctic20"])
+    if "glider" in res:
+        for k, v in res["glider"].items():
+            print(f"glider {args.hours} h {k:26s} {v['realtime_factor']:>9,}x real time "
+                  f"({v['steps']} steps)")
+
+
+if __name__ == "__main__":
+    main()
