@@ -93,6 +93,9 @@ def utc_code_to_epoch(code: float, year_base: int = 2000) -> float:
 # --------------------------------------------------------------------------------------------
 # behaviors
 
+_CONTAINERS = (dict, list, set)
+
+
 class _Static:
     """Immutable per-behavior data, shared between engine copies."""
 
@@ -115,10 +118,12 @@ class Behavior:
 
     def copy(self) -> "Behavior":
         """Independent copy sharing the immutable static data (all leaves are immutable)."""
-        new = copy.copy(self)
-        for k, v in self.__dict__.items():
-            if isinstance(v, (dict, list, set)):
-                setattr(new, k, type(v)(v))
+        new = object.__new__(self.__class__)
+        d = self.__dict__.copy()
+        for k, v in d.items():
+            if type(v) in _CONTAINERS:
+                d[k] = v.copy()
+        new.__dict__ = d
         return new
 
     # argument read with u_mission_param dereference every cycle (spec 7)
@@ -405,9 +410,10 @@ class _Nav(Behavior):
         s["m_dist_to_wpt"] = dist
         s["m_vmg_to_wpt"] = vmg
         s["m_time_til_wpt"] = dist / vmg if vmg > 1e-3 else -1.0
-        s["c_wpt_x_lmc"], s["c_wpt_y_lmc"] = wx, wy
-        lat, lon = eng.lmc_to_latlon(wx, wy)
-        s["c_wpt_lat"], s["c_wpt_lon"] = deg_to_ddmm(lat), deg_to_ddmm(lon)
+        if s["c_wpt_x_lmc"] != wx or s["c_wpt_y_lmc"] != wy or s["c_wpt_lat"] == INVALID_LATLON:
+            s["c_wpt_x_lmc"], s["c_wpt_y_lmc"] = wx, wy
+            lat, lon = eng.lmc_to_latlon(wx, wy)    # only when the target moves
+            s["c_wpt_lat"], s["c_wpt_lon"] = deg_to_ddmm(lat), deg_to_ddmm(lon)
         return dist
 
     def hit(self, eng, wx, wy) -> None:
@@ -861,17 +867,16 @@ class SlocumEngine:
         # structural copy of the containers is a deep copy; the mission and the geodetic
         # frame are shared. ~20x cheaper than generic deepcopy, and Drake copies abstract
         # state on every unrestricted update in the diagram.
-        new = copy.copy(self)
+        new = object.__new__(self.__class__)
         memo[id(self)] = new
-        for k, v in self.__dict__.items():
-            if k in self._SHARED:
-                continue
-            if k == "behaviors":
-                new.behaviors = [b.copy() for b in v]
-            elif isinstance(v, (dict, list, set)):
-                setattr(new, k, type(v)(v))
-            elif isinstance(v, _Seq):
-                new.seq = copy.copy(v)
+        d = self.__dict__.copy()
+        for k, v in d.items():
+            if type(v) in _CONTAINERS:
+                d[k] = v.copy()
+        d["behaviors"] = [b.copy() for b in self.behaviors]
+        if self.seq is not None:
+            d["seq"] = copy.copy(self.seq)
+        new.__dict__ = d
         return new
 
     # ---------------------------------------------------------------- small API
