@@ -141,7 +141,7 @@ def case_flight(args):
     alt.grid = dvl.grid = h.grid
     T = 10_000.0 / speed
     rows = []
-    n_loaded = []
+    n_loaded, n_cached = [], []
     t0 = time.perf_counter()
     t = 0.0
     while t < T:
@@ -153,6 +153,7 @@ def case_flight(args):
         da = dvl.GetOutputPort("dvl_altitude_m").Eval(dvl.GetMyContextFromRoot(c))[0]
         rows.append((x[1], a, da))
         n_loaded.append(len(h.tiles.loaded_keys))
+        n_cached.append(len(h.manager.cache))
     wall = time.perf_counter() - t0
     rows = np.array(rows)
     # Reference ranges from the merged grid (independent of tiles and rendering).
@@ -170,7 +171,9 @@ def case_flight(args):
            "max_altimeter_error_m": float(np.nanmax(err)),
            "max_error_over_tolerance": float(np.nanmax(err / (0.005 * ref + 0.1))),
            "max_ping_to_ping_jump_m": float(np.nanmax(np.abs(np.diff(rows[:, 1])))),
-           "tile_loads": loads, "tile_evictions": evicts, "max_tiles_loaded": max(n_loaded),
+           "chunk_registrations": loads, "chunk_removals": evicts,
+           "max_chunks_registered": max(n_loaded), "tile_cache_evictions": h.manager.evictions,
+           "max_tiles_cached": max(n_cached),
            "keep_tiles": args.keep, "wall_s": round(wall, 2), "install_s": round(t_install, 2),
            "realtime_factor": round(T / wall, 1), "peak_rss_mb": round(peak_rss_mb(), 1),
            "rss_before_diagram_mb": round(rss0, 1)}
@@ -182,7 +185,7 @@ def case_flight(args):
         ax[0].plot(rows[:, 0] / 1000, rows[:, 1], ".", ms=2, label="altimeter (rendered)")
         ax[0].plot(rows[:, 0] / 1000, ref, "-", lw=0.8, label="grid ray cast")
         ax[0].plot(rows[:, 0] / 1000, rows[:, 2], ",", label="DVL altitude")
-        for k in range(0, 12):
+        for k in range(0, 8):
             ax[0].axvline(k * 1.5, color="0.8", lw=0.5)
             ax[1].axvline(k * 1.5, color="0.8", lw=0.5)
         ax[0].set_ylabel("range (m)")
@@ -222,7 +225,7 @@ def case_mission(args):
     wall = time.perf_counter() - t0
     return {"sim_hours": args.hours, "wall_s": round(wall, 2), "realtime_factor": round(T / wall),
             "pings": alt.renders + alt.skips, "rendered": alt.renders, "skipped": alt.skips,
-            "tile_loads": h.manager.loads, "install_s": round(t_install, 2),
+            "chunk_registrations": h.manager.loads, "install_s": round(t_install, 2),
             "peak_rss_mb": round(peak_rss_mb(), 1)}
 
 
