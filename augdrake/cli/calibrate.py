@@ -102,9 +102,12 @@ def run(args) -> int:
         vehicle = df.vehicle
         lines.append("dynamic: " + " ".join(f"{k}={v:.5g}" for k, v in df.fitted.items())
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")
-    vehicle = dataclasses.replace(vehicle, name=vehicle.name,
-                                  description=f"calibrated ({args.mode}) on {args.data}")
-    header = "".join(f"# {ln}\n" for ln in [f"augdrake calibrate {args.data}"] + lines)
+    from pathlib import Path
+    vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
+                                  description=f"{args.mode} flight model calibrated on "
+                                              f"{Path(args.data).name}")
+    header = "".join(f"# {ln}\n" for ln in [f"augdrake calibrate {Path(args.data).name}"]
+                     + lines)
     with open(args.out, "w") as f:
         f.write(header)
         yaml.safe_dump(config.to_dict(vehicle), f, sort_keys=False)

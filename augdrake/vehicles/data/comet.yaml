@@ -1,8 +1,9 @@
-# augdrake calibrate /work/shared/data/flight/comet-2016-174_ctd.csv
+# augdrake calibrate comet-2016-174_ctd.csv --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
+# (../shared/data/flight). Only flight_model is calibrated; the 6-DOF fields are the base 'field' vehicle's.
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
 # trim: T1=1756/m3 T2=0.00/m T3=0.0038 T4=0/Pa rms=0.53 deg (n=8712); lag tau=3.0 s (rms 2.60 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, fixed at 0
-name: field
+name: comet
 mass:
   hull_mass_kg: 43.8
   battery_mass_kg: 7.8
@@ -75,7 +76,7 @@ fin:
   z_m: -0.1
 reference_density_kg_m3: 1025.0
 gravity_m_s2: 9.81
-description: calibrated (kinematic) on /work/shared/data/flight/comet-2016-174_ctd.csv
+description: kinematic flight model calibrated on comet-2016-174_ctd.csv (HZG Slocum G2 shallow, Baltic 2016)
 flight_model:
   glider_mass_kg: 70.10149091548153
   glider_volume_m3: 0.06972
