@@ -153,6 +153,9 @@ class BathymetryTiles(LeafSystem):
         self._ports = [self.DeclareVectorInputPort(f"{v}_state", 12) for v in self.vehicles]
         self._gids: dict = {}      # key -> GeometryId (for the one Context being simulated)
         self._next_t = -math.inf
+        self._last_pos = None
+        # Re-plan after this much motion (L1, m): well inside the pin margin and hysteresis.
+        self.move_threshold = max(1.0, 0.1 * manager.hysteresis)
         self.swap_log: list = []   # (t, loaded keys, evicted keys)
 
     # ---- applying decisions to SceneGraph's Context
@@ -165,9 +168,18 @@ class BathymetryTiles(LeafSystem):
             out.append((float(x[0]), float(x[1])))
         return out
 
-    def apply(self, root_context) -> bool:
-        """Register/remove tiles for the vehicles' current positions. Returns True if changed."""
-        load, evict = self.manager.update(self.positions(root_context))
+    def apply(self, root_context, force: bool = False) -> bool:
+        """Register/remove tiles for the vehicles' current positions. Returns True if changed.
+
+        Skipped while no vehicle has moved more than ``move_threshold_m`` since the last update
+        (the pin margin is far larger, so the footprint stays covered)."""
+        pos = self.positions(root_context)
+        if not force and self._last_pos is not None and len(pos) == len(self._last_pos) and all(
+                abs(a[0] - b[0]) + abs(a[1] - b[1]) < self.move_threshold
+                for a, b in zip(pos, self._last_pos)):
+            return False
+        self._last_pos = pos
+        load, evict = self.manager.update(pos)
         # Prefetch: mesh files of the cached neighbourhood are written ahead of need, so a
         # registration only parses a cached file (cheap when nothing changed: paths are memoised).
         self.manager.prepare()
@@ -199,7 +211,8 @@ class BathymetryTiles(LeafSystem):
         is not successful)."""
         root = simulator.get_mutable_context()
         self._gids.clear()
-        self.apply(root)
+        self._last_pos = None
+        self.apply(root, force=True)
         self._next_t = root.get_time() + self.period
 
         def monitor(ctx):
