@@ -29,6 +29,8 @@ class CrudePlant:
         self.U = 0.0
         self.pitch = 0.0
         self.stuck_after = None           # entangled: no motion after this time
+        self.thruster_w_per_pct = None    # report m_thruster_power = this * c_thruster_on
+        self.thruster_pct = 0.0
         self.t = 0.0
 
     def __deepcopy__(self, memo):
@@ -48,6 +50,7 @@ class CrudePlant:
             self.bat = self._toward(self.bat, cmds["c_battpos"], 0.15, dt)
             self.pump = self._toward(self.pump, cmds[pump_name], self.pump_rate, dt)
             self.fin = self._toward(self.fin, cmds["c_fin"], 0.1, dt)
+            self.thruster_pct = cmds.get("c_thruster_on", 0.0)
             self.pitch = max(-0.8, min(0.8, -1.2565 * self.bat + 0.055))
             if self.stuck_after is not None and self.t >= self.stuck_after:
                 self.w = self.U = 0.0
@@ -84,6 +87,8 @@ class CrudePlant:
         }
         if gps:
             s["m_gps_lat"], s["m_gps_lon"] = deg_to_ddmm(lat), deg_to_ddmm(lon)
+        if self.thruster_w_per_pct is not None:
+            s["m_thruster_power"] = self.thruster_w_per_pct * self.thruster_pct
         return s
 
 

@@ -1,0 +1,156 @@
+"""Behaviors beyond the stock mission: drift_at_depth, thruster modes, profile-dependent
+code 15, nop_cmds, the thruster mission file."""
+
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from glider_plant import CrudePlant, fly  # noqa: E402
+
+from augdrake.slocum import engine as E  # noqa: E402
+from augdrake.slocum.engine import SlocumEngine  # noqa: E402
+from augdrake.slocum.mission import load_mission  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+WH = REPO / "missions" / "woods_hole"
+LAT0, LON0 = 41.52, -70.68
+
+
+def card(tmp_path, text):
+    for d in ("mafiles", "config"):
+        shutil.copytree(WH / d, tmp_path / d)
+    (tmp_path / "missions").mkdir()
+    p = tmp_path / "missions" / "b.mi"
+    p.write_text(text)
+    return load_mission(p)
+
+
+def test_drift_at_depth_hovers_in_band_then_completes(tmp_path):
+    m = card(tmp_path, """behavior: abend
+    b_arg: samedepth_for(sec) -1
+    b_arg: stalled_for(sec) -1
+behavior: surface
+    b_arg: start_when(enum) 2          # pitch idle: drift_at_depth finished
+    b_arg: end_action(enum) 0
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 0
+behavior: drift_at_depth
+    b_arg: start_when(enum) 0
+    b_arg: target_depth(m) 10
+    b_arg: target_deadband(m) 2
+    b_arg: target_altitude(m) -1
+    b_arg: stop_when_hover_for(sec) 1200
+    b_arg: bpump_delta_value(cc) 5
+    b_arg: d_bpump_value(X) -100
+    b_arg: c_bpump_value(X) 100
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+""")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0, water_depth=40.0)
+    events, rows = fly(eng, plant, 4000, record=["m_depth", "x_hover_ballast",
+                                                 "cc_final_depth_state_mode"])
+    t_hover = next(t for t, e in events if "hovering at" in e)
+    hover = [r for r in rows if t_hover + 300 <= r["t"] < t_hover + 1196]
+    d = np.array([r["m_depth"] for r in hover])
+    assert hover and np.all(np.abs(d - 10.0) <= 2.0 + 0.5)
+    assert all(r["cc_final_depth_state_mode"] == E.DS_HOVER for r in hover)
+    # the hover ballast settled near neutral (the crude plant is neutral at 0 cc)
+    assert abs(hover[-1]["x_hover_ballast"]) <= 20.0
+    t_done = next(t for t, e in events if e.startswith("behavior drift_at_depth_4: STATE "
+                                                        "Active ->"))
+    assert t_done == pytest.approx(t_hover + 1200, abs=4.0)
+    assert eng.result == E.MS_COMPLETED_NORMALLY
+
+
+def test_thruster_power_servo_and_inflection_holdoff():
+    m = load_mission(WH / "missions" / "wh_thr.mi")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0)
+    plant.thruster_w_per_pct = 0.1              # 10 % -> 1 W
+    events, rows = fly(eng, plant, 1100, record=["c_thruster_on", "m_thruster_power",
+                                                 "x_inflecting", "cc_final_thruster_mode",
+                                                 "m_depth"])
+    inflecting = [r for r in rows if r["x_inflecting"] == 1]
+    assert inflecting and all(r["c_thruster_on"] == 0 for r in inflecting)
+    steady = [r for r in rows if r["t"] > 600 and r["x_inflecting"] == 0]
+    assert all(r["cc_final_thruster_mode"] == 4 for r in steady)
+    on = np.array([r["c_thruster_on"] for r in steady])
+    assert set(np.unique(on)) <= {50.0, 60.0, 70.0}     # 10 % steps around 6 W
+    changes = [b["t"] - a["t"] for a, b in zip(rows, rows[1:])
+               if b["c_thruster_on"] != a["c_thruster_on"] and a["x_inflecting"] == 0
+               and b["x_inflecting"] == 0]
+    assert changes
+
+
+def _bsd_mission(tmp_path):
+    return card(tmp_path, """behavior: abend
+behavior: set_heading                  # BSD heading while mode bit 1 is set
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 1000000
+    b_arg: start_when(enum) 15
+    b_arg: stop_when(enum) 15
+    b_arg: when_secs(sec) 2
+    b_arg: when_wpt_dist(m) 100
+    b_arg: end_action(enum) 2
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 3.1416
+behavior: yo
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+""")
+
+
+def test_code_15_is_a_mission_mode_test_in_profile_bsd(tmp_path):
+    m = _bsd_mission(tmp_path)
+    eng = SlocumEngine(m, profile="bsd")
+    s = CrudePlant(LAT0, LON0).sensors()
+    eng.step(0.0, s)
+    assert eng.s["c_heading"] == pytest.approx(3.1416)
+    eng.put("u_mission_param_a", 1.5708)
+    eng.put("u_mission_mode", 2)                       # $MD,2,2
+    eng.step(4.0, s)
+    assert eng.behaviors[1].state == E.ACTIVE and eng.s["c_heading"] == pytest.approx(1.5708)
+    eng.put("u_mission_mode", 1)                       # bit 1 cleared
+    eng.step(8.0, s)
+    assert eng.behaviors[1].state == E.WAITING and eng.s["c_heading"] == pytest.approx(3.1416)
+
+
+def test_code_15_is_a_waypoint_distance_test_in_profile_twr(tmp_path):
+    m = _bsd_mission(tmp_path)
+    eng = SlocumEngine(m)
+    s = CrudePlant(LAT0, LON0).sensors()
+    eng.put("u_mission_mode", 2)
+    eng.step(0.0, s)
+    assert eng.behaviors[1].state == E.WAITING       # m_dist_to_wpt -1: not > 100
+    eng.s["m_dist_to_wpt"] = 150.0
+    eng.step(4.0, s)
+    # started on distance > 100 m, and the same test as stop_when ended it in that sweep
+    assert [e for _, e in eng.events if e.startswith("behavior set_heading_2")] == [
+        "behavior set_heading_2: STATE Waiting for Activation -> Active",
+        "behavior set_heading_2: STATE Active -> Waiting for Activation"]
+
+
+def test_nop_cmds_keeps_the_stack_busy(tmp_path):
+    m = card(tmp_path, """behavior: abend
+behavior: nop_cmds
+    b_arg: nop_pitch(bool) 1
+    b_arg: nop_bpump(bool) 1
+    b_arg: nop_heading(bool) 1
+    b_arg: secs_to_run(sec) 20
+""")
+    eng = SlocumEngine(m)
+    s = CrudePlant(LAT0, LON0).sensors()
+    for k in range(5):
+        eng.step(4.0 * k, s)
+    assert eng.status == "running" and eng.s["cc_final_pitch_mode"] == 99
+    eng.step(20.0, s)                                  # secs_to_run spent: stack idle
+    assert eng.abort_code == E.MS_ABORT_HEADING_IS_IDLE
