@@ -3,6 +3,7 @@
   python benchmarks/range_sensors.py ping     cost per ping: altimeter, DVL, 128-beam multibeam
   python benchmarks/range_sensors.py flight   10 km across 1500 m tiles: continuity, swaps, RSS
   python benchmarks/range_sensors.py mission  24 h yo mission in 1000 m water, altimeter at 4 s
+  python benchmarks/range_sensors.py mission_plant   the same with the 6-DOF plant (with/without)
   --json prints one JSON object; --plot PATH (flight) saves the altitude plot.
 
 Each case runs in its own process when called from the command line, so peak RSS is the case's.
@@ -229,9 +230,63 @@ def case_mission(args):
             "peak_rss_mb": round(peak_rss_mb(), 1)}
 
 
+def case_mission_plant(args):
+    """The same 24 h / 1000 m / altimeter-at-4 s mission with the real 6-DOF plant (verification
+    vehicle, open-loop yo 5-950 m, the default scenario's simulator settings), run with and
+    without the bathymetry + altimeter, so the sensor's share of the cost is visible."""
+    from augdrake.diagrams.glider import add_glider
+    from augdrake.diagrams.mission import add_yo_controller
+    from augdrake.scenario import load_scenario
+    from augdrake.simconfig import make_simulator, simulator_config_from_dict
+    from augdrake.systems.bathymetry import add_bathymetry as _add
+
+    sc = load_scenario(None)
+    entry = sc.vehicles[0]
+    yo = entry.mission.yo
+    yo.dive_to_m, yo.climb_to_m = 950.0, 5.0
+    dem = sine_dem((-20000, 20000), (-20000, 20000), 100.0, 1000.0, 20.0, 2000.0)
+    out = {"sim_hours": args.hours}
+    for with_alt in (False, True):
+        b = DiagramBuilder()
+        from pydrake.systems.primitives import ConstantVectorSource
+        cur = b.AddSystem(ConstantVectorSource([0.0, 0.0, 0.0]))
+        g = add_glider(b, sc.vehicle_params(entry), "glider", current=cur.get_output_port())
+        add_yo_controller(b, g, yo)
+        alt = None
+        if with_alt:
+            sg = b.AddSystem(SceneGraph())
+            h = _add(b, sg, DemConfig(cache_dir=args.cache), LocalFrame(*DEFAULT_ORIGIN),
+                     dem=dem, max_sensor_range_m=100.0)
+            b.Connect(g.state, h.tiles.get_input_port(0))
+            b.Connect(g.state, h.poses["glider"].get_input_port())
+            alt = b.AddSystem(Altimeter(AltimeterConfig(period_s=4.0), h.grid))
+            b.Connect(sg.get_query_output_port(), alt.GetInputPort("query_object"))
+            b.Connect(g.state, alt.GetInputPort("state"))
+        sim = make_simulator(b.Build(), simulator_config_from_dict(dict(sc.simulator)))
+        x0 = np.zeros(12)
+        x0[2] = 0.5
+        g.set_initial_state(sim.get_mutable_context(), x0)
+        if with_alt:
+            h.tiles.install(sim)
+        sim.Initialize()
+        t0 = time.perf_counter()
+        sim.AdvanceTo(args.hours * 3600.0)
+        wall = time.perf_counter() - t0
+        key = "with_altimeter" if with_alt else "plant_only"
+        x = g.state.Eval(g.plant.GetMyContextFromRoot(sim.get_context()))
+        out[key] = {"wall_s": round(wall, 2), "realtime_factor": round(args.hours * 3600 / wall),
+                    "steps": sim.get_num_steps_taken(), "final_depth_m": round(float(x[2]), 1),
+                    "east_m": round(float(x[1]), 0)}
+        if alt is not None:
+            out[key].update(rendered=alt.renders, skipped=alt.skips,
+                            chunk_registrations=h.manager.loads)
+    out["peak_rss_mb"] = round(peak_rss_mb(), 1)
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("case", choices=["ping", "flight", "mission"])
+    p.add_argument("case", choices=["ping", "flight", "mission", "mission_plant"])
     p.add_argument("--json", action="store_true")
     p.add_argument("--n", type=int, default=200, help="pings per sensor (ping case)")
     p.add_argument("--keep", type=int, default=16, help="keep_tiles (flight case)")
@@ -243,7 +298,8 @@ def main(argv=None):
     if args.cache is None:
         tmp = tempfile.TemporaryDirectory()
         args.cache = tmp.name
-    res = {"ping": case_ping, "flight": case_flight, "mission": case_mission}[args.case](args)
+    res = {"ping": case_ping, "flight": case_flight, "mission": case_mission,
+           "mission_plant": case_mission_plant}[args.case](args)
     res["case"] = args.case
     if args.json:
         print(json.dumps(res))
