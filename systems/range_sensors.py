@@ -16,6 +16,10 @@ under the footprint disc) proves "no bottom within range" in deep water and skip
 Every tile under the footprint must be registered in SceneGraph, else the ping raises
 (a missing tile is never reported as "no bottom").
 
+With the ``query_object`` port left unconnected (a kinematic run without SceneGraph) and a
+TileGrid given, a sensor ray-casts the DEM grid instead (``LocalDem.raycast``, the reference
+the rendering is tested against).
+
 Noise is drawn from ``numpy.random.Philox(key=seed, counter=ping index)``: the same seed gives
 bit-identical readings whatever the order or number of Contexts, and no global RNG is touched.
 """
@@ -371,5 +375,39 @@ class Multibeam(_RangeSensor):
         discrete_state.get_mutable_vector(self._xp).SetFromVector(pts.ravel())
 
 
+@dataclass
+class SeafloorCameraConfig:
+    """Optional down/forward-looking camera (off unless a builder adds it)."""
+    period_s: float = field(default=10.0, metadata=check(gt=0.0))
+    width: int = field(default=320, metadata=check(min=1))
+    height: int = field(default=240, metadata=check(min=1))
+    fov_y_deg: float = field(default=60.0, metadata=check(gt=0.0, lt=170.0))
+    tilt_forward_deg: float = 30.0      # optical axis: forward of body-down by this angle
+    max_range_m: float = field(default=50.0, metadata=check(gt=0.0))
+
+
+def add_seafloor_camera(builder, scene_graph, vehicle_pose, cfg: SeafloorCameraConfig =
+                        SeafloorCameraConfig(), renderer=RENDERER):
+    """A Drake RgbdSensorDiscrete on the vehicle's SceneGraph frame (``VehiclePose``), rendering
+    the seafloor mesh in colour and depth every ``cfg.period_s``. Its ``color_image`` /
+    ``depth_image_32f`` outputs are images (RGBA8, metres). Keep ``max_range_m`` within the
+    ``max_sensor_range_m`` given to ``add_bathymetry``: only chunks within that reach are
+    registered, so a longer camera would see a cropped seafloor."""
+    from pydrake.geometry import ColorRenderCamera
+    from pydrake.systems.sensors import RgbdSensor, RgbdSensorDiscrete
+    tilt = math.radians(cfg.tilt_forward_deg)
+    R_BC = _frame_from_axis([math.sin(tilt), 0.0, math.cos(tilt)], [0.0, 1.0, 0.0])
+    core = RenderCameraCore(renderer, CameraInfo(cfg.width, cfg.height,
+                                                 math.radians(cfg.fov_y_deg)),
+                            ClippingRange(0.2, cfg.max_range_m), RigidTransform())
+    sensor = RgbdSensor(vehicle_pose.frame_id, RigidTransform(RotationMatrix(R_BC), [0, 0, 0]),
+                        ColorRenderCamera(core, False),
+                        DepthRenderCamera(core, DepthRange(0.25, cfg.max_range_m * 0.999)))
+    cam = builder.AddSystem(RgbdSensorDiscrete(sensor, cfg.period_s, render_label_image=False))
+    cam.set_name(f"{vehicle_pose.get_name().split('/')[0]}/camera")
+    builder.Connect(scene_graph.get_query_output_port(), cam.query_object_input_port())
+    return cam
+
+
 __all__ = ["Altimeter", "AltimeterConfig", "Dvl", "DvlConfig", "Multibeam", "MultibeamConfig",
-           "R_WN"]
+           "SeafloorCameraConfig", "add_seafloor_camera", "R_WN"]

@@ -66,3 +66,34 @@ def test_bathymetry_config_is_strict(tmp_path):
     p.write_text("bathymetry:\n  tile_m: 100\n  overlap_m: 60\n")
     with pytest.raises(InputError, match="overlap_m"):
         config.load(DemConfig, p, section="bathymetry")
+
+
+def test_optional_camera_sees_the_seafloor(tmp_path):
+    from augdrake.environment.dem import LocalDem
+    from augdrake.geo import LocalFrame
+    from augdrake.systems.bathymetry import add_bathymetry
+    from augdrake.systems.range_sensors import SeafloorCameraConfig, add_seafloor_camera
+    n = np.arange(0, 601, 5.0)
+    dem = LocalDem(-300.0, -300.0, 5.0, np.full((len(n), len(n)), 30.0))
+    b = DiagramBuilder()
+    sg = b.AddSystem(SceneGraph())
+    h = add_bathymetry(b, sg, DemConfig(tile_m=300.0, overlap_m=10.0, cache_dir=tmp_path),
+                       LocalFrame(41.5, -70.7), dem=dem, max_sensor_range_m=60.0)
+    x = np.zeros(12)
+    x[2] = 10.0                                        # 20 m above a flat 30 m bottom
+    src = b.AddSystem(ConstantVectorSource(x))
+    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
+    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
+    cam = add_seafloor_camera(b, sg, h.poses["glider"], SeafloorCameraConfig(
+        width=64, height=48, tilt_forward_deg=0.0, period_s=5.0))
+    sim = Simulator(b.Build())
+    h.tiles.install(sim)
+    sim.AdvanceTo(1.0)
+    c = cam.GetMyContextFromRoot(sim.get_context())
+    depth = cam.depth_image_32F_output_port().Eval(c).data[:, :, 0]
+    assert depth[24, 32] == pytest.approx(20.0, abs=0.05)      # straight down
+    assert np.all(np.isfinite(depth)) and depth.max() < 30.0    # the floor fills the view
+    rgb = cam.color_image_output_port().Eval(c).data
+    centre = rgb[24, 32, :3].astype(int)
+    # Seafloor diffuse colour is brown (R > G > B); Drake's default background is sky blue.
+    assert centre[0] > centre[2] + 20, centre
