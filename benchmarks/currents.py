@@ -104,45 +104,55 @@ def gridded_case():
                 python_peak_alloc_mb=round(peak / 1e6, 2))
 
 
-def glider_case(hours, with_current, record=False):
-    from pydrake.systems.analysis import Simulator
+def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_events")):
+    """One verification glider for ``hours``. ``current``: None (still water), "direct"
+    (OceanCurrent evaluated at every derivative call) or a hold period in s (OceanCurrent
+    sampled by a ZeroOrderHold, spec section 2). ``drift``: start neutral and at rest at 5 m
+    (the vehicle just drifts with the water, for the plot) instead of the -26 deg dive trim."""
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+    from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink, ZeroOrderHold
 
     from augdrake.diagrams.glider import add_glider
     from augdrake.linearize import trim_and_linearize
+    from augdrake.simconfig import make_simulator
     from augdrake.systems.ocean import OceanCurrent
     from augdrake.vehicles.params import load_vehicle
     params = load_vehicle("verification")
     trim = trim_and_linearize(params, ballast_m3=1.576e-4, pitch_rad=math.radians(-26)).trim
     b = DiagramBuilder()
-    g = add_glider(b, params, "g", current="external" if with_current else "still")
+    g = add_glider(b, params, "g", current="still" if current is None else "external")
     cur = None
-    if with_current:
-        cur = b.AddSystem(OceanCurrent(field(["stratified", "tide_events"])))
+    if current is not None:
+        cur = b.AddSystem(OceanCurrent(field(list(layers))))
         b.Connect(g.position_ned, cur.get_input_port())
-        b.Connect(cur.get_output_port(), g.current_velocity_ned)
-    for port, value in ((g.battery_position_cmd_m, trim.battery_m),
-                        (g.ballast_volume_cmd_m3, trim.ballast_m3),
+        if current == "direct":
+            b.Connect(cur.get_output_port(), g.current_velocity_ned)
+        else:
+            zoh = b.AddSystem(ZeroOrderHold(float(current), 3))
+            b.Connect(cur.get_output_port(), zoh.get_input_port())
+            b.Connect(zoh.get_output_port(), g.current_velocity_ned)
+    batt, ball = (0.0, 0.0) if drift else (trim.battery_m, trim.ballast_m3)
+    for port, value in ((g.battery_position_cmd_m, batt), (g.ballast_volume_cmd_m3, ball),
                         (g.fin_angle_cmd_rad, 0.0), (g.thruster_cmd, 0.0)):
         b.Connect(b.AddSystem(ConstantVectorSource([value])).get_output_port(), port)
-    log = None
-    if record:
-        log = b.AddSystem(VectorLogSink(3, publish_period=60.0))
+    log = b.AddSystem(VectorLogSink(3, publish_period=60.0)) if drift else None
+    if log is not None:
         b.Connect(g.position_ned, log.get_input_port())
     diagram = b.Build()
-    sim = Simulator(diagram)
+    sim = make_simulator(diagram)
     ctx = sim.get_mutable_context()
-    g.set_initial_state(ctx, trim.state())
-    for sys_, v in ((g.battery, trim.battery_m), (g.pump, trim.ballast_m3), (g.fin, 0.0)):
+    x0 = np.zeros(12)
+    x0[2] = 5.0
+    g.set_initial_state(ctx, x0 if drift else trim.state())
+    for sys_, v in ((g.battery, batt), (g.pump, ball), (g.fin, 0.0)):
         sys_.GetMyMutableContextFromRoot(ctx).SetContinuousState([v])
     sim.Initialize()
     t0 = time.perf_counter()
     sim.AdvanceTo(hours * 3600.0)
     wall = time.perf_counter() - t0
     out = dict(realtime_factor=round(hours * 3600.0 / wall), steps=sim.get_num_steps_taken())
-    if record:
-        data = log.FindLog(ctx)
+    if log is not None:
+        data = log.FindLog(sim.get_context())
         out["log"] = (data.sample_times(), data.data())
         out["field"] = cur.source
     return out
@@ -155,25 +165,27 @@ def plot(path, hours, drifting):
 
     from augdrake.environment import tidal
     t, pos = drifting["log"]
-    tide = drifting["field"].layers[1].source
+    tide = drifting["field"].layers[0].source
     epoch = tidal.parse_utc(START)
     ts = np.arange(0.0, hours * 3600.0, 60.0)
     u = [tide.speed_major(x) for x in ts]
     slacks = [s - epoch for s in tide.signal.slack_times() if 0 <= s - epoch <= hours * 3600]
+    # along-axis drift: flood direction 255 deg
+    a = math.radians(255.0)
+    along = pos[0] * math.cos(a) + pos[1] * math.sin(a)
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    ax[0].plot(ts / 3600, u, label="ACT1951 major-axis speed (flood + toward 255 deg)")
-    for s in slacks:
-        ax[0].axvline(s / 3600, color="k", lw=0.6, ls=":")
+    ax[0].plot(ts / 3600, u, label="ACT1951 major-axis speed (+ flood toward 255 deg)")
+    ax[1].plot(t / 3600, along, label="drift along 255 deg (flood direction)")
+    for k in (0, 1):
+        for s in slacks:
+            ax[k].axvline(s / 3600, color="k", lw=0.6, ls=":")
+        ax[k].legend(loc="upper right", fontsize=8)
+    ax[0].axhline(0.0, color="grey", lw=0.5)
     ax[0].set_ylabel("m/s")
-    ax[0].legend(loc="upper right", fontsize=8)
-    ax[0].set_title(f"Tidal current from {START} (dotted: NOAA slack times)")
-    ax[1].plot(t / 3600, pos[0], label="north")
-    ax[1].plot(t / 3600, pos[1], label="east")
-    for s in slacks:
-        ax[1].axvline(s / 3600, color="k", lw=0.6, ls=":")
+    ax[0].set_title(f"Neutral glider drifting in the NOAA ACT1951 tide from {START}\n"
+                    "(dotted: slack times of the NOAA table)")
     ax[1].set_xlabel("hours since start")
-    ax[1].set_ylabel("glider position (m)")
-    ax[1].legend(fontsize=8)
+    ax[1].set_ylabel("m")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -190,12 +202,14 @@ def main():
                drake_eval_us(field(["stratified", "tide_events"])), 2),
            "gridded_roms_arctic20": gridded_case()}
     if args.hours > 0:
-        still = glider_case(args.hours, False)
-        cur = glider_case(args.hours, True, record=args.plot is not None)
-        if args.plot is not None:
-            plot(args.plot, args.hours, cur)
-        cur.pop("log", None), cur.pop("field", None)
-        res["glider"] = {"still_water": still, "stratified+tide_events": cur}
+        res["glider"] = {"still_water": glider_case(args.hours, None),
+                         "stratified+tide_events_direct": glider_case(args.hours, "direct"),
+                         "stratified+tide_events_zoh_10s": glider_case(args.hours, 10.0)}
+    if args.plot is not None:
+        hours = 25.0
+        drifting = glider_case(hours, 10.0, drift=True, layers=("tide_events",))
+        plot(args.plot, hours, drifting)
+        res["plot"] = str(args.plot)
     res["target_us_per_call"] = 20.0
     res["stratified+tide_us_per_call"] = max(lookups["stratified+tide_events"],
                                              lookups["stratified+tide_harmonic"])
