@@ -38,6 +38,11 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def current_rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+
+
 def sine_dem(n_range, e_range, res, avg, delta, wavelength):
     n = np.arange(n_range[0], n_range[1] + res / 2, res)
     e = np.arange(e_range[0], e_range[1] + res / 2, res)
@@ -143,6 +148,7 @@ def case_flight(args):
     T = 10_000.0 / speed
     rows = []
     n_loaded, n_cached = [], []
+    rss_by_km = {}
     t0 = time.perf_counter()
     t = 0.0
     while t < T:
@@ -155,6 +161,9 @@ def case_flight(args):
         rows.append((x[1], a, da))
         n_loaded.append(len(h.tiles.loaded_keys))
         n_cached.append(len(h.manager.cache))
+        km = int(x[1] // 1000)
+        if km not in rss_by_km:
+            rss_by_km[km] = round(current_rss_mb(), 1)
     wall = time.perf_counter() - t0
     rows = np.array(rows)
     # Reference ranges from the merged grid (independent of tiles and rendering).
@@ -177,7 +186,7 @@ def case_flight(args):
            "max_tiles_cached": max(n_cached),
            "keep_tiles": args.keep, "wall_s": round(wall, 2), "install_s": round(t_install, 2),
            "realtime_factor": round(T / wall, 1), "peak_rss_mb": round(peak_rss_mb(), 1),
-           "rss_before_diagram_mb": round(rss0, 1)}
+           "rss_before_diagram_mb": round(rss0, 1), "current_rss_mb_by_km": rss_by_km}
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")

@@ -43,7 +43,7 @@ from pydrake.geometry import RenderLabel
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from augdrake.environment.dem import DemConfig, LocalDem, load_dem
+from augdrake.environment.dem import DemConfig, LocalDem, check_coverage, load_dem
 from augdrake.environment.tiles import TileGrid, TileManager
 
 # R_WN: NED axes expressed in the ENU world (columns are n, e, d in world coordinates).
@@ -218,8 +218,8 @@ class BathymetryTiles(LeafSystem):
         def monitor(ctx):
             if chain is not None:
                 st = chain(ctx)
-                if st is not None and st.severity() != EventStatus.Severity.kDidNothing \
-                        and st.severity() != EventStatus.Severity.kSucceeded:
+                if st is not None and st.severity() in (EventStatus.Severity.kReachedTermination,
+                                                        EventStatus.Severity.kFailed):
                     return st
             t = ctx.get_time()
             if t >= self._next_t:
@@ -252,15 +252,22 @@ class BathymetryHandles:
 def add_bathymetry(builder, scene_graph: SceneGraph, dem_cfg: DemConfig, frame, *,
                    vehicles=("glider",), max_sensor_range_m: float = 100.0,
                    dem: LocalDem | None = None, illustration: bool = False,
-                   vehicle_poses: bool = True) -> BathymetryHandles:
+                   vehicle_poses: bool = True, mission_points_ne=None) -> BathymetryHandles:
     """Add the seafloor to a diagram: the VTK renderer, the tile grid and ``BathymetryTiles``
     (inputs ``<vehicle>_state`` left for the caller to connect), and one ``VehiclePose`` per
     vehicle wired to SceneGraph (its ``state`` input also left to connect).
+
+    ``mission_points_ne``: (north, east) points the mission will visit (start positions,
+    waypoints); each must lie on the DEM with ``max_sensor_range_m`` to spare, else InputError
+    now, before the run (or, with ``dem_cfg.fallback_depth_m``, a flat bottom and a warning).
+    ``max_sensor_range_m`` is the longest beam of any range sensor or camera added later.
 
     After ``Build()`` and creating the Simulator call ``handles.tiles.install(simulator)``.
     """
     if dem is None:
         dem = load_dem(dem_cfg, frame)
+    if mission_points_ne is not None:
+        dem = check_coverage(dem, mission_points_ne, dem_cfg, margin_m=max_sensor_range_m)
     renderer = add_vtk_renderer(scene_graph)
     grid = TileGrid(dem, dem_cfg.tile_m, dem_cfg.overlap_m, dem_cfg.cache_dir,
                     chunk_m=dem_cfg.chunk_m)

@@ -97,3 +97,16 @@ def test_optional_camera_sees_the_seafloor(tmp_path):
     centre = rgb[24, 32, :3].astype(int)
     # Seafloor diffuse colour is brown (R > G > B); Drake's default background is sky blue.
     assert centre[0] > centre[2] + 20, centre
+
+
+def test_add_bathymetry_rejects_a_mission_off_the_dem():
+    from augdrake.environment.dem import DEFAULT_ORIGIN
+    from augdrake.geo import LocalFrame
+    from augdrake.systems.bathymetry import add_bathymetry
+    frame = LocalFrame(*DEFAULT_ORIGIN)
+    b = DiagramBuilder()
+    sg = b.AddSystem(SceneGraph())
+    with pytest.raises(InputError, match="does not cover mission point n=12000"):
+        add_bathymetry(b, sg, DemConfig(), frame, mission_points_ne=[(0.0, 0.0), (12000.0, 0.0)])
+    h = add_bathymetry(b, sg, DemConfig(), frame, mission_points_ne=[(0.0, 0.0)])
+    assert h.dem.covers(0.0, 0.0, 100.0)
