@@ -41,6 +41,10 @@ REFERENCE = {
     "6": dict(pitch_min_deg=-38.0, pitch_max_deg=56.0, x_60_m=11.4, z_60_m=-5.3),
 }
 THRUST_N = 1.0
+# The paper's cases are deep-water runs "from the origin"; they start well below the free
+# surface (which would otherwise lift half the hull out of the water) and report depth
+# relative to the start.
+START_DEPTH_M = 100.0
 DURATION_S = 60.0
 SAMPLE_S = 0.05
 
@@ -70,13 +74,16 @@ def run_case(case: Case, params: VehicleParams | None = None, duration=DURATION_
     sim = make_simulator(diagram, simulator_config_from_dict(
         {"integration_scheme": "runge_kutta3", "accuracy": 1e-7, "max_step_size": sample}))
     ctx = sim.get_mutable_context()
-    sim.Initialize()
-    plant_ctx = plant.GetMyContextFromRoot(ctx)
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    x0 = np.zeros(12)
+    x0[2] = START_DEPTH_M
+    plant_ctx.SetContinuousState(x0)
     ts = np.arange(0.0, duration + 1e-9, sample)
     xs = np.empty((len(ts), 12))
     for i, t in enumerate(ts):
         sim.AdvanceTo(t)
         xs[i] = plant_ctx.get_continuous_state_vector().CopyToVector()
+    xs[:, 2] -= START_DEPTH_M
     return ts, xs
 
 

@@ -93,6 +93,8 @@ class GliderConstants:
     fin_cd0: float
     fin_x: float
     fin_z: float
+    # Free surface: buoyancy fades over |z| < surface_band (0 = no free surface).
+    surface_band: float = 0.0
 
     @staticmethod
     def from_params(p: VehicleParams) -> "GliderConstants":
@@ -134,6 +136,7 @@ class GliderConstants:
             cl1=h.cl_per_rad, cl2=h.cl_per_rad2, cm1=h.cm_per_rad, drag_scale=h.drag_scale,
             fin_half_area=0.5 * f.area_m2, fin_cla=f.lift_slope_per_rad, fin_cd0=f.cd0,
             fin_x=f.x_m, fin_z=f.z_m,
+            surface_band=b if p.free_surface else 0.0,
         )
 
 
@@ -145,6 +148,15 @@ def mass_and_cg(c: GliderConstants, battery_m, ballast_m3, rho):
     x_w = c.x_w0 + ballast_m3 / c.tank_area
     x_g = (c.x_h * c.m_h + x_s * c.m_s + x_w * m_w) / m + c.dx_v
     return m, x_g
+
+
+def submerged_fraction(m, c: GliderConstants, z):
+    """Fraction of the displaced volume under water at CB depth z: a C1 smoothstep from 0 at
+    z = -band (hull one radius out of the water) to 1 at z = +band."""
+    if c.surface_band <= 0.0:
+        return 1.0
+    t = m.min(m.max((z + c.surface_band) / (2.0 * c.surface_band), 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t)
 
 
 def rotation_body_to_ned(m, phi, theta, psi):
@@ -200,7 +212,7 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     mass, xg = mass_and_cg(c, battery_m, ballast_m3, rho)
     zg = c.z_g
     W = mass * c.grav
-    B = (c.m_h + c.m_s + c.m_w0) * (rho / c.rho_ref) * c.grav
+    B = (c.m_h + c.m_s + c.m_w0) * (rho / c.rho_ref) * c.grav * submerged_fraction(m, c, x[2])
 
     # --- Rigid-body mass matrix blocks (y_g = 0) -------------------------------------------
     if c.inertia_explicit:

@@ -26,6 +26,7 @@ class Trim:
     u_m_s: float
     w_m_s: float
     density_kg_m3: float
+    depth_m: float = 100.0  # any depth below the free surface: the glide does not depend on it
 
     @property
     def angle_of_attack_rad(self) -> float:
@@ -42,7 +43,7 @@ class Trim:
 
     def state(self) -> np.ndarray:
         x = np.zeros(12)
-        x[4], x[6], x[8] = self.pitch_rad, self.u_m_s, self.w_m_s
+        x[2], x[4], x[6], x[8] = self.depth_m, self.pitch_rad, self.u_m_s, self.w_m_s
         return x
 
     def inputs(self) -> np.ndarray:
@@ -55,7 +56,7 @@ class TrimError(RuntimeError):
 
 
 def _accels(c, theta, u, w, battery, ballast, thrust, rho):
-    x = [0.0, 0.0, 0.0, 0.0, theta, 0.0, u, 0.0, w, 0.0, 0.0, 0.0]
+    x = [0.0, 0.0, 100.0, 0.0, theta, 0.0, u, 0.0, w, 0.0, 0.0, 0.0]
     d = glider_derivatives(FLOAT, c, x, battery, ballast, 0.0, thrust, (0.0, 0.0, 0.0), rho)
     return d[6], d[8], d[10]
 

@@ -152,6 +152,10 @@ class VehicleParams:
     # Density at which the glider is neutral with V_b = 0; buoyancy scales with rho/this.
     reference_density_kg_m3: float = field(default=1025.0, metadata=check(gt=900, lt=1100))
     gravity_m_s2: float = field(default=9.81, metadata=check(gt=0))
+    # The hull leaves the water near the surface: buoyancy fades smoothly from full at a depth
+    # of one hull radius to zero one radius above the surface, so the glider floats at the
+    # surface instead of flying out of the water.
+    free_surface: bool = True
     description: str = ""
     flight_model: FlightModelParams = field(default_factory=FlightModelParams)
 

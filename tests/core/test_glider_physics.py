@@ -106,7 +106,7 @@ def test_mirror_symmetry_of_fin():
     """A port fin command gives the mirror image (y, phi, psi, v, p, r -> minus) of starboard."""
     from scipy.integrate import solve_ivp
     x0 = np.zeros(12)
-    x0[6] = 0.4
+    x0[2], x0[6] = 20.0, 0.4
     runs = []
     for fin in (0.2, -0.2):
         f = lambda t, x: glider_derivatives(FLOAT, C, list(x), 0.01, 1e-4, fin, 0.5, (0, 0, 0), 1024)
@@ -143,6 +143,7 @@ def test_uniform_current_is_a_moving_frame():
 
 def test_heavier_water_means_more_buoyancy():
     x = [0.0] * 12
+    x[2] = 10.0
     light = glider_derivatives(FLOAT, C, x, 0, 0, 0, 0, (0, 0, 0), 1020.0)
     dense = glider_derivatives(FLOAT, C, x, 0, 0, 0, 0, (0, 0, 0), 1028.0)
     assert light[8] > 0 > dense[8]  # w' > 0 = sinking in lighter water
@@ -166,3 +167,19 @@ def test_spheroid_added_mass_matches_paper_eq19():
     paper = spheroid_added_mass_ratios(1.0, 0.105, "paper")
     true = spheroid_added_mass_ratios(1.0, 0.105, "true")
     assert abs(paper[1] / true[1] - 1) < 0.03
+
+
+def test_free_surface_floats_the_glider():
+    """Pumped out at the surface the glider floats with the CB just under the surface (the
+    submerged fraction balances the weight) instead of flying out of the water."""
+    from scipy.integrate import solve_ivp
+    from augdrake.physics.glider import submerged_fraction
+    vb = -1.576e-4
+    f = lambda t, x: glider_derivatives(FLOAT, C, list(x), 0.0, vb, 0.0, 0.0, (0, 0, 0), 1024.0)
+    x0 = np.zeros(12)
+    x0[2] = 2.0
+    z = solve_ivp(f, (0, 400), x0, method="Radau", rtol=1e-8, atol=1e-10).y[2, -1]
+    m_total = C.m_h + C.m_s + 1024.0 * vb
+    assert submerged_fraction(FLOAT, C, z) == pytest.approx(m_total / (C.m_h + C.m_s), abs=1e-6)
+    assert 0.0 < z < 0.105  # CB within one hull radius under the surface
+    assert submerged_fraction(FLOAT, C, 0.2) == 1.0 and submerged_fraction(FLOAT, C, -0.2) == 0.0
