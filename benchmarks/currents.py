@@ -81,10 +81,19 @@ def drake_eval_us(f, n=20000):
 
 
 def gridded_case():
+    """Arctic20 ROMS file, a 4-day drifting path; timing and memory in separate passes
+    (tracemalloc slows Python allocation several-fold)."""
+    import resource
+
     from augdrake.environment.gridded import GriddedCurrent
     path = DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc"
     frame = LocalFrame(74.02497, 17.622372)
-    tracemalloc.start()
+
+    def path_queries(g, n=20000):
+        for k in range(n):  # 4 days at ~0.2 m/s: crosses cells and all 5 records
+            g.velocity_ned(k * 17.0, k * 3.0, k * 2.0, (k * 0.7) % 400.0)
+
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
     t0 = time.perf_counter()
     g = GriddedCurrent(path, frame, 1454328000.0, chunk=16)  # 2016-02-01 12:00 UTC
     open_s = time.perf_counter() - t0
@@ -93,18 +102,28 @@ def gridded_case():
     first_ms = (time.perf_counter() - t0) * 1e3
     n = 20000
     t0 = time.perf_counter()
-    for k in range(n):  # 4 days at 0.25 m/s: crosses cells and all 5 records
-        g.velocity_ned(k * 17.0, k * 3.0, k * 2.0, (k * 0.7) % 400.0)
-    steady = (time.perf_counter() - t0) / n * 1e6
+    path_queries(g, n)
+    with_reads = (time.perf_counter() - t0) / n * 1e6
+    t0 = time.perf_counter()
+    path_queries(g, n)  # same path again: every tile cached
+    cached = (time.perf_counter() - t0) / n * 1e6
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+    tracemalloc.start()
+    g2 = GriddedCurrent(path, frame, 1454328000.0, chunk=16)
+    path_queries(g2, n)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return dict(file_mb=round(path.stat().st_size / 1e6, 2), open_s=round(open_s, 3),
-                first_lookup_ms=round(first_ms, 1), us_per_lookup=round(steady, 1),
-                tiles_read=g.reads, cache_mb=round(g.cached_megabytes(), 3),
-                python_peak_alloc_mb=round(peak / 1e6, 2))
+                first_lookup_ms=round(first_ms, 1), us_per_lookup=round(with_reads, 1),
+                us_per_lookup_cached=round(cached, 1), tiles_read=g.reads,
+                tiles_in_file=5 * math.ceil(g.ny / 16) * math.ceil(g.nx / 16),
+                cache_mb=round(g.cached_megabytes(), 3),
+                python_peak_alloc_mb=round(peak / 1e6, 2),
+                max_rss_growth_mb=round(rss1 - rss0, 1))
 
 
-def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_events")):
+def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_events"),
+                source=None):
     """One verification glider for ``hours``. ``current``: None (still water), "direct"
     (OceanCurrent evaluated at every derivative call) or a hold period in s (OceanCurrent
     sampled by a ZeroOrderHold, spec section 2). ``drift``: start neutral and at rest at 5 m
@@ -123,7 +142,7 @@ def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_even
     g = add_glider(b, params, "g", current="still" if current is None else "external")
     cur = None
     if current is not None:
-        cur = b.AddSystem(OceanCurrent(field(list(layers))))
+        cur = b.AddSystem(OceanCurrent(source if source is not None else field(list(layers))))
         b.Connect(g.position_ned, cur.get_input_port())
         if current == "direct":
             b.Connect(cur.get_output_port(), g.current_velocity_ned)
@@ -205,6 +224,12 @@ def main():
         res["glider"] = {"still_water": glider_case(args.hours, None),
                          "stratified+tide_events_direct": glider_case(args.hours, "direct"),
                          "stratified+tide_events_zoh_10s": glider_case(args.hours, 10.0)}
+        from augdrake.environment.gridded import GriddedCurrent
+        roms = GriddedCurrent(DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc",
+                              LocalFrame(74.02497, 17.622372), 1454328000.0, chunk=16)
+        res["glider"]["gridded_roms_arctic20_direct"] = glider_case(args.hours, "direct",
+                                                                    source=roms)
+        res["glider"]["gridded_roms_arctic20_direct"]["tiles_read"] = roms.reads
     if args.plot is not None:
         hours = 25.0
         drifting = glider_case(hours, 10.0, drift=True, layers=("tide_events",))

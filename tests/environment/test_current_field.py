@@ -116,3 +116,18 @@ def test_schedules_from_config_and_api():
     assert f.velocity_ned(750, 0, 0, 0) == pytest.approx((0.2, 0.5, 0.0))
     with pytest.raises(KeyError):
         f.set_gain("nope", 0, 0)
+
+
+def test_plot_current_writes_png(tmp_path, shared_data):
+    from augdrake.environment.current_plots import plot_current, sample_current
+    cfg = _cfg(f"""layers:
+  - {{type: tide_events, file: {shared_data}/tidal/ACT1951_1_Annual_2021.csv,
+     flood_toward_deg: 255, ebb_toward_deg: 69}}
+  - {{type: profile, depth_m: [0, 50], east_mps: [0.1, 0.0], north_mps: [0.0, 0.0]}}
+""")
+    f = make_current_source(cfg, FRAME, START)
+    out = plot_current(f, FRAME, START, tmp_path / "c.png", at_latlon=(41.53, -70.66), days=1)
+    assert out.stat().st_size > 10_000
+    ts, vn, ve, vd = sample_current(f, T.parse_utc(START), 0.0, 2.0, 0.0, 0.0, 0.0, 600.0)
+    assert len(ts) == 13
+    assert (vn[0], ve[0]) == pytest.approx(f.velocity_ned(0.0, 0, 0, 0)[:2])
