@@ -347,6 +347,8 @@ class Surface(Behavior):
             key = eng.take_key()
             if key == "^E":
                 self.wait_until += 300.0
+            elif key == "^F":
+                eng.reread()
             if key in ("^R", "^P") or t >= self.wait_until:
                 s["x_in_surface_dialog"] = 0.0
                 self.dialog_done = True
@@ -426,12 +428,20 @@ class GotoList(_Nav):
     def init(self, eng):
         self.wpts = [eng.waypoint_lmc(w) for w in self.k.spec.waypoints]
         self.i = 0
+        self.waiting_f = False
         self.legs = 0
 
     def on_start(self, eng):
         self.legs = 0
+        self.waiting_f = False
         self.i = self._initial(eng)
         eng.event(f"behavior {self.name}: first waypoint {self.i}")
+
+    def reload(self, eng):
+        """After ^F: new waypoints; an active list re-picks its waypoint (spec 5.3)."""
+        self.wpts = [eng.waypoint_lmc(w) for w in self.k.spec.waypoints]
+        if self.state == ACTIVE:
+            self.on_start(eng)
 
     def _closest(self, eng):
         x, y = eng.s["m_x_lmc"], eng.s["m_y_lmc"]
@@ -463,6 +473,8 @@ class GotoList(_Nav):
         return eng.when(self, code, start=False)
 
     def run(self, eng):
+        if self.waiting_f:
+            return False                 # end_action 6: heading idle until ^F
         n = len(self.wpts)
         wx, wy = self.wpts[self.i]
         dist = self.metrics(eng, wx, wy)
@@ -473,6 +485,10 @@ class GotoList(_Nav):
                       f"(dist {dist:.1f} m, leg {self.legs})")
             nl = self.iarg(eng, "num_legs_to_run")
             if (nl > 0 and self.legs >= nl) or (nl == -2 and self.i == n - 1):
+                if self.end_action(eng) == 6:
+                    self.waiting_f = True
+                    eng.event(f"behavior {self.name}: list done, waiting for ^F")
+                    return False
                 return True
             self.i = (self.i + 1) % n
             wx, wy = self.wpts[self.i]
@@ -891,6 +907,29 @@ class SlocumEngine:
         if key not in ("^C", "^R", "^E", "^P", "^F"):
             raise ValueError(f"unknown keystroke {key!r}")
         self.keys.append(key)
+
+    def reread(self) -> bool:
+        """^F: re-read the mission's .ma files. b_args and waypoints change, behavior states
+        do not (an active goto_list re-picks its waypoint). A re-read that fails or changes
+        the behavior list is refused with an event, keeping the old arguments."""
+        from ..errors import InputError
+        from .mission import load_mission
+        m = self.mission
+        try:
+            new = load_mission(m.path, m.mafiles, m.autoexec)
+        except InputError as e:
+            self.event(f"^F re-read refused: {e.one_line()}")
+            return False
+        if [b.name for b in new.behaviors] != [b.k.spec.name for b in self.behaviors]:
+            self.event("^F re-read refused: the behavior list changed")
+            return False
+        self.mission = new
+        for b, spec in zip(self.behaviors, new.behaviors):
+            b.k = _Static(spec)
+            if isinstance(b, GotoList) and b.state != UNINITIATED:
+                b.reload(self)
+        self.event("^F: argument files re-read")
+        return True
 
     def take_key(self) -> str | None:
         return self.keys.pop(0) if self.keys else None

@@ -20,9 +20,11 @@ WH = REPO / "missions" / "woods_hole"
 LAT0, LON0 = 41.52, -70.68
 
 
-def card(tmp_path, text):
+def card(tmp_path, text, ma=None):
     for d in ("mafiles", "config"):
         shutil.copytree(WH / d, tmp_path / d)
+    for name, body in (ma or {}).items():
+        (tmp_path / "mafiles" / name).write_text(body)
     (tmp_path / "missions").mkdir()
     p = tmp_path / "missions" / "b.mi"
     p.write_text(text)
@@ -154,3 +156,90 @@ behavior: nop_cmds
     assert eng.status == "running" and eng.s["cc_final_pitch_mode"] == 99
     eng.step(20.0, s)                                  # secs_to_run spent: stack idle
     assert eng.abort_code == E.MS_ABORT_HEADING_IS_IDLE
+
+
+BOX = """behavior: abend
+behavior: surface
+    b_arg: start_when(enum) 3         # heading idle: the list is done
+    b_arg: end_action(enum) {surf_end}
+    b_arg: gps_wait_time(s) 120
+    b_arg: keystroke_wait_time(sec) 300
+behavior: goto_list
+    b_arg: args_from_file(enum) 40
+behavior: yo
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+"""
+
+GOTO = """behavior_name=goto_list
+<start:b_arg>
+    b_arg: num_legs_to_run(nodim) {legs}
+    b_arg: initial_wpt(enum) 0
+    b_arg: list_when_wpt_dist(m) 30
+    b_arg: end_action(enum) {end}
+<end:b_arg>
+<start:waypoints>
+{wpts}
+<end:waypoints>
+"""
+
+
+def _ddmm_box(m_east, m_north):
+    from augdrake.geo import LocalFrame
+    from augdrake.slocum.mission import deg_to_ddmm
+    lat, lon = LocalFrame(LAT0, LON0).to_latlon(m_north, m_east)
+    return f"{deg_to_ddmm(float(lon)):.4f} {deg_to_ddmm(float(lat)):.4f}"
+
+
+def test_looping_list_never_fires_the_heading_idle_surface(tmp_path):
+    m = card(tmp_path, BOX.format(surf_end=0), {"goto_l40.ma": GOTO.format(
+        legs=-1, end=0, wpts="\n".join(_ddmm_box(*p) for p in ((300, 0), (0, 0))))})
+    eng = SlocumEngine(m)
+    events, _ = fly(eng, CrudePlant(LAT0, LON0), 12000)
+    reached = [e for _, e in events if "reached waypoint" in e]
+    assert len(reached) >= 6                          # loops 0, 1, 0, 1, ...
+    assert not any(e.startswith("behavior surface_2: STATE Waiting") for _, e in events)
+    assert eng.status == "running"
+
+
+def test_ctrl_f_rereads_waypoints_and_restarts_a_waiting_list(tmp_path):
+    m = card(tmp_path, BOX.format(surf_end=1),
+             {"goto_l40.ma": GOTO.format(legs=1, end=6, wpts=_ddmm_box(300, 0))})
+    ma = tmp_path / "mafiles" / "goto_l40.ma"
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0)
+    t, pressed = 0.0, False
+    events = []
+    while t < 12000 and eng.running:
+        cmds = eng.step(t, plant.sensors())
+        events.extend(eng.events)
+        if eng.s["x_in_surface_dialog"] and not pressed:
+            # shore moves the waypoint, then the pilot types ^F, then ^R
+            ma.write_text(GOTO.format(legs=1, end=6, wpts=_ddmm_box(0, 300)))
+            eng.keystroke("^F")
+            eng.keystroke("^R")
+            pressed = True
+        plant.advance(cmds, eng.pump_c, eng.cycle_time)
+        t += eng.cycle_time
+    text = [e for _, e in events]
+    assert "behavior goto_list_3: list done, waiting for ^F" in text
+    assert "^F: argument files re-read" in text
+    assert text.count("behavior goto_list_3: first waypoint 0") == 2
+    # the second leg went to the new waypoint, 300 m north of the start
+    hits = [e for e in text if "reached waypoint 0" in e]
+    assert len(hits) >= 2
+    assert abs(plant.e) < 100.0 and plant.n > 150.0
+
+
+def test_autoexec_mi_and_ma_sensor_precedence(tmp_path):
+    m = card(tmp_path, "sensor: f_max_working_depth(m) 50\nbehavior: abend\n"
+                       "behavior: yo\n  b_arg: args_from_file(enum) 11\n",
+             {"yo11.ma": "behavior_name=yo\n<start:b_arg>\n"
+                         "  sensor: u_reqd_depth_at_surface(m) 3.5\n<end:b_arg>\n"})
+    assert m.sensors["f_max_working_depth"].value == 50           # .mi beats autoexec (100)
+    assert m.sensors["u_reqd_depth_at_surface"].value == 3.5      # .ma beats autoexec (2)
+    assert m.sensors["f_crush_depth"].origin == "autoexec"
+    eng = SlocumEngine(m)
+    assert eng.s["f_max_working_depth"] == 50 and eng.s["x_battpos_max"] == pytest.approx(0.9)
