@@ -100,6 +100,10 @@ def test_flat_bottom_all_sensors(tmp_path):
     x[5] = math.radians(70)
     x[6:9] = [0.35, 0.02, -0.01]
     rig = Rig(grid_dem(lambda N, E: np.full_like(N, depth)), x, tmp_path).at(0.5)
+    # Outputs are held ping results: no direct feedthrough from state or query_object.
+    for s in (rig.alt, rig.dvl, rig.mb):
+        assert not any(s.HasDirectFeedthrough(i, o) for i in range(s.num_input_ports())
+                       for o in range(s.num_output_ports()))
     h = depth - x[2]
     # Altimeter: vertical centre ray; the cone's shortest ray is the centre one on a flat bottom.
     alt = rig.out(rig.alt, "altitude_m")[0]
