@@ -70,7 +70,8 @@ _TYPE_FIELDS = {
     "uniform": {"speed_mps", "toward_deg", "north_mps", "east_mps", "up_mps"},
     "profile": {"file", "format", "depth_m", "east_mps", "north_mps", "up_mps", "below"},
     "tide_events": {"file", "flood_toward_deg", "ebb_toward_deg", "shape", "extrapolate", "ratio"},
-    "tide_harmonic": {"file", "station", "nodal", "flood_toward_deg", "ebb_toward_deg", "ratio"},
+    "tide_harmonic": {"file", "station", "nodal", "flood_toward_deg", "ebb_toward_deg", "ratio",
+                      "shape", "horizon_days"},
     "gridded": {"file", "grid_file", "time_origin_utc", "outside", "cache_mb", "chunk"},
     "gauss_markov": {"tau_s", "sigma_mps", "mu_mps", "seed", "shared", "knot_s", "start"},
 }
@@ -101,6 +102,8 @@ class LayerConfig:
     extrapolate: Literal["error", "zero"] = "error"
     station: Optional[str] = None
     nodal: Literal["auto", "file", "computed"] = "auto"
+    # subordinate stations: reference events are predicted this far past the start
+    horizon_days: float = field(default=60.0, metadata=check(gt=0))
     ratio: Optional[RatioConfig] = None
     # gridded
     grid_file: Optional[Path] = None
@@ -419,14 +422,26 @@ def _ratio(rc: RatioConfig | None):
     return profiles.DepthTable(rc.depth_m, rc.value, name="tide ratio")
 
 
-def _station(path, station_id, nodal):
+def _station(path, station_id, nodal, shape, epoch, horizon_days):
+    """A reference station (harmonic prediction) or a subordinate one (NOAA event offsets on
+    its reference station's predicted events) -> (signal, flood_deg, ebb_deg)."""
     stations = tidal.load_harmonic_stations(path, nodal="file" if nodal == "file" else "computed")
-    if station_id not in stations:
-        raise InputError(f"no station {station_id!r} in {path} (have {', '.join(stations)})",
-                         field="station")
-    st = stations[station_id]
-    st.nodal = nodal
-    return st
+    if station_id in stations:
+        st = stations[station_id]
+        st.nodal = nodal
+        return st, st.flood_deg, st.ebb_deg
+    subs = tidal.load_subordinate_stations(path)
+    if station_id not in subs:
+        raise InputError(f"no station {station_id!r} in {path} (have "
+                         f"{', '.join(list(stations) + list(subs))})", field="station")
+    sub = subs[station_id]
+    ref = stations[sub.reference]
+    ref.nodal = nodal
+    t0, t1 = epoch - 86400.0, epoch + horizon_days * 86400.0
+    sig = tidal.EventTide(sub.events(ref, t0, t1), shape=shape,
+                          source=f"{path} ({station_id} from {sub.reference}, "
+                                 f"horizon_days {horizon_days:g})")
+    return sig, sub.flood_deg, sub.ebb_deg
 
 
 def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
@@ -450,15 +465,16 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
             sig.speed_major(epoch)  # fail at build time if the start is outside the table
         return TidalCurrent(sig, lc.flood_toward_deg, lc.ebb_toward_deg, epoch, _ratio(lc.ratio))
     if t == "tide_harmonic":
-        st = _station(lc.file, lc.station, lc.nodal)
-        fl = lc.flood_toward_deg if lc.flood_toward_deg is not None else st.flood_deg
-        eb = lc.ebb_toward_deg if lc.ebb_toward_deg is not None else st.ebb_deg
+        sig, fl0, eb0 = _station(lc.file, lc.station, lc.nodal, lc.shape, epoch,
+                                 lc.horizon_days)
+        fl = lc.flood_toward_deg if lc.flood_toward_deg is not None else fl0
+        eb = lc.ebb_toward_deg if lc.ebb_toward_deg is not None else eb0
         if fl is None:
-            raise InputError(f"station {st.id} has no flood direction; give flood_toward_deg",
-                             field="flood_toward_deg")
+            raise InputError(f"station {lc.station} has no flood direction; give "
+                             "flood_toward_deg", field="flood_toward_deg")
         if eb is None:
             eb = fl + 180.0
-        return TidalCurrent(st, fl, eb, epoch, _ratio(lc.ratio))
+        return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio))
     if t == "gridded":
         from .gridded import GriddedCurrent
         return GriddedCurrent(lc.file, frame, epoch, grid_file=lc.grid_file,

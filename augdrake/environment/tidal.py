@@ -530,6 +530,121 @@ class EventTide:
         return [t for t, k in zip(self.t, self.kinds) if k == "slack"]
 
 
+# --------------------------------------------------------------------------------------------
+# events of a harmonic prediction and subordinate stations
+
+
+def harmonic_events(fun, t0: float, t1: float, step_s: float = 360.0) -> list[TideEvent]:
+    """Slack (zero crossings) and strength (local extrema: flood > 0, ebb < 0) events of a
+    prediction ``fun(unix_s) -> m/s`` in [t0, t1], times refined to about a second."""
+    ts = np.arange(t0, t1 + step_s, step_s)
+    u = np.array([fun(float(t)) for t in ts])
+    events = []
+    for k in range(1, len(ts) - 1):
+        a, b, c = u[k - 1], u[k], u[k + 1]
+        kind = None
+        if b > 0 and b >= a and b > c:
+            kind = "flood"
+        elif b < 0 and b <= a and b < c:
+            kind = "ebb"
+        if kind is None:
+            continue
+        lo, hi = ts[k - 1], ts[k + 1]  # golden-section on the bracketing interval
+        sgn = 1.0 if kind == "flood" else -1.0
+        g = 0.5 * (math.sqrt(5.0) - 1.0)
+        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        f1, f2 = sgn * fun(x1), sgn * fun(x2)
+        while hi - lo > 1.0:
+            if f1 > f2:
+                hi, x2, f2 = x2, x1, f1
+                x1 = hi - g * (hi - lo)
+                f1 = sgn * fun(x1)
+            else:
+                lo, x1, f1 = x1, x2, f2
+                x2 = lo + g * (hi - lo)
+                f2 = sgn * fun(x2)
+        tm = 0.5 * (lo + hi)
+        events.append(TideEvent(tm, kind, fun(tm), 0))
+    for tz in find_slacks(fun, t0, t1, step_s):
+        events.append(TideEvent(tz, "slack", 0.0, 0))
+    events.sort(key=lambda e: e.t)
+    return events
+
+
+def _hhmm(value, f, where):
+    try:
+        sign = -1.0 if value.strip().startswith("-") else 1.0
+        h, m = value.strip().lstrip("+-").split(":")
+        return sign * (int(h) * 3600 + int(m) * 60)
+    except (AttributeError, ValueError):
+        raise InputError(f"bad time offset {value!r} (expected +HH:MM)", file=f,
+                         field=where) from None
+
+
+@dataclass
+class SubordinateStation:
+    """NOAA subordinate current station: event offsets on a reference station."""
+    id: str
+    name: str
+    reference: str
+    flood_dt_s: float
+    flood_mult: float
+    flood_deg: float
+    ebb_dt_s: float
+    ebb_mult: float
+    ebb_deg: float
+    flood_begins_dt_s: float
+    ebb_begins_dt_s: float
+    source: str | None = None
+
+    def events(self, ref: HarmonicStation, t0: float, t1: float) -> list[TideEvent]:
+        """Reference events in [t0, t1] moved and scaled to this station (NOAA's method:
+        each maximum gets its time offset and speed ratio, each slack the offset of the
+        flood or ebb that begins there)."""
+        pad = 6 * 3600.0  # offsets are a few hours: predict the reference a little wider
+        out = []
+        for ev in harmonic_events(ref.speed_major, t0 - pad, t1 + pad):
+            if ev.kind == "flood":
+                out.append(TideEvent(ev.t + self.flood_dt_s, "flood", ev.v * self.flood_mult, 0))
+            elif ev.kind == "ebb":
+                out.append(TideEvent(ev.t + self.ebb_dt_s, "ebb", ev.v * self.ebb_mult, 0))
+            else:
+                rising = ref.speed_major(ev.t + 60.0) > 0.0
+                dt = self.flood_begins_dt_s if rising else self.ebb_begins_dt_s
+                out.append(TideEvent(ev.t + dt, "slack", 0.0, 0))
+        out.sort(key=lambda e: e.t)
+        # different offsets can pull two events within a minute or reorder them: keep one
+        clean = []
+        for ev in out:
+            if clean and ev.t - clean[-1].t < 60.0:
+                continue
+            clean.append(ev)
+        return [e for e in clean if t0 - 3600.0 <= e.t <= t1 + 3600.0]
+
+
+def load_subordinate_stations(path) -> dict[str, SubordinateStation]:
+    path = Path(path)
+    data = load_yaml(path)
+    f = str(path)
+    out = {}
+    for k, st in enumerate(data.get("subordinate_stations", []) or []):
+        where = f"subordinate_stations[{k}]"
+        try:
+            mf, me = st["max_flood"], st["max_ebb"]
+            out[st["id"]] = SubordinateStation(
+                id=st["id"], name=st.get("name", st["id"]), reference=st["reference_station"],
+                flood_dt_s=_hhmm(mf["timeadd"], f, where), flood_mult=float(mf["speed_multiplier"]),
+                flood_deg=float(mf["direction_deg_true"]), ebb_dt_s=_hhmm(me["timeadd"], f, where),
+                ebb_mult=float(me["speed_multiplier"]), ebb_deg=float(me["direction_deg_true"]),
+                flood_begins_dt_s=_hhmm(st["flood_begins_timeadd"], f, where),
+                ebb_begins_dt_s=_hhmm(st["ebb_begins_timeadd"], f, where), source=f)
+        except (KeyError, TypeError) as e:
+            raise InputError(f"missing or bad key {e}", file=f, line=getattr(st, "line", None),
+                             field=where) from None
+    return out
+
+
+
 def find_slacks(fun, t0: float, t1: float, step_s: float = 360.0) -> list[float]:
     """Zero crossings of fun(t) in [t0, t1] refined by bisection to < 1 s."""
     out = []
@@ -573,4 +688,5 @@ def predict_series(station: HarmonicStation, start, hours: float, step_min: floa
 __all__ = ["KNOT", "parse_utc", "iso_utc", "astronomical_arguments", "nodal_fu", "equilibrium_V",
            "yearly_v0u_f", "constituent_speed", "KNOWN_CONSTITUENTS", "HarmonicStation",
            "Constituent", "load_harmonic_stations", "read_event_table", "EventTide", "TideEvent",
-           "find_slacks", "predict_series"]
+           "find_slacks", "predict_series", "harmonic_events", "SubordinateStation",
+           "load_subordinate_stations"]

@@ -168,3 +168,41 @@ def test_bad_station_files(tmp_path, stations_file):
         st.speed_major(T.parse_utc("2040-03-01T00:00:00Z"))
     with pytest.raises(InputError, match="UTC designator"):
         T.parse_utc("2021-04-10T00:00:00")
+
+
+def test_reference_events_and_subordinate_offsets(stations_file):
+    ref = T.load_harmonic_stations(stations_file)["ACT1616_1"]
+    subs = T.load_subordinate_stations(stations_file)
+    assert len(subs) == 10
+    t0 = T.parse_utc(START)
+    ev = T.harmonic_events(ref.speed_major, t0, t0 + 86400.0)
+    peak = next(e for e in ev if e.kind == "flood" and e.t > t0 + 20 * 3600)
+    assert abs(peak.t - T.parse_utc("2021-04-10T22:56:00Z")) < 120.0  # 1-min grid max 22:56
+    assert peak.v / T.KNOT == pytest.approx(2.20, abs=0.005)
+    for e in ev:
+        if e.kind == "slack":
+            assert abs(ref.speed_major(e.t)) < 1e-3
+    nob = subs["ACT1821_1"]  # Nobska Point: floods +1:45 and x1.2, flood begins +2:13
+    sev = nob.events(ref, t0, t0 + 86400.0)
+    sp = next(e for e in sev if e.kind == "flood" and abs(e.t - peak.t - 6300.0) < 1.0)
+    assert sp.v == pytest.approx(1.2 * peak.v)
+    rising = [e for e in ev if e.kind == "slack" and ref.speed_major(e.t + 60) > 0]
+    assert any(abs(s.t - rising[0].t - 7980.0) < 1.0 for s in sev if s.kind == "slack")
+
+
+def test_subordinate_station_as_a_current_layer(stations_file):
+    from augdrake.environment.currents import CurrentConfig, LayerConfig, make_current_source
+    from augdrake.geo import LocalFrame
+    cfg = CurrentConfig(layers=[LayerConfig(type="tide_harmonic", file=stations_file,
+                                            station="ACT1826_1", horizon_days=3)])
+    f = make_current_source(cfg, LocalFrame(41.48, -70.61), START)
+    tide = f.layers[0].source
+    dirs = set()
+    for t in np.arange(0.0, 2 * 86400.0, 1800.0):
+        vn, ve, _ = f.velocity_ned(t, 0, 0, 2)
+        if math.hypot(vn, ve) > 0.05:
+            dirs.add(round(math.degrees(math.atan2(ve, vn)) % 360))
+    assert dirs == {59, 241}  # West Chop flood / ebb directions
+    assert tide.speed_major(0.0) != 0.0
+    with pytest.raises(InputError, match="outside the event table"):
+        f.velocity_ned(5 * 86400.0, 0, 0, 2)
