@@ -152,3 +152,62 @@ def test_box_mission_flies_in_a_drake_diagram(tmp_path):
     depth = data[:, names.index("m_depth")]
     assert depth.max() > 14.5 and names[0] == "m_present_time"
     assert np.all(np.diff(data[:, 0]) == 4.0)
+
+
+@pytest.mark.parametrize("model", ["dynamic", "kinematic"])
+def test_stock_mission_on_the_field_vehicle_with_navigation(model):
+    """The real plant (6-DOF or kinematic flight model), actuators and navigation stack under
+    the SlocumController: yos between the target depths at the commanded pitch, steering to
+    the first waypoint, no abort."""
+    import dataclasses
+    from augdrake.diagrams.glider import add_glider
+    from augdrake.diagrams.slocum import add_slocum_controller
+    from augdrake.geo import LocalFrame
+    from augdrake.systems.navigation import NavigationConfig, add_navigation
+    from augdrake.vehicles.params import load_vehicle
+    p = dataclasses.replace(load_vehicle("field"), model=model)
+    b = DiagramBuilder()
+    g = add_glider(b, p, "glider")
+    nav = add_navigation(b, NavigationConfig().with_seed(3), LocalFrame(LAT0, LON0),
+                         state=g.state, battery_position=g.battery_position_m,
+                         ballast_volume=g.ballast_volume_m3, fin_angle=g.fin_angle_rad,
+                         thruster_power=g.electrical_power_w,
+                         speed_through_water=g.speed_through_water_m_s, name="glider")
+    ctrl = add_slocum_controller(b, g, nav.glider_status, load_mission(WH / "wh_yo.mi"))
+    d = b.Build()
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    g.set_initial_state(ctx, np.zeros(12))
+    cctx = ctrl.GetMyContextFromRoot(ctx)
+    rows = []
+    t = 0.0
+    while t < 1200.0:
+        t += 4.0
+        sim.AdvanceTo(t)
+        s = ctrl.engine(cctx).s
+        rows.append((s["m_depth"], s["m_pitch"], s["cc_final_depth_state_mode"],
+                     s["x_inflecting"], s["m_dist_to_wpt"], s["c_pitch"]))
+    eng = ctrl.engine(cctx)
+    assert eng.status == "running" and eng.abort_code is None
+    r = np.array(rows)
+    assert eng.s["m_tot_num_inflections"] >= 6
+    tp = turning_points(r[:, 0])
+    bottoms = [x for k, _, x in tp if k == "bottom" and x > 5]
+    tops = [x for k, i, x in tp if k == "top" and 0.5 < x < 10]
+    assert bottoms and all(15.0 <= x <= 18.5 for x in bottoms)
+    assert tops and all(0.5 <= x <= 3.0 for x in tops)
+    diving = (r[:, 2] == E.DS_DIVING) & (r[:, 3] == 0) & (r[:, 0] > 6) & (r[:, 0] < 14)
+    assert np.degrees(abs(np.median(r[diving, 1]) - (-0.4538))) < 3.0
+    dist = r[:, 4]
+    assert dist[-1] < dist[dist > 0][0] - 150.0                 # closing on waypoint A
+
+
+def turning_points(depth):
+    d = np.asarray(depth)
+    out = []
+    for i in range(1, len(d) - 1):
+        if d[i] > d[i - 1] and d[i] >= d[i + 1]:
+            out.append(("bottom", i, d[i]))
+        elif d[i] < d[i - 1] and d[i] <= d[i + 1]:
+            out.append(("top", i, d[i]))
+    return out
