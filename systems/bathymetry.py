@@ -130,6 +130,10 @@ def _perception_props(renderer: str) -> PerceptionProperties:
 class BathymetryTiles(LeafSystem):
     """Keeps the seafloor tiles around every vehicle registered in SceneGraph.
 
+    Registered geometry = the render chunks (``TileGrid.chunk_m``, default 375 m) within the
+    pin radius of any vehicle, named ``seafloor_<ci>_<cj>``, anchored in the world frame; the
+    1500 m tiles are the cache unit (``TileManager``).
+
     Inputs: ``<vehicle>_state`` (12) for each name in ``vehicles`` (only the NED position is
     used). Call :meth:`install` on the Simulator before ``Initialize()``/``AdvanceTo()``; the
     swaps happen between steps (see the module docstring), at most every ``update_period_s`` of
