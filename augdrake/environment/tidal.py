@@ -267,9 +267,16 @@ class HarmonicStation:
         self._amp = np.zeros(len(constituents))
         self._phase = np.zeros(len(constituents))
         self._y0 = self._y1 = 0.0
+        self._years: dict = {}
 
-    def _load_year(self, year: int):
+    def _coeffs(self, year: int):
+        """(f*A, phase at t=0) per constituent for one calendar year, cached."""
+        got = self._years.get(year)
+        if got is not None:
+            return got
         t0 = _year_start(year)
+        amp = np.zeros(len(self.constituents))
+        phase = np.zeros(len(self.constituents))
         for k, c in enumerate(self.constituents):
             use_file = self.nodal == "file" or (
                 self.nodal == "auto" and self.file_tables is not None
@@ -286,16 +293,38 @@ class HarmonicStation:
                 v0u, f = tab["v0u_deg"][j], tab["f"][j]
             else:
                 v0u, f = yearly_v0u_f(c.name, year)
-            self._amp[k] = f * c.amplitude
-            # phase at t0 of the year; omega * (t - t0) added at evaluation
-            self._phase[k] = (v0u - c.phase_gmt_deg) * _D2R - self._omega[k] * t0
-        self._year, self._y0, self._y1 = year, t0, _year_start(year + 1)
+            amp[k] = f * c.amplitude
+            # V0+u holds at t0 of the year; omega * (t - t0) is added at evaluation
+            phase[k] = (v0u - c.phase_gmt_deg) * _D2R - self._omega[k] * t0
+        if len(self._years) > 8:
+            self._years.clear()
+        self._years[year] = (amp, phase)
+        return amp, phase
+
+    def _sum(self, year, unix_s):
+        amp, phase = self._coeffs(year)
+        return float(np.dot(amp, np.cos(self._omega * unix_s + phase)))
 
     def harmonic_sum(self, unix_s: float) -> float:
-        """Z-free constituent sum S(t) in station units."""
+        """Z-free constituent sum S(t) in station units.
+
+        f and V0+u change at each new year; as XTide does, the two years' sums are blended
+        linearly over +-1 h around 1 January 00:00 so the current has no step there."""
         if not (self._y0 <= unix_s < self._y1):
-            self._load_year(_year_of(unix_s))
-        return float(np.dot(self._amp, np.cos(self._omega * unix_s + self._phase)))
+            self._year = _year_of(unix_s)
+            self._y0, self._y1 = _year_start(self._year), _year_start(self._year + 1)
+            self._amp, self._phase = self._coeffs(self._year)
+        s = float(np.dot(self._amp, np.cos(self._omega * unix_s + self._phase)))
+        if unix_s - self._y0 < 3600.0 or self._y1 - unix_s < 3600.0:
+            near_start = unix_s - self._y0 < 3600.0
+            edge = self._y0 if near_start else self._y1
+            other = self._year - 1 if near_start else self._year + 1
+            w = 0.5 + abs(unix_s - edge) / 7200.0  # weight of this year's sum
+            try:
+                s = w * s + (1.0 - w) * self._sum(other, unix_s)
+            except InputError:
+                pass  # neighbouring year outside a nodal: file table: no blend
+        return s
 
     def speed_major(self, unix_s: float) -> float:
         """Signed speed along the flood axis, m/s (+ = flood)."""

@@ -206,3 +206,12 @@ def test_subordinate_station_as_a_current_layer(stations_file):
     assert tide.speed_major(0.0) != 0.0
     with pytest.raises(InputError, match="outside the event table"):
         f.velocity_ned(5 * 86400.0, 0, 0, 2)
+
+
+def test_no_step_at_new_year(stations_file):
+    st = T.load_harmonic_stations(stations_file, nodal="file")["ACT1616_1"]
+    ny = T.parse_utc("2022-01-01T00:00:00Z")
+    ts = ny + np.arange(-7200.0, 7200.0, 10.0)
+    u = np.array([st.speed_major(float(t)) for t in ts])
+    # the largest 10 s change is the tide's own slope (< 2 mm/s per 10 s here), no jump
+    assert np.abs(np.diff(u)).max() < 2e-3
