@@ -263,3 +263,30 @@ def test_not_a_netcdf_file(tmp_path):
     with pytest.raises(InputError, match="cannot open as NetCDF") as e:
         GriddedCurrent(bad, FRAME, EPOCH)
     assert e.value.file == str(bad)
+
+
+def test_regular_lat_lon_grid_hycom_style(tmp_path):
+    """1-D lat/lon in 0..360, east/north velocities, no staggering (HYCOM layout)."""
+    lat = np.linspace(41.40, 41.60, 11)
+    lon = np.linspace(289.20, 289.40, 13)  # = -70.80 .. -70.60
+    depth = np.array([0.0, 20.0, 50.0])
+    LON, LAT = np.meshgrid(lon, lat)
+    ue = np.zeros((1, 3, 11, 13))
+    vn = np.zeros_like(ue)
+    for k, d in enumerate(depth):
+        ue[0, k] = 0.1 + 2.0 * (LAT - 41.5) - 0.002 * d
+        vn[0, k] = -0.05 + 3.0 * (LON - 289.3) + 0.001 * d
+    xr.Dataset({"water_u": (("time", "depth", "lat", "lon"), ue),
+                "water_v": (("time", "depth", "lat", "lon"), vn)},
+               coords={"lat": ("lat", lat, {"units": "degrees_north"}),
+                       "lon": ("lon", lon, {"units": "degrees_east"}),
+                       "depth": ("depth", depth, {"positive": "down"}),
+                       "time": ("time", [0.0], {"units": "hours since 2020-05-01"})}
+               ).to_netcdf(tmp_path / "hycom.nc")
+    g = GriddedCurrent(tmp_path / "hycom.nc", FRAME, EPOCH)
+    for la, lo, d in ((41.5, -70.7, 0.0), (41.47, -70.65, 35.0), (41.55, -70.75, 10.0)):
+        n, e = FRAME.to_ne(la, lo)
+        vn_, ve_, _ = g.velocity_ned(0.0, float(n), float(e), d)
+        # linear in lat/lon index space, exactly reproduced up to the aeqd cell curvature
+        assert ve_ == pytest.approx(0.1 + 2.0 * (la - 41.5) - 0.002 * d, abs=2e-4)
+        assert vn_ == pytest.approx(-0.05 + 3.0 * (lo + 360 - 289.3) + 0.001 * d, abs=2e-4)
