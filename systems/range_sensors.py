@@ -59,6 +59,7 @@ class AltimeterConfig:
     sigma_m: float = field(default=0.1, metadata=check(min=0.0))
     sigma_fraction: float = field(default=0.005, metadata=check(min=0.0))
     dropout: float = field(default=0.02, metadata=check(min=0.0, max=1.0))
+    mount_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # sensor origin, body FRD
     seed: int = 0
 
 
@@ -73,6 +74,7 @@ class DvlConfig:
     sigma_mps: float = field(default=0.005, metadata=check(min=0.0))   # per beam, radial
     sigma_range_m: float = field(default=0.0, metadata=check(min=0.0))
     water_track: bool = True             # fall back to velocity through the water (needs current)
+    mount_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # sensor origin, body FRD
     seed: int = 0
 
 
@@ -86,6 +88,7 @@ class MultibeamConfig:
     max_range_m: float = field(default=150.0, metadata=check(gt=0.0))
     sigma_m: float = field(default=0.05, metadata=check(min=0.0))
     sigma_fraction: float = field(default=0.002, metadata=check(min=0.0))
+    mount_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # sensor origin, body FRD
     seed: int = 0
 
 
@@ -103,9 +106,10 @@ def _frame_from_axis(z_axis_b, x_hint_b) -> np.ndarray:
 class _DepthBeams:
     """A pinhole depth camera whose selected pixels are the beams of a sensor."""
 
-    def __init__(self, renderer, W, H, fx, fy, R_BC, min_range, max_range, pixels):
+    def __init__(self, renderer, W, H, fx, fy, R_BC, min_range, max_range, pixels,
+                 p_BS=(0.0, 0.0, 0.0)):
         self.R_BC = R_BC
-        self.X_BC = RigidTransform(RotationMatrix(R_BC), [0.0, 0.0, 0.0])
+        self.X_BC = RigidTransform(RotationMatrix(R_BC), np.asarray(p_BS, float))
         self.pixels = np.asarray(pixels, int)          # [(u, v)] beam pixels
         u = self.pixels[:, 0] + 0.5 - W / 2.0
         v = self.pixels[:, 1] + 0.5 - H / 2.0
@@ -134,12 +138,16 @@ class _DepthBeams:
 class _RangeSensor(LeafSystem):
     """Common ports, footprint bound and tile check."""
 
-    def __init__(self, name, grid: TileGrid | None, period, max_range, renderer):
+    def __init__(self, name, grid: TileGrid | None, period, max_range, renderer,
+                 p_BS=(0.0, 0.0, 0.0)):
         super().__init__()
         self.set_name(name)
         self.grid = grid
         self.period = float(period)
+        self.p_BS = np.asarray(p_BS, float)
+        # Footprint discs are centred on the vehicle: widen them by the lever arm.
         self.max_range = float(max_range)
+        self.reach = self.max_range + float(np.linalg.norm(self.p_BS))
         self.renderer = renderer
         self._query = self.DeclareAbstractInputPort("query_object",
                                                     AbstractValue.Make(QueryObject()))
@@ -153,7 +161,7 @@ class _RangeSensor(LeafSystem):
         if self.grid is None:
             return False
         n, e, d = float(state[0]), float(state[1]), float(state[2])
-        return self.grid.min_depth_in_disc(n, e, self.max_range) - d > self.max_range
+        return self.grid.min_depth_in_disc(n, e, self.reach) - d > self.reach
 
     def beam_ranges(self, query, state) -> np.ndarray:
         """Noiseless slant ranges of every beam (NaN = no return in range).
@@ -171,12 +179,21 @@ class _RangeSensor(LeafSystem):
                 raise RuntimeError(f"{self.get_name()}: query_object is not connected and no "
                                    "TileGrid was given: nothing to measure against")
             R_NB = rotation_ned_body(*state[3:6])
-            r = self.grid.dem.raycast(np.asarray(state[0:3], float), (R_NB @ beams.dirs_b.T).T,
+            r = self.grid.dem.raycast(self.origin_ned(state, R_NB), (R_NB @ beams.dirs_b.T).T,
                                       beams.max_range)
             r[r < beams.min_range] = np.nan
             return r
         self.check_tiles(query, state)
         return beams.ranges(query, ned_to_world(state))
+
+    def origin_ned(self, state, R_NB=None) -> np.ndarray:
+        """NED position of the sensor (vehicle origin + lever arm)."""
+        p = np.asarray(state[0:3], float)
+        if not self.p_BS.any():
+            return p
+        if R_NB is None:
+            R_NB = rotation_ned_body(*state[3:6])
+        return p + R_NB @ self.p_BS
 
     def _query_or_none(self, context):
         return self._query.Eval(context) if self._query.HasValue(context) else None
@@ -186,7 +203,7 @@ class _RangeSensor(LeafSystem):
             return
         insp = query.inspector()
         n, e = float(state[0]), float(state[1])
-        for k in self.grid.chunk_keys_in_disc(n, e, self.max_range):
+        for k in self.grid.chunk_keys_in_disc(n, e, self.reach):
             if not is_tile_registered(insp, k) and self.grid.chunk_mesh_path(k) is not None:
                 raise RuntimeError(
                     f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
@@ -209,7 +226,7 @@ class Altimeter(_RangeSensor):
 
     def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
                  name="glider/altimeter", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
         self.cfg = cfg
         tilt = math.radians(cfg.tilt_forward_deg)
         z_b = [math.sin(tilt), 0.0, math.cos(tilt)]        # forward of body-down
@@ -217,7 +234,7 @@ class Altimeter(_RangeSensor):
         t = max(math.tan(math.radians(cfg.cone_half_angle_deg)), 1e-6)
         f = 1.0 / t
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
-                                 [(1, 1), (2, 1), (0, 1), (1, 2), (1, 0)])
+                                 [(1, 1), (2, 1), (0, 1), (1, 2), (1, 0)], self.p_BS)
         self.beam_dir_body = np.array(z_b)
         self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
@@ -250,8 +267,9 @@ class Altimeter(_RangeSensor):
 class Dvl(_RangeSensor):
     """Four-beam Janus DVL.
 
-    Outputs (period ``cfg.period_s``): ``dvl_velocity_body`` (3, m/s, body FRD; over ground in
-    bottom track, through the water in water track; NaN with no solution), ``dvl_valid`` (1/0),
+    Outputs (period ``cfg.period_s``): ``dvl_velocity_body`` (3, m/s, body FRD, of the
+    transducer: v + omega x mount_offset; over ground in bottom track, through the water in water
+    track; NaN with no solution), ``dvl_valid`` (1/0),
     ``dvl_mode`` (0 none, 1 bottom track, 2 water track), ``dvl_altitude_m`` (mean valid beam
     range x cos(beam angle); NaN without bottom lock) and ``dvl_ranges_m`` (4 slant ranges).
     Bottom track needs >= 3 beams with a return; each beam's radial velocity (velocity over ground
@@ -261,13 +279,13 @@ class Dvl(_RangeSensor):
 
     def __init__(self, cfg: DvlConfig = DvlConfig(), grid: TileGrid | None = None,
                  name="glider/dvl", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
         self.cfg = cfg
         yaw = math.radians(cfg.mount_yaw_deg)
         R_BC = _frame_from_axis([0.0, 0.0, 1.0], [math.cos(yaw), math.sin(yaw), 0.0])
         f = 1.0 / math.tan(math.radians(cfg.beam_angle_deg))
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
-                                 [(2, 1), (1, 2), (0, 1), (1, 0)])
+                                 [(2, 1), (1, 2), (0, 1), (1, 0)], self.p_BS)
         self._current = self.DeclareVectorInputPort("current_velocity_ned", 3)
         init = np.full(6, np.nan)
         init[3] = 0.0
@@ -302,7 +320,8 @@ class Dvl(_RangeSensor):
         ok = np.isfinite(ranges)
         g = self._rng(c.seed, context.get_time())
         B = self.beams.dirs_b
-        v_b = np.asarray(state[6:9], float)
+        # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin).
+        v_b = np.asarray(state[6:9], float) + np.cross(np.asarray(state[9:12], float), self.p_BS)
         out = np.full(6, np.nan)
         out[3] = 0.0
         out[4] = 0.0
@@ -336,14 +355,14 @@ class Multibeam(_RangeSensor):
 
     def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
                  name="glider/multibeam", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer)
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
         self.cfg = cfg
         N = cfg.beams
         R_BC = _frame_from_axis([0.0, 0.0, 1.0], [0.0, 1.0, 0.0])   # image row -> starboard
         fx = (N - 1) / (2.0 * math.tan(math.radians(cfg.swath_deg) / 2.0))
         # The single image row sees a thin slab along track; a tall fy keeps it narrow.
         self.beams = _DepthBeams(renderer, N, 1, fx, fx * 10.0, R_BC, cfg.min_range_m,
-                                 cfg.max_range_m, [(i, 0) for i in range(N)])
+                                 cfg.max_range_m, [(i, 0) for i in range(N)], self.p_BS)
         self.beam_angles_rad = np.arctan((np.arange(N) + 0.5 - N / 2.0) / fx)
         self._xd = self.DeclareDiscreteState(BasicVector(np.full(N, np.nan)))
         self._xp = self.DeclareDiscreteState(BasicVector(np.full(3 * N, np.nan)))
@@ -370,7 +389,7 @@ class Multibeam(_RangeSensor):
             r = r + g.standard_normal(len(r)) * (c.sigma_m + c.sigma_fraction * np.where(ok, r, 0))
         R_NB = rotation_ned_body(*state[3:6])
         dirs_n = (R_NB @ self.beams.dirs_b.T).T
-        pts = np.asarray(state[0:3], float)[None, :] + r[:, None] * dirs_n
+        pts = self.origin_ned(state, R_NB)[None, :] + r[:, None] * dirs_n
         discrete_state.get_mutable_vector(self._xd).SetFromVector(r)
         discrete_state.get_mutable_vector(self._xp).SetFromVector(pts.ravel())
 

@@ -271,3 +271,72 @@ def test_seafloor_contact_is_isolated_and_can_stop_the_run():
         end = sim.get_context().get_time()
         assert (end == pytest.approx(97.5, abs=0.05)) if terminate else end == 300.0
     assert len(hits) == 2
+
+
+def test_lever_arm_and_altimeter_vertical_in_a_nominal_dive(tmp_path):
+    # Spec 10.6: the altimeter beam is vertical at -26 deg pitch.
+    a = Altimeter(AltimeterConfig())
+    x = np.zeros(12)
+    x[4] = math.radians(-26)
+    assert beams_ned(a, x)[0] == pytest.approx([0.0, 0.0, 1.0], abs=1e-12)
+    # Sensors 1 m forward and 0.3 m below the vehicle origin, vehicle pitching and yawing.
+    off = (1.0, 0.0, 0.3)
+    x = np.zeros(12)
+    x[0:3] = [10.0, 20.0, 15.0]
+    x[4] = math.radians(-26)
+    x[6:12] = [0.4, 0.0, 0.05, 0.0, 0.02, 0.05]
+    quiet = dict(sigma_m=0, sigma_fraction=0)
+    rig = Rig(grid_dem(lambda N, E: np.full_like(N, 55.0)), x, tmp_path,
+              alt=AltimeterConfig(dropout=0, mount_offset_m=off, **quiet),
+              dvl=DvlConfig(sigma_mps=0, mount_offset_m=off),
+              mb=MultibeamConfig(mount_offset_m=off, **quiet)).at(0.5)
+    R = rotation_ned_body(*x[3:6])
+    origin = x[:3] + R @ np.array(off)
+    assert rig.out(rig.alt, "altitude_m")[0] == pytest.approx(55.0 - origin[2], abs=1e-3)
+    v_s = x[6:9] + np.cross(x[9:12], off)
+    assert rig.out(rig.dvl, "dvl_velocity_body") == pytest.approx(v_s, abs=1e-9)
+    pts = rig.out(rig.mb, "multibeam_points_ned").reshape(-1, 3)
+    ok = np.isfinite(pts[:, 2])
+    assert np.abs(pts[ok, 2] - 55.0).max() < 1e-3
+    # The grid backend applies the same lever arm.
+    from augdrake.environment.tiles import TileGrid
+    g = TileGrid(grid_dem(lambda N, E: np.full_like(N, 55.0)), 600.0, 20.0, cache_dir=tmp_path)
+    a2 = Altimeter(AltimeterConfig(mount_offset_m=off), g)
+    assert a2.measure(None, x) == pytest.approx(55.0 - origin[2], abs=1e-6)
+
+
+def test_two_vehicles_share_tiles(tmp_path):
+    from augdrake.systems.bathymetry import BathymetryTiles
+    dem = grid_dem(lambda N, E: np.full_like(N, 40.0))
+    b = DiagramBuilder()
+    sg = b.AddSystem(SceneGraph())
+    h = add_bathymetry(b, sg, DemConfig(tile_m=600.0, overlap_m=20.0, cache_dir=tmp_path), FRAME,
+                       dem=dem, vehicles=("g1", "g2"), max_sensor_range_m=100.0)
+    assert [p.get_name() for p in (h.tiles.get_input_port(0), h.tiles.get_input_port(1))] == [
+        "g1_state", "g2_state"]
+    sensors = []
+    for i, name in enumerate(("g1", "g2")):
+        x = np.zeros(12)
+        x[0:3] = [0.0, -800.0 + 1600.0 * i, 10.0]   # 1.6 km apart
+        x[4] = math.radians(-26)                    # altimeter beam vertical
+        src = b.AddSystem(ConstantVectorSource(x))
+        b.Connect(src.get_output_port(), h.tiles.get_input_port(i))
+        b.Connect(src.get_output_port(), h.poses[name].get_input_port())
+        alt = b.AddSystem(Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
+                                    h.grid, name=f"{name}/altimeter"))
+        b.Connect(sg.get_query_output_port(), alt.GetInputPort("query_object"))
+        b.Connect(src.get_output_port(), alt.GetInputPort("state"))
+        sensors.append(alt)
+    sim = Simulator(b.Build())
+    h.tiles.install(sim)
+    sim.AdvanceTo(0.5)
+    c = sim.get_context()
+    for alt in sensors:
+        assert alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0] == \
+            pytest.approx(30.0, abs=0.01)
+    keys = h.tiles.loaded_keys
+    assert len(keys) == len(set(keys))
+    assert isinstance(h.tiles, BathymetryTiles)
+    # Chunks around both vehicles, none in the 1.2 km between their pin discs.
+    es = sorted({k[0] * h.grid.C for k in keys})
+    assert min(es) < -700 and max(es) > 600 and not any(-300 < e < 200 for e in es)
