@@ -38,6 +38,7 @@ MS_ABORT_UNDERVOLTS = 9
 MS_ABORT_SAMEDEPTH_FOR = 10
 MS_ABORT_USER_INTERRUPT = 11
 MS_ABORT_NO_TICKLE = 14
+MS_ABORT_DEVICE_ERROR = 16
 MS_ABORT_WPT_TOOFAR = 18
 MS_ABORT_LEAK = 24
 MS_ABORT_VACUUM = 25
@@ -49,7 +50,7 @@ ABORT_NAMES = {
     1: "MS_ABORT_STACK_IS_IDLE", 2: "MS_ABORT_HEADING_IS_IDLE", 3: "MS_ABORT_PITCH_IS_IDLE",
     4: "MS_ABORT_BPUMP_IS_IDLE", 7: "MS_ABORT_OVERDEPTH", 8: "MS_ABORT_OVERTIME",
     9: "MS_ABORT_UNDERVOLTS", 10: "MS_ABORT_SAMEDEPTH_FOR", 11: "MS_ABORT_USER_INTERRUPT",
-    14: "MS_ABORT_NO_TICKLE", 18: "MS_ABORT_WPT_TOOFAR", 24: "MS_ABORT_LEAK",
+    14: "MS_ABORT_NO_TICKLE", 16: "MS_ABORT_DEVICE_ERROR", 18: "MS_ABORT_WPT_TOOFAR", 24: "MS_ABORT_LEAK",
     25: "MS_ABORT_VACUUM", 27: "MS_ABORT_STALLED", 28: "MS_ABORT_DE_PUMP_IS_IDLE",
     31: "MS_ABORT_NO_ABEND_BEHAVIOR", 37: "MS_ABORT_NO_COMMS_TICKLE",
 }
@@ -445,8 +446,14 @@ class GotoList(_Nav):
 
     def _closest(self, eng):
         x, y = eng.s["m_x_lmc"], eng.s["m_y_lmc"]
-        return min(range(len(self.wpts)),
-                   key=lambda j: math.hypot(self.wpts[j][0] - x, self.wpts[j][1] - y))
+        w = self.wpts
+        n = len(w)
+        if eng.initial_wpt_rule == "midpoint" and n > 1:
+            # the waypoint after the closest leg midpoint (training-text reading, spec 11.3)
+            j = min(range(n), key=lambda k: math.hypot(
+                (w[k][0] + w[(k + 1) % n][0]) / 2 - x, (w[k][1] + w[(k + 1) % n][1]) / 2 - y))
+            return (j + 1) % n
+        return min(range(n), key=lambda j: math.hypot(w[j][0] - x, w[j][1] - y))
 
     def _initial(self, eng):
         iw = self.iarg(eng, "initial_wpt")
@@ -814,9 +821,25 @@ class SlocumEngine:
 
     def __init__(self, mission: Mission, *, origin_latlon: tuple[float, float] | None = None,
                  profile: str = "twr-10.5", epoch: float = DEFAULT_EPOCH,
-                 comms_delay_s: float = 60.0):
-        if profile not in ("twr-10.5", "bsd"):
-            raise ValueError(f"unknown firmware profile {profile!r} (twr-10.5 or bsd)")
+                 comms_delay_s: float = 60.0, stack_idle: str = "any",
+                 initial_wpt_rule: str = "closest", lmc_rotation: str = "magnetic",
+                 device_check: bool = True):
+        """``profile``: firmware profile (spec 8.2). Open-question switches (spec 20):
+        ``stack_idle`` "any" (project rule) or "all" (literal reading of code 1);
+        ``initial_wpt_rule`` "closest" or "midpoint" (waypoint after the closest leg
+        midpoint) for initial_wpt -2; ``lmc_rotation`` "magnetic" (LMC y = magnetic north) or
+        "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion."""
+        for name, v, ok in (("profile", profile, ("twr-10.5", "bsd")),
+                            ("stack_idle", stack_idle, ("any", "all")),
+                            ("initial_wpt_rule", initial_wpt_rule, ("closest", "midpoint")),
+                            ("lmc_rotation", lmc_rotation, ("magnetic", "none"))):
+            if v not in ok:
+                raise ValueError(f"unknown {name} {v!r} (one of {', '.join(ok)})")
+        self.stack_idle_rule = stack_idle
+        self.initial_wpt_rule = initial_wpt_rule
+        self.lmc_rotation = lmc_rotation
+        self.device_check = device_check
+        self.dev_prev: dict[str, tuple[float, float]] = {}
         mission.raise_errors()
         self.mission = mission
         self.profile = profile
@@ -1031,8 +1054,9 @@ class SlocumEngine:
         return last is None or now - last >= rep
 
     def stack_idle(self) -> bool:
-        return (self.cc_mode["pitch"] == -1 or self.cc_mode["heading"] == -1
-                or self.cc_mode["bpump"] == -1)
+        cm = self.cc_mode
+        idle = (cm["pitch"] == -1, cm["heading"] == -1, cm["bpump"] == -1)
+        return all(idle) if self.stack_idle_rule == "all" else any(idle)
 
     # ---------------------------------------------------------------- mission state
     def abort(self, code: int, why: str = "") -> bool:
@@ -1095,6 +1119,8 @@ class SlocumEngine:
         # 4. layered control
         if self.status == "running":
             self._layered_control()
+        if self.status == "running" and self.device_check:
+            self._check_devices()
         # 5. dynamic control
         if self.status == "aborting":
             self._abort_sequence()
@@ -1129,13 +1155,13 @@ class SlocumEngine:
             self.event("no position at mission start: LMC origin set to 0 N 0 E")
             self.origin_latlon = (0.0, 0.0)
         self.frame = LocalFrame(*self.origin_latlon)
-        self._magvar = s["m_gps_mag_var"]
+        self._magvar = s["m_gps_mag_var"] if self.lmc_rotation == "magnetic" else 0.0
         if not any(b.k.spec.name == "abend" for b in self.behaviors):
             self.abort(MS_ABORT_NO_ABEND_BEHAVIOR, "mission has no abend behavior")
 
     def _navigation(self, first):
         s = self.s
-        self._magvar = s["m_gps_mag_var"]
+        self._magvar = s["m_gps_mag_var"] if self.lmc_rotation == "magnetic" else 0.0
         if s["m_lat"] != INVALID_LATLON and s["m_lon"] != INVALID_LATLON:
             s["m_x_lmc"], s["m_y_lmc"] = self.latlon_to_lmc(ddmm_to_deg(s["m_lat"]),
                                                             ddmm_to_deg(s["m_lon"]))
@@ -1185,6 +1211,30 @@ class SlocumEngine:
         elif cm["bpump"] == -1:
             self.abort(MS_ABORT_DE_PUMP_IS_IDLE if self.deep else MS_ABORT_BPUMP_IS_IDLE,
                        "nobody commands buoyancy")
+
+    # tolerances of the uncommanded-motion check: (measured, commanded, tolerance)
+    _DEVICES = (("battery", "m_battpos", "c_battpos", 0.1),
+                ("fin", "m_fin", "c_fin", 0.05))
+
+    def _check_devices(self):
+        """Uncommanded motor motion (project rule): a motor that had settled on its command
+        and moves away from it by more than twice its tolerance while the command did not
+        change is a device fault -> MS_ABORT_DEVICE_ERROR (16)."""
+        s = self.s
+        devices = self._DEVICES + (("pump", self.pump_m, self.pump_c, 20.0),)
+        for name, m_name, c_name, tol in devices:
+            if m_name not in self.provided:
+                continue
+            m, c = s[m_name], s[c_name]
+            prev = self.dev_prev.get(name)
+            self.dev_prev[name] = (m, c)
+            if prev is None:
+                continue
+            pm, pc = prev
+            if c == pc and abs(pm - pc) <= tol and abs(m - c) > 2 * tol:
+                self.abort(MS_ABORT_DEVICE_ERROR, f"uncommanded {name} motion: {m_name} "
+                           f"{pm:.3g} -> {m:.3g} with {c_name} held at {c:.3g}")
+                return
 
     # ---------------------------------------------------------------- dynamic control
     def _clip_bat(self, v):

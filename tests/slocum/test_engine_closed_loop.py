@@ -502,3 +502,78 @@ def test_deep_mission_24h_deep_pump(tmp_path):
         assert t in s20 or any(a <= t for a in s21)
     assert len(yo_done) == len(yo_d)
     assert any("reached waypoint" in e for _, e in events)
+
+
+def test_abort_uncommanded_motor(tmp_path):
+    m = wh_card(tmp_path, """behavior: abend
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 1.0
+behavior: yo
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+""")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0)
+    t = 0.0
+    while t < 600.0 and eng.running:
+        cmds = eng.step(t, plant.sensors())
+        if t == 60.0:
+            assert eng.status == "running" and eng.s["m_depth"] > 5.0
+            plant.bat += 0.6                 # the battery slips forward on its own
+        plant.advance(cmds, eng.pump_c, eng.cycle_time)
+        if t >= 60.0:
+            plant.bat = cmds["c_battpos"] + 0.6 if eng.status == "running" else plant.bat
+        t += eng.cycle_time
+    assert eng.abort_code == E.MS_ABORT_DEVICE_ERROR
+    # a healthy flight of the same mission never trips it
+    eng2 = SlocumEngine(m)
+    events, _ = fly(eng2, CrudePlant(LAT0, LON0), 3000)
+    assert eng2.status == "running" and eng2.abort_code is None
+
+
+def test_profile_switches_stack_idle_initial_wpt_lmc_rotation(tmp_path):
+    m = wh_card(tmp_path, """behavior: abend
+behavior: goto_list
+    b_arg: num_waypoints(nodim) 3
+    b_arg: wpt_x_0(m) 0
+    b_arg: wpt_y_0(m) 0
+    b_arg: wpt_x_1(m) 1000
+    b_arg: wpt_y_1(m) 0
+    b_arg: wpt_x_2(m) 1000
+    b_arg: wpt_y_2(m) 1000
+    b_arg: list_when_wpt_dist(m) 20
+behavior: mission_ender             # start_when 1: stack idle
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 100000
+""")
+    s = CrudePlant(LAT0, LON0).sensors()
+    s["m_lat"], s["m_lon"] = 4131.2, -7040.8 + 0.01      # a few m east of the origin
+    # the start is ~300 m east of wp0 (the origin): closest = wp0 (300 m, wp1 is 700 m);
+    # the closest leg midpoint is that of leg 0-1 (200 m) -> wp1
+    for rule, first in (("closest", 0), ("midpoint", 1)):
+        eng = SlocumEngine(m, initial_wpt_rule=rule, origin_latlon=(41.52, -70.6834))
+        eng.step(0.0, s)
+        assert eng.behaviors[1].i == first, rule
+    # mission_ender (start_when 1): with "any", pitch/bpump/heading are all commanded here
+    # (prepare_to_dive + goto_list), so it waits; it does not fire under either reading
+    for rule in ("any", "all"):
+        eng = SlocumEngine(m, stack_idle=rule)
+        eng.step(0.0, s)
+        assert eng.status == "running"
+    # LMC rotated to magnetic north vs not
+    mv = 0.2548
+    a = SlocumEngine(m)
+    a.s["m_gps_mag_var"] = mv
+    a.step(0.0, s | {"m_gps_mag_var": mv})
+    b = SlocumEngine(m, lmc_rotation="none")
+    b.step(0.0, s | {"m_gps_mag_var": mv})
+    ax, ay = a.latlon_to_lmc(41.53, -70.68)
+    bx, by = b.latlon_to_lmc(41.53, -70.68)
+    assert bx == pytest.approx(0.0, abs=1e-6) and by == pytest.approx(1110.7, abs=1.0)
+    # west variation: true north has magnetic bearing +var (magnetic = true + var)
+    assert math.atan2(ax, ay) == pytest.approx(mv, abs=1e-9)
+    with pytest.raises(ValueError):
+        SlocumEngine(m, stack_idle="some")
