@@ -14,14 +14,14 @@ COMMAND_PORTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_c
 
 def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_status: OutputPort,
                           mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
-                          log_dir=None) -> SlocumController:
+                          log_dir=None, **engine_options) -> SlocumController:
     """Add ``<glider>/slocum_controller`` reading ``glider_status`` and driving the glider's
     four actuator command inputs. The thruster command is produced in the vehicle thruster's
     own units (``params.actuators.thruster.command``: volts or watts)."""
     thr = glider.params.actuators.thruster
     ctrl = builder.AddNamedSystem(f"{glider.name}/slocum_controller", SlocumController(
         mission, origin_latlon=origin_latlon, profile=profile, thruster_command=thr.command,
-        thruster_command_max=thr.command_max, log_dir=log_dir))
+        thruster_command_max=thr.command_max, log_dir=log_dir, **engine_options))
     builder.Connect(glider_status, ctrl.GetInputPort("glider_status"))
     for port in COMMAND_PORTS:
         builder.Connect(ctrl.GetOutputPort(port), getattr(glider, port))

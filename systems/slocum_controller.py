@@ -31,16 +31,19 @@ class SlocumController(LeafSystem):
     ``actuator_commands``) and ``mission_status`` (size 2: x_mission_status, 1 while the
     mission runs / 0 once it has ended).
 
+    ``engine_options``: the SlocumEngine switches (stack_idle, initial_wpt_rule, lmc_rotation,
+    device_check, comms_delay_s).
+
     ``log_dir``: write the dba mission log and the behavior-transition log as the mission runs
     (a side channel of this system instance; use it with one Context at a time).
     """
 
     def __init__(self, mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
                  epoch: float = DEFAULT_EPOCH, thruster_command: str = "voltage",
-                 thruster_command_max: float = 20.0, log_dir=None):
+                 thruster_command_max: float = 20.0, log_dir=None, **engine_options):
         super().__init__()
         engine = SlocumEngine(mission, origin_latlon=origin_latlon, profile=profile,
-                              epoch=epoch)
+                              epoch=epoch, **engine_options)
         self._thr = (thruster_command, float(thruster_command_max))
         self.cycle_time = float(engine.s["u_cycle_time"])
         self._status = self.DeclareVectorInputPort("glider_status", STATUS_SIZE)
