@@ -340,3 +340,23 @@ def test_two_vehicles_share_tiles(tmp_path):
     # Chunks around both vehicles, none in the 1.2 km between their pin discs.
     es = sorted({k[0] * h.grid.C for k in keys})
     assert min(es) < -700 and max(es) > 600 and not any(-300 < e < 200 for e in es)
+
+
+def test_unknown_bottom_and_off_dem_give_no_echo(tmp_path):
+    D = np.full((241, 241), 30.0)
+    D[100:141, 100:141] = np.nan                      # 200 m unknown-bottom patch at the centre
+    dem = LocalDem(-600.0, -600.0, 5.0, D)
+    for pos, expect in (([0.0, 0.0, 10.0], False),    # over the hole: no echo, never a spike
+                        ([5000.0, 0.0, 10.0], False),  # off the DEM
+                        ([-400.0, -400.0, 10.0], True)):
+        x = np.zeros(12)
+        x[0:3] = pos
+        x[4] = math.radians(-26)
+        rig = Rig(dem, x, tmp_path / str(pos[0] + pos[1])).at(0.5)
+        a = rig.out(rig.alt, "altitude_m")[0]
+        assert (rig.out(rig.alt, "altitude_valid")[0] == 1.0) == expect
+        if expect:
+            assert a == pytest.approx(20.0, abs=0.01)
+        else:
+            assert math.isnan(a)
+            assert np.isnan(rig.out(rig.mb, "multibeam_ranges_m")[60:68]).all()
