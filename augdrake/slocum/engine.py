@@ -1098,7 +1098,8 @@ class SlocumEngine:
         self.t_last_cycle = t
         # 1. clocks and sensor processing
         for k, v in sensors.items():
-            s[k] = v
+            if v == v:                  # NaN = not updated this cycle: keep the last value
+                s[k] = v
         first = self.t0 is None
         if first:
             self.provided = frozenset(sensors)
@@ -1107,6 +1108,8 @@ class SlocumEngine:
         s["m_present_secs_into_mission"] = t - self.t0
         s["m_cycle_number"] += 1
         s["m_depth"] = max(0.0, s["m_depth"])
+        s["m_water_depth"] = (s["m_depth"] + s["m_altitude"] if s["m_altimeter_status"] == 0
+                              else s["m_water_depth"])
         s["x_hit_a_waypoint"] = 0.0
         self._navigation(first)
         self._comms()

@@ -577,3 +577,23 @@ behavior: prepare_to_dive
     assert math.atan2(ax, ay) == pytest.approx(mv, abs=1e-9)
     with pytest.raises(ValueError):
         SlocumEngine(m, stack_idle="some")
+
+
+def test_nan_inputs_mean_not_updated_and_never_reach_the_commands():
+    m = load_mission(WH / "missions" / "wh_yo.mi")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0)
+    t = 0.0
+    for k in range(60):
+        s = plant.sensors()
+        if k >= 20:                                   # sensors drop out mid-dive
+            s |= {"m_heading": float("nan"), "m_water_vx": float("nan"),
+                  "m_pitch": float("nan")}
+        cmds = eng.step(t, s)
+        assert all(math.isfinite(v) for v in cmds.values()), (k, cmds)
+        bat, vb, fin, thr = actuator_commands(eng)
+        assert all(math.isfinite(v) for v in (bat, vb, fin, thr))
+        plant.advance(cmds, eng.pump_c, 4.0)
+        t += 4.0
+    assert eng.status == "running"
+    assert eng.s["m_water_depth"] == pytest.approx(20.0, abs=0.01)
