@@ -25,6 +25,20 @@ def register(subparsers) -> None:
                    help="print only arguments that differ from the defaults table")
     c.add_argument("--quiet", action="store_true", help="print only the diagnostics")
     c.set_defaults(func=run_check)
+    r = sub.add_parser("run", help="fly a mission on a shipped or given vehicle (plant, "
+                       "actuators, navigation sensors, Slocum controller); still water, flat "
+                       "bottom-less sea; writes the dba log and the behavior log as it goes")
+    r.add_argument("file", help="the .mi mission file")
+    r.add_argument("--start", required=True, metavar="LAT,LON",
+                   help="start position in decimal degrees (the LMC origin)")
+    r.add_argument("--vehicle", default="field", help="vehicle name or YAML file")
+    r.add_argument("--model", choices=("dynamic", "kinematic"),
+                   help="plant mode (default: the vehicle file's)")
+    r.add_argument("--hours", type=float, default=24.0, help="stop after this (default 24)")
+    r.add_argument("--mafiles", help="directory of .ma files")
+    r.add_argument("--out", default="augdrake-out", help="log directory")
+    r.add_argument("--seed", type=int, default=1, help="sensor noise seed")
+    r.set_defaults(func=run_mission)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -71,3 +85,69 @@ def run_check(args) -> int:
     ne, nw = len(m.errors), len(m.warnings)
     print(f"{ne} error(s), {nw} warning(s)", file=out)
     return 2 if ne else 0
+
+
+def _latlon(text: str):
+    from ..errors import InputError
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--start needs LAT,LON in decimal degrees, got '{text}'",
+                         field="start")
+    if not (-90 < lat < 90 and -180 <= lon <= 180):
+        raise InputError(f"--start {lat},{lon} is not a position", field="start")
+    return lat, lon
+
+
+def run_mission(args) -> int:
+    import dataclasses
+    import time
+
+    import numpy as np
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from ..diagrams.glider import add_glider
+    from ..diagrams.slocum import add_slocum_controller
+    from ..geo import LocalFrame
+    from ..slocum.mission import load_mission
+    from ..systems.navigation import NavigationConfig, add_navigation
+    from ..vehicles.params import load_vehicle
+
+    lat, lon = _latlon(args.start)
+    mission = load_mission(args.file, args.mafiles)
+    for d in mission.warnings:
+        print(d.one_line(), file=sys.stderr)
+    params = load_vehicle(args.vehicle)
+    if args.model:
+        params = dataclasses.replace(params, model=args.model)
+    b = DiagramBuilder()
+    g = add_glider(b, params, "glider")
+    nav = add_navigation(b, NavigationConfig().with_seed(args.seed), LocalFrame(lat, lon),
+                         state=g.state, battery_position=g.battery_position_m,
+                         ballast_volume=g.ballast_volume_m3, fin_angle=g.fin_angle_rad,
+                         thruster_power=g.electrical_power_w,
+                         speed_through_water=g.speed_through_water_m_s, name="glider")
+    ctrl = add_slocum_controller(b, g, nav.glider_status, mission, origin_latlon=(lat, lon),
+                                 log_dir=args.out)
+    sim = Simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    g.set_initial_state(ctx, np.zeros(12))
+    cctx = ctrl.GetMyContextFromRoot(ctx)
+    t_end, t, wall0 = args.hours * 3600.0, 0.0, time.perf_counter()
+    try:
+        while t < t_end:
+            t = min(t_end, t + 600.0)
+            sim.AdvanceTo(t)
+            if not ctrl.engine(cctx).running:
+                break
+    finally:
+        ctrl.close_log()
+    eng = ctrl.engine(cctx)
+    wall = time.perf_counter() - wall0
+    status = eng.result if eng.result is not None else "in progress"
+    print(f"{mission.name}: {t / 3600.0:.2f} h simulated in {wall:.1f} s "
+          f"({t / max(wall, 1e-9):.0f}x real time); x_mission_status {status}; "
+          f"{int(eng.s['m_tot_num_inflections'])} inflections; logs in "
+          f"{Path(args.out) / mission.name}.dba/.log")
+    return 0 if eng.result in (None, -1) else 1

@@ -252,3 +252,19 @@ def test_cli_check(capsys):
     cap = capsys.readouterr()
     assert rc == 2 and "broken.mi:12: error: hover_forever: unknown behavior" in cap.err
     assert "7 error(s), 1 warning(s)" in cap.out
+
+
+def test_cli_mission_run_writes_logs(tmp_path, capsys):
+    rc = cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
+                   "--start", "41.52,-70.68", "--hours", "0.1", "--model", "kinematic",
+                   "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 0 and "0.10 h simulated" in out and "x_mission_status in progress" in out
+    from augdrake.io.dba import read_dba
+    tags, names, units, data = read_dba(tmp_path / "wh_box.dba")
+    assert tags["mission_name"] == "WH_BOX.MI" and data.shape[0] == 90   # t = 0..356 s
+    assert data[:, names.index("m_depth")].max() > 3.0
+    assert "behavior yo_4: STATE Waiting for Activation -> Active" in \
+        (tmp_path / "wh_box.log").read_text()
+    assert cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
+                     "--start", "north"]) == 2
