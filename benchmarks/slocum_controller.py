@@ -54,12 +54,12 @@ def engine_only(hours: float):
 
 def full(mode: str, hours: float):
     import numpy as np
-    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
     from augdrake.diagrams.glider import add_glider
     from augdrake.diagrams.slocum import add_slocum_controller
     from augdrake.geo import LocalFrame
+    from augdrake.simconfig import make_simulator
     from augdrake.slocum.mission import load_mission
     from augdrake.systems.navigation import NavigationConfig, add_navigation
     from augdrake.vehicles.params import load_vehicle
@@ -73,7 +73,7 @@ def full(mode: str, hours: float):
                          speed_through_water=g.speed_through_water_m_s, name="glider")
     ctrl = add_slocum_controller(b, g, nav.glider_status, load_mission(DEEP))
     d = b.Build()
-    sim = Simulator(d)
+    sim = make_simulator(d)
     ctx = sim.get_mutable_context()
     g.set_initial_state(ctx, np.zeros(12))
     sim.Initialize()
@@ -81,10 +81,10 @@ def full(mode: str, hours: float):
     sim.AdvanceTo(hours * 3600.0)
     wall = time.perf_counter() - a
     eng = ctrl.engine(ctrl.GetMyContextFromRoot(ctx))
-    return {"case": f"full diagram ({mode})", "sim_hours": hours, "wall_s": wall,
-            "realtime_factor": hours * 3600.0 / wall, "status": eng.status,
-            "abort_code": eng.abort_code, "inflections": eng.s["m_tot_num_inflections"],
-            "max_depth_m": None}
+    return {"case": f"full diagram ({mode}, simconfig defaults)", "sim_hours": hours,
+            "wall_s": wall, "realtime_factor": hours * 3600.0 / wall,
+            "steps": sim.get_num_steps_taken(), "status": eng.status,
+            "abort_code": eng.abort_code, "inflections": eng.s["m_tot_num_inflections"]}
 
 
 def main():

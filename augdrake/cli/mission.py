@@ -104,12 +104,12 @@ def run_mission(args) -> int:
     import time
 
     import numpy as np
-    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
     from ..diagrams.glider import add_glider
     from ..diagrams.slocum import add_slocum_controller
     from ..geo import LocalFrame
+    from ..simconfig import make_simulator
     from ..slocum.mission import load_mission
     from ..systems.navigation import NavigationConfig, add_navigation
     from ..vehicles.params import load_vehicle
@@ -130,7 +130,7 @@ def run_mission(args) -> int:
                          speed_through_water=g.speed_through_water_m_s, name="glider")
     ctrl = add_slocum_controller(b, g, nav.glider_status, mission, origin_latlon=(lat, lon),
                                  log_dir=args.out)
-    sim = Simulator(b.Build())
+    sim = make_simulator(b.Build())
     ctx = sim.get_mutable_context()
     g.set_initial_state(ctx, np.zeros(12))
     cctx = ctrl.GetMyContextFromRoot(ctx)
