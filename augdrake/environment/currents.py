@@ -3,8 +3,8 @@
     v(t, x) = sum_k gain_k(t) * layer_k(t, x)
 
 Layers: ``uniform``, ``profile`` (depth-stratified table, CSV / legacy CSV / inline),
-``tide_events`` (NOAA max/slack table), ``tide_harmonic`` (constituents), ``gridded`` (NetCDF
-ocean model) and ``gauss_markov`` (seeded first-order Gauss-Markov variability). Every layer is
+``tide_events`` (NOAA max/slack table), ``tide_harmonic`` (constituents or a subordinate
+station), ``gridded`` (NetCDF ocean model: ROMS/CROCO, z-level grids, FVCOM) and ``gauss_markov`` (seeded first-order Gauss-Markov variability). Every layer is
 a pure function of time and position, ``velocity_ned(t, n, e, d) -> (vn, ve, vd)`` with t in
 seconds since the scenario epoch, so the Drake system wrapping it has no state and a Simulator
 reset or a re-evaluation at an earlier time returns the same numbers. A layer's gain follows a
@@ -476,7 +476,14 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
             eb = fl + 180.0
         return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio))
     if t == "gridded":
-        from .gridded import GriddedCurrent
+        from .gridded import GriddedCurrent, _open
+        probe = _open(lc.file)
+        unstructured = "nv" in probe.variables and "siglay" in probe.variables
+        probe.close()
+        if unstructured:
+            from .fvcom import FvcomCurrent
+            return FvcomCurrent(lc.file, frame, epoch, time_origin_utc=lc.time_origin_utc,
+                                outside=lc.outside, cache_mb=lc.cache_mb)
         return GriddedCurrent(lc.file, frame, epoch, grid_file=lc.grid_file,
                               time_origin_utc=lc.time_origin_utc, outside=lc.outside,
                               cache_mb=lc.cache_mb, chunk=lc.chunk)
