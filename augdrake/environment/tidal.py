@@ -697,8 +697,10 @@ def find_slacks(fun, t0: float, t1: float, step_s: float = 360.0) -> list[float]
     return out
 
 
-def predict_series(station: HarmonicStation, start, hours: float, step_min: float) -> list[dict]:
-    """Rows for ``augdrake currents predict --json`` (flood positive, east/north in m/s)."""
+def predict_series(station, start, hours: float, step_min: float) -> list[dict]:
+    """Rows for ``augdrake currents predict --json`` (flood positive, east/north in m/s).
+
+    ``station``: anything with ``speed_major(unix_s)``, ``flood_deg`` and ``ebb_deg``."""
     t0 = parse_utc(start)
     n = int(round(hours * 60.0 / step_min))
     df = math.radians(station.flood_deg if station.flood_deg is not None else 0.0)
@@ -714,8 +716,38 @@ def predict_series(station: HarmonicStation, start, hours: float, step_min: floa
     return out
 
 
+class _SubordinatePrediction:
+    def __init__(self, sub, tide):
+        self.id, self.name, self.tide = sub.id, sub.name, tide
+        self.flood_deg, self.ebb_deg = sub.flood_deg, sub.ebb_deg
+
+    def speed_major(self, unix_s):
+        return self.tide.speed_major(unix_s)
+
+
+def predict_station(path, station_id: str, start, hours: float, step_min: float,
+                    *, nodal: str = "auto") -> list[dict]:
+    """``predict_series`` for a reference or subordinate station of a stations file."""
+    refs = load_harmonic_stations(path, nodal="file" if nodal == "file" else "computed")
+    if station_id in refs:
+        st = refs[station_id]
+        st.nodal = nodal
+        return predict_series(st, start, hours, step_min)
+    subs = load_subordinate_stations(path)
+    if station_id not in subs:
+        raise InputError(f"no station {station_id!r} (have {', '.join(list(refs) + list(subs))})",
+                         file=str(path))
+    sub = subs[station_id]
+    ref = refs[sub.reference]
+    ref.nodal = nodal
+    t0 = parse_utc(start)
+    tide = EventTide(sub.events(ref, t0 - 86400.0, t0 + hours * 3600.0 + 86400.0),
+                     source=str(path))
+    return predict_series(_SubordinatePrediction(sub, tide), start, hours, step_min)
+
+
 __all__ = ["KNOT", "parse_utc", "iso_utc", "astronomical_arguments", "nodal_fu", "equilibrium_V",
            "yearly_v0u_f", "constituent_speed", "KNOWN_CONSTITUENTS", "HarmonicStation",
            "Constituent", "load_harmonic_stations", "read_event_table", "EventTide", "TideEvent",
-           "find_slacks", "predict_series", "harmonic_events", "SubordinateStation",
+           "find_slacks", "predict_series", "predict_station", "harmonic_events", "SubordinateStation",
            "load_subordinate_stations"]

@@ -215,3 +215,16 @@ def test_no_step_at_new_year(stations_file):
     u = np.array([st.speed_major(float(t)) for t in ts])
     # the largest 10 s change is the tide's own slope (< 2 mm/s per 10 s here), no jump
     assert np.abs(np.diff(u)).max() < 2e-3
+
+
+def test_predict_station_json_rows(stations_file):
+    import json
+    rows = T.predict_station(stations_file, "ACT1616_1", START, hours=24, step_min=6)
+    u = [r["speed_major_m_s"] / T.KNOT for r in rows]
+    assert max(u) == pytest.approx(2.20, abs=0.006)
+    assert json.loads(json.dumps(rows))[0].keys() == {"time", "speed_major_m_s", "east_m_s",
+                                                      "north_m_s"}
+    sub = T.predict_station(stations_file, "ACT1821_1", START, hours=24, step_min=6)
+    assert max(r["speed_major_m_s"] for r in sub) / T.KNOT == pytest.approx(1.2 * 2.20, abs=0.02)
+    with pytest.raises(InputError, match="no station 'X'"):
+        T.predict_station(stations_file, "X", START, 1, 6)
