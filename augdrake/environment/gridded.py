@@ -25,7 +25,6 @@ Access design (§6.3):
 
 from __future__ import annotations
 
-import math
 import warnings
 from bisect import bisect_right
 from collections import OrderedDict
