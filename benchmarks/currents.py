@@ -32,6 +32,8 @@ FRAME = LocalFrame(41.52, -70.67)
 LAYERS = {
     "stratified": {"type": "profile", "format": "legacy",
                    "file": str(DATA / "currents/kolumbo/ocean_current_avg_dive_a_mean.csv")},
+    "stratified_pchip": {"type": "profile", "format": "legacy", "interp": "pchip",
+                         "file": str(DATA / "currents/kolumbo/ocean_current_avg_dive_a_mean.csv")},
     "tide_events": {"type": "tide_events", "file": str(DATA / "tidal/ACT1951_1_Annual_2021.csv"),
                     "flood_toward_deg": 255.0, "ebb_toward_deg": 69.0},
     "tide_harmonic": {"type": "tide_harmonic", "station": "ACT1616_1",
@@ -46,6 +48,7 @@ CASES = {
     "tide_harmonic": ["tide_harmonic"],
     "gauss_markov": ["gauss_markov"],
     "stratified+tide_events": ["stratified", "tide_events"],
+    "stratified_pchip+tide_events": ["stratified_pchip", "tide_events"],
     "stratified+tide_harmonic": ["stratified", "tide_harmonic"],
     "stratified+tide_harmonic+gauss_markov": ["stratified", "tide_harmonic", "gauss_markov"],
 }
@@ -141,7 +144,10 @@ def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_even
     b = DiagramBuilder()
     g = add_glider(b, params, "g", current="still" if current is None else "external")
     cur = None
-    if current is not None:
+    if current == "constant":  # C++ source, same magnitude as the tide: dynamics-only baseline
+        b.Connect(b.AddSystem(ConstantVectorSource([-0.1, -0.4, 0.0])).get_output_port(),
+                  g.current_velocity_ned)
+    elif current is not None:
         cur = b.AddSystem(OceanCurrent(source if source is not None else field(list(layers))))
         b.Connect(g.position_ned, cur.get_input_port())
         if current == "direct":
@@ -222,8 +228,11 @@ def main():
            "gridded_roms_arctic20": gridded_case()}
     if args.hours > 0:
         res["glider"] = {"still_water": glider_case(args.hours, None),
+                         "constant_current_cpp_source": glider_case(args.hours, "constant"),
                          "stratified+tide_events_direct": glider_case(args.hours, "direct"),
-                         "stratified+tide_events_zoh_10s": glider_case(args.hours, 10.0)}
+                         "stratified+tide_events_zoh_10s": glider_case(args.hours, 10.0),
+                         "stratified_pchip+tide_events_direct": glider_case(
+                             args.hours, "direct", layers=("stratified_pchip", "tide_events"))}
         from augdrake.environment.gridded import GriddedCurrent
         roms = GriddedCurrent(DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc",
                               LocalFrame(74.02497, 17.622372), 1454328000.0, chunk=16)

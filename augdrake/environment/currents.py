@@ -68,7 +68,8 @@ class ScheduleStep:
 
 _TYPE_FIELDS = {
     "uniform": {"speed_mps", "toward_deg", "north_mps", "east_mps", "up_mps"},
-    "profile": {"file", "format", "depth_m", "east_mps", "north_mps", "up_mps", "below"},
+    "profile": {"file", "format", "depth_m", "east_mps", "north_mps", "up_mps", "below",
+                "interp"},
     "tide_events": {"file", "flood_toward_deg", "ebb_toward_deg", "shape", "extrapolate", "ratio"},
     "tide_harmonic": {"file", "station", "nodal", "flood_toward_deg", "ebb_toward_deg", "ratio",
                       "shape", "horizon_days"},
@@ -95,6 +96,7 @@ class LayerConfig:
     format: Literal["csv", "legacy"] = "csv"
     depth_m: Optional[list[float]] = None
     below: Literal["hold", "zero", "error"] = "hold"
+    interp: Literal["linear", "pchip"] = "linear"  # in depth
     # tides
     flood_toward_deg: Optional[float] = None
     ebb_toward_deg: Optional[float] = None
@@ -461,10 +463,11 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
     if t == "profile":
         if lc.file is not None:
             if lc.format == "legacy":
-                return profiles.read_legacy_csv(lc.file, "velocity")
-            return profiles.read_profile_csv(lc.file, epoch_unix=epoch, below=lc.below)
+                return profiles.read_legacy_csv(lc.file, "velocity", interp=lc.interp)
+            return profiles.read_profile_csv(lc.file, epoch_unix=epoch, below=lc.below,
+                                             interp=lc.interp)
         return profiles.profile_from_lists(lc.depth_m, lc.east_mps, lc.north_mps, lc.up_mps,
-                                           below=lc.below)
+                                           below=lc.below, interp=lc.interp)
     if t == "tide_events":
         ev = tidal.read_event_table(lc.file)
         sig = tidal.EventTide(ev, shape=lc.shape, extrapolate=lc.extrapolate, source=str(lc.file))

@@ -21,10 +21,13 @@ _NAN = float("nan")
 
 
 class DepthTable:
-    """Piecewise-linear value(depth); held above the first and (by default) below the last row."""
+    """value(depth), linear (``interp='linear'``) or monotone cubic (``'pchip'``: C1, no
+    overshoot; fewer integrator steps for a vehicle crossing a finely tabulated profile, whose
+    linear interpolant has a slope jump at every row); held above the first and (by default)
+    below the last row."""
 
     def __init__(self, depth: list[float], value: list[float], *, below: str = "hold",
-                 source: str | None = None, name: str = "value"):
+                 source: str | None = None, name: str = "value", interp: str = "linear"):
         if len(depth) != len(value) or not depth:
             raise InputError(f"{name}: depth and value lists must be non-empty and of equal "
                              "length", file=source)
@@ -38,6 +41,12 @@ class DepthTable:
         self.v = [float(x) for x in value]
         self.below, self.source, self.name = below, source, name
         self.dmax = self.d[-1]
+        if interp not in ("linear", "pchip"):
+            raise InputError(f"interp must be linear or pchip, got {interp!r}", file=source)
+        self._c = None
+        if interp == "pchip" and len(self.d) > 2:
+            from scipy.interpolate import PchipInterpolator
+            self._c = PchipInterpolator(self.d, self.v).c.T.tolist()  # [c3, c2, c1, c0] per row
 
     def __call__(self, depth: float) -> float:
         d = self.d
@@ -53,6 +62,10 @@ class DepthTable:
             return self.v[-1]
         k = bisect_right(d, depth) - 1
         d0 = d[k]
+        if self._c is not None:
+            c = self._c[k]
+            x = depth - d0
+            return ((c[0] * x + c[1]) * x + c[2]) * x + c[3]
         v0 = self.v[k]
         return v0 + (self.v[k + 1] - v0) * (depth - d0) / (d[k + 1] - d0)
 
@@ -70,7 +83,7 @@ class CurrentProfile:
     ``groups``: list of (t_s, depth[], east[], north[], up[]) with NaN for blank cells; time in
     seconds since the scenario epoch (None for a steady profile)."""
 
-    def __init__(self, groups, *, below="hold", source=None):
+    def __init__(self, groups, *, below="hold", source=None, interp="linear"):
         self.source = source
         self.times = []
         self.tables = []  # per group: (north, east, down) DepthTables
@@ -86,7 +99,7 @@ class CurrentProfile:
                         raise InputError(f"column {name} has no values"
                                          + (f" at time {t}" if t is not None else ""), file=source)
                 comps.append(DepthTable(dd, [sign * v for v in vv], below=below, source=source,
-                                        name=name))
+                                        name=name, interp=interp))
             self.times.append(t)
             self.tables.append(comps)
         self.steady = self.times == [None]
@@ -129,7 +142,8 @@ def _num(cell, f, ln, col, allow_blank):
 _PROFILE_COLS = ("depth_m", "east_mps", "north_mps", "up_mps", "time_s", "time_utc")
 
 
-def read_profile_csv(path, *, epoch_unix: float | None = None, below: str = "hold") -> CurrentProfile:
+def read_profile_csv(path, *, epoch_unix: float | None = None, below: str = "hold",
+                     interp: str = "linear") -> CurrentProfile:
     """augdrake profile CSV (spec §3.2). Unknown columns are an error, so a legacy file cannot
     be read by accident."""
     path = Path(path)
@@ -183,10 +197,10 @@ def read_profile_csv(path, *, epoch_unix: float | None = None, below: str = "hol
                      else 0.0))
     if header is None or not rows:
         raise InputError("no header or no data rows", file=f)
-    return _group_rows(rows, f, below)
+    return _group_rows(rows, f, below, interp)
 
 
-def _group_rows(rows, f, below):
+def _group_rows(rows, f, below, interp="linear"):
     groups = []
     cur = None
     for ln, t, d, e, n, u in rows:
@@ -201,11 +215,12 @@ def _group_rows(rows, f, below):
             raise InputError(f"{kind} depth {d} m (after {cur[1][-1]} m); depths must increase",
                              file=f, line=ln)
         cur[1].append(d), cur[2].append(e), cur[3].append(n), cur[4].append(u), cur[5].append(ln)
-    return CurrentProfile([(g[0], g[1], g[2], g[3], g[4]) for g in groups], below=below, source=f)
+    return CurrentProfile([(g[0], g[1], g[2], g[3], g[4]) for g in groups], below=below, source=f,
+                          interp=interp)
 
 
 def profile_from_lists(depth_m, east_mps, north_mps, up_mps=None, *, below="hold",
-                       source=None) -> CurrentProfile:
+                       source=None, interp="linear") -> CurrentProfile:
     """The inline YAML form (spec §3.2); None entries are blank cells."""
     n = len(depth_m)
     up = up_mps if up_mps is not None else [0.0] * n
@@ -220,10 +235,10 @@ def profile_from_lists(depth_m, east_mps, north_mps, up_mps=None, *, below="hold
         if not rows[k][2] > rows[k - 1][2]:
             raise InputError(f"depth_m must increase (item {k}: {rows[k][2]})", file=source,
                              field="depth_m")
-    return _group_rows(rows, source, below)
+    return _group_rows(rows, source, below, interp)
 
 
-def read_legacy_csv(path, meaning: str):
+def read_legacy_csv(path, meaning: str, interp: str = "linear"):
     """Earlier simulator's profile file: 3 header lines, then ``north,east,depth`` rows.
 
     ``meaning='velocity'`` -> CurrentProfile (north/east m/s, no vertical);
@@ -259,8 +274,9 @@ def read_legacy_csv(path, meaning: str):
             raise InputError(f"non-monotonic depth {d} m after {depth[-1]} m", file=f, line=ln)
         north.append(n), east.append(e), depth.append(d)
     if meaning == "ratio":
-        return DepthTable(depth, north, source=f, name="tide ratio")
-    return CurrentProfile([(None, depth, east, north, [0.0] * len(depth))], source=f)
+        return DepthTable(depth, north, source=f, name="tide ratio", interp=interp)
+    return CurrentProfile([(None, depth, east, north, [0.0] * len(depth))], source=f,
+                          interp=interp)
 
 
 def read_depth_value_csv(path, value_col: str):

@@ -130,3 +130,25 @@ def test_inline_profile():
     assert prof.velocity_ned(0, 0, 0, 17.5) == pytest.approx((-0.03, 0.08, 0.0))
     with pytest.raises(InputError, match="depth_m must increase"):
         P.profile_from_lists([0, 10, 5], [0, 0, 0], [0, 0, 0])
+
+
+def test_pchip_profile_is_monotone_c1_and_through_the_rows(kolumbo):
+    f = kolumbo / "ocean_current_avg_dive_a_mean.csv"
+    lin = P.read_legacy_csv(f, "velocity")
+    pch = P.read_legacy_csv(f, "velocity", interp="pchip")
+    a = np.loadtxt(f, delimiter=",", skiprows=3)
+    for n, _, d in a[::37]:
+        assert pch.velocity_ned(0, 0, 0, d)[0] == pytest.approx(n, abs=1e-12)
+    for k in range(10, 200, 17):
+        (n0, _, d0), (n1, _, d1) = a[k], a[k + 1]
+        for x in np.linspace(d0, d1, 7):
+            v = pch.velocity_ned(0, 0, 0, x)[0]
+            assert min(n0, n1) - 1e-12 <= v <= max(n0, n1) + 1e-12  # no overshoot
+        # C1 at a row: one-sided slopes agree (the linear table's do not, in general)
+        h = 1e-5
+        left = (pch.velocity_ned(0, 0, 0, d1)[0] - pch.velocity_ned(0, 0, 0, d1 - h)[0]) / h
+        right = (pch.velocity_ned(0, 0, 0, d1 + h)[0] - pch.velocity_ned(0, 0, 0, d1)[0]) / h
+        assert left == pytest.approx(right, abs=1e-3)
+    assert lin.velocity_ned(0, 0, 0, 1000.0) == pch.velocity_ned(0, 0, 0, 1000.0)  # held below
+    with pytest.raises(InputError, match="interp"):
+        P.DepthTable([0, 1, 2], [0, 1, 2], interp="spline")
