@@ -394,6 +394,10 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict
 
 _T_FIELDS = ("date_time (gmt)", "time_utc", "time", "date_time")
 _KIND_FIELDS = ("event", "kind", "type")
+# informational columns of CO-OPS exports and of the normalised table (directions come from
+# the layer config)
+_EXTRA_FIELDS = {"flood_toward_deg", "ebb_toward_deg", "bin_depth_m", "meanflooddir",
+                 "meanebbdir", "bin", "depth"}
 _SPEED_FIELDS = {"speed (cm/sec)": 0.01, "speed (knots)": KNOT, "velocity_major_mps": 1.0,
                  "velocity_major (cm/sec)": 0.01, "velocity_major (knots)": KNOT}
 
@@ -431,6 +435,12 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
             isp = next((header.index(n) for n in _SPEED_FIELDS if n in header), None)
             if "date_time (lst)" in header or "date_time (lst/ldt)" in header:
                 raise InputError("local-time tables are not accepted; download in GMT", file=f,
+                                 line=ln)
+            known = set(_T_FIELDS) | set(_KIND_FIELDS) | set(_SPEED_FIELDS) | _EXTRA_FIELDS
+            unknown = [c for c in header if c not in known]
+            if unknown:
+                raise InputError(f"unknown column(s) {', '.join(map(repr, unknown))} (a speed "
+                                 "column must name its units, e.g. 'Speed (cm/sec)')", file=f,
                                  line=ln)
             missing = [w for w, i in (("time", it), ("event", ik), ("speed", isp)) if i is None]
             if missing:

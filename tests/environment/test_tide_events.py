@@ -131,6 +131,7 @@ def test_parser_edge_cases_and_bad_files(tmp_path):
         "2021-01-01 02:00, flood,40\n": (3, "not increasing"),
         "Date_Time (GMT), Event, Speed (cm/sec)\n2021-01-01 03:00, flood,abc\n": (2, "bad speed"),
         "Date_Time (LST/LDT), Event, Speed (cm/sec)\n2021-01-01 03:00, flood,40\n": (1, "local"),
+        "Time, Type, Velocity_Major\n2021-01-01 03:00, flood,40\n": (1, "name its units"),
     }
     for k, (text, (line, msg)) in enumerate(cases.items()):
         p = _write(tmp_path, text, f"bad{k}.csv")
@@ -143,3 +144,13 @@ def test_parser_edge_cases_and_bad_files(tmp_path):
     with pytest.warns(UserWarning, match="disagree in sign"):
         ev = T.read_event_table(sign)
     assert ev[1].v == pytest.approx(0.40)
+
+
+def test_normalised_event_table(tmp_path):
+    p = _write(tmp_path, "time_utc,kind,velocity_major_mps,flood_toward_deg,ebb_toward_deg,"
+                         "bin_depth_m\n2021-01-01T00:00:00Z,slack,,255,69,5\n"
+                         "2021-01-01T03:00:00Z,flood,0.5,255,69,5\n"
+                         "2021-01-01T06:10:00Z,slack,,255,69,5\n", "norm.csv")
+    ev = T.read_event_table(p)
+    assert [e.kind for e in ev] == ["slack", "flood", "slack"]
+    assert ev[1].v == 0.5 and ev[2].t - ev[0].t == 6 * 3600 + 600
