@@ -397,6 +397,15 @@ class CurrentField:
         self.layers.append(Layer(name, source, sch))
         self._fast = self._fast and not sch.steps
 
+    def velocity_ned_array(self, t, n, e, d) -> np.ndarray:
+        """Broadcast over arrays (plots, DVL water-track bins): shape (..., 3)."""
+        t, n, e, d = np.broadcast_arrays(*(np.asarray(x, float) for x in (t, n, e, d)))
+        out = np.empty(t.shape + (3,))
+        for idx in np.ndindex(t.shape):
+            out[idx] = self.velocity_ned(float(t[idx]), float(n[idx]), float(e[idx]),
+                                         float(d[idx]))
+        return out
+
     def velocity_ned(self, t, n, e, d):
         vn = ve = vd = 0.0
         if self._fast:

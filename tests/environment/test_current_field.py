@@ -2,6 +2,7 @@
 import math
 import shutil
 
+import numpy as np
 import pytest
 
 from augdrake.config import from_dict, loads_yaml
@@ -131,3 +132,14 @@ def test_plot_current_writes_png(tmp_path, shared_data):
     ts, vn, ve, vd = sample_current(f, T.parse_utc(START), 0.0, 2.0, 0.0, 0.0, 0.0, 600.0)
     assert len(ts) == 13
     assert (vn[0], ve[0]) == pytest.approx(f.velocity_ned(0.0, 0, 0, 0)[:2])
+
+
+def test_vectorised_lookup_matches_scalar():
+    f = make_current_source(_cfg("""layers:
+  - {type: profile, depth_m: [0, 50], east_mps: [0.1, 0.0], north_mps: [0.0, 0.2]}
+"""), FRAME, START)
+    d = np.linspace(0, 80, 9)
+    out = f.velocity_ned_array(10.0, 0.0, 0.0, d)
+    assert out.shape == (9, 3)
+    for k, x in enumerate(d):
+        assert tuple(out[k]) == f.velocity_ned(10.0, 0.0, 0.0, float(x))
