@@ -321,6 +321,13 @@ class Surface(Behavior):
                 if eng.cc_mode["heading"] == -1:
                     eng.cmd("heading", 1, self.hold_heading)
                 return False
+        if self.sub in (2, 3, 4, 5) and s["m_depth"] > s["u_reqd_depth_at_surface"] + 1.0:
+            # Sank back (project rule): without an air bladder model the posture alone may
+            # not hold the glider up; climb again rather than wait for a GPS that cannot come.
+            eng.event(f"behavior {self.name}: sank to {s['m_depth']:.1f} m at the surface, "
+                      "climbing again")
+            self._go(eng, 1)
+            return self.run(eng)
         gps_ok = s["m_gps_status"] == 0
         if gps_ok and self.t_fix is None:
             self.t_fix = t
@@ -882,6 +889,7 @@ class SlocumEngine:
         self.result: int | None = None
         self.provided: frozenset = frozenset()
         self.events: list[tuple[float, str]] = []   # this cycle's events (drained by callers)
+        self.stepped = False            # whether the last step() call ran a control cycle
         self.keys: list[str] = []
         self.pending_puts: list[tuple[str, float]] = []
         self.t_last_cycle = -1e18
@@ -1089,8 +1097,11 @@ class SlocumEngine:
     def step(self, t: float, sensors: dict[str, float]) -> dict[str, float]:
         """One control cycle at simulation time ``t`` (s) with measured ``m_*`` values."""
         if self.status == "aborting" and t - self.t_last_cycle < self.cycle_time - 1e-9:
+            self.events = []
+            self.stepped = False
             return self.commands        # the abort sequence runs on a 15 s cycle
         self.events = []
+        self.stepped = True
         s = self.s
         self.t = t
         self.dt = 0.0 if self.t_prev is None else t - self.t_prev

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..io.dba import DbaWriter
 from . import defaults as D
 
-LOGGED_PREFIXES = ("m_", "c_", "x_", "cc_final_", "dc_", "u_mission_param_", "sci_")
+LOGGED_PREFIXES = ("m_", "c_", "x_", "cc_final_", "dc_", "u_mission_param_", "sci_", "xs_")
 
 
 class MissionLog:
@@ -30,6 +30,8 @@ class MissionLog:
         self._k = 0
 
     def record(self, engine) -> None:
+        if not engine.stepped:
+            return                      # a skipped call (15 s abort cycle): nothing new
         for t, text in engine.events:
             self.events.write(f"{engine.epoch + t:.3f} {t:10.1f} {text}\n")
         if self._k % self.every == 0:

@@ -597,3 +597,38 @@ def test_nan_inputs_mean_not_updated_and_never_reach_the_commands():
         t += 4.0
     assert eng.status == "running"
     assert eng.s["m_water_depth"] == pytest.approx(20.0, abs=0.01)
+
+
+def test_abort_log_has_one_abort_line_and_15s_rows_when_called_every_4s(tmp_path):
+    m = wh_card(tmp_path, """behavior: abend
+    b_arg: overdepth(m) 10
+    b_arg: overdepth_sample_time(s) 4
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 1.0
+behavior: yo
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+""")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0)
+    log = None
+    t = 0.0
+    while t < 1500 and eng.running:          # a periodic 4 s caller, as the LeafSystem is
+        cmds = eng.step(t, plant.sensors())
+        log = log or MissionLog(tmp_path / "log", eng)
+        log.record(eng)
+        plant.advance(cmds, eng.pump_c, 4.0)
+        t += 4.0
+    log.close()
+    text = (tmp_path / "log" / "t.log").read_text()
+    assert text.count("ABORT 7 MS_ABORT_OVERDEPTH") == 1
+    tags, names, units, data = read_dba(tmp_path / "log" / "t.dba")
+    tt = data[:, 0] - data[0, 0]
+    st = data[:, names.index("x_cycle_time")]
+    steps = np.diff(tt)
+    assert set(steps[st[1:] == 4.0]) == {4.0}
+    assert set(steps[(st[1:] == 15.0) & (st[:-1] == 15.0)]) <= {16.0}   # 15 s on a 4 s clock
+    assert len(np.unique(tt)) == len(tt)

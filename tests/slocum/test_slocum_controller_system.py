@@ -154,15 +154,14 @@ def test_box_mission_flies_in_a_drake_diagram(tmp_path):
     assert np.all(np.diff(data[:, 0]) == 4.0)
 
 
-@pytest.mark.parametrize("model", ["dynamic", "kinematic"])
-def test_stock_mission_on_the_field_vehicle_with_navigation(model):
-    """The real plant (6-DOF or kinematic flight model), actuators and navigation stack under
-    the SlocumController: yos between the target depths at the commanded pitch, steering to
-    the first waypoint, no abort."""
+def field_diagram(model, mission_file, log_dir=None):
+    """Field vehicle (dynamic or kinematic plant), actuators, navigation stack and the
+    SlocumController, with the project's simulator defaults."""
     import dataclasses
     from augdrake.diagrams.glider import add_glider
     from augdrake.diagrams.slocum import add_slocum_controller
     from augdrake.geo import LocalFrame
+    from augdrake.simconfig import make_simulator
     from augdrake.systems.navigation import NavigationConfig, add_navigation
     from augdrake.vehicles.params import load_vehicle
     p = dataclasses.replace(load_vehicle("field"), model=model)
@@ -173,11 +172,20 @@ def test_stock_mission_on_the_field_vehicle_with_navigation(model):
                          ballast_volume=g.ballast_volume_m3, fin_angle=g.fin_angle_rad,
                          thruster_power=g.electrical_power_w,
                          speed_through_water=g.speed_through_water_m_s, name="glider")
-    ctrl = add_slocum_controller(b, g, nav.glider_status, load_mission(WH / "wh_yo.mi"))
-    d = b.Build()
-    sim = Simulator(d)
+    ctrl = add_slocum_controller(b, g, nav.glider_status, load_mission(mission_file),
+                                 log_dir=log_dir)
+    sim = make_simulator(b.Build())
     ctx = sim.get_mutable_context()
     g.set_initial_state(ctx, np.zeros(12))
+    return sim, ctx, ctrl
+
+
+@pytest.mark.parametrize("model", ["dynamic", "kinematic"])
+def test_stock_mission_on_the_field_vehicle_with_navigation(model):
+    """The real plant (6-DOF or kinematic flight model), actuators and navigation stack under
+    the SlocumController: yos between the target depths at the commanded pitch, steering to
+    the first waypoint, no abort."""
+    sim, ctx, ctrl = field_diagram(model, WH / "wh_yo.mi")
     cctx = ctrl.GetMyContextFromRoot(ctx)
     rows = []
     t = 0.0
@@ -211,3 +219,55 @@ def turning_points(depth):
         elif d[i] < d[i - 1] and d[i] <= d[i + 1]:
             out.append(("top", i, d[i]))
     return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model, name", [("dynamic", "wh_yo"), ("kinematic", "wh_box")])
+def test_mission_end_to_end_on_the_field_vehicle(model, name, tmp_path):
+    """Issue 5 'done when': the mission flies end to end; events asserted from the log."""
+    from augdrake.geo import distance_m
+    from augdrake.slocum.mission import ddmm_to_deg
+    sim, ctx, ctrl = field_diagram(model, WH / f"{name}.mi", log_dir=tmp_path)
+    cctx = ctrl.GetMyContextFromRoot(ctx)
+    t = 0.0
+    while t < 12 * 3600.0 and ctrl.engine(cctx).running:
+        t += 1800.0
+        sim.AdvanceTo(t)
+    ctrl.close_log()
+    eng = ctrl.engine(cctx)
+    assert eng.result == E.MS_COMPLETED_NORMALLY
+    log = (tmp_path / f"{name}.log").read_text().splitlines()
+    tags, names, units, data = read_dba(tmp_path / f"{name}.dba")
+    col = {n: data[:, i] for i, n in enumerate(names)}
+    tt = col["m_present_time"] - col["m_present_time"][0]
+    spec = next(b for b in eng.mission.behaviors if b.name == "goto_list")
+    n_wpt = len(spec.waypoints) if name == "wh_yo" else 4
+    hits = [ln for ln in log if "reached waypoint" in ln]
+    assert [h.split("reached waypoint ")[1].split()[0] for h in hits] == \
+        [str(i) for i in range(n_wpt)]
+    radius = spec.value("list_when_wpt_dist")
+    for h in hits:
+        th = float(h.split()[1])
+        k = int(np.searchsorted(tt, th))
+        # by its own navigation (the logged row already points at the next waypoint)
+        assert float(h.split("(dist ")[1].split(" m")[0]) <= radius + 0.05   # .1f rounding
+        if spec.waypoints[0].units == 2:
+            i = int(h.split("reached waypoint ")[1].split()[0])
+            w = spec.waypoints[i]
+            true = distance_m(ddmm_to_deg(col["xs_true_lat"][k]),
+                              ddmm_to_deg(col["xs_true_lon"][k]), w.lat_deg, w.lon_deg)
+            assert true < radius + 100.0                         # DR error between fixes
+    # every surfacing reaches the top and gets a GPS fix
+    active = col["x_surface_active"] > 0
+    edges = np.flatnonzero(np.diff(active.astype(int)))
+    spans = list(zip(edges[::2] + 1, edges[1::2] + 1))
+    assert len(spans) >= (n_wpt if name == "wh_yo" else 1)   # the box surfaces at the end
+    for a, b in spans:
+        assert col["m_depth"][a:b].min() < 1.0 and (col["m_gps_status"][a:b] == 0).any()
+    # yo turns at the target depths (15 m down, 3 m up), from the behavior log
+    dive = [float(ln.split(" at ")[1].split(" m")[0]) for ln in log if "dive half" in ln]
+    climb = [float(ln.split(" at ")[1].split(" m")[0]) for ln in log if "climb half" in ln]
+    assert len(dive) >= 10 and min(dive) >= 15.0 and max(dive) < 16.0
+    assert max(climb) <= 3.0
+    assert col["m_depth"].max() < 19.0
+    assert any("STATE Active -> Mission Complete" in ln for ln in log)
