@@ -144,10 +144,11 @@ def steady_segments(s: Series, settle_s=40.0, zmin=3.0, min_pitch_deg=10.0):
             & np.isfinite(s.theta))
 
 
-def fit_trim(s: Series, steady, with_pressure=False):
+def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     """tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) on the steady samples. When the battery is
     (nearly) collinear with the pump, as on gliders whose battery only flips between dive and
-    climb positions, T2 is not identifiable: it is fixed at 0 and T1 absorbs the battery."""
+    climb positions, T2 is not identifiable: it is held at t2_prior (the base vehicle's
+    value) and T1, T3 are fitted given it."""
     y = np.tan(s.theta[steady])
     cols = [s.dV[steady], s.d_b[steady], np.ones(y.size)]
     if with_pressure:
@@ -156,10 +157,15 @@ def fit_trim(s: Series, steady, with_pressure=False):
     note = ""
     r = np.corrcoef(s.dV[steady], s.d_b[steady])[0, 1] if np.std(s.d_b[steady]) > 0 else 1.0
     if not np.isfinite(r) or abs(r) > 0.97:
-        A[:, 1] = 0.0
+        y = y - t2_prior * A[:, 1]
+        A = np.delete(A, 1, axis=1)
+        coef = np.linalg.lstsq(A, y, rcond=None)[0]
+        coef = np.insert(coef, 1, t2_prior)
+        A = np.column_stack(cols)
         note = (f"battery collinear with pump on steady segments (r = {r:.3f}): T2 not "
-                "identifiable, fixed at 0")
-    coef = np.linalg.lstsq(A, y, rcond=None)[0]
+                f"identifiable, held at the base vehicle's {t2_prior:g} /m")
+    else:
+        coef = np.linalg.lstsq(A, y, rcond=None)[0]
     pred = np.arctan(A @ coef)
     rms = float(np.degrees(np.sqrt(np.mean((pred - s.theta[steady]) ** 2))))
     t4 = float(coef[3]) if with_pressure else 0.0
@@ -250,7 +256,8 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
     if steady.sum() < 30:
         raise InputError(f"only {int(steady.sum())} steady samples (actuators still for "
                          "40 s below 3 m); cannot fit the trim relation", file=data.path)
-    (t1, t2, t3, t4), trim_rms, ntrim, note = fit_trim(s, steady, trim_pressure)
+    (t1, t2, t3, t4), trim_rms, ntrim, note = fit_trim(s, steady, trim_pressure,
+                                                       fp.pitch_t2_per_m)
     fitted = dataclasses.replace(fitted, pitch_t1_per_m3=t1, pitch_t2_per_m=t2, pitch_t3=t3,
                                  pitch_t4_per_pa=t4)
     k = fm.FlightConstants.from_params(fitted)
@@ -302,72 +309,104 @@ class DynamicFit:
 
 
 def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehicleParams:
-    """One Newton-like step of the 6-DOF trim geometry toward the kinematic trim relation:
-    regress the replayed pitch like the measured one and rescale z_cg (T1), the battery mass
-    (T2) and shift the trim offset (T3)."""
+    """One Newton-like step of the 6-DOF trim geometry toward the kinematic trim relation and
+    the measured pitch. In a steady glide z_g W sin(theta) + x_g W cos(theta) = M_h, so
+
+        tan(theta) = (M_h / (W cos(theta)) - x_g) / z_g,  M_h = 1/2 rho A U^2 C_M alpha
+
+    (C_M lumps hull, wing and Munk moments). The replayed pitch is regressed like the
+    measured one to rescale z_cg (T1), the battery mass (T2) and shift the trim offset (T3);
+    the pitch residual's dependence on U^2 alpha (the speed changes with depth in
+    stratified water) corrects C_M."""
     sub = dataclasses.replace(s, theta=sim["theta"])
-    (t1, t2, t3, _), _, _, note = fit_trim(sub, steady)
+    (t1, t2, t3, _), _, _, note = fit_trim(sub, steady, t2_prior=target[1])
     T1, T2, T3 = target
     mp = v.mass
+    h = v.hull_hydrodynamics
+    W = (mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg) * v.gravity_m_s2
+    area = math.pi * v.hull.radius_m ** 2
+    th = sim["theta"][steady]
+    X = (0.5 * s.rho[steady] * area * sim["U"][steady] ** 2 * -sim["alpha"][steady]
+         / (W * mp.cg_below_cb_m * np.cos(th)))
+    e = np.tan(s.theta[steady]) - np.tan(th)
+    A = np.column_stack([s.dV[steady], np.ones(e.size), X])
+    dcm = float(np.linalg.lstsq(A, e, rcond=None)[0][2])
     z_g = mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0)
     m_s = mp.battery_mass_kg
     if not note and T2 != 0 and t2 != 0:
         m_s = float(np.clip(m_s * T2 / t2, 0.5, 0.5 * (mp.hull_mass_kg + m_s)))
     dx = mp.trim_offset_x_m + (t3 - T3) * z_g
     total = mp.hull_mass_kg + mp.battery_mass_kg
-    return dataclasses.replace(v, mass=dataclasses.replace(
-        mp, cg_below_cb_m=z_g, battery_mass_kg=m_s, hull_mass_kg=total - m_s,
-        trim_offset_x_m=dx))
+    return dataclasses.replace(
+        v, mass=dataclasses.replace(mp, cg_below_cb_m=z_g, battery_mass_kg=m_s,
+                                    hull_mass_kg=total - m_s, trim_offset_x_m=dx),
+        hull_hydrodynamics=dataclasses.replace(h, cm_per_rad=h.cm_per_rad + dcm))
+
+
+def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> VehicleParams:
+    """Hull polar of the 6-DOF model equal to the kinematic polar: same drag area at zero
+    incidence and same induced drag and lift on the hull area (the linear heave damping Z_w
+    already supplies part of the lift at the typical speed)."""
+    h = v.hull_hydrodynamics
+    A = math.pi * v.hull.radius_m ** 2
+    S = fp.reference_area_m2
+    ds = S * fp.cd0 / (A * h.cd0)
+    cd2 = S * fp.cd1_per_rad2 / (A * ds)
+    rho = fp.glider_mass_kg / fp.glider_volume_m3
+    cl = (S * (fp.hull_lift_slope_per_rad + fp.wing_lift_slope_per_rad) / A
+          + 2.0 * v.damping.Z_w_n_s_m / (rho * speed * A))
+    return dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
+        h, drag_scale=ds, cd_alpha2_per_rad2=cd2, cl_per_rad=max(cl, 0.5), cl_per_rad2=0.0))
 
 
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
-                      zmin=10.0, zmax=None, rho0=None, max_nfev=12) -> DynamicFit:
-    """Fit hull drag scale, lift slope and neutral density of the 6-DOF model with the
-    measured actuators replayed (fp: a kinematic calibration of the same record, for the
-    trim relation, the glider density and the compressibility)."""
+                      zmin=10.0, zmax=None, rho0=None, max_nfev=4, trim_iters=3) -> DynamicFit:
+    """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
+
+    fp is a kinematic calibration of the same record; it gives the glider density,
+    compressibility, the starting polar and the trim relation. The trim geometry (z_cg,
+    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments, then
+    the hull drag scale, lift slope and neutral density (reference_density_kg_m3) are fitted
+    by least squares to the depth rate in the calibration window.
+    """
     from .validate import replay_dynamic
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
     steady = steady_segments(s)
-    v = dynamic_vehicle_from_trim(base, fp)
-    # Start the polar where hull drag and lift equal the kinematic polar's at alpha = 2.5 deg.
-    h = v.hull_hydrodynamics
-    A = math.pi * v.hull.radius_m ** 2
-    al = math.radians(2.5)
-    ds = fp.reference_area_m2 * (fp.cd0 + fp.cd1_per_rad2 * al * al) / (
-        A * (h.cd0 + h.cd_alpha2_per_rad2 * al * al))
-    cl = fp.reference_area_m2 * (fp.hull_lift_slope_per_rad + fp.wing_lift_slope_per_rad) / A
-    v = dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
-        h, drag_scale=ds, cl_per_rad=cl, cl_per_rad2=0.0))
+    trim_sel = steady & win if (steady & win).sum() > 100 else steady
+    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp), fp)
     target = (fp.pitch_t1_per_m3, fp.pitch_t2_per_m, fp.pitch_t3)
 
     def replay(vv):
         return replay_dynamic(s, vv, rtol=1e-4, lateral=False)
 
-    for _ in range(2):
-        v = _match_trim(s, v, target, steady, replay(v))
+    for _ in range(trim_iters):
+        v = _match_trim(s, v, target, trim_sel, replay(v))
     h0 = v.hull_hydrodynamics
 
+    # Drag scale and neutral density only: they set the speed, and leave the pitch (matched
+    # above) nearly alone; the lift slope would move alpha and with it the pitch moments.
     def vehicle(x):
-        hh = dataclasses.replace(h0, drag_scale=float(x[0]), cl_per_rad=float(x[1]))
+        hh = dataclasses.replace(h0, drag_scale=float(x[0]))
         return dataclasses.replace(v, hull_hydrodynamics=hh,
-                                   reference_density_kg_m3=float(x[2]))
+                                   reference_density_kg_m3=float(x[1]))
 
     def resid(x):
         return (replay(vehicle(x))["w_up"] - s.w_obs)[win]
 
-    x0 = np.array([h0.drag_scale, h0.cl_per_rad, v.reference_density_kg_m3])
-    res = least_squares(resid, x0, x_scale=[0.2, 2.0, 0.05], diff_step=[1e-3, 1e-3, 1e-6],
-                        bounds=([0.05, 0.5, 950.0], [20.0, 80.0, 1090.0]), max_nfev=max_nfev)
+    x0 = np.array([h0.drag_scale, v.reference_density_kg_m3])
+    # Relative steps of 1e-2 (1e-5 on the density) stay well above the integrator's noise.
+    res = least_squares(resid, x0, x_scale=[0.2, 0.05], diff_step=[1e-2, 1e-5],
+                        bounds=([0.05, 950.0], [20.0, 1090.0]), max_nfev=max_nfev)
     v = vehicle(res.x)
-    sim = replay(v)
-    v = _match_trim(s, v, target, steady, sim)
     sim = replay(v)
     pb = float(np.degrees(np.nanmean(sim["theta"][win] - s.theta[win])))
     r = (sim["w_up"] - s.w_obs)[win]
+    hh = v.hull_hydrodynamics
     return DynamicFit(v, int(win.sum()), float(np.mean(r ** 2)),
-                      {"drag_scale": float(res.x[0]), "cl_per_rad": float(res.x[1]),
-                       "reference_density_kg_m3": float(res.x[2]),
+                      {"drag_scale": hh.drag_scale, "cd_alpha2_per_rad2": hh.cd_alpha2_per_rad2,
+                       "cl_per_rad": hh.cl_per_rad, "cm_per_rad": hh.cm_per_rad,
+                       "reference_density_kg_m3": v.reference_density_kg_m3,
                        "cg_below_cb_m": v.mass.cg_below_cb_m,
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,

@@ -58,27 +58,31 @@ class _Inputs:
 
 def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
                    input_step_s=None) -> dict:
-    """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped,
-    plus the hull compression V0 eps p, which the 6-DOF model has no term for) and fin, with
-    the measured density, started at rest at the first pitch.
+    """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped)
+    and fin, with the measured density (times 1 - eps p for the hull compression, which the
+    6-DOF model has no term for), started at rest at the first pitch.
 
     lateral=False integrates the exact vertical-plane subsystem (x, z, theta, u, w, q with
     the lateral states at zero and the fin neutral): the roll mode makes the full model stiff
     (~10x the cost) and the fin moves heading, not the vertical flight, so calibration uses it.
     """
     c = phys.GliderConstants.from_params(v)
-    v0 = (c.m_h + c.m_s + c.m_w0) / c.rho_ref
     eps = v.flight_model.compressibility_per_pa
-    ballast = -s.dV + v0 * eps * s.p
+    ballast = -s.dV
+    # Hull compression scales the displaced volume: the buoyancy rho g V0 (1 - eps p) is the
+    # 6-DOF buoyancy at density rho (1 - eps p). (As ballast it would sit at the tank, ahead
+    # of the CB, and pitch the glider nose-down with depth.) The 1e-4 relative change of
+    # the water mass and the dynamic pressure this also implies is negligible.
+    rho_eff = s.rho * (1.0 - eps * s.p)
     fin_series = s.fin if lateral else np.zeros_like(s.fin)
     if input_step_s:
         # Calibration speed-up: actuator histories resampled to a coarser step (fewer input
         # kinks for the error control); outputs stay on the data time base.
         tt = np.arange(s.t[0], s.t[-1] + input_step_s, input_step_s)
         inp = _Inputs(tt, *(np.interp(tt, s.t, c_) for c_ in (s.d_b, ballast, fin_series,
-                                                                s.rho)))
+                                                                rho_eff)))
     else:
-        inp = _Inputs(s.t, s.d_b, ballast, fin_series, s.rho)
+        inp = _Inputs(s.t, s.d_b, ballast, fin_series, rho_eff)
     zero = (0.0, 0.0, 0.0)
     th0 = float(s.theta[0]) if np.isfinite(s.theta[0]) else 0.0
     x0 = np.zeros(12)

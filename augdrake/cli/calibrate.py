@@ -106,8 +106,11 @@ def run(args) -> int:
     vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
                                   description=f"{args.mode} flight model calibrated on "
                                               f"{Path(args.data).name}")
-    header = "".join(f"# {ln}\n" for ln in [f"augdrake calibrate {Path(args.data).name}"]
-                     + lines)
+    import sys
+    argv = [Path(a).name if a in (args.data, args.out) else a for a in sys.argv[1:]]
+    if not argv or argv[0] != "calibrate":  # called as a library, not from the shell
+        argv = ["calibrate", Path(args.data).name]
+    header = "".join(f"# {ln}\n" for ln in [f"augdrake {' '.join(argv)}"] + lines)
     with open(args.out, "w") as f:
         f.write(header)
         yaml.safe_dump(config.to_dict(vehicle), f, sort_keys=False)

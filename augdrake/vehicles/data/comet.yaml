@@ -1,8 +1,7 @@
-# augdrake calibrate comet-2016-174_ctd.csv --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
-# (../shared/data/flight). Only flight_model is calibrated; the 6-DOF fields are the base 'field' vehicle's.
+# augdrake calibrate comet-2016-174_ctd.csv --out comet.yaml --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
-# trim: T1=1756/m3 T2=0.00/m T3=0.0038 T4=0/Pa rms=0.53 deg (n=8712); lag tau=3.0 s (rms 2.60 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
-# note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, fixed at 0
+# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.0 s (rms 0.95 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
+# note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 name: comet
 mass:
   hull_mass_kg: 43.8
@@ -76,7 +75,8 @@ fin:
   z_m: -0.1
 reference_density_kg_m3: 1025.0
 gravity_m_s2: 9.81
-description: kinematic flight model calibrated on comet-2016-174_ctd.csv (HZG Slocum G2 shallow, Baltic 2016)
+free_surface: true
+description: kinematic flight model calibrated on comet-2016-174_ctd.csv
 flight_model:
   glider_mass_kg: 70.10149091548153
   glider_volume_m3: 0.06972
@@ -86,11 +86,11 @@ flight_model:
   wing_lift_slope_per_rad: 3.734
   hull_lift_slope_per_rad: 3.8
   reference_area_m2: 0.1
-  pitch_t1_per_m3: 1755.7139751202637
-  pitch_t2_per_m: 0.0
-  pitch_t3: 0.003783792536138244
+  pitch_t1_per_m3: 1345.1531416327916
+  pitch_t2_per_m: -25.0
+  pitch_t3: 0.1403732532446459
   pitch_t4_per_pa: 0.0
-  pitch_time_constant_s: 3.0177637492435982
+  pitch_time_constant_s: 4.019850794154737
   turn_gain_per_m: 0.15137920951041367
   fin_neutral_rad: 0.00830526071929995
   turn_time_constant_s: 5.0
