@@ -19,6 +19,8 @@ def register(subparsers) -> None:
                    "card's mafiles/ next to missions/)")
     c.add_argument("--autoexec", help="autoexec.mi to apply first (default: the flight card's "
                    "config/autoexec.mi if present)")
+    c.add_argument("--masterdata", help="a firmware defaults file (.mi grammar) used as the "
+                   "lowest layer instead of augdrake's own defaults table")
     c.add_argument("--lenient", action="store_true",
                    help="unknown b_args, disallowed codes and stray tokens are warnings")
     c.add_argument("--changed", action="store_true",
@@ -36,6 +38,7 @@ def register(subparsers) -> None:
                    help="plant mode (default: the vehicle file's)")
     r.add_argument("--hours", type=float, default=24.0, help="stop after this (default 24)")
     r.add_argument("--mafiles", help="directory of .ma files")
+    r.add_argument("--masterdata", help="firmware defaults file (.mi grammar)")
     r.add_argument("--out", default="augdrake-out", help="log directory")
     r.add_argument("--seed", type=int, default=1, help="sensor noise seed")
     r.set_defaults(func=run_mission)
@@ -47,7 +50,8 @@ def _fmt(v: float) -> str:
 
 
 def run_check(args) -> int:
-    m = parse_mission(args.file, args.mafiles, args.autoexec, strict=not args.lenient)
+    m = parse_mission(args.file, args.mafiles, args.autoexec, strict=not args.lenient,
+                      masterdata=args.masterdata)
     out = sys.stdout
     if not args.quiet:
         print(f"mission {m.path}", file=out)
@@ -55,6 +59,8 @@ def run_check(args) -> int:
         if m.autoexec:
             print(f"  autoexec {m.autoexec}" + (f" (glider {m.glider_name})"
                                                 if m.glider_name else ""), file=out)
+        if m.masterdata:
+            print(f"  masterdata {m.masterdata}", file=out)
         if m.installed:
             print(f"  installed {' '.join(m.installed)}", file=out)
         if m.sensors:
@@ -115,7 +121,7 @@ def run_mission(args) -> int:
     from ..vehicles.params import load_vehicle
 
     lat, lon = _latlon(args.start)
-    mission = load_mission(args.file, args.mafiles)
+    mission = load_mission(args.file, args.mafiles, masterdata=args.masterdata)
     for d in mission.warnings:
         print(d.one_line(), file=sys.stderr)
     params = load_vehicle(args.vehicle)

@@ -947,7 +947,7 @@ class SlocumEngine:
         from .mission import load_mission
         m = self.mission
         try:
-            new = load_mission(m.path, m.mafiles, m.autoexec)
+            new = load_mission(m.path, m.mafiles, m.autoexec, masterdata=m.masterdata)
         except InputError as e:
             self.event(f"^F re-read refused: {e.one_line()}")
             return False

@@ -48,7 +48,7 @@ class ArgValue:
     """A resolved b_arg or sensor value and where it came from."""
     value: float
     unit: str
-    origin: str                 # "default" | "mi" | "ma" | "autoexec"
+    origin: str                 # "default" | "masterdata" | "autoexec" | "mi" | "ma"
     file: str | None = None
     line: int | None = None
 
@@ -113,6 +113,8 @@ class Mission:
     installed: list[str] = field(default_factory=list)
     autoexec: str | None = None
     mafiles: str | None = None
+    masterdata: str | None = None
+    md_behaviors: dict = field(default_factory=dict, repr=False)
 
     @property
     def name(self) -> str:
@@ -472,9 +474,32 @@ def _default_autoexec(mi: Path) -> Path | None:
     return _find_case_insensitive(mi.parent.parent / "config", "autoexec.mi")
 
 
-def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True) -> Mission:
+def _load_masterdata(path: Path, ctx: _Ctx, mission: Mission) -> None:
+    """A user-supplied masterdata-format file (.mi grammar: ``behavior:`` blocks listing
+    default b_args, ``sensor:`` lines): the lowest layer, replacing augdrake's defaults so a
+    mission runs with a particular firmware's values (spec 8.1)."""
+    if not path.is_file():
+        ctx.error("masterdata file not found", str(path))
+        return
+    behaviors, sensors, _g, _i = _parse_mi_lines(path, ctx, allow_config=True)
+    for name, av in sensors.items():
+        mission.sensors[name] = ArgValue(av.value, av.unit, "masterdata", av.file, av.line)
+    for rb in behaviors:
+        if rb.name not in D.BEHAVIORS:
+            ctx.info(f"masterdata behavior '{rb.name}' is not simulated (ignored)", str(path),
+                     rb.line)
+            continue
+        block = mission.md_behaviors.setdefault(rb.name, {})
+        for name, av in rb.args.items():
+            block[name] = ArgValue(av.value, av.unit, "masterdata", av.file, av.line)
+    mission.masterdata = str(path)
+
+
+def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
+                  masterdata=None) -> Mission:
     """Parse and lint a mission; every problem becomes a Diagnostic (nothing raised for bad
-    content; a missing .mi file is an InputError)."""
+    content; a missing .mi file is an InputError). ``masterdata``: optional firmware
+    defaults file, the lowest layer under augdrake's own table."""
     path = Path(path)
     if not path.is_file():
         raise InputError("mission file not found", file=str(path))
@@ -483,6 +508,8 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True) -> 
     if autoexec is None:
         autoexec = _default_autoexec(path)
     mission = Mission(str(path), mafiles=str(mafiles))
+    if masterdata is not None:
+        _load_masterdata(Path(masterdata), ctx, mission)
 
     # sensor layers: defaults (implicit) < autoexec < .mi < .ma
     if autoexec:
@@ -532,8 +559,15 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
         ctx.error(f"unknown behavior '{rb.name}' (known: {known})", f, rb.line, rb.name)
         return None
     spec = BehaviorSpec(rb.name, rb.index, f, rb.line)
-    # defaults, then .mi
+    # defaults (augdrake's table, then a user masterdata file), then .mi
     args = {k: ArgValue(a.default, a.unit, "default") for k, a in table.items()}
+    md = mission.md_behaviors.get(rb.name)
+    if md:
+        table = dict(table)
+        for name, av in md.items():
+            if name not in table:   # firmware arguments we do not model: accepted, no effect
+                table[name] = D.ArgDef(av.value, av.unit or "X")
+            args[name] = av
     for name, av in rb.args.items():
         if name not in table:
             ctx.strict_error(f"behavior {rb.name} has no argument '{name}'", av.file, av.line,
@@ -678,8 +712,9 @@ def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
                   "closest)", av.file or f, av.line or rb.line, "initial_wpt")
 
 
-def load_mission(path, mafiles=None, autoexec=None, *, strict: bool = True) -> Mission:
+def load_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
+                 masterdata=None) -> Mission:
     """Parse a mission for flying: raise the first error as an InputError."""
-    m = parse_mission(path, mafiles, autoexec, strict=strict)
+    m = parse_mission(path, mafiles, autoexec, strict=strict, masterdata=masterdata)
     m.raise_errors()
     return m

@@ -268,3 +268,31 @@ def test_cli_mission_run_writes_logs(tmp_path, capsys):
         (tmp_path / "wh_box.log").read_text()
     assert cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
                      "--start", "north"]) == 2
+
+
+def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
+    md = tmp_path / "masterdata.mi"
+    md.write_text("# firmware 10.x defaults (invented)\n"
+                  "sensor: f_max_working_depth(m) 200\n"
+                  "sensor: u_reqd_depth_at_surface(m) 3\n"
+                  "behavior: yo\n"
+                  "    b_arg: d_target_depth(m) 20\n"
+                  "    b_arg: d_new_firmware_arg(nodim) 7\n"
+                  "behavior: thermal_engine_thing\n")
+    mi = BASE + ("behavior: yo\n    b_arg: c_target_depth(m) 4\n"
+                 "    b_arg: d_new_firmware_arg(nodim) 8\n")
+    p = card(tmp_path, mi)
+    m = parse_mission(p, masterdata=md)
+    assert not m.errors, m.diagnostics
+    yo = m.behaviors[1].args
+    assert yo["d_target_depth"].value == 20 and yo["d_target_depth"].origin == "masterdata"
+    assert yo["d_target_depth"].where() == "masterdata.mi:5"
+    assert yo["d_new_firmware_arg"].value == 8 and yo["d_new_firmware_arg"].origin == "mi"
+    assert yo["c_target_depth"].value == 4
+    assert m.sensor("f_max_working_depth") == 200
+    assert any("thermal_engine_thing" in d.message for d in m.diagnostics)
+    # without it, the unknown firmware argument is an error in strict mode
+    assert [d.field for d in parse_mission(p).errors] == ["d_new_firmware_arg"]
+    rc = cli_main(["mission", "check", str(p), "--masterdata", str(md), "--changed"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "masterdata.mi:5" in out and f"masterdata {md}" in out
