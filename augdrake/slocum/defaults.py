@@ -417,6 +417,8 @@ SENSORS: dict[str, SensorDef] = {
     "m_tot_num_inflections": _s(0, "nodim"),
     "m_num_dc_in_segment": _s(0, "nodim"),
     "m_inflection_depth": _s(0, "m"),
+    "m_avg_upward_inflection_overshoot": _s(0, "m"),
+    "x_last_inflection_overshoot": _s(0, "m"),
     "m_hdg_error": _s(0, "rad"),
     "m_hdg_ierror": _s(0, "rad-sec"),
     "m_hdg_derror": _s(0, "rad/s"),

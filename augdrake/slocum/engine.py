@@ -546,6 +546,9 @@ class Yo(Behavior):
         self.half = 0
         self.t_phase = eng.t
         self.t_quiet = None
+        self.overshoot_from = None      # depth where the last dive ended (tracking the turn)
+        self.overshoot_max = 0.0
+        self.n_overshoots = 0
 
     def on_start(self, eng):
         sd = self.iarg(eng, "start_diving") if self.has("start_diving") else 1
@@ -567,7 +570,28 @@ class Yo(Behavior):
         return self.arg(eng, self.phase + "_" + name)
 
     def target_depth(self, eng):
-        return self.p(eng, "target_depth")
+        d = self.p(eng, "target_depth")
+        s = eng.s
+        if self.phase == "d" and s["u_adj_overshoot"] != 0:
+            # start the turn early by the depth the last turns lost (spec 11.5)
+            d -= clip(s["m_avg_upward_inflection_overshoot"], 0.0,
+                      s["u_max_inflection_overshoot"])
+        return d
+
+    def _track_overshoot(self, eng):
+        """Depth lost between the dive inflection and the bottom of the turn."""
+        s = eng.s
+        if self.overshoot_from is None:
+            return
+        self.overshoot_max = max(self.overshoot_max, s["m_depth"])
+        if s["m_depth_rate"] < -0.02 and s["x_inflecting"] == 0:
+            ov = self.overshoot_max - self.overshoot_from
+            prev = s["m_avg_upward_inflection_overshoot"]
+            s["m_avg_upward_inflection_overshoot"] = ov if self.n_overshoots == 0 else \
+                0.5 * (prev + ov)
+            self.n_overshoots += 1
+            s["x_last_inflection_overshoot"] = ov
+            self.overshoot_from = None
 
     def reached(self, eng) -> bool:
         s = eng.s
@@ -613,8 +637,11 @@ class Yo(Behavior):
         return self.iarg(eng, "num_half_cycles_to_do")
 
     def run(self, eng):
+        self._track_overshoot(eng)
         if self.reached(eng):
             self._count_inflection(eng)
+            if self.phase == "d":
+                self.overshoot_from = self.overshoot_max = eng.s["m_depth"]
             nh = self.half_limit(eng)
             if nh >= 0 and self.half >= nh:
                 return True

@@ -243,3 +243,27 @@ def test_autoexec_mi_and_ma_sensor_precedence(tmp_path):
     assert m.sensors["f_crush_depth"].origin == "autoexec"
     eng = SlocumEngine(m)
     assert eng.s["f_max_working_depth"] == 50 and eng.s["x_battpos_max"] == pytest.approx(0.9)
+
+
+def test_adjust_for_inflection_overshoot_on_a_slow_deep_pump():
+    """u_adj_overshoot: the slow deep pump loses ~10 m per turn; the adjusted dive turns
+    earlier so the bottom of the turn lands near d_target_depth."""
+    m = load_mission(REPO / "missions" / "deep_1000" / "missions" / "deep.mi")
+    bottoms = {}
+    for adj in (0.0, 1.0):
+        eng = SlocumEngine(m)
+        eng.s["u_adj_overshoot"] = adj
+        plant = CrudePlant(39.82, -70.62, water_depth=1000.0, pump_rate=2.0, pump_full=260.0,
+                           w_full=0.18, magvar=m.sensor("m_gps_mag_var"))
+        events, rows = fly(eng, plant, 60000.0, record=["m_depth", "c_dive_target_depth"])
+        d = np.array([r["m_depth"] for r in rows])
+        peaks = [d[i] for i in range(1, len(d) - 1)
+                 if d[i] > 900 and d[i] >= d[i - 1] and d[i] > d[i + 1]]
+        bottoms[adj] = peaks
+        if adj:
+            assert eng.s["m_avg_upward_inflection_overshoot"] > 5.0
+            assert min(r["c_dive_target_depth"] for r in rows[-2000:]
+                       if r["c_dive_target_depth"] > 0) < 945.0
+    assert min(bottoms[0.0]) > 955.0                  # every turn overshoots without it
+    late = bottoms[1.0][1:]                           # after the first measured turn
+    assert late and all(abs(b - 950.0) < 4.0 for b in late)
