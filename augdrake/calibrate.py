@@ -156,7 +156,7 @@ def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     A = np.column_stack(cols)
     note = ""
     r = np.corrcoef(s.dV[steady], s.d_b[steady])[0, 1] if np.std(s.d_b[steady]) > 0 else 1.0
-    if not np.isfinite(r) or abs(r) > 0.97:
+    if not np.isfinite(r) or abs(r) > 0.995:
         y = y - t2_prior * A[:, 1]
         A = np.delete(A, 1, axis=1)
         coef = np.linalg.lstsq(A, y, rcond=None)[0]
@@ -360,7 +360,7 @@ def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> 
 
 
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
-                      zmin=10.0, zmax=None, rho0=None, max_nfev=4, trim_iters=3) -> DynamicFit:
+                      zmin=10.0, zmax=None, rho0=None, max_nfev=4, trim_iters=7) -> DynamicFit:
     """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
 
     fp is a kinematic calibration of the same record; it gives the glider density,
@@ -380,8 +380,17 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     def replay(vv):
         return replay_dynamic(s, vv, rtol=1e-4, lateral=False)
 
-    for _ in range(trim_iters):
-        v = _match_trim(s, v, target, trim_sel, replay(v))
+    # The z_cg / C_M updates interact and can overshoot at first: iterate, keep the best.
+    best = None
+    for i in range(trim_iters):
+        sim = replay(v)
+        rms = float(np.sqrt(np.mean((sim["theta"] - s.theta)[trim_sel] ** 2)))
+        if best is not None and i >= 3 and rms > 0.95 * best[0]:
+            break
+        if best is None or rms < best[0]:
+            best = (rms, v)
+        v = _match_trim(s, v, target, trim_sel, sim)
+    v = best[1]
     h0 = v.hull_hydrodynamics
 
     # Drag scale and neutral density only: they set the speed, and leave the pitch (matched

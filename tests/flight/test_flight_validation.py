@@ -6,11 +6,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from augdrake.calibrate import calibrate_kinematic, dynamic_vehicle_from_trim
+from augdrake.calibrate import calibrate_dynamic, calibrate_kinematic
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.validate import validate
 from augdrake.vehicles.flight_params import FlightModelParams, PitchSensor
-from augdrake.vehicles.params import load_vehicle
+from augdrake.vehicles.params import DATA_DIR, load_vehicle
 
 pytestmark = pytest.mark.slow
 
@@ -44,10 +44,13 @@ def test_comet_kinematic_mode_targets(shared_data):
     assert len(m["casts"]) >= 30
 
 
-def test_shipped_comet_vehicle_validates(shared_data):
-    v = load_vehicle(str(load_vehicle.__globals__["DATA_DIR"] / "comet.yaml"))
-    m, _, _ = validate(_comet(shared_data), v, "kinematic", zmin=10, zmax=35, rho0=1004.0)
+@pytest.mark.parametrize("name", ["comet", "comet_dynamic"])
+def test_shipped_comet_vehicles_validate(shared_data, name):
+    v = load_vehicle(str(DATA_DIR / f"{name}.yaml"))
+    assert v.model == ("dynamic" if name.endswith("dynamic") else "kinematic")
+    m, _, _ = validate(_comet(shared_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
+    assert m["pitch_rms_deg"] <= 2.0
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
@@ -77,12 +80,28 @@ def test_ammonite_deep_glider_compressibility(shared_data):
     assert m["w_rms60_cm_s"] <= 1.0 and m["pitch_rms_deg"] <= 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="6-DOF mode misses the issue-9 target on comet: "
-                   "~8 cm/s with the trim-matched geometry used here (the least-squares drag "
-                   "fit takes minutes, too slow for CI) and 1.80 cm/s after "
-                   "`augdrake calibrate --mode dynamic`")
-def test_comet_dynamic_mode_target(shared_data):
+def test_comet_dynamic_mode_targets(shared_data):
+    """Calibrated 6-DOF: w RMS60 <= 0.40 cm/s in the window and better than the kinematic
+    mode over all depths below 3 m (where the inflections are)."""
+    d = _comet(shared_data)
     kf = _comet_fit(shared_data)
-    v = dynamic_vehicle_from_trim(load_vehicle("field"), kf.params)
-    m, _, _ = validate(_comet(shared_data), v, "dynamic", zmin=10, zmax=35, rho0=1004.0)
+    df = calibrate_dynamic(d, load_vehicle("field"), kf.params, zmin=10, zmax=35, rho0=1004.0,
+                           max_nfev=2)
+    assert df.vehicle.model == "dynamic"
+    m, _, _ = validate(d, df.vehicle, "dynamic", zmin=10, zmax=35, rho0=1004.0)
+    vk = dataclasses.replace(load_vehicle("field"), flight_model=kf.params, model="kinematic")
+    mk, _, _ = validate(d, vk, "kinematic", zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40
+    assert m["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]
+    assert m["speed_rms_cm_s"] <= 3.0
+    assert m["pitch_rms_deg"] <= 2.0
+
+
+@pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
+def test_pitch_servo_gliders_dynamic_pitch(shared_data, name):
+    d = read_flight_csv(shared_data / "flight" / f"{name}_ctd.csv")
+    kf = calibrate_kinematic(d, FlightModelParams(glider_mass_kg=60.0), fit=("cd0", "vg"))
+    df = calibrate_dynamic(d, load_vehicle("field"), kf.params, max_nfev=2)
+    m, _, _ = validate(d, df.vehicle, "dynamic")
+    assert m["pitch_rms_deg"] <= 2.0
+    assert m["w_rms60_cm_s"] <= 1.0

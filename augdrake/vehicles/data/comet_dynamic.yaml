@@ -1,0 +1,101 @@
+# augdrake calibrate comet-2016-174_ctd.csv --out comet_dynamic.yaml --mode dynamic --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
+# kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
+# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.0 s (rms 0.95 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
+# note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
+# dynamic: drag_scale=2.0826 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.3288 reference_density_kg_m3=1005.4 cg_below_cb_m=0.008487 battery_mass_kg=14.015 trim_offset_x_m=-0.0011472 nfev=4 rms_raw=3.91 cm/s
+name: comet_dynamic
+mass:
+  hull_mass_kg: 56.08628709596943
+  battery_mass_kg: 14.015203819512102
+  battery_x0_m: 0.4
+  cg_below_cb_m: 0.008487042916463452
+  neutral_ballast_mass_kg: 0.0
+  trim_offset_x_m: -0.0011472086301155735
+  inertia_kg_m2: null
+hull:
+  length_m: 1.5
+  radius_m: 0.105
+ballast:
+  x0_m: 0.75
+  radius_m: 0.07
+actuators:
+  battery_position_m:
+    min: -0.0254
+    max: 0.0254
+    rate_per_s: 0.00087
+    time_constant_s: 1.0
+  ballast_volume_m3:
+    min: -0.00023
+    max: 0.00023
+    rate_per_s: 3.9e-05
+    time_constant_s: 1.0
+  fin_angle_rad:
+    min: -0.45
+    max: 0.45
+    rate_per_s: 0.02
+    time_constant_s: 1.0
+  thruster:
+    command: voltage
+    power_poly_w:
+    - 0.08
+    - 0.4
+    - 0.0
+    command_max: 15.0
+    efficiency: 0.3
+    prop_diameter_m: 0.1
+    spin_up_time_s: 1.0
+model: dynamic
+added_mass:
+  eccentricity: paper
+  explicit:
+    X_udot_kg: -1.82
+    Y_vdot_kg: -48.57
+    Z_wdot_kg: -48.57
+    K_pdot_kg_m2: 0.0
+    M_qdot_kg_m2: -4.93
+    N_rdot_kg_m2: -4.93
+damping:
+  X_u_n_s_m: 0.0
+  Y_v_n_s_m: -50.0
+  Z_w_n_s_m: -14.0
+  K_p_n_m_s_rad: -5.0
+  M_q_n_m_s_rad: -12.0
+  N_r_n_m_s_rad: -12.0
+hull_hydrodynamics:
+  cd0: 0.214
+  cd_alpha2_per_rad2: 15.015556321671436
+  cl_per_rad: 19.071874912042315
+  cl_per_rad2: 0.0
+  cm_per_rad: -4.328829687853878
+  drag_scale: 2.0826180242067496
+fin:
+  area_m2: 0.012
+  lift_slope_per_rad: 3.0
+  cd0: 0.01
+  x_m: -0.7
+  z_m: -0.1
+reference_density_kg_m3: 1005.4388551032737
+gravity_m_s2: 9.81
+free_surface: true
+description: dynamic flight model calibrated on comet-2016-174_ctd.csv
+flight_model:
+  glider_mass_kg: 70.10149091548153
+  glider_volume_m3: 0.06972
+  compressibility_per_pa: 5.0e-10
+  cd0: 0.1496448051516401
+  cd1_per_rad2: 10.5
+  wing_lift_slope_per_rad: 3.734
+  hull_lift_slope_per_rad: 3.8
+  reference_area_m2: 0.1
+  pitch_t1_per_m3: 1345.1531416327916
+  pitch_t2_per_m: -25.0
+  pitch_t3: 0.1403732532446459
+  pitch_t4_per_pa: 0.0
+  pitch_time_constant_s: 4.019850794154737
+  turn_gain_per_m: 0.15137920951041367
+  fin_neutral_rad: 0.00830526071929995
+  turn_time_constant_s: 5.0
+  velocity_time_constant_s: 2.0
+  pitch_sensor:
+    gain: 0.86
+    offset_rad: -0.004
