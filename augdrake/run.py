@@ -48,17 +48,21 @@ class _Progress:
 def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                  duration_s: float | None = None, progress: bool | None = None,
                  plots: bool | None = None) -> RunResult:
+    """Build the scenario's diagram, simulate, and write outputs as the run goes.
+
+    Per vehicle: ``<name>_trajectory.csv`` (flushed every few seconds), ``<name>/`` with the
+    Slocum dba and behavior logs for mission vehicles, and at the end ``<name>_trajectory.nc``,
+    PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written."""
     from augdrake.diagrams.mission import build_mission_diagram
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     duration = float(duration_s if duration_s is not None else scenario.duration_s)
-    frame = LocalFrame(scenario.origin.lat_deg, scenario.origin.lon_deg)
-    diagram, handles = build_mission_diagram(scenario)
+    diagram, mh = build_mission_diagram(scenario, log_dir=out)
+    frame = mh.frame
+    handles = mh.vehicles
     sim = make_simulator(diagram, simulator_config_from_dict(scenario.simulator))
     root = sim.get_mutable_context()
-    for h in handles.values():
-        h.glider.set_initial_state(root, h.initial_state())
 
     writers, ctxs = {}, {}
     for name, h in handles.items():
@@ -95,23 +99,29 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         prog.update(t)
         return EventStatus.Succeeded()
 
-    sim.set_monitor(monitor)
+    mh.install(sim, monitor)
     wall0 = time.perf_counter()
     interrupted = False
+    error = None
     try:
         sim.Initialize()
         sim.AdvanceTo(duration)
     except KeyboardInterrupt:
         interrupted = True
+    except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
+        error = str(e).splitlines()[0]
     wall = time.perf_counter() - wall0
     t_end = root.get_time()
-    if not interrupted:
+    if not interrupted and error is None:
         log_all(t_end)
     prog.update(t_end, force=True)
     if prog.enabled:
         print(file=sys.stderr)
     for w in writers.values():
         w.close()
+    for h in handles.values():
+        if h.kind == "slocum":
+            h.controller.close_log()
 
     files = []
     vehicles = {}
@@ -119,16 +129,17 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         csv_path = writers[name].path
         files.append(csv_path)
         d = read_trajectory_csv(csv_path)
-        mode = h.controller.GetOutputPort("mode").Eval(h.controller.GetMyContextFromRoot(root))
-        dist = float(np.sum(np.hypot(np.diff(d["north"]), np.diff(d["east"]))))
-        energy_wh = float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0) \
-            if len(d["time"]) > 1 else 0.0
-        vehicles[name] = dict(
-            distance_m=dist, max_depth_m=float(np.max(d["depth"])),
-            inflections=int(mode[1]), yo_cycles=int(mode[1]) // 2,
+        v = dict(
+            model=h.glider.params.model, mission=h.kind,
+            distance_m=float(np.sum(np.hypot(np.diff(d["north"]), np.diff(d["east"])))),
+            max_depth_m=float(np.max(d["depth"])),
             final_north_m=float(d["north"][-1]), final_east_m=float(d["east"][-1]),
-            final_depth_m=float(d["depth"][-1]), thruster_energy_wh=energy_wh,
+            final_depth_m=float(d["depth"][-1]),
+            thruster_energy_wh=float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0)
+            if len(d["time"]) > 1 else 0.0,
             mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
+        v.update(_mission_summary(h, root))
+        vehicles[name] = v
         if scenario.outputs.netcdf:
             nc = out / f"{name}_trajectory.nc"
             write_trajectory_netcdf(csv_path, nc, vehicle=name, scenario=scenario.name,
@@ -136,18 +147,69 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                                     attrs=dict(origin_lat=scenario.origin.lat_deg,
                                                origin_lon=scenario.origin.lon_deg))
             files.append(nc)
-        if (scenario.outputs.plots if plots is None else plots) and len(d["time"]) > 1:
-            from .io.plots import depth_profile_figure
-            png = out / f"{name}_depth.png"
-            depth_profile_figure(d["time"], d["depth"], png,
-                                 title=f"{scenario.name}: {name}",
-                                 extra={"pitch (deg)": d["pitch"],
-                                        "battery (mm)": 1e3 * d["battery_position"],
-                                        "ballast (cc)": 1e6 * d["ballast_volume"]})
-            files.append(png)
-    summary = dict(scenario=scenario.name, simulated_s=t_end, wall_s=wall,
+        if h.log_dir is not None:
+            files.extend(sorted(h.log_dir.glob("*")))
+    if (scenario.outputs.plots if plots is None else plots):
+        files.extend(_plots(scenario, mh, out))
+    summary = dict(scenario=scenario.name, seed=scenario.seed, simulated_s=t_end, wall_s=wall,
                    realtime_factor=t_end / wall if wall > 0 else float("inf"),
-                   steps=sim.get_num_steps_taken(), interrupted=interrupted, vehicles=vehicles)
+                   steps=sim.get_num_steps_taken(), interrupted=interrupted, error=error,
+                   vehicles=vehicles)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     files.append(out / "summary.json")
     return RunResult(summary, out, files)
+
+
+def _mission_summary(h, root) -> dict:
+    ctx = h.controller.GetMyContextFromRoot(root)
+    if h.kind == "yo":
+        mode = h.controller.GetOutputPort("mode").Eval(ctx)
+        return dict(inflections=int(mode[1]), dives=(int(mode[1]) + 1) // 2)
+    eng = h.controller.engine(ctx)
+    out = dict(mission_status=eng.status, mission_result=eng.result,
+               abort_code=eng.abort_code,
+               inflections=int(eng.s.get("m_tot_num_inflections", 0)))
+    log = sorted(h.log_dir.glob("*.log")) if h.log_dir is not None else []
+    if log:
+        lines = log[0].read_text().splitlines()
+        out["waypoints_reached"] = sum("reached waypoint" in ln for ln in lines)
+        out["surfacings"] = sum("STATE" not in ln and "surface" in ln and "active" in ln
+                                for ln in lines)
+        out["aborts"] = sum("abort" in ln.lower() for ln in lines if "ABORT" in ln)
+    return out
+
+
+def _plots(scenario, mh, out: Path) -> list[Path]:
+    from .io.plots import depth_profile_figure, track_figure
+    files = []
+    tracks = {}
+    for name, h in mh.vehicles.items():
+        d = read_trajectory_csv(out / f"{name}_trajectory.csv")
+        if len(d["time"]) < 2:
+            continue
+        tracks[name] = d
+        seafloor = None
+        if mh.bathymetry is not None:
+            seafloor = mh.bathymetry.dem.depth_at(d["north"], d["east"])
+        png = out / f"{name}_depth.png"
+        depth_profile_figure(d["time"], d["depth"], png, title=f"{scenario.name}: {name}",
+                             seafloor=seafloor,
+                             extra={"pitch (deg)": d["pitch"],
+                                    "battery (mm)": 1e3 * d["battery_position"],
+                                    "ballast V_b (cc)": 1e6 * d["ballast_volume"],
+                                    "fin (deg)": np.degrees(d["fin_angle"])})
+        files.append(png)
+    if tracks:
+        png = out / "track.png"
+        waypoints = {}
+        for name, h in mh.vehicles.items():
+            if h.kind == "slocum":
+                from .scenario import load_slocum_mission
+                pts = [mh.frame.to_ne(w.lat_deg, w.lon_deg)
+                       for b in load_slocum_mission(h.entry.mission.slocum).behaviors
+                       for w in b.waypoints if w.units == 2]
+                waypoints[name] = [(float(n), float(e)) for n, e in pts]
+        track_figure(tracks, png, dem=mh.bathymetry.dem if mh.bathymetry else None,
+                     waypoints=waypoints, title=scenario.name)
+        files.append(png)
+    return files

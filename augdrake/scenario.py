@@ -12,13 +12,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+from typing import Literal
+
 from . import config
 from .config import check
+from .environment.currents import CurrentConfig, resolve_paths
+from .environment.density import WaterConfig
+from .environment.dem import DemConfig
 from .errors import InputError
 from .vehicles.params import SHIPPED, VehicleParams, load_vehicle
 
-PACKAGE_SCENARIOS = Path(__file__).parent / "scenarios"
-DEFAULT_SCENARIO = PACKAGE_SCENARIOS / "default.yaml"
+def _missions_dir() -> Path:
+    import augdrake.missions
+    return Path(augdrake.missions.__file__).parent
+
+
+MISSIONS_DIR = _missions_dir()
+DEFAULT_SCENARIO = MISSIONS_DIR / "default.yaml"
 
 
 @dataclass
@@ -29,10 +39,27 @@ class Origin:
 
 @dataclass
 class StartPose:
-    north_m: float = 0.0
-    east_m: float = 0.0
+    """Where a vehicle starts: local north/east (m) or lat/lon (deg), not both."""
+    north_m: Optional[float] = None
+    east_m: Optional[float] = None
+    lat_deg: Optional[float] = field(default=None, metadata=check(min=-89.9, max=89.9))
+    lon_deg: Optional[float] = field(default=None, metadata=check(min=-180.0, max=360.0))
     depth_m: float = field(default=0.0, metadata=check(min=0.0))
     heading_deg: float = 0.0
+
+    def validate(self):
+        local = self.north_m is not None or self.east_m is not None
+        geo = self.lat_deg is not None or self.lon_deg is not None
+        if local and geo:
+            raise InputError("give north_m/east_m or lat_deg/lon_deg, not both", field="lat_deg")
+        if geo and (self.lat_deg is None or self.lon_deg is None):
+            raise InputError("give both lat_deg and lon_deg", field="lat_deg")
+
+    def north_east(self, frame) -> tuple[float, float]:
+        if self.lat_deg is not None:
+            n, e = frame.to_ne(self.lat_deg, self.lon_deg)
+            return float(n), float(e)
+        return float(self.north_m or 0.0), float(self.east_m or 0.0)
 
 
 @dataclass
@@ -58,8 +85,37 @@ class YoMissionConfig:
 
 
 @dataclass
+class SlocumMissionConfig:
+    """A real Slocum mission: the .mi file (relative to the scenario) and its .ma folder
+    (default: the flight card's ``mafiles/`` beside ``missions/``)."""
+    file: Path
+    mafiles: Optional[Path] = None
+    autoexec: Optional[Path] = None
+    profile: str = "twr-10.5"
+
+
+@dataclass
 class MissionConfig:
-    yo: YoMissionConfig
+    """Exactly one of: ``yo`` (open-loop depth switch) or ``slocum`` (a .mi mission)."""
+    yo: Optional[YoMissionConfig] = None
+    slocum: Optional[SlocumMissionConfig] = None
+
+    def validate(self):
+        if (self.yo is None) == (self.slocum is None):
+            raise InputError("give exactly one of yo or slocum", field="yo")
+
+
+# The sensor configs live beside their systems; the scenario only collects them.
+from .systems.navigation import NavigationConfig  # noqa: E402
+from .systems.range_sensors import AltimeterConfig, DvlConfig, MultibeamConfig  # noqa: E402
+
+
+@dataclass
+class SensorsConfig:
+    """Range sensors (they need ``environment.bathymetry``); each off unless given."""
+    altimeter: Optional[AltimeterConfig] = None
+    dvl: Optional[DvlConfig] = None
+    multibeam: Optional[MultibeamConfig] = None
 
 
 @dataclass
@@ -68,12 +124,31 @@ class VehicleEntry:
     vehicle: str  # shipped name (verification, field) or a YAML path relative to the scenario
     mission: MissionConfig
     start: StartPose = field(default_factory=StartPose)
+    # Override the vehicle file's plant: dynamic (6-DOF) or kinematic (flight model).
+    model: Optional[Literal["dynamic", "kinematic"]] = None
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    sensors: SensorsConfig = field(default_factory=SensorsConfig)
+
+    def validate(self):
+        if "/" in self.name or not self.name:
+            raise InputError("vehicle names are non-empty and contain no '/'", field="name")
 
 
 @dataclass
 class EnvironmentConfig:
-    current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Shorthand for one uniform current (NED, m/s); or the full ``current`` section.
+    current_ned_m_s: Optional[tuple[float, float, float]] = None
+    current: Optional[CurrentConfig] = None
+    # Shorthand for a constant density; or the full ``water`` section.
     water_density_kg_m3: Optional[float] = field(default=None, metadata=check(gt=900, lt=1100))
+    water: Optional[WaterConfig] = None
+    bathymetry: Optional[DemConfig] = None
+
+    def validate(self):
+        if self.current_ned_m_s is not None and self.current is not None:
+            raise InputError("give current_ned_m_s or current, not both", field="current")
+        if self.water_density_kg_m3 is not None and self.water is not None:
+            raise InputError("give water_density_kg_m3 or water, not both", field="water")
 
 
 @dataclass
@@ -95,9 +170,10 @@ class Scenario:
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
     simulator: dict[str, Any] = field(default_factory=dict)
     outputs: OutputsConfig = field(default_factory=OutputsConfig)
+    # Every random process derives its seed from this one (per vehicle, per sensor).
+    seed: int = field(default=0, metadata=check(min=0))
     # Set by the loader, not by users.
     source: Optional[str] = None
-    seed: int = 0
 
     def validate(self):
         try:
@@ -118,9 +194,19 @@ class Scenario:
         return Path(self.source).parent if self.source else Path.cwd()
 
     def vehicle_params(self, entry: VehicleEntry) -> VehicleParams:
-        if entry.vehicle in SHIPPED:
-            return load_vehicle(entry.vehicle)
-        return load_vehicle(self.base_dir / entry.vehicle)
+        import dataclasses
+        p = load_vehicle(entry.vehicle if entry.vehicle in SHIPPED else
+                         self.base_dir / entry.vehicle)
+        return dataclasses.replace(p, model=entry.model) if entry.model else p
+
+    def path(self, p) -> Path:
+        """A path from the scenario file, resolved against the scenario's folder."""
+        p = Path(p)
+        return p if p.is_absolute() else self.base_dir / p
+
+    def vehicle_seed(self, index: int) -> int:
+        import numpy as np
+        return int(np.random.SeedSequence([self.seed, index]).generate_state(1)[0])
 
 
 def start_time(text: str) -> dt.datetime:
@@ -136,11 +222,37 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
         raise InputError("no such scenario file", file=str(path))
     scn = config.load(Scenario, path)
     scn.source = str(path.resolve())
-    # Catch vehicle-file problems before building anything.
-    for i, v in enumerate(scn.vehicles):
-        scn.vehicle_params(v)
-    from .simconfig import simulator_config_from_dict
     data = config.load_yaml(path)
-    simulator_config_from_dict(scn.simulator, file=str(path),
-                               line=getattr(data, "key_lines", {}).get("simulator"))
+    lines = getattr(data, "key_lines", {})
+    env = scn.environment
+    if env.current is not None:
+        resolve_paths(env.current, scn.base_dir)
+    for section in (env.water, env.bathymetry):
+        if section is not None and getattr(section, "file", None) is not None:
+            section.file = scn.path(section.file)
+    # Catch vehicle-file and mission-file problems before building anything.
+    for v in scn.vehicles:
+        scn.vehicle_params(v)
+        sl = v.mission.slocum
+        if sl is not None:
+            sl.file = scn.path(sl.file)
+            if not sl.file.exists():
+                raise InputError(f"mission file not found: {sl.file}", file=str(path),
+                                 field=f"vehicles.{v.name}.mission.slocum.file")
+            for k in ("mafiles", "autoexec"):
+                if getattr(sl, k) is not None:
+                    setattr(sl, k, scn.path(getattr(sl, k)))
+            load_slocum_mission(sl)
+        if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
+                env.bathymetry is None:
+            raise InputError("range sensors need environment.bathymetry", file=str(path),
+                             field=f"vehicles.{v.name}.sensors")
+    from .simconfig import simulator_config_from_dict
+    simulator_config_from_dict(scn.simulator, file=str(path), line=lines.get("simulator"))
     return scn
+
+
+def load_slocum_mission(cfg: SlocumMissionConfig):
+    """Parse (and lint) the mission now: errors name the .mi/.ma file and line."""
+    from .slocum.mission import load_mission
+    return load_mission(cfg.file, cfg.mafiles, cfg.autoexec)

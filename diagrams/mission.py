@@ -1,16 +1,25 @@
-"""build_mission_diagram(scenario): every vehicle of a scenario, its mission and environment."""
+"""build_mission_diagram(scenario): every vehicle of a scenario, its mission and environment.
+
+Per vehicle: plant + actuators (``add_glider``), the current and density at its position
+(``add_vehicle_environment``), range sensors against the shared bathymetry in SceneGraph, and
+either the open-loop yo switch or the navigation stack + SlocumController flying a .mi file.
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import SceneGraph
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import Multiplexer
 
 from augdrake.diagrams.glider import GliderPorts, add_glider
-from augdrake.scenario import Scenario, VehicleEntry
+from augdrake.diagrams.world import add_vehicle_environment
+from augdrake.geo import LocalFrame
+from augdrake.scenario import Scenario, VehicleEntry, load_slocum_mission, start_time
 from augdrake.systems.yo_controller import YoCommands, YoController
 
 
@@ -18,13 +27,46 @@ from augdrake.systems.yo_controller import YoCommands, YoController
 class VehicleHandles:
     entry: VehicleEntry
     glider: GliderPorts
-    controller: YoController
+    start_ne: tuple[float, float]
+    controller: object = None          # YoController or SlocumController
+    navigation: object = None          # NavigationPorts (Slocum missions)
+    sensors: dict = field(default_factory=dict)
+    environment: object = None
+    log_dir: Path | None = None
+
+    @property
+    def name(self) -> str:
+        return self.entry.name
+
+    @property
+    def kind(self) -> str:
+        return "slocum" if self.entry.mission.slocum is not None else "yo"
 
     def initial_state(self) -> np.ndarray:
         s = self.entry.start
         x = np.zeros(12)
-        x[0], x[1], x[2], x[5] = s.north_m, s.east_m, s.depth_m, math.radians(s.heading_deg)
+        x[0], x[1] = self.start_ne
+        x[2], x[5] = s.depth_m, math.radians(s.heading_deg)
         return x
+
+
+@dataclass
+class MissionHandles:
+    frame: LocalFrame
+    vehicles: dict                     # name -> VehicleHandles
+    scene_graph: SceneGraph | None = None
+    bathymetry: object = None          # BathymetryHandles
+
+    def install(self, simulator, monitor=None):
+        """Set initial states and hook the run-time helpers (tile swaps) into the simulator;
+        ``monitor`` (e.g. the logger) is chained in front of them."""
+        root = simulator.get_mutable_context()
+        for h in self.vehicles.values():
+            h.glider.set_initial_state(root, h.initial_state())
+        if self.bathymetry is not None:
+            self.bathymetry.tiles.install(simulator, chain=monitor)
+        elif monitor is not None:
+            simulator.set_monitor(monitor)
 
 
 def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoController:
@@ -40,24 +82,108 @@ def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoCon
     return ctrl
 
 
-def build_mission_diagram(scenario: Scenario):
-    """Returns (diagram, {vehicle name: VehicleHandles})."""
+def _mission_points(scenario: Scenario, frame: LocalFrame, starts) -> list:
+    """Start positions and every lat/lon waypoint: the DEM must cover them."""
+    pts = list(starts)
+    for v in scenario.vehicles:
+        if v.mission.slocum is None:
+            continue
+        for b in load_slocum_mission(v.mission.slocum).behaviors:
+            for w in b.waypoints:
+                if w.units == 2:
+                    n, e = frame.to_ne(w.lat_deg, w.lon_deg)
+                    pts.append((float(n), float(e)))
+    return pts
+
+
+def _seeded(cfg, seed: int):
+    import dataclasses
+    return dataclasses.replace(cfg, seed=seed) if cfg.seed == 0 else cfg
+
+
+def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
+    """Returns (diagram, MissionHandles). ``log_dir``: where Slocum controllers write their
+    dba/behavior logs as they run (one sub-folder per vehicle)."""
+    from augdrake.systems.range_sensors import Altimeter, Dvl, Multibeam
+
     builder = DiagramBuilder()
+    frame = LocalFrame(scenario.origin.lat_deg, scenario.origin.lon_deg)
+    epoch = start_time(scenario.start_utc)
     env = scenario.environment
-    current = builder.AddNamedSystem("environment/uniform_current",
-                                     ConstantVectorSource(list(env.current_ned_m_s)))
+    starts = {v.name: v.start.north_east(frame) for v in scenario.vehicles}
+
+    scene_graph = bathy = None
+    if env.bathymetry is not None:
+        from augdrake.systems.bathymetry import add_bathymetry
+        scene_graph = builder.AddSystem(SceneGraph())
+        ranges = [s.max_range_m for v in scenario.vehicles
+                  for s in (v.sensors.altimeter, v.sensors.dvl, v.sensors.multibeam) if s]
+        bathy = add_bathymetry(builder, scene_graph, env.bathymetry, frame,
+                               vehicles=tuple(starts), max_sensor_range_m=max(ranges, default=0.0),
+                               mission_points_ne=_mission_points(scenario, frame, starts.values()))
+
     handles = {}
-    for entry in scenario.vehicles:
+    for i, entry in enumerate(scenario.vehicles):
+        name = entry.name
         params = scenario.vehicle_params(entry)
-        density = "reference"
-        if env.water_density_kg_m3 is not None:
-            density = builder.AddNamedSystem(
-                f"{entry.name}/water_density",
-                ConstantVectorSource([env.water_density_kg_m3])).get_output_port()
-        glider = add_glider(builder, params, entry.name, current=current.get_output_port(),
-                            density=density)
-        ctrl = add_yo_controller(builder, glider, entry.mission.yo)
-        handles[entry.name] = VehicleHandles(entry, glider, ctrl)
+        seed = scenario.vehicle_seed(i)
+        glider = add_glider(builder, params, name, current="external", density="external")
+        venv = add_vehicle_environment(builder, env, frame, epoch, name, glider.position_ned,
+                                       stream=i, reference_density=params.reference_density_kg_m3)
+        builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
+        builder.Connect(venv.water_density_kg_m3, glider.water_density_kg_m3)
+        h = VehicleHandles(entry, glider, starts[name], environment=venv)
+
+        if bathy is not None:
+            builder.Connect(glider.state, bathy.tiles.GetInputPort(f"{name}_state"))
+            builder.Connect(glider.state, bathy.poses[name].get_input_port())
+        sens = entry.sensors
+        sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
+        for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),
+                                      ("dvl", Dvl, sens.dvl, sensor_seeds[1]),
+                                      ("multibeam", Multibeam, sens.multibeam, sensor_seeds[2])):
+            if cfg is None:
+                continue
+            s = builder.AddSystem(cls(_seeded(cfg, int(sseed)), bathy.grid,
+                                      name=f"{name}/{kind}"))
+            builder.Connect(scene_graph.get_query_output_port(), s.GetInputPort("query_object"))
+            builder.Connect(glider.state, s.GetInputPort("state"))
+            if kind == "dvl":
+                builder.Connect(venv.current_velocity_ned, s.GetInputPort("current_velocity_ned"))
+            h.sensors[kind] = s
+
+        if entry.mission.yo is not None:
+            h.controller = add_yo_controller(builder, glider, entry.mission.yo)
+        else:
+            from augdrake.diagrams.slocum import add_slocum_controller
+            from augdrake.systems.navigation import add_navigation
+            altitude = None
+            if "altimeter" in h.sensors:
+                mux = builder.AddNamedSystem(f"{name}/altitude_mux", Multiplexer([1, 1]))
+                builder.Connect(h.sensors["altimeter"].GetOutputPort("altitude_m"),
+                                mux.get_input_port(0))
+                builder.Connect(h.sensors["altimeter"].GetOutputPort("altitude_valid"),
+                                mux.get_input_port(1))
+                altitude = mux.get_output_port()
+            h.navigation = add_navigation(
+                builder, entry.navigation.with_seed(seed), frame, state=glider.state,
+                battery_position=glider.battery_position_m,
+                ballast_volume=glider.ballast_volume_m3, fin_angle=glider.fin_angle_rad,
+                thruster_power=glider.electrical_power_w,
+                speed_through_water=glider.speed_through_water_m_s,
+                water_density=venv.water_density_kg_m3,
+                current_velocity=venv.current_velocity_ned, altitude=altitude,
+                initial_north_east=starts[name], start_utc=epoch, name=name)
+            h.log_dir = (Path(log_dir) / name) if log_dir is not None else None
+            if h.log_dir is not None:
+                h.log_dir.mkdir(parents=True, exist_ok=True)
+            h.controller = add_slocum_controller(
+                builder, glider, h.navigation.glider_status,
+                load_slocum_mission(entry.mission.slocum),
+                origin_latlon=(frame.lat0_deg, frame.lon0_deg),
+                profile=entry.mission.slocum.profile, log_dir=h.log_dir,
+                epoch=epoch.timestamp())
+        handles[name] = h
     diagram = builder.Build()
     diagram.set_name(f"scenario:{scenario.name}")
-    return diagram, handles
+    return diagram, MissionHandles(frame, handles, scene_graph, bathy)

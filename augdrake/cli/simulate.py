@@ -14,6 +14,7 @@ def register(sub):
     p.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
     p.add_argument("--out", default="augdrake-out", metavar="DIR",
                    help="output folder (default ./augdrake-out)")
+    p.add_argument("--seed", type=int, metavar="N", help="override the scenario seed")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--json-summary", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -21,6 +22,8 @@ def register(sub):
 
 def run(args) -> int:
     scn = load_scenario(args.scenario)
+    if args.seed is not None:
+        scn.seed = args.seed
     res = run_scenario(scn, args.out, duration_s=args.duration,
                        plots=False if args.no_plots else None)
     s = res.summary
@@ -31,8 +34,15 @@ def run(args) -> int:
               f"{s['wall_s']:.2f} s wall: {s['realtime_factor']:,.0f}x real time "
               f"({s['steps']} integrator steps){' [interrupted]' if s['interrupted'] else ''}")
         for name, v in s["vehicles"].items():
-            print(f"  {name}: {v['distance_m']:.0f} m travelled, {v['yo_cycles']} yo cycles, "
-                  f"max depth {v['max_depth_m']:.1f} m, mean speed through water "
-                  f"{v['mean_speed_through_water_m_s']:.2f} m/s")
+            extra = ""
+            if v["mission"] == "slocum":
+                extra = (f", mission {v['mission_status']}"
+                         f" (result {v['mission_result']}, abort {v['abort_code']})"
+                         f", {v.get('waypoints_reached', 0)} waypoints reached")
+            print(f"  {name} [{v['model']}]: {v['distance_m']:.0f} m travelled, "
+                  f"{v['inflections']} inflections, max depth {v['max_depth_m']:.1f} m, "
+                  f"mean speed through water {v['mean_speed_through_water_m_s']:.2f} m/s{extra}")
+        if s.get("error"):
+            print(f"run stopped early: {s['error']}")
         print("outputs: " + ", ".join(str(f) for f in res.files))
-    return 1 if s["interrupted"] else 0
+    return 1 if s["interrupted"] or s.get("error") else 0

@@ -58,3 +58,50 @@ def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""):
+    """Tracks (north/east) over the bathymetry map with waypoints."""
+    fig, ax = plt.subplots(figsize=(8, 7))
+    if dem is not None:
+        pad = 300.0
+        n_all = np.concatenate([d["north"] for d in tracks.values()])
+        e_all = np.concatenate([d["east"] for d in tracks.values()])
+        for pts in (waypoints or {}).values():
+            if pts:
+                n_all = np.r_[n_all, [p[0] for p in pts]]
+                e_all = np.r_[e_all, [p[1] for p in pts]]
+        n0, n1 = n_all.min() - pad, n_all.max() + pad
+        e0, e1 = e_all.min() - pad, e_all.max() + pad
+        N, E = dem.north, dem.east
+        i = (N >= n0) & (N <= n1)
+        j = (E >= e0) & (E <= e1)
+        if i.any() and j.any():
+            depth = dem.depth[np.ix_(i, j)]
+            land = np.ma.masked_where(~(depth <= 0), np.ones_like(depth))
+            water = np.ma.masked_where(~(depth > 0), depth)
+            if land.count():
+                ax.pcolormesh(E[j], N[i], land, cmap="copper_r", vmin=0, vmax=3,
+                              shading="auto")
+            im = ax.pcolormesh(E[j], N[i], water, cmap="Blues", shading="auto")
+            fig.colorbar(im, ax=ax, label="water depth (m); land brown")
+            finite = np.isfinite(depth)
+            if finite.sum() > 4 and np.nanmax(depth) > np.nanmin(depth):
+                ax.contour(E[j], N[i], depth, levels=8, colors="k", linewidths=0.4, alpha=0.5)
+    for name, d in tracks.items():
+        ax.plot(d["east"], d["north"], lw=1.2, label=name)
+        ax.plot(d["east"][0], d["north"][0], "o", color="green", ms=6)
+        ax.plot(d["east"][-1], d["north"][-1], "s", color="red", ms=6)
+    for name, pts in (waypoints or {}).items():
+        if pts:
+            ax.plot([p[1] for p in pts], [p[0] for p in pts], "k^--", ms=8, lw=0.8,
+                    label=f"{name} waypoints")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.set_aspect("equal")
+    ax.legend(loc="best")
+    ax.set_title(title + " (start o, end s)")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

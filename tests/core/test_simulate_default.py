@@ -9,13 +9,15 @@ import pytest
 
 from augdrake.io.trajectory import read_trajectory_csv
 from augdrake.run import run_scenario
-from augdrake.scenario import load_scenario
+from augdrake.scenario import MISSIONS_DIR, load_scenario
+
+YO = MISSIONS_DIR / "yo_open_loop.yaml"
 
 
 @pytest.fixture(scope="module")
 def run600(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
-    scn = load_scenario()
+    scn = load_scenario(YO)
     return run_scenario(scn, out, duration_s=900.0, progress=False), out
 
 
@@ -28,7 +30,7 @@ def test_yo_between_target_depths(run600):
     assert 18.0 <= z.max() < 20.0
     assert 1.5 < z.min() <= 3.0
     v = res.summary["vehicles"]["glider1"]
-    assert v["yo_cycles"] >= 3
+    assert v["dives"] >= 3
     pitch = d["pitch"][after_first]
     steady = np.abs(np.abs(pitch) - 26) < 1.5
     assert steady.mean() > 0.5  # most of the time at the +-26 deg trim
@@ -47,10 +49,11 @@ def test_outputs_written(run600):
     s = json.loads((out / "summary.json").read_text())
     assert s["simulated_s"] == pytest.approx(900.0)
     assert (out / "glider1_depth.png").stat().st_size > 10_000
+    assert (out / "track.png").stat().st_size > 10_000
 
 
 def test_deterministic(tmp_path):
-    scn = load_scenario()
+    scn = load_scenario(YO)
     a = run_scenario(scn, tmp_path / "a", duration_s=300.0, progress=False, plots=False)
     b = run_scenario(scn, tmp_path / "b", duration_s=300.0, progress=False, plots=False)
     assert (tmp_path / "a" / "glider1_trajectory.csv").read_bytes() == \
@@ -58,18 +61,9 @@ def test_deterministic(tmp_path):
     assert a.summary["steps"] == b.summary["steps"]
 
 
-def test_cli_default_run_writes_outputs(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "simulate", "--duration",
-                        "120", "--out", str(tmp_path), "--no-plots"],
-                       capture_output=True, text=True, check=True)
-    assert "x real time" in r.stdout
-    assert (tmp_path / "glider1_trajectory.csv").exists()
-
-
 def test_bad_scenario_key(tmp_path):
-    from augdrake.scenario import DEFAULT_SCENARIO
     p = tmp_path / "s.yaml"
-    p.write_text(DEFAULT_SCENARIO.read_text().replace("duration_s: 3600", "duraton_s: 3600"))
+    p.write_text(YO.read_text().replace("duration_s: 3600", "duraton_s: 3600"))
     r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "simulate", str(p)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "duraton_s: unknown key" in r.stderr

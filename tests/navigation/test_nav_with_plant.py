@@ -11,7 +11,7 @@ from augdrake import status as ST
 from augdrake.diagrams.glider import add_glider
 from augdrake.diagrams.mission import add_yo_controller
 from augdrake.geo import LocalFrame
-from augdrake.scenario import load_scenario
+from augdrake.scenario import MISSIONS_DIR, load_scenario
 from augdrake.simconfig import make_simulator
 from augdrake.systems.navigation import NavigationConfig, add_navigation
 
@@ -25,7 +25,7 @@ def test_dead_reckoning_error_over_one_plant_yo_is_the_current():
     (TEOS-10 pressure rule, noisy pitch and compass) and the default u_angle_of_attack,
     which differs from the plant's, so this also checks the assumptions are close enough.
     """
-    scn = load_scenario()
+    scn = load_scenario(MISSIONS_DIR / "yo_open_loop.yaml")
     entry = scn.vehicles[0]
     params = scn.vehicle_params(entry)
     yo = entry.mission.yo

@@ -1,0 +1,72 @@
+"""The built-in default scenario: a real Slocum mission over the Woods Hole DEM in the tide."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from augdrake.errors import InputError
+from augdrake.io.trajectory import read_trajectory_csv
+from augdrake.scenario import DEFAULT_SCENARIO, MISSIONS_DIR, load_scenario
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("default")
+    r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "simulate", "--duration",
+                        "1500", "--out", str(out), "--json-summary"],
+                       capture_output=True, text=True, check=True)
+    return json.loads(r.stdout), out
+
+
+def test_default_mission_flies(default_run):
+    s, out = default_run
+    v = s["vehicles"]["glider1"]
+    assert v["mission"] == "slocum" and v["mission_status"] == "running"
+    assert v["abort_code"] is None and v["inflections"] >= 10
+    d = read_trajectory_csv(out / "glider1_trajectory.csv")
+    z = d["depth"]
+    assert 10.0 < z.max() < 13.5           # d_target_depth 11 m in 13-16 m of water
+    # The glider heads north for waypoint A (1.2 km N, 0.4 km W).
+    assert d["north"][-1] > 300.0
+    assert (out / "glider1" / "bb_yo.dba").exists() and (out / "track.png").exists()
+
+
+def test_altimeter_sees_the_seafloor(default_run):
+    _, out = default_run
+    from augdrake.io.dba import read_dba
+    tags, names, units, data = read_dba(out / "glider1" / "bb_yo.dba")
+    col = {n: data[:, i] for i, n in enumerate(names)}
+    alt, depth = col["m_altitude"], col["m_depth"]
+    ok = np.isfinite(alt) & (alt > 0) & (depth > 3)
+    assert ok.sum() > 50
+    water = alt[ok] + depth[ok]
+    assert 12.0 < np.median(water) < 16.5   # the DEM's 13-16 m around the track
+
+
+def test_missing_mission_file_fails_before_run(tmp_path):
+    shutil.copytree(MISSIONS_DIR / "buzzards_bay", tmp_path / "buzzards_bay")
+    (tmp_path / "buzzards_bay" / "mafiles" / "yo20.ma").unlink()
+    p = tmp_path / "s.yaml"
+    p.write_text(DEFAULT_SCENARIO.read_text())
+    with pytest.raises(InputError, match="yo20.ma|yo.*20"):
+        load_scenario(p)
+    p.write_text(DEFAULT_SCENARIO.read_text().replace("bb_yo.mi", "nope.mi"))
+    with pytest.raises(InputError, match="mission file not found"):
+        load_scenario(p)
+
+
+def test_dem_not_covering_the_mission_fails_before_run(tmp_path):
+    shutil.copytree(MISSIONS_DIR / "buzzards_bay", tmp_path / "buzzards_bay")
+    p = tmp_path / "s.yaml"
+    p.write_text(DEFAULT_SCENARIO.read_text().replace(
+        "origin: {lat_deg: 41.545, lon_deg: -70.69}", "origin: {lat_deg: 41.0, lon_deg: -70.0}")
+        .replace("north_m: 0.0, east_m: 0.0", "lat_deg: 41.0, lon_deg: -70.0"))
+    r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "simulate", str(p),
+                        "--duration", "10", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "cover" in r.stderr.lower() or "outside" in r.stderr.lower()
