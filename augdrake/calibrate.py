@@ -107,24 +107,19 @@ def fit_steady_state(s: Series, mask, fp: FlightModelParams, fit=("cd0", "mg")):
         start.glider_volume_m3 = fp.glider_mass_kg / rho_med
     x0 = np.array([getattr(start, n) for n in names])
     scale = np.array([_SCALE[n] for n in names])
-    k0 = fm.FlightConstants.from_params(start)
     sel = np.flatnonzero(mask)
     sub = Series(*(getattr(s, f.name)[sel] if isinstance(getattr(s, f.name), np.ndarray)
                    else getattr(s, f.name) for f in dataclasses.fields(Series)))
 
     def resid(x):
-        k = k0.replace(**{_KEY[n]: v for n, v in zip(names, x)})
-        return steady_w(k, sub)[2] - sub.w_obs
+        p = dataclasses.replace(start, **{n: float(v) for n, v in zip(names, x)})
+        return steady_w(fm.FlightConstants.from_params(p), sub)[2] - sub.w_obs
 
     lo = np.array([1e-3 if n == "cd0" else 0.0 for n in names])
     res = least_squares(resid, x0, x_scale=scale, bounds=(lo, np.inf), method="trf")
     out = dataclasses.replace(start, **{n: float(v) for n, v in zip(names, res.x)})
     return out, {"n": int(sel.size), "mse": float(np.mean(res.fun ** 2)),
                  "fitted": dict(zip(names, map(float, res.x)))}
-
-
-_KEY = {"cd0": "cd0", "glider_mass_kg": "m_g", "glider_volume_m3": "V_g",
-        "compressibility_per_pa": "eps", "hull_lift_slope_per_rad": "a"}
 
 
 def _past_window_max(x, t, window_s):
