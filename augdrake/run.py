@@ -208,7 +208,9 @@ def _plots(scenario, mh, out: Path) -> list[Path]:
                 pts = [mh.frame.to_ne(w.lat_deg, w.lon_deg)
                        for b in load_slocum_mission(h.entry.mission.slocum).behaviors
                        for w in b.waypoints if w.units == 2]
-                waypoints[name] = [(float(n), float(e)) for n, e in pts]
+                pts = [(float(n), float(e)) for n, e in pts]
+                if pts not in waypoints.values():  # several vehicles flying one mission
+                    waypoints[name] = pts
         track_figure(tracks, png, dem=mh.bathymetry.dem if mh.bathymetry else None,
                      waypoints=waypoints, title=scenario.name)
         files.append(png)

@@ -1,7 +1,7 @@
 # The built-in default scenario: one hybrid glider (the paper's verification vehicle) flying an
 # open-loop yo between 3 m and 18 m for one simulated hour in Buzzards Bay, off Woods Hole
 # (the AUG Sim "BuzzBay" area; the seafloor there is ~20-28 m deep).
-name: default
+name: yo_open_loop
 description: One glider, open-loop yo 3-18 m, 1 h, Buzzards Bay (Woods Hole, MA)
 origin: {lat_deg: 41.535, lon_deg: -70.685}
 start_utc: "2021-04-10T14:52:00Z"

@@ -70,3 +70,20 @@ def test_dem_not_covering_the_mission_fails_before_run(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "cover" in r.stderr.lower() or "outside" in r.stderr.lower()
+
+
+def test_scenario_check_cli():
+    r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "scenario", "check",
+                        str(MISSIONS_DIR / "fleet.yaml")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("vehicle glider") == 3 and "kinematic" in r.stdout
+
+
+def test_scenario_check_reports_typo(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text((MISSIONS_DIR / "fleet.yaml").read_text().replace("sensors: {altimeter",
+                                                                   "sensor: {altimeter", 1))
+    r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "scenario", "check", str(p)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "vehicles[0].sensor: unknown key" in r.stderr
+    assert f"{p}:" in r.stderr

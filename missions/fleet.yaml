@@ -1,0 +1,38 @@
+# Three gliders in one run over the Woods Hole DEM in the ACT1951 tide: two 6-DOF field
+# gliders and one kinematic (flight-model) glider, each flying bb_yo.mi from its own start,
+# each with an altimeter against the shared bathymetry tiles, each feeling the current at its
+# own position and depth.
+name: fleet
+description: Three gliders (2 dynamic, 1 kinematic) fly bb_yo.mi in Buzzards Bay
+origin: {lat_deg: 41.545, lon_deg: -70.69}
+start_utc: "2021-04-10T14:52:00Z"
+duration_s: 7200
+seed: 7
+vehicles:
+  - name: glider1
+    vehicle: field
+    start: {north_m: 0.0, east_m: 0.0, heading_deg: 0.0}
+    mission: {slocum: {file: buzzards_bay/missions/bb_yo.mi}}
+    sensors: {altimeter: {max_range_m: 60.0}}
+  - name: glider2
+    vehicle: field
+    start: {north_m: -300.0, east_m: 300.0, heading_deg: 0.0}
+    mission: {slocum: {file: buzzards_bay/missions/bb_yo.mi}}
+    sensors: {altimeter: {max_range_m: 60.0}}
+  - name: glider3
+    vehicle: field
+    model: kinematic
+    start: {north_m: 200.0, east_m: -300.0, heading_deg: 90.0}
+    mission: {slocum: {file: buzzards_bay/missions/bb_yo.mi}}
+    sensors: {altimeter: {max_range_m: 60.0}}
+environment:
+  current:
+    layers:
+      - type: tide_events
+        name: ACT1951 Buzzards Bay
+        file: buzzards_bay/data/ACT1951_1_Annual_2021.csv
+        flood_toward_deg: 255.0
+        ebb_toward_deg: 69.0
+  bathymetry: {}
+outputs:
+  sample_period_s: 4.0
