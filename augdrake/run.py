@@ -25,6 +25,33 @@ class RunResult:
     files: list[Path] = field(default_factory=list)
 
 
+class _StopRequest:
+    """Ctrl-C / SIGTERM during a run: ask the simulator to stop at the end of the step."""
+
+    def __init__(self):
+        self.requested = False
+        self._old = {}
+
+    def _handler(self, signum, frame):
+        if self.requested:  # a second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self):
+        import signal
+        import threading
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
 class _Progress:
     def __init__(self, duration, enabled, every_s=2.0):
         self.duration, self.enabled, self.every = duration, enabled, every_s
@@ -91,25 +118,31 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                 g.fin_angle_rad.Eval(cf)[0], g.thrust_n.Eval(ct)[0],
                 g.electrical_power_w.Eval(ct)[0]))
 
+    stop = _StopRequest()
+
     def monitor(context):
         t = context.get_time()
         if t >= next_log[0]:
             log_all(t)
             next_log[0] = t + period
         prog.update(t)
+        if stop.requested:
+            # End the run between steps, so nothing unwinds through Drake mid-step.
+            return EventStatus.ReachedTermination(None, "interrupted by the user")
         return EventStatus.Succeeded()
 
     mh.install(sim, monitor)
     wall0 = time.perf_counter()
-    interrupted = False
     error = None
-    try:
-        sim.Initialize()
-        sim.AdvanceTo(duration)
-    except KeyboardInterrupt:
-        interrupted = True
-    except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
-        error = str(e).splitlines()[0]
+    with stop:
+        try:
+            sim.Initialize()
+            sim.AdvanceTo(duration)
+        except KeyboardInterrupt:
+            stop.requested = True
+        except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
+            error = str(e).splitlines()[0]
+    interrupted = stop.requested
     wall = time.perf_counter() - wall0
     t_end = root.get_time()
     if not interrupted and error is None:

@@ -87,3 +87,33 @@ def test_scenario_check_reports_typo(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "vehicles[0].sensor: unknown key" in r.stderr
     assert f"{p}:" in r.stderr
+
+
+def test_interrupted_long_run_keeps_readable_outputs(tmp_path):
+    """Stop a 24 h run part-way (SIGTERM; Ctrl-C takes the same path): every output up to that
+    point is readable and the summary says interrupted."""
+    import signal
+    import time
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "augdrake.cli.main", "simulate", "--duration",
+                          "86400", "--out", str(out), "--no-plots"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    csv = out / "glider1_trajectory.csv"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:
+        if csv.exists() and csv.read_text().count("\n") > 150:
+            break
+        time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 1, stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] and 400 < s["simulated_s"] < 86400
+    d = read_trajectory_csv(csv)
+    assert d["time"][-1] <= s["simulated_s"] and len(d["time"]) > 100
+    from augdrake.io.dba import read_dba
+    _, names, _, data = read_dba(out / "glider1" / "bb_yo.dba")
+    assert data.shape[0] > 50 and "m_depth" in names
+    from scipy.io import netcdf_file
+    with netcdf_file(out / "glider1_trajectory.nc", "r", mmap=False) as nc:
+        assert len(nc.variables["time"][:]) == len(d["time"])
