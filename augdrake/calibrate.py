@@ -168,28 +168,37 @@ def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
 
 
 def modelled_pitch(k: fm.FlightConstants, s: Series, tau_pitch=None, tau_v=None):
-    """Pitch of the kinematic mode replayed from the actuators: trim -> lag tau_pitch on theta
-    and the short rate lag tau_v of flight_derivatives (both exact for inputs held over a
-    sample), started from the first measured pitch."""
+    """Pitch of the kinematic mode replayed from the actuators, started from the first
+    measured pitch: theta' = q, q' = ((target - theta)/tau_pitch - q)/tau_v as in
+    flight_derivatives, sampled exactly (matrix exponential) for the trim target linear
+    between samples, as the system sees first-order-hold inputs."""
+    from scipy.linalg import expm
     tau_p = k.tau_pitch if tau_pitch is None else tau_pitch
     tv = k.tau_v if tau_v is None else tau_v
     target = fm.trim_pitch(fm.NUMPY, k, s.dV, s.d_b, s.p)
+    # Augmented [theta, q, target, d target/dt]: exp(M dt) maps a sample to the next.
+    M = np.zeros((4, 4))
+    M[0, 1] = 1.0
+    M[1, 0] = -1.0 / (tau_p * tv)
+    M[1, 1] = -1.0 / tv
+    M[1, 2] = 1.0 / (tau_p * tv)
+    M[2, 3] = 1.0
+    cache = {}
     n = len(s.t)
     th = np.empty(n)
     th[0] = s.theta[0] if np.isfinite(s.theta[0]) else target[0]
-    q = 0.0
-    dts = np.diff(s.t)
-    # theta' = q, q' = ((target - theta)/tau_p - q)/tv: integrated in exact sub-steps.
+    x, q = float(th[0]), 0.0
+    dts = np.round(np.diff(s.t), 3)
     for i in range(1, n):
         dt = dts[i - 1]
-        nsub = max(1, int(math.ceil(dt / (0.5 * tv))))
-        h = dt / nsub
-        x, qq, tg = th[i - 1], q, target[i - 1]
-        for _ in range(nsub):
-            # semi-implicit Euler on the 2x2 linear system (stable for h < tv)
-            qq = (qq + h * (tg - x) / (tau_p * tv)) / (1.0 + h / tv)
-            x = x + h * qq
-        th[i], q = x, qq
+        E = cache.get(dt)
+        if E is None:
+            E = cache[dt] = expm(M * dt)[:2].tolist()
+        u0 = target[i - 1]
+        du = (target[i] - u0) / dt
+        x, q = (E[0][0] * x + E[0][1] * q + E[0][2] * u0 + E[0][3] * du,
+                E[1][0] * x + E[1][1] * q + E[1][2] * u0 + E[1][3] * du)
+        th[i] = x
     return th
 
 

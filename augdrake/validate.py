@@ -34,10 +34,15 @@ def replay_kinematic(s: Series, v: VehicleParams) -> dict:
 
 
 def _lag(x, a):
+    """First-order lag y' = (x - y)/tau sampled exactly for x linear between samples
+    (a = exp(-dt/tau))."""
     y = np.empty_like(x)
     y[0] = x[0]
+    b = np.where(a < 1.0, (1.0 - a) / np.maximum(-np.log(np.maximum(a, 1e-300)), 1e-300), 1.0)
     for i in range(1, len(x)):
-        y[i] = a[i - 1] * y[i - 1] + (1.0 - a[i - 1]) * x[i - 1]
+        # exact for a ramp: y1 = a y0 + (1-a) x0 + (1 - b) (x1 - x0), b = (1-a)/(dt/tau)
+        y[i] = a[i - 1] * y[i - 1] + (1.0 - a[i - 1]) * x[i - 1] + (1.0 - b[i - 1]) * (
+            x[i] - x[i - 1])
     return y
 
 

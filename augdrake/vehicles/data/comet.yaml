@@ -1,6 +1,6 @@
 # augdrake calibrate comet-2016-174_ctd.csv --out comet.yaml --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
-# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.0 s (rms 0.95 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
+# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 name: comet
 mass:
@@ -90,7 +90,7 @@ flight_model:
   pitch_t2_per_m: -25.0
   pitch_t3: 0.1403732532446459
   pitch_t4_per_pa: 0.0
-  pitch_time_constant_s: 4.019850794154737
+  pitch_time_constant_s: 4.237368002831183
   turn_gain_per_m: 0.15137920951041367
   fin_neutral_rad: 0.00830526071929995
   turn_time_constant_s: 5.0

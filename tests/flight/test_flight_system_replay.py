@@ -1,0 +1,59 @@
+"""The Drake GliderFlightModel and the vectorized replay used by validate are one model: drive
+the system with 40 min of comet's measured actuators and compare."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from augdrake.calibrate import prepare, running_mean
+from augdrake.io.flightdata import read_flight_csv
+from augdrake.physics import flight_model as fm
+from augdrake.physics.scalar import FLOAT
+from augdrake.systems.flight_model import GliderFlightModel
+from augdrake.validate import replay_kinematic
+from augdrake.vehicles.params import DATA_DIR, load_vehicle
+
+pytestmark = pytest.mark.slow
+
+
+def test_system_matches_replay_on_measured_actuators(shared_data):
+    v = load_vehicle(str(DATA_DIR / "comet.yaml"))
+    d = read_flight_csv(shared_data / "flight" / "comet-2016-174_ctd.csv")
+    s = prepare(d, v.flight_model.pitch_sensor)
+    n = np.searchsorted(s.t, s.t[0] + 2400.0)
+    t = s.t[:n] - s.t[0]
+    b = DiagramBuilder()
+    g = b.AddSystem(GliderFlightModel(v))
+    for name, series in [("battery_position_m", s.d_b), ("ballast_volume_m3", -s.dV),
+                         ("fin_angle_rad", s.fin), ("water_density_kg_m3", s.rho)]:
+        traj = PiecewisePolynomial.FirstOrderHold(t, series[:n].reshape(1, -1))
+        src = b.AddSystem(TrajectorySource(traj))
+        b.Connect(src.get_output_port(), g.GetInputPort(name))
+    for name, val in [("thrust_n", [0.0]), ("current_velocity_ned", [0.0, 0.0, 0.0])]:
+        b.Connect(b.AddSystem(ConstantVectorSource(val)).get_output_port(),
+                  g.GetInputPort(name))
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    gc = g.GetMyContextFromRoot(ctx)
+    k = fm.FlightConstants.from_params(v.flight_model)
+    g.set_initial_state(gc, fm.steady_state(FLOAT, k, (0.0, 0.0, s.z[0]), s.theta[0], 0.0,
+                                            s.dV[0], s.rho[0]))
+    th, wu = np.empty(n), np.empty(n)
+    for i, ti in enumerate(t):
+        sim.AdvanceTo(ti)
+        x = g.GetOutputPort("state").Eval(gc)
+        th[i] = x[4]
+        wu[i] = -g.GetOutputPort("velocity_ned").Eval(gc)[2]
+    sub = prepare(d, v.flight_model.pitch_sensor)
+    for f in ("t", "p", "theta", "dV", "d_b", "fin", "rho", "z", "w_obs"):
+        setattr(sub, f, getattr(sub, f)[:n])
+    rep = replay_kinematic(sub, v)
+    deep = sub.z > 3.0
+    assert np.degrees(np.max(np.abs(th - rep["theta"])[deep])) < 0.2
+    # The system takes the pressure from its own depth, the replay the measured one.
+    dw = running_mean(wu - rep["w_up"], t, 60.0)[deep]
+    assert 100 * np.sqrt(np.mean(dw ** 2)) < 0.15
