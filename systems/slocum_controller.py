@@ -62,6 +62,16 @@ class SlocumController(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
         self._log_dir = log_dir
         self._log = None
+        self._hooks = []
+
+    def add_cycle_hook(self, hook) -> None:
+        """Run ``hook.before_cycle(engine, t)`` just before and ``hook.after_cycle(engine, t)``
+        just after every control cycle of a running mission (inside the update event, on the
+        engine of the Context being updated). Before: queue inputs with ``engine.put`` /
+        ``engine.keystroke`` (applied at step 3 of this cycle, i.e. "received during the last
+        cycle"); after: read the new values (extctl ``$SD``, console reports); events added then
+        reach this cycle's mission log. A side channel like the log: one Context at a time."""
+        self._hooks.append(hook)
 
     def engine(self, context) -> SlocumEngine:
         """The engine in this Context (read-only use: inspect s, events, status)."""
@@ -71,7 +81,12 @@ class SlocumController(LeafSystem):
         eng = state.get_mutable_abstract_state(self._engine).get_mutable_value()
         if eng.running:
             sensors = sensors_from_status(self._status.Eval(context))
-            eng.step(context.get_time(), sensors)
+            t = context.get_time()
+            for h in self._hooks:
+                h.before_cycle(eng, t)
+            eng.step(t, sensors)
+            for h in self._hooks:
+                h.after_cycle(eng, t)
             if self._log_dir is not None:
                 if self._log is None:
                     from augdrake.slocum.mlog import MissionLog

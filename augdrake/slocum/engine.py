@@ -1151,12 +1151,14 @@ class SlocumEngine:
         s["x_hit_a_waypoint"] = 0.0
         self._navigation(first)
         self._comms()
-        # 3. inputs received since the last cycle
+        # 3. inputs received since the last cycle. The dead-man clear comes first, so a mode
+        # word the BSD asserted during the last cycle holds for this one and lapses only if it
+        # is not re-asserted.
+        if self.profile == "bsd" and s["u_mission_mode_clear"] != 0:
+            s["u_mission_mode"] = 0.0
         for name, value in self.pending_puts:
             s[name] = value
         self.pending_puts = []
-        if self.profile == "bsd" and s["u_mission_mode_clear"] != 0:
-            s["u_mission_mode"] = 0.0
         # 4. layered control
         if self.status == "running":
             self._layered_control()

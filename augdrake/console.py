@@ -1,0 +1,308 @@
+"""A GliderDOS-like console on a running simulation (spec section 16), as a Python API and as
+text commands (``augdrake console`` reads them from a terminal while the simulation runs).
+
+    con = Console(simulator, mission_handles, "glider1")
+    con.report("m_depth", "m_altitude")      # printed every cycle   (report ++ m_depth ...)
+    con.run(600)                             # advance 600 s          (run 600)
+    con.get("m_depth")                       #                        (get m_depth)
+    con.put("u_mission_param_a", 6.0)        # applied next cycle     (put u_mission_param_a 6)
+    con.key("^R")                            # resume at the dialog   (^R)
+    con.set_current(0.3, 90.0)               # uniform 0.3 m/s toward east (current 0.3 90)
+
+``put`` and keystrokes go through the controller's cycle hook, so they reach the mission at
+step 3 of the next control cycle, exactly like a pilot typing on the glider; the engine keeps
+keystrokes until a dialog reads them (``^C`` at a dialog ends the mission, ``^R`` resumes,
+``^E`` extends, ``^F`` re-reads the .ma files). ``abort`` ends the dive with
+MS_ABORT_USER_INTERRUPT (the glider flies its abort sequence to the surface). ``current`` changes
+the water current on the fly (replace or add a uniform current, or restore the scenario's).
+
+Threads: ``run`` may be called in one thread while ``execute``/``put``/``key``/``get``/``stop``
+are called from another (the terminal); commands that touch the Drake Context are queued and
+applied by the simulation thread between its one-cycle ``AdvanceTo`` chunks.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import shlex
+import threading
+from collections import deque
+from typing import Callable
+
+import numpy as np
+
+KEYS = ("^C", "^R", "^E", "^P", "^F")
+
+HELP = """commands:
+  report ++ NAME...   print sensors every cycle      report -- NAME...   stop printing them
+  report clearall     stop all reports               report list         what is reported
+  get NAME            one sensor now                 put NAME VALUE      set a sensor (next cycle)
+  ^C ^R ^E ^P ^F      keystrokes (dialog: ^C end mission, ^R resume, ^E extend, ^F re-read)
+  abort               end the dive now (MS_ABORT_USER_INTERRUPT, abort sequence to the surface)
+  current SPEED TOWARD_DEG      uniform current (m/s, direction it flows toward, deg true)
+  current add SPEED TOWARD_DEG  add a uniform current to the scenario's
+  current off         back to the scenario's current
+  run [SECONDS]       advance the simulation (all of it without SECONDS)
+  stop                pause the simulation           status              time, mission, depth
+  help                this text                      quit                end the session"""
+
+
+class _OverrideCurrent:
+    """Wraps a current source: replace it (``add`` False) or add a uniform NED vector."""
+
+    def __init__(self, base, v_ned, add: bool):
+        self.base, self.v, self.add = base, np.asarray(v_ned, float), add
+
+    def velocity_ned(self, t, n, e, d):
+        if self.add:
+            return np.asarray(self.base.velocity_ned(t, n, e, d), float) + self.v
+        return self.v.copy()
+
+
+class _Inputs:
+    """The controller cycle hook: queued puts/keys in, report lines and snapshots out."""
+
+    def __init__(self, console: "Console"):
+        self.c = console
+        self.q: deque = deque()
+        self.snapshot: dict = {}
+        self.t = 0.0
+
+    def before_cycle(self, eng, t):
+        while self.q:
+            kind, a, b = self.q.popleft()
+            if kind == "put":
+                eng.put(a, b)
+                eng.event(f"console: put {a} {b:g}")
+            elif kind == "key":
+                eng.keystroke(a)
+                eng.event(f"console: keystroke {a}")
+            elif kind == "abort":
+                from .slocum.engine import MS_ABORT_USER_INTERRUPT
+                eng.abort(MS_ABORT_USER_INTERRUPT, "console abort")
+
+    def after_cycle(self, eng, t):
+        self.t = t
+        self.snapshot = eng.s            # replaced by the engine copy of the next update
+        if self.c.reported:
+            vals = "  ".join(f"{n}({eng.s.get(n, float('nan')):.6g})" for n in self.c.reported)
+            self.c.emit(f"{t:9.0f} s  {vals}")
+
+
+class Console:
+    """Console of one Slocum vehicle in ``mission_handles`` simulated by ``simulator``.
+    ``emit``: where report lines and messages go (default: collected in ``self.lines``)."""
+
+    def __init__(self, simulator, mission_handles, vehicle_name: str | None = None, *,
+                 emit: Callable[[str], None] | None = None, end_time: float | None = None):
+        self.sim = simulator
+        self.mh = mission_handles
+        names = [n for n, h in mission_handles.vehicles.items() if h.kind == "slocum"]
+        if vehicle_name is None:
+            if not names:
+                raise ValueError("no vehicle flies a Slocum mission")
+            vehicle_name = names[0]
+        self.name = vehicle_name
+        self.h = mission_handles.vehicles[vehicle_name]
+        self.ctrl = self.h.controller
+        self.lines: list[str] = []
+        self.emit = emit or self.lines.append
+        self.reported: list[str] = []
+        self.end_time = end_time
+        self._hook = _Inputs(self)
+        self.ctrl.add_cycle_hook(self._hook)
+        self._actions: "queue.Queue" = queue.Queue()
+        self._running = threading.Event()
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._orig_current = None
+        self._runner = None
+
+    # ---------------------------------------------------------------- engine access
+    def _ctx(self):
+        return self.ctrl.GetMyContextFromRoot(self.sim.get_context())
+
+    def engine(self):
+        return self.ctrl.engine(self._ctx())
+
+    @property
+    def time(self) -> float:
+        return self.sim.get_context().get_time()
+
+    def get(self, name: str) -> float:
+        name = name.lower()
+        s = self._hook.snapshot if self._running.is_set() else self.engine().s
+        if name not in s:
+            raise KeyError(f"no sensor {name}")
+        return float(s[name])
+
+    def put(self, name: str, value: float) -> None:
+        self._hook.q.append(("put", name.lower(), float(value)))
+
+    def key(self, key: str) -> None:
+        k = key.upper().replace("CTRL-", "^")
+        if k not in KEYS:
+            raise ValueError(f"unknown keystroke {key!r} (one of {' '.join(KEYS)})")
+        self._hook.q.append(("key", k, None))
+
+    def abort(self) -> None:
+        self._hook.q.append(("abort", None, None))
+
+    def report(self, *names: str, add: bool = True) -> list[str]:
+        for n in names:
+            n = n.lower()
+            if add and n not in self.reported:
+                self.reported.append(n)
+            elif not add and n in self.reported:
+                self.reported.remove(n)
+        return list(self.reported)
+
+    # ---------------------------------------------------------------- current on the fly
+    def set_current(self, speed_m_s: float | None, toward_deg: float = 0.0, *,
+                    add: bool = False) -> None:
+        """Uniform current of ``speed_m_s`` flowing toward ``toward_deg`` (true, clockwise
+        from north), replacing (or with ``add`` adding to) the scenario's; None restores it.
+        Takes effect from the next integration step."""
+        if speed_m_s is None:
+            v = None
+        else:
+            a = math.radians(toward_deg)
+            v = (speed_m_s * math.cos(a), speed_m_s * math.sin(a), 0.0)
+        self._do(lambda: self._apply_current(v, add))
+
+    def _apply_current(self, v, add):
+        sysm = self.h.environment.current_system
+        if hasattr(sysm, "source"):                    # OceanCurrent (a current field)
+            if self._orig_current is None:
+                self._orig_current = sysm.source
+            sysm.source = self._orig_current if v is None else \
+                _OverrideCurrent(self._orig_current, v, add)
+        else:                                          # ConstantVectorSource
+            ctx = sysm.GetMyContextFromRoot(self.sim.get_mutable_context())
+            val = sysm.get_mutable_source_value(ctx)
+            if self._orig_current is None:
+                self._orig_current = np.array(val.get_value())
+            new = self._orig_current if v is None else \
+                (self._orig_current + np.asarray(v) if add else np.asarray(v))
+            val.SetFromVector(new)
+        self.emit("current: " + ("scenario's" if v is None else
+                                 f"{'+' if add else ''}{math.hypot(v[0], v[1]):.3f} m/s toward "
+                                 f"{math.degrees(math.atan2(v[1], v[0])) % 360:.0f} deg"))
+
+    def _do(self, fn):
+        """Run ``fn`` now, or in the simulation thread if it is advancing."""
+        if self._running.is_set() and threading.current_thread() is not self._runner:
+            self._actions.put(fn)
+        else:
+            fn()
+
+    # ---------------------------------------------------------------- running
+    def run(self, duration: float | None = None) -> float:
+        """Advance ``duration`` s (default: to ``end_time``) in one-cycle chunks, applying
+        queued commands between chunks; returns the simulation time reached. ``stop()``
+        (from another thread) or the end of the mission ends it early."""
+        t = self.time
+        t_end = t + duration if duration is not None else self.end_time
+        if t_end is None:
+            raise ValueError("run() needs a duration or the console's end_time")
+        chunk = self.ctrl.cycle_time
+        self._stop.clear()
+        self._runner = threading.current_thread()
+        self._running.set()
+        try:
+            while self.time < t_end - 1e-9 and not self._stop.is_set():
+                self._drain()
+                self.sim.AdvanceTo(min(self.time + chunk, t_end))
+                if not self.engine().running:
+                    self.emit(f"mission ended: status {self.engine().result}")
+                    break
+        finally:
+            self._running.clear()
+            self._drain()
+        return self.time
+
+    def _drain(self):
+        while True:
+            try:
+                fn = self._actions.get_nowait()
+            except queue.Empty:
+                return
+            fn()
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    @property
+    def running(self) -> bool:
+        return self._running.is_set()
+
+    def status(self) -> str:
+        s = self._hook.snapshot if self._running.is_set() else self.engine().s
+        eng_status = "?" if not s else ("in dialog" if s.get("x_in_surface_dialog") else
+                                        f"x_mission_status {s.get('x_mission_status', 0):g}")
+        return (f"t = {self.time:.0f} s  {self.name}: {eng_status}, "
+                f"m_depth {s.get('m_depth', float('nan')):.2f} m, "
+                f"m_altitude {s.get('m_altitude', float('nan')):.2f} m")
+
+    # ---------------------------------------------------------------- text commands
+    def execute(self, line: str, *, run_async: Callable | None = None) -> str:
+        """One GliderDOS-like command line -> its reply text ('' if none). ``run`` blocks
+        unless ``run_async(duration)`` is given (the terminal starts a thread)."""
+        try:
+            tok = shlex.split(line)
+        except ValueError as e:
+            return f"? {e}"
+        if not tok:
+            return ""
+        cmd = tok[0].lower()
+        args = tok[1:]
+        try:
+            if cmd in ("help", "?"):
+                return HELP
+            if cmd.upper().replace("CTRL-", "^") in KEYS:
+                self.key(cmd)
+                return f"{cmd.upper()} queued"
+            if cmd == "get" and len(args) == 1:
+                return f"sensor: {args[0].lower()} = {self.get(args[0]):.10g}"
+            if cmd == "put" and len(args) == 2:
+                self.put(args[0], float(args[1]))
+                return f"{args[0].lower()} = {float(args[1]):g} (next cycle)"
+            if cmd == "report":
+                if args and args[0] == "++":
+                    return "reporting: " + " ".join(self.report(*args[1:]))
+                if args and args[0] == "--":
+                    return "reporting: " + " ".join(self.report(*args[1:], add=False))
+                if args == ["clearall"]:
+                    self.reported.clear()
+                    return "reports cleared"
+                if args in (["list"], []):
+                    return "reporting: " + (" ".join(self.reported) or "nothing")
+                if args:
+                    return "reporting: " + " ".join(self.report(*args))
+            if cmd == "abort" and not args:
+                self.abort()
+                return "abort queued"
+            if cmd == "current":
+                if args == ["off"]:
+                    self.set_current(None)
+                    return "current: back to the scenario's"
+                add = bool(args) and args[0] == "add"
+                nums = args[1:] if add else args
+                if len(nums) == 2:
+                    self.set_current(float(nums[0]), float(nums[1]), add=add)
+                    return ""
+            if cmd == "run" and len(args) <= 1:
+                dur = float(args[0]) if args else None
+                if run_async is not None:
+                    run_async(dur)
+                    return "running"
+                return f"t = {self.run(dur):.0f} s"
+            if cmd == "stop" and not args:
+                self.stop()
+                return "stopping"
+            if cmd == "status" and not args:
+                return self.status()
+        except (KeyError, ValueError) as e:
+            return f"? {e}"
+        return f"? unknown command or arguments: {line.strip()} (help lists them)"
