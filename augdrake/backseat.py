@@ -275,6 +275,8 @@ class BackseatEndpoint:
         self._ever_connected = False
         self._t_full = -1e18
         self._closed = False
+        self._before = False
+        self._deferred: list[str] = []
 
     @property
     def address(self) -> str:
@@ -289,7 +291,11 @@ class BackseatEndpoint:
         getattr(log, level)("[%s t=%.0f] %s", self.address, self._t, text)
         self.stats.events.append((self._t, level, text))
         if self._eng is not None and level != "debug":
-            self._eng.event(f"extctl: {text}")
+            # the engine's step() starts a fresh event list: hold events from before it
+            if self._before:
+                self._deferred.append(text)
+            else:
+                self._eng.event(f"extctl: {text}")
         if self._log_file is not None:
             self._log_file.write(f"{self._t:10.1f} {level:7s} {text}\n")
 
@@ -299,7 +305,11 @@ class BackseatEndpoint:
         self._t, self._eng = t, eng
         if not self.link_up:
             return
-        self._pump()                              # free-running: whatever arrived meanwhile
+        self._before = True
+        try:
+            self._pump()                          # free-running: whatever arrived meanwhile
+        finally:
+            self._before = False
         s = eng.s
         mode = None
         for w in self.session.take_pending():
@@ -319,6 +329,9 @@ class BackseatEndpoint:
         """Send this cycle's ``$SD`` and (lockstep) wait for the backseat's answer."""
         self._t, self._eng = t, eng
         self.stats.cycles += 1
+        for text in self._deferred:
+            eng.event(f"extctl: {text}")
+        self._deferred.clear()
         s = eng.s
         want_up = self.always_on or s.get(self.start_sensor, -1.0) >= 0
         if not eng.running:
@@ -329,6 +342,8 @@ class BackseatEndpoint:
                 if self.lockstep and not self._ever_connected:
                     self._wait_connection(self.connect_timeout_s)
                 self.transport.poll()
+                if getattr(self.transport, "new_connection", False):
+                    self.transport.new_connection = False     # greeted just below
                 self._was_connected = self.transport.connected
                 if self._was_connected:
                     self._ever_connected = True
@@ -418,6 +433,10 @@ class BackseatEndpoint:
             if left <= 0:
                 break
             ready = self.transport.wait_readable(min(self.quiet_s, left) if lines else left)
+            if getattr(self.transport, "new_connection", False):
+                self._check_connection(s)         # a new TCP client: greet it right away
+                self._flush()
+                continue
             if not ready:
                 busy = self.session.download is not None or self.session.upload is not None
                 if lines and not busy:
