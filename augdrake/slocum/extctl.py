@@ -455,17 +455,17 @@ class ExtctlSession:
 
     def _on_SW(self, fields):
         if not fields:
-            return self.error("empty $SW")
+            return self.error("empty SW")
         for pair in fields:
             i_txt, sep, v_txt = pair.partition(":")
             try:
                 i = int(i_txt)
                 v = float(v_txt)
             except ValueError:
-                self.error("bad $SW pair", pair)
+                self.error("bad SW pair", pair)
                 continue
             if not sep or not math.isfinite(v):
-                self.error("bad $SW pair", pair)
+                self.error("bad SW pair", pair)
                 continue
             e = self.ini.by_index.get(i)
             if e is None:
@@ -484,9 +484,9 @@ class ExtctlSession:
         try:
             mask, value = (int(f) for f in fields)
         except ValueError:
-            return self.error("bad $MD", ",".join(fields))
+            return self.error("bad MD", ",".join(fields))
         if mask < 0 or value < 0:
-            return self.error("bad $MD", ",".join(fields))
+            return self.error("bad MD", ",".join(fields))
         self.pending.append(ModeBits(mask, value))
         self.on_log("info", f"u_mission_mode bits mask {mask} value {value} (next cycle)")
 
@@ -512,9 +512,9 @@ class ExtctlSession:
 
     def _on_FR(self, fields):
         if not fields or not fields[0]:
-            return self.error("$FR without a file name")
+            return self.error("FR without a file name")
         if len(fields) > 1 and not self.newer:
-            return self.error("$FR with a directory needs newer firmware")
+            return self.error("FR with a directory needs newer firmware")
         name = fields[0]
         p = self._read_path(name, fields[1] if len(fields) > 1 else None)
         if p is None:
@@ -542,12 +542,12 @@ class ExtctlSession:
 
     def _on_GO(self, fields):
         if self.download is None:
-            return self.error("$GO without a file transfer")
+            return self.error("GO without a file transfer")
         self._next_chunk()
 
     def _on_FW(self, fields):
         if not fields or not fields[0]:
-            return self.error("$FW without a file name")
+            return self.error("FW without a file name")
         if self.write_root is None:
             return self.error("no writable card", fields[0])
         parts = _safe_parts(fields[0])
@@ -560,19 +560,19 @@ class ExtctlSession:
 
     def _on_FO(self, fields):
         if self.upload is None:
-            return self.error("$FO without $FW")
+            return self.error("FO without FW")
         try:
             chunk = base64.b64decode(fields[0] if fields else "", validate=True)
         except (binascii.Error, ValueError):
             self.upload = None
-            return self.error("bad base64 in $FO: upload dropped")
+            return self.error("bad base64 in FO: upload dropped")
         self.upload.chunks.append(chunk)
         if self.newer:
             self.send("NEXT")
 
     def _on_FC(self, fields):
         if self.upload is None:
-            return self.error("$FC without $FW")
+            return self.error("FC without FW")
         u, self.upload = self.upload, None
         u.path.parent.mkdir(parents=True, exist_ok=True)
         data = b"".join(u.chunks)
