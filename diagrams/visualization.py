@@ -50,8 +50,8 @@ ROOT = "/augdrake"
 GLIDER_COLORS = [(1.0, 0.85, 0.1), (0.95, 0.3, 0.75), (0.2, 0.85, 0.95), (0.5, 0.95, 0.3),
                  (0.7, 0.5, 1.0), (1.0, 0.55, 0.45)]
 ASV_COLORS = [(1.0, 0.45, 0.05), (0.9, 0.15, 0.15)]
-_SHALLOW = np.array([0.80, 0.74, 0.55])
-_DEEP = np.array([0.08, 0.18, 0.42])
+_SHALLOW = np.array([0.86, 0.80, 0.58])
+_DEEP = np.array([0.18, 0.32, 0.62])
 
 
 @dataclass
@@ -166,9 +166,7 @@ class MeshcatView:
         if dem is not None:
             step = max(1, int(round(self.tile_m / max(tile_points, 2) / dem.res)))
             self._step = step
-            finite = dem.depth[np.isfinite(dem.depth)]
-            self._depth_range = ((float(np.min(finite)), float(np.max(finite)))
-                                 if finite.size else (0.0, 1.0))
+        self._depth_range = None     # colour scale, set from the first area shown
         if self.record:
             # One recorded frame per sample; recorded calls are not also sent live (the live
             # view has its own wall-clock publishes).
@@ -183,6 +181,10 @@ class MeshcatView:
         cam = Meshcat.PerspectiveCamera()
         cam.fov, cam.near, cam.far = 50.0, 0.5, 2.0e5   # km-scale scene (default far is 100 m)
         mc.SetCamera(cam)
+        # Meshcat's point lights sit a few metres from the origin and decay with distance, so a
+        # km-wide seafloor would only see the dim ambient light: lean on the non-decaying ones.
+        mc.SetProperty("/Lights/AmbientLight/<object>", "intensity", 1.0)
+        mc.SetProperty("/Lights/FillLight/<object>", "intensity", 1.5)
         s = self.scale
         ng = na = 0
         for t in self.targets:
@@ -239,6 +241,20 @@ class MeshcatView:
                         want[(ti, tj)] = min(want.get((ti, tj), math.inf), d)
         return sorted(want, key=want.get)[: self.max_tiles]
 
+    def _local_depth_range(self, pts):
+        """2-98 % depth range of the DEM around the mission area, so the colours resolve the
+        bottom the vehicles fly over rather than the deepest channel of a big grid."""
+        d, R = self.dem, self.radius
+        p = np.array(pts, float).reshape(-1, 2)
+        i0, i1 = (np.array([p[:, 0].min() - R, p[:, 0].max() + R]) - d.north0) / d.res
+        j0, j1 = (np.array([p[:, 1].min() - R, p[:, 1].max() + R]) - d.east0) / d.res
+        sub = d.subgrid(int(i0), int(i1) + 1, int(j0), int(j1) + 1).depth
+        finite = sub[np.isfinite(sub)]
+        if finite.size < 2:
+            return (0.0, 1.0)
+        lo, hi = np.percentile(finite, [2.0, 98.0])
+        return float(lo), float(max(hi, lo + 1.0))
+
     def _tile_mesh(self, key):
         d, T, step = self.dem, self.tile_m, self._step
         r = d.res * step
@@ -269,6 +285,8 @@ class MeshcatView:
         for t in self.targets:
             if t.waypoints_ne is not None:
                 pts.extend((float(n), float(e)) for n, e in t.waypoints_ne)
+        if self._depth_range is None:
+            self._depth_range = self._local_depth_range(pts)
         want = set(self._wanted_tiles(pts))
         for key in self._tiles - want:
             self.meshcat.Delete(f"{ROOT}/seafloor/{key[0]}_{key[1]}")

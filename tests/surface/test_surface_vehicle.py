@@ -218,3 +218,39 @@ def test_config_is_strict_with_file_and_line(tmp_path):
     assert cfg.mode == "follow" and cfg.follow.offset_east_m == -40.0
     with pytest.raises(ValueError, match="needs target_state"):
         add_surface_vehicle(DiagramBuilder(), cfg, FRAME, "asv")
+
+
+def test_holds_station_in_the_default_scenario_tide():
+    """Wired as a scenario would: the surface current at the ASV's own position (the ACT1951
+    tidal-current prediction in Buzzards Bay) drives it, with no algebraic loop."""
+    from augdrake.diagrams.world import add_vehicle_environment
+    from augdrake.scenario import load_scenario, start_time
+
+    scn = load_scenario()
+    frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
+    b = DiagramBuilder()
+    lat, lon = frame.to_latlon(200.0, -300.0)
+    asv = add_surface_vehicle(b, SurfaceVehicleConfig(
+        waypoints=[SurfaceWaypoint(float(lat), float(lon))]), frame, "asv1")
+    venv = add_vehicle_environment(b, scn.environment, frame, start_time(scn.start_utc), "asv1",
+                                   asv.position_ned)
+    b.Connect(venv.current_velocity_ned, asv.current_velocity_ned)
+    logs = {}
+    for k, port in (("x", asv.state), ("c", venv.current_velocity_ned)):
+        logs[k] = b.AddSystem(VectorLogSink(port.size(), 20.0))
+        b.Connect(port, logs[k].get_input_port())
+    sim = make_simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    asv.set_initial_state(ctx, 0.0, 0.0)
+    sim.Initialize()
+    sim.AdvanceTo(3 * 3600.0)
+    x, c = logs["x"].FindLog(ctx).data(), logs["c"].FindLog(ctx).data()
+    t = logs["x"].FindLog(ctx).sample_times()
+    late = t > 1200.0
+    speed_c = np.hypot(c[0], c[1])
+    assert np.max(speed_c[late]) > 0.2          # a real tide, not still water
+    assert np.max(np.hypot(x[0, late] - 200.0, x[1, late] + 300.0)) < 5.0   # turns at slack
+    # Where the tide runs, the ASV points into it (within 10 deg).
+    strong = late & (speed_c > 0.15)
+    into = np.arctan2(-c[1], -c[0])
+    assert np.max(np.abs(np.angle(np.exp(1j * (x[5] - into)))[strong])) < math.radians(10.0)

@@ -218,3 +218,17 @@ def test_view_of_a_built_scenario(meshcat, tmp_path):
     assert objects(msgs, "/augdrake/seafloor/") and view.dem is mh.bathymetry.dem
     g, _ = trail(msgs, "glider1")
     assert g[0, :2] == pytest.approx([0.0, 0.0], abs=1e-3)
+
+
+def test_targets_from_ports_and_surface_vehicle_handles():
+    from augdrake.diagrams.visualization import view_targets
+    b = DiagramBuilder()
+    wps = [SurfaceWaypoint(*map(float, FRAME.to_latlon(n, e))) for n, e in SQUARE]
+    asv = add_surface_vehicle(b, SurfaceVehicleConfig(waypoints=wps), FRAME, "asv1")
+    g = b.AddSystem(ReplayedState(straight_track(**GLIDER_TRACK), "g1/state"))
+    tg = view_targets({"asv1": asv, "g1": g.get_output_port()})
+    assert [(t.name, t.kind) for t in tg] == [("asv1", "asv"), ("g1", "glider")]
+    np.testing.assert_allclose(tg[0].waypoints_ne, SQUARE, atol=1e-6)
+    assert tg[1].waypoints_ne is None
+    with pytest.raises(TypeError, match="cannot draw"):
+        view_targets({"x": 3.0})
