@@ -63,6 +63,16 @@ class MissionHandles:
         root = simulator.get_mutable_context()
         for h in self.vehicles.values():
             h.glider.set_initial_state(root, h.initial_state())
+            if h.glider.params.model == "dynamic":
+                # Deployed gliders drift with the water. Starting at rest in a current is an
+                # impulsive cross-flow that can roll the 6-DOF vehicle over (measured: 0.4 m/s
+                # capsized the field glider and cost 88,000 integrator steps in its first 20 s).
+                x = h.initial_state()
+                cur = h.environment.current_system   # the source, ahead of any hold
+                vc = cur.get_output_port(0).Eval(cur.GetMyContextFromRoot(root))
+                c, s = math.cos(x[5]), math.sin(x[5])
+                x[6:9] = (c * vc[0] + s * vc[1], -s * vc[0] + c * vc[1], vc[2])
+                h.glider.set_initial_state(root, x)
         if self.bathymetry is not None:
             self.bathymetry.tiles.install(simulator, chain=monitor)
         elif monitor is not None:
