@@ -74,12 +74,13 @@ class _Progress:
 
 def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                  duration_s: float | None = None, progress: bool | None = None,
-                 plots: bool | None = None) -> RunResult:
+                 plots: bool | None = None, on_sample=None) -> RunResult:
     """Build the scenario's diagram, simulate, and write outputs as the run goes.
 
     Per vehicle: ``<name>_trajectory.csv`` (flushed every few seconds), ``<name>/`` with the
     Slocum dba and behavior logs for mission vehicles, and at the end ``<name>_trajectory.nc``,
-    PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written."""
+    PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written.
+    ``on_sample(t)`` is called after each logged row."""
     from augdrake.diagrams.mission import build_mission_diagram
 
     out = Path(out_dir)
@@ -125,6 +126,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         if t >= next_log[0]:
             log_all(t)
             next_log[0] = t + period
+            if on_sample is not None:   # e.g. benchmarks/run.py: memory over simulated time
+                on_sample(t)
         prog.update(t)
         if stop.requested:
             # End the run between steps, so nothing unwinds through Drake mid-step.
@@ -186,7 +189,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         files.extend(_plots(scenario, mh, out))
     summary = dict(scenario=scenario.name, seed=scenario.seed, simulated_s=t_end, wall_s=wall,
                    realtime_factor=t_end / wall if wall > 0 else float("inf"),
-                   steps=sim.get_num_steps_taken(), interrupted=interrupted, error=error,
+                   steps=sim.get_num_steps_taken(),
+                   derivative_evaluations=sim.get_integrator().get_num_derivative_evaluations(),
+                   interrupted=interrupted, error=error,
                    vehicles=vehicles)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     files.append(out / "summary.json")
