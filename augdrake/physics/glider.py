@@ -301,7 +301,11 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     vf = vr + c.fin_x * r - c.fin_z * p
     Uf2 = ur * ur + vf * vf
     beta_f = m.atan2(vf, m.sqrt(ur * ur + _EPS_V2))
-    clf = c.fin_cla * (fin_rad + beta_f)
+    # Flat-plate shape a sin(x) cos(x): the lift slope a at small angles, but bounded and
+    # stalled beyond 45 deg, so a glider at rest in a cross current (beta_f -> 90 deg) does not
+    # get a lift that grows without bound.
+    af = fin_rad + beta_f
+    clf = c.fin_cla * m.sin(af) * m.cos(af)
     qf = rho * Uf2 * c.fin_half_area
     YF = -qf * clf
     XF = -qf * (c.fin_cd0 + clf * clf / math.pi)
