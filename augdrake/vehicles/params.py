@@ -161,7 +161,9 @@ class VehicleParams:
 
 
 DATA_DIR = Path(__file__).parent / "data"
-SHIPPED = {"verification": "verification.yaml", "field": "field.yaml"}
+SHIPPED = {"verification": "verification.yaml", "field": "field.yaml",
+           # Calibrated on the real comet-2016-174 Slocum data (augdrake calibrate).
+           "comet": "comet.yaml", "comet_dynamic": "comet_dynamic.yaml"}
 
 
 def vehicle_path(name_or_path: str | Path) -> Path:
