@@ -40,7 +40,7 @@ HELP = """commands:
   get NAME            one sensor now                 put NAME VALUE      set a sensor (next cycle)
   ^C ^R ^E ^P ^F      keystrokes (dialog: ^C end mission, ^R resume, ^E extend, ^F re-read)
   abort               end the dive now (MS_ABORT_USER_INTERRUPT, abort sequence to the surface)
-  current SPEED TOWARD_DEG      uniform current (m/s, direction it flows toward, deg true)
+  current SPEED TOWARD_DEG      uniform current (m/s, toward deg true; ramped in over 60 s)
   current add SPEED TOWARD_DEG  add a uniform current to the scenario's
   current off         back to the scenario's current
   run [SECONDS]       advance the simulation (all of it without SECONDS)
@@ -48,16 +48,36 @@ HELP = """commands:
   help                this text                      quit                end the session"""
 
 
-class _OverrideCurrent:
-    """Wraps a current source: replace it (``add`` False) or add a uniform NED vector."""
-
-    def __init__(self, base, v_ned, add: bool):
-        self.base, self.v, self.add = base, np.asarray(v_ned, float), add
+class _Uniform:
+    def __init__(self, v_ned):
+        self.v = np.asarray(v_ned, float)
 
     def velocity_ned(self, t, n, e, d):
-        if self.add:
-            return np.asarray(self.base.velocity_ned(t, n, e, d), float) + self.v
-        return self.v.copy()
+        return self.v
+
+
+class _Added:
+    def __init__(self, base, v_ned):
+        self.base, self.v = base, np.asarray(v_ned, float)
+
+    def velocity_ned(self, t, n, e, d):
+        return np.asarray(self.base.velocity_ned(t, n, e, d), float) + self.v
+
+
+class _Ramp:
+    """From one current field to another over ``ramp_s`` starting at ``t0``: a step in the
+    current is a step in the water-relative velocity, which the stiff 6-DOF plant (added
+    mass, roll mode) would have to resolve with tiny steps; real currents change gradually."""
+
+    def __init__(self, old, new, t0: float, ramp_s: float):
+        self.old, self.new, self.t0, self.ramp_s = old, new, t0, ramp_s
+
+    def velocity_ned(self, t, n, e, d):
+        w = 1.0 if self.ramp_s <= 0 else min(1.0, max(0.0, (t - self.t0) / self.ramp_s))
+        if w >= 1.0:
+            return self.new.velocity_ned(t, n, e, d)
+        a = np.asarray(self.old.velocity_ned(t, n, e, d), float)
+        return a + w * (np.asarray(self.new.velocity_ned(t, n, e, d), float) - a)
 
 
 class _Inputs:
@@ -68,22 +88,26 @@ class _Inputs:
         self.q: deque = deque()
         self.snapshot: dict = {}
         self.t = 0.0
+        self.deferred: list[str] = []
 
     def before_cycle(self, eng, t):
         while self.q:
             kind, a, b = self.q.popleft()
             if kind == "put":
                 eng.put(a, b)
-                eng.event(f"console: put {a} {b:g}")
+                self.deferred.append(f"console: put {a} {b:g}")
             elif kind == "key":
                 eng.keystroke(a)
-                eng.event(f"console: keystroke {a}")
+                self.deferred.append(f"console: keystroke {a}")
             elif kind == "abort":
                 from .slocum.engine import MS_ABORT_USER_INTERRUPT
                 eng.abort(MS_ABORT_USER_INTERRUPT, "console abort")
 
     def after_cycle(self, eng, t):
         self.t = t
+        for text in self.deferred:          # the engine's step() started a new event list
+            eng.event(text)
+        self.deferred.clear()
         self.snapshot = eng.s            # replaced by the engine copy of the next update
         if self.c.reported:
             vals = "  ".join(f"{n}({eng.s.get(n, float('nan')):.6g})" for n in self.c.reported)
@@ -160,25 +184,27 @@ class Console:
 
     # ---------------------------------------------------------------- current on the fly
     def set_current(self, speed_m_s: float | None, toward_deg: float = 0.0, *,
-                    add: bool = False) -> None:
+                    add: bool = False, ramp_s: float = 60.0) -> None:
         """Uniform current of ``speed_m_s`` flowing toward ``toward_deg`` (true, clockwise
         from north), replacing (or with ``add`` adding to) the scenario's; None restores it.
-        Takes effect from the next integration step."""
+        The change ramps in linearly over ``ramp_s`` of simulated time."""
         if speed_m_s is None:
             v = None
         else:
             a = math.radians(toward_deg)
             v = (speed_m_s * math.cos(a), speed_m_s * math.sin(a), 0.0)
-        self._do(lambda: self._apply_current(v, add))
+        self._do(lambda: self._apply_current(v, add, ramp_s))
 
-    def _apply_current(self, v, add):
+    def _apply_current(self, v, add, ramp_s):
         sysm = self.h.environment.current_system
+        t = self.time
         if hasattr(sysm, "source"):                    # OceanCurrent (a current field)
             if self._orig_current is None:
                 self._orig_current = sysm.source
-            sysm.source = self._orig_current if v is None else \
-                _OverrideCurrent(self._orig_current, v, add)
-        else:                                          # ConstantVectorSource
+            orig = self._orig_current
+            new = orig if v is None else (_Added(orig, v) if add else _Uniform(v))
+            sysm.source = _Ramp(sysm.source, new, t, ramp_s) if ramp_s > 0 else new
+        else:                                          # ConstantVectorSource: a step
             ctx = sysm.GetMyContextFromRoot(self.sim.get_mutable_context())
             val = sysm.get_mutable_source_value(ctx)
             if self._orig_current is None:
@@ -188,7 +214,9 @@ class Console:
             val.SetFromVector(new)
         self.emit("current: " + ("scenario's" if v is None else
                                  f"{'+' if add else ''}{math.hypot(v[0], v[1]):.3f} m/s toward "
-                                 f"{math.degrees(math.atan2(v[1], v[0])) % 360:.0f} deg"))
+                                 f"{math.degrees(math.atan2(v[1], v[0])) % 360:.0f} deg")
+                  + (f" (ramped over {ramp_s:g} s)" if ramp_s > 0 and
+                     hasattr(sysm, "source") else ""))
 
     def _do(self, fn):
         """Run ``fn`` now, or in the simulation thread if it is advancing."""
