@@ -1,0 +1,414 @@
+"""Batch / Monte Carlo runs of one scenario on Dask (``augdrake batch SWEEP.yaml``).
+
+A sweep file names a scenario and the parameters to vary::
+
+    scenario: ../missions/default.yaml      # relative to the sweep file
+    mode: random                            # grid (cartesian product of lists) or random
+    samples: 100                            # random: number of runs
+    seed: 1                                 # random: the sampler's seed
+    duration_s: 86400                       # optional override of the scenario's duration
+    parameters:
+      seed: {min: 1, max: 1000000}          # scenario seed (integers: uniform integer draw)
+      current_scale: {min: 0.5, max: 1.5}   # every current layer scaled by this
+      start_offset_s: [0, 21600, 43200]     # start time shifted by this (a list: uniform choice)
+      vehicle.hull_hydrodynamics.drag_scale: {mean: 1.0, sd: 0.05}   # any VehicleParams field
+
+Grid mode takes lists only; random mode draws each run from lists (uniform choice), ``{min,
+max}`` (uniform; integers if both are integers) or ``{mean, sd}`` (normal). Other parameter
+names: ``start_utc`` (ISO time), ``duration_s``.
+
+Every run gets a folder ``OUT/runs/run-<hash of its parameters>`` holding the run's outputs and
+``result.json`` (status ok|failed, parameters, summary or error and traceback), written on the
+worker as the run finishes. Re-running the same sweep skips runs whose result.json says ok
+(failed runs are tried again). A failed run never stops the others. At the end: ``OUT/runs.csv``
+(one row per run and vehicle; also ``runs.parquet`` when pyarrow is installed) and
+``OUT/spread.png`` (final positions with 1- and 2-sigma ellipses).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as dt
+import hashlib
+import itertools
+import json
+import math
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Optional
+
+import numpy as np
+
+from . import config
+from .config import check
+from .errors import InputError
+
+SPECIAL = ("seed", "current_scale", "start_offset_s", "start_utc", "duration_s")
+
+
+@dataclass
+class SweepConfig:
+    scenario: Path
+    mode: Literal["grid", "random"] = "grid"
+    samples: int = field(default=0, metadata=check(min=0))
+    seed: int = field(default=0, metadata=check(min=0))
+    duration_s: Optional[float] = field(default=None, metadata=check(gt=0))
+    parameters: dict[str, Any] = field(default_factory=dict)
+    # Per-run outputs (the trajectory CSV and summary are always written).
+    plots: bool = False
+    netcdf: bool = False
+
+    def validate(self):
+        for name, spec in self.parameters.items():
+            if name not in SPECIAL and not name.startswith("vehicle."):
+                raise InputError(f"unknown sweep parameter (known: {', '.join(SPECIAL)}, "
+                                 "vehicle.<field>)", field=f"parameters.{name}")
+            if self.mode == "grid" and not isinstance(spec, list):
+                raise InputError("grid sweeps take a list of values", field=f"parameters.{name}")
+            if isinstance(spec, list):
+                if not spec:
+                    raise InputError("empty list of values", field=f"parameters.{name}")
+            elif isinstance(spec, dict):
+                keys = set(spec)
+                if keys not in ({"min", "max"}, {"mean", "sd"}):
+                    raise InputError("give a list, {min, max} or {mean, sd}",
+                                     field=f"parameters.{name}")
+                if keys == {"min", "max"} and not spec["min"] <= spec["max"]:
+                    raise InputError("min must not exceed max", field=f"parameters.{name}")
+            else:
+                raise InputError("give a list, {min, max} or {mean, sd}",
+                                 field=f"parameters.{name}")
+        if self.mode == "random" and self.samples < 1:
+            raise InputError("a random sweep needs samples >= 1", field="samples")
+
+
+def load_sweep(path: str | Path) -> SweepConfig:
+    path = Path(path)
+    if not path.exists():
+        raise InputError("no such sweep file", file=str(path))
+    sw = config.load(SweepConfig, path)
+    if not sw.scenario.is_absolute():
+        sw.scenario = (path.parent / sw.scenario).resolve()
+    from .scenario import load_scenario
+    scn = load_scenario(sw.scenario)       # scenario problems surface now, not in 100 workers
+    for name in sw.parameters:
+        if name.startswith("vehicle."):
+            p = scn.vehicle_params(scn.vehicles[0])
+            try:
+                _get_path(p, name[len("vehicle."):])
+            except AttributeError:
+                raise InputError("no such vehicle parameter", file=str(path),
+                                 field=f"parameters.{name}") from None
+    return sw
+
+
+def expand(sw: SweepConfig) -> list[dict]:
+    """The runs of a sweep: one parameter dict each (deterministic for a given sweep)."""
+    names = list(sw.parameters)
+    if sw.mode == "grid":
+        combos = itertools.product(*(sw.parameters[n] for n in names)) if names else [()]
+        return [dict(zip(names, c)) for c in combos]
+    rng = np.random.default_rng(sw.seed)
+    runs = []
+    for _ in range(sw.samples):
+        run = {}
+        for n in names:
+            spec = sw.parameters[n]
+            if isinstance(spec, list):
+                v = spec[int(rng.integers(len(spec)))]
+            elif "min" in spec:
+                lo, hi = spec["min"], spec["max"]
+                if isinstance(lo, int) and isinstance(hi, int):
+                    v = int(rng.integers(lo, hi + 1))
+                else:
+                    v = float(rng.uniform(lo, hi))
+            else:
+                v = float(rng.normal(spec["mean"], spec["sd"]))
+            run[n] = v
+        runs.append(run)
+    return runs
+
+
+def run_id(params: dict, duration_s) -> str:
+    key = json.dumps(dict(params=params, duration_s=duration_s), sort_keys=True, default=str)
+    return "run-" + hashlib.sha1(key.encode()).hexdigest()[:12]
+
+
+# ---- applying one run's parameters to a scenario
+
+def _get_path(obj, dotted: str):
+    for part in dotted.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _replace_path(obj, dotted: str, value):
+    head, _, rest = dotted.partition(".")
+    if not rest:
+        old = getattr(obj, head)
+        if isinstance(old, float) or (isinstance(old, int) and isinstance(value, float)):
+            value = float(value)
+        return dataclasses.replace(obj, **{head: value})
+    return dataclasses.replace(obj, **{head: _replace_path(getattr(obj, head), rest, value)})
+
+
+def _scale_current(env, scale: float):
+    from .environment.currents import ScheduleStep
+    if env.current is not None:
+        for layer in env.current.layers:
+            if layer.schedule:
+                layer.schedule = [dataclasses.replace(s, gain=s.gain * scale)
+                                  for s in layer.schedule]
+            else:   # a step at -inf would do; -1e12 s is before any scenario epoch
+                layer.schedule = [ScheduleStep(gain=scale, t_s=-1e12)]
+    elif env.current_ned_m_s is not None:
+        env.current_ned_m_s = tuple(scale * c for c in env.current_ned_m_s)
+
+
+def apply_parameters(scn, params: dict):
+    """Set one run's parameters on a freshly loaded Scenario (in place) and return it."""
+    vehicle = {}
+    for name, value in params.items():
+        if name == "seed":
+            scn.seed = int(value)
+        elif name == "current_scale":
+            _scale_current(scn.environment, float(value))
+        elif name == "start_offset_s":
+            from .scenario import start_time
+            t = start_time(scn.start_utc) + dt.timedelta(seconds=float(value))
+            scn.start_utc = t.isoformat().replace("+00:00", "Z")
+        elif name == "start_utc":
+            scn.start_utc = str(value)
+        elif name == "duration_s":
+            scn.duration_s = float(value)
+        else:
+            vehicle[name[len("vehicle."):]] = value
+    if vehicle:
+        base = scn.vehicle_params
+
+        def vehicle_params(entry, _base=base):
+            p = _base(entry)
+            for dotted, value in vehicle.items():
+                p = _replace_path(p, dotted, value)
+            return p
+        # The diagram builder asks the scenario for each vehicle's parameters.
+        scn.vehicle_params = vehicle_params
+    return scn
+
+
+# ---- one run (on a worker)
+
+def _write_json(path: Path, data: dict):
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=str))
+    tmp.replace(path)   # atomic: a half-written result never counts as finished
+
+
+def execute_run(scenario_path: str, params: dict, duration_s, run_dir: str, plots: bool = False,
+                netcdf: bool = False) -> dict:
+    """Run one sweep member and write ``run_dir/result.json``; never raises."""
+    from .run import run_scenario
+    from .scenario import load_scenario
+    out = Path(run_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    res = dict(run_id=out.name, params=params, status="failed", error=None)
+    try:
+        scn = apply_parameters(load_scenario(scenario_path), params)
+        scn.outputs.plots, scn.outputs.netcdf = plots, netcdf
+        r = run_scenario(scn, out, duration_s=duration_s, progress=False, plots=plots)
+        res["summary"] = r.summary
+        if r.summary.get("error") or r.summary.get("interrupted"):
+            res["error"] = r.summary.get("error") or "interrupted"
+        else:
+            res["status"] = "ok"
+    except Exception as e:  # noqa: BLE001 - one run's failure is data, not the batch's end
+        res["error"] = f"{type(e).__name__}: {e}".splitlines()[0]
+        res["traceback"] = traceback.format_exc()
+    res["wall_s"] = time.perf_counter() - t0
+    _write_json(out / "result.json", res)
+    return res
+
+
+def finished(run_dir: Path) -> dict | None:
+    f = run_dir / "result.json"
+    if not f.exists():
+        return None
+    try:
+        r = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    return r if r.get("status") == "ok" else None
+
+
+# ---- the batch (client side)
+
+@dataclass
+class BatchResult:
+    out_dir: Path
+    results: list          # result dicts in sweep order
+    skipped: int
+    files: list
+
+
+def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
+              scheduler: str | None = None, workers: int = 2, progress: bool | None = None,
+              client=None) -> BatchResult:
+    """Run (or resume) a sweep. ``scheduler``: address of an existing Dask scheduler; else a
+    LocalCluster of ``workers`` single-threaded processes (Drake systems hold the GIL)."""
+    sw = load_sweep(sweep_path)
+    runs = expand(sw)
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    ids = [run_id(p, sw.duration_s) for p in runs]
+    results: dict[str, dict] = {}
+    todo = []
+    for rid, p in zip(ids, runs):
+        done = finished(out / "runs" / rid)
+        if done is not None:
+            results[rid] = done
+        else:
+            todo.append((rid, p))
+    skipped = len(results)
+    show = sys.stderr.isatty() if progress is None else progress
+    (out / "sweep.json").write_text(json.dumps(dict(
+        sweep=str(Path(sweep_path).resolve()), scenario=str(sw.scenario),
+        runs=[dict(run_id=r, params=p) for r, p in zip(ids, runs)]), indent=1, default=str))
+
+    if todo:
+        own = None
+        if client is None:
+            from dask.distributed import Client, LocalCluster
+            if scheduler:
+                client = own = Client(scheduler)
+            else:
+                import logging
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+                client = own = Client(cluster)
+        try:
+            _run_on(client, sw, todo, out, results, len(runs), skipped, show)
+        finally:
+            if own is not None:
+                cluster = own.cluster
+                own.close()
+                if cluster is not None and not scheduler:
+                    cluster.close()
+    ordered = [results[r] for r in ids]
+    files = write_table(ordered, out)
+    png = spread_figure(ordered, out / "spread.png")
+    if png is not None:
+        files.append(png)
+    return BatchResult(out, ordered, skipped, files)
+
+
+def _run_on(client, sw, todo, out, results, total, skipped, show):
+    from dask.distributed import as_completed
+    futures = {}
+    for rid, p in todo:
+        f = client.submit(execute_run, str(sw.scenario), p, sw.duration_s,
+                          str((out / "runs" / rid).resolve()), sw.plots, sw.netcdf,
+                          key=f"augdrake-{rid}", pure=False)
+        futures[f] = (rid, p)
+    t0 = time.perf_counter()
+    failed = 0
+    for f in as_completed(futures):
+        rid, p = futures[f]
+        try:
+            r = f.result()
+        except Exception as e:  # noqa: BLE001 - e.g. a worker died: record it, go on
+            r = dict(run_id=rid, params=p, status="failed",
+                     error=f"{type(e).__name__}: {e}".splitlines()[0])
+            _write_json(out / "runs" / rid / "result.json", r) if (out / "runs" / rid).exists() \
+                else None
+        results[rid] = r
+        failed += r.get("status") != "ok"
+        if show:
+            done = len(results)
+            frac = done / total
+            el = time.perf_counter() - t0
+            print(f"\r[{'#' * int(30 * frac):<30}] {done}/{total} runs ({skipped} skipped, "
+                  f"{failed} failed) {el:6.0f} s", end="", file=sys.stderr, flush=True)
+    if show:
+        print(file=sys.stderr)
+
+
+# ---- aggregation
+
+def rows(results: list) -> list[dict]:
+    """One row per run and vehicle: parameters, status, timing and the vehicle summary."""
+    out = []
+    for r in results:
+        base = dict(run_id=r.get("run_id"), status=r.get("status"), error=r.get("error"))
+        base.update({f"param.{k}": v for k, v in (r.get("params") or {}).items()})
+        s = r.get("summary") or {}
+        for k in ("simulated_s", "wall_s", "realtime_factor", "steps"):
+            base[k] = s.get(k)
+        vehicles = s.get("vehicles") or {None: {}}
+        for name, v in vehicles.items():
+            row = dict(base, vehicle=name)
+            row.update({k: v.get(k) for k in ("model", "mission", "final_north_m",
+                                                "final_east_m", "final_depth_m", "distance_m",
+                                                "max_depth_m", "inflections", "mission_status",
+                                                "waypoints_reached",
+                                                "mean_speed_through_water_m_s")})
+            out.append(row)
+    return out
+
+
+def write_table(results: list, out: Path) -> list[Path]:
+    import pandas as pd
+    df = pd.DataFrame(rows(results))
+    files = [out / "runs.csv"]
+    df.to_csv(files[0], index=False)
+    try:
+        import pyarrow  # noqa: F401  (optional: Parquet only when it is installed)
+    except ImportError:
+        return files
+    pq = out / "runs.parquet"
+    df.astype({c: "string" for c in df.columns if df[c].dtype == object}).to_parquet(pq)
+    files.append(pq)
+    return files
+
+
+def covariance_ellipse(points: np.ndarray, n_sigma: float = 1.0, n: int = 100) -> np.ndarray:
+    """Outline (n x 2) of the n-sigma ellipse of 2-D points (rows), from their covariance."""
+    mu = points.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov(points.T))
+    a = np.linspace(0.0, 2.0 * math.pi, n)
+    circle = np.stack([np.cos(a), np.sin(a)])
+    return (mu[:, None] + v @ (n_sigma * np.sqrt(np.maximum(w, 0.0))[:, None] * circle)).T
+
+
+def spread_figure(results: list, png: Path) -> Path | None:
+    """Final (landing) positions of the successful runs, east vs north, with 1/2-sigma
+    ellipses per vehicle. None when fewer than two runs succeeded."""
+    pts: dict = {}
+    for row in rows(results):
+        if row["status"] == "ok" and row["final_north_m"] is not None:
+            pts.setdefault(row["vehicle"], []).append((row["final_east_m"], row["final_north_m"]))
+    if not any(len(p) >= 2 for p in pts.values()):
+        return None
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for name, p in pts.items():
+        p = np.asarray(p)
+        sc = ax.scatter(p[:, 0], p[:, 1], s=12, label=f"{name} ({len(p)} runs)")
+        if len(p) >= 3:
+            for k, ls in ((1, "-"), (2, "--")):
+                e = covariance_ellipse(p, k)
+                ax.plot(e[:, 0], e[:, 1], ls, color=sc.get_facecolor()[0], lw=1)
+    ax.set_xlabel("final east (m)")
+    ax.set_ylabel("final north (m)")
+    ax.set_title("landing positions (1 and 2 sigma ellipses)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png

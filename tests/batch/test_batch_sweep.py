@@ -1,0 +1,148 @@
+"""augdrake batch: a small real sweep on a 2-worker LocalCluster (kinematic yo, a few minutes)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from augdrake.batch import covariance_ellipse, expand, load_sweep, run_batch
+from augdrake.errors import InputError
+from augdrake.scenario import MISSIONS_DIR
+
+TIDE = MISSIONS_DIR / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"
+
+SCENARIO = f"""
+name: batch_test
+origin: {{lat_deg: 41.535, lon_deg: -70.685}}
+start_utc: "2021-04-10T14:52:00Z"
+duration_s: 240
+vehicles:
+  - name: glider1
+    vehicle: verification
+    model: kinematic
+    start: {{north_m: 0.0, east_m: 0.0, depth_m: 0.5, heading_deg: 255.0}}
+    mission:
+      yo:
+        dive_to_m: 18.0
+        climb_to_m: 3.0
+        dive: {{battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}}
+        climb: {{battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}}
+environment:
+  current:
+    layers:
+      - {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}
+simulator: {{integration_scheme: runge_kutta3}}
+outputs: {{sample_period_s: 10.0, plots: false, netcdf: false}}
+"""
+
+
+@pytest.fixture
+def scenario(tmp_path):
+    p = tmp_path / "scn.yaml"
+    p.write_text(SCENARIO)
+    return p
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client, LocalCluster
+    import logging
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def _sweep(tmp_path, scenario, body: str) -> Path:
+    p = tmp_path / "sweep.yaml"
+    p.write_text(f"scenario: {scenario.name}\n" + body)
+    return p
+
+
+def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
+        tmp_path, scenario, client):
+    sweep = _sweep(tmp_path, scenario,
+                   "mode: grid\nparameters:\n  current_scale: [0.0, 1.0, 2.0]\n")
+    out = tmp_path / "out"
+    res = run_batch(sweep, out, client=client, progress=False)
+    assert [r["status"] for r in res.results] == ["ok"] * 3
+    assert res.skipped == 0
+    fin = [(r["summary"]["vehicles"]["glider1"]["final_north_m"],
+            r["summary"]["vehicles"]["glider1"]["final_east_m"]) for r in res.results]
+    # The tide is ~0.3 m/s here: scaling it by 1 and 2 shifts the end point by equal steps
+    # (the kinematic glider's own track does not depend on the current).
+    d1 = np.subtract(fin[1], fin[0])
+    d2 = np.subtract(fin[2], fin[1])
+    assert np.hypot(*d1) > 20.0
+    np.testing.assert_allclose(d1, d2, rtol=0.05, atol=1.0)
+    for r in res.results:
+        d = out / "runs" / r["run_id"]
+        assert json.loads((d / "result.json").read_text())["status"] == "ok"
+        assert (d / "glider1_trajectory.csv").exists()
+    csv = (out / "runs.csv").read_text().splitlines()
+    assert len(csv) == 4 and "param.current_scale" in csv[0]
+    assert (out / "spread.png").exists()
+
+    # Re-run: everything finished is skipped, one deleted run is redone (same result).
+    gone = res.results[1]["run_id"]
+    shutil.rmtree(out / "runs" / gone)
+    res2 = run_batch(sweep, out, client=client, progress=False)
+    assert res2.skipped == 2
+    assert [r["status"] for r in res2.results] == ["ok"] * 3
+    assert res2.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"] == \
+        res.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"]
+
+
+def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario, client):
+    # 2030 is outside the 2021 tide table: that run must fail with the table's error, the
+    # other runs finish, and a re-run tries only the failed one again.
+    sweep = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  start_utc: "
+                   "['2021-04-10T14:52:00Z', '2030-01-01T00:00:00Z', '2021-04-11T02:00:00Z']\n"
+                   "  vehicle.hull_hydrodynamics.drag_scale: [1.0]\n")
+    out = tmp_path / "out"
+    res = run_batch(sweep, out, client=client, progress=False)
+    st = [r["status"] for r in res.results]
+    assert st == ["ok", "failed", "ok"]
+    bad = res.results[1]
+    assert "outside the event table" in bad["error"] and "2030-01-01" in bad["error"]
+    rec = json.loads((out / "runs" / bad["run_id"] / "result.json").read_text())
+    assert rec["status"] == "failed" and rec["error"]
+    assert rec["params"]["start_utc"] == "2030-01-01T00:00:00Z"
+    rows = (out / "runs.csv").read_text().splitlines()
+    assert sum(",failed," in r for r in rows) == 1
+    res2 = run_batch(sweep, out, client=client, progress=False)
+    assert res2.skipped == 2 and res2.results[1]["status"] == "failed"
+
+
+def test_random_sweep_is_seeded_and_checks_its_input(tmp_path, scenario):
+    body = ("mode: random\nsamples: 5\nseed: 3\nparameters:\n  seed: {min: 1, max: 1000}\n"
+            "  current_scale: {min: 0.5, max: 1.5}\n  start_offset_s: [0, 3600]\n"
+            "  vehicle.hull_hydrodynamics.drag_scale: {mean: 1.0, sd: 0.05}\n")
+    a = expand(load_sweep(_sweep(tmp_path, scenario, body)))
+    b = expand(load_sweep(_sweep(tmp_path, scenario, body)))
+    assert a == b and len(a) == 5
+    assert all(isinstance(r["seed"], int) and 1 <= r["seed"] <= 1000 for r in a)
+    assert all(0.5 <= r["current_scale"] <= 1.5 for r in a)
+    assert {r["start_offset_s"] for r in a} <= {0, 3600}
+    with pytest.raises(InputError, match="unknown sweep parameter"):
+        load_sweep(_sweep(tmp_path, scenario, "parameters:\n  wind: [1]\n"))
+    with pytest.raises(InputError, match="no such vehicle parameter"):
+        load_sweep(_sweep(tmp_path, scenario, "parameters:\n  vehicle.hull.nope: [1]\n"))
+    with pytest.raises(InputError, match="grid sweeps take a list"):
+        load_sweep(_sweep(tmp_path, scenario, "parameters:\n  seed: {min: 1, max: 2}\n"))
+
+
+def test_covariance_ellipse_matches_the_sample_covariance():
+    rng = np.random.default_rng(0)
+    pts = rng.multivariate_normal([10.0, -5.0], [[4.0, 1.5], [1.5, 1.0]], size=4000)
+    e = covariance_ellipse(pts, 1.0, n=400)
+    # Every outline point x satisfies (x - mu)^T C^-1 (x - mu) = 1.
+    c_inv = np.linalg.inv(np.cov(pts.T))
+    d = e - pts.mean(axis=0)
+    np.testing.assert_allclose(np.einsum("ij,jk,ik->i", d, c_inv, d), 1.0, rtol=1e-9)
