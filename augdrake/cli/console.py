@@ -26,6 +26,10 @@ def register(sub):
                    help="wait for the backseat's answer every cycle (deterministic)")
     p.add_argument("--timeout", type=float, default=2.0, metavar="S",
                    help="lockstep: longest wait for an answer (default 2 s)")
+    p.add_argument("--extctl-ini", metavar="FILE", help="index map (default: the flight "
+                   "card's science/config/extctl.ini)")
+    p.add_argument("--always-on", action="store_true", help="link up from the first cycle "
+                   "(default: while c_extctl_on >= 0, as on the glider)")
     p.add_argument("--paused", action="store_true", help="start paused (type 'run')")
     p.add_argument("--script", metavar="FILE",
                    help="read commands from FILE instead of the terminal, then quit")
@@ -51,7 +55,8 @@ def run(args) -> int:
     ep = None
     if args.backseat:
         ep = attach_backseat(sim, mh, con.name, args.backseat, lockstep=args.lockstep,
-                             timeout_s=args.timeout, link=args.link)
+                             timeout_s=args.timeout, link=args.link,
+                             extctl_ini=args.extctl_ini, always_on=args.always_on)
         print(f"{con.name}: extctl backseat link on {ep.address}"
               f" ({'lockstep' if args.lockstep else 'free-running'})", flush=True)
     sim.set_target_realtime_rate(args.rate)

@@ -153,3 +153,21 @@ def test_run_in_a_thread_with_put_and_stop_from_another(tmp_path):
     assert 100 < con.time < 5000
     assert any(ln.startswith("current: 0.200 m/s toward 180") for ln in con.lines)
     assert math.isclose(con.get("u_mission_param_b"), 3.0)
+
+
+def test_console_command_script(tmp_path, capsys):
+    """``augdrake console --script``: the same commands from a file, then quit."""
+    from bsd_sim import SCENARIO
+
+    from augdrake.cli.main import main
+    script = tmp_path / "cmds.txt"
+    script.write_text("report ++ u_mission_param_a\nrun 8\nput u_mission_param_a 5\nrun 8\n"
+                      "get u_mission_param_a\nstatus\nquit\nrun 1000\n")
+    rc = main(["console", str(SCENARIO), "--rate", "0", "--script", str(script),
+               "--out", str(tmp_path / "out")])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "sensor: u_mission_param_a = 5" in out
+    assert "u_mission_param_a(11)" in out and "u_mission_param_a(5)" in out
+    assert "t = 16 s" in out.splitlines()[-1]            # 'quit' ended it before 'run 1000'
+    assert (tmp_path / "out" / "glider1" / "bsd_yo.log").exists()
