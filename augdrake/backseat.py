@@ -355,6 +355,10 @@ class BackseatEndpoint:
                 self._flush()
                 return
         if not self.link_up:
+            # the proglet is not running: what the backseat sends now is lost, as on the glider
+            dropped = self.transport.read() if self.transport.poll() else b""
+            if dropped:
+                self._log("debug", f"link down: {len(dropped)} bytes dropped")
             return
         self._check_connection(s)
         full = self.full_refresh_s > 0 and t - self._t_full >= self.full_refresh_s

@@ -275,3 +275,58 @@ def test_silent_backseat_costs_max_missed_timeouts_then_free_runs(tmp_path):
     assert ep.stats.timeouts == 2 and ep.stats.connects == 0
     assert wall < 0.2 + 2 * 0.2 + 3.0
     assert any("lockstep suspended" in text for _, _, text in ep.stats.events)
+
+
+class ProgletSwitch:
+    """Cycle hook: the mission switches the extctl proglet off (c_extctl_on -1) at 20 s and on
+    again at 40 s; while it is off it waits until the client has sent something."""
+
+    def __init__(self, sent: threading.Event):
+        self.sent = sent
+
+    def before_cycle(self, eng, t):
+        if t == 20.0:
+            eng.put("c_extctl_on", -1.0)
+        elif t == 40.0:
+            eng.put("c_extctl_on", 0.0)
+
+    def after_cycle(self, eng, t):
+        if t == 24.0:
+            self.sent.wait(timeout=5.0)
+            time.sleep(0.05)                 # let the bytes reach the glider's UART
+
+
+def test_link_follows_the_start_sensor(tmp_path):
+    """$BY when the proglet stops, bytes sent meanwhile are lost, $HI when it restarts."""
+    sent = threading.Event()
+
+    def script(c: Client, res):
+        c.exchange(frame("SW,0:6"))
+        while not c.line().startswith("$BY"):
+            pass
+        c.send(frame("SW,0:9"))             # nobody listens
+        sent.set()
+        while not c.line().startswith("$HI"):
+            pass
+        c.until_sd()
+        c.exchange(frame("SW,0:7"))
+
+    sim, mh = build_sim(tmp_path)
+    rec = Recorder()
+    ctrl = mh.vehicles["glider1"].controller
+    ctrl.add_cycle_hook(ProgletSwitch(sent))
+    ep = attach_backseat(sim, mh, "glider1", "tcp", lockstep=True, timeout_s=1.0,
+                         connect_timeout_s=10.0, max_missed=1)
+    ctrl.add_cycle_hook(rec)
+    host, port = ep.address.split(":")
+    client = Client(lambda: socket.create_connection((host, int(port)), timeout=5))
+    res, errors = {}, []
+    th = threading.Thread(target=run_session, args=(client, script, res, errors), daemon=True)
+    th.start()
+    finish(sim, mh, ep, th, 80.0)
+    assert not errors, errors
+    a = [v for _, v in rec.series("u_mission_param_a")]
+    assert 6.0 in a and 7.0 in a and 9.0 not in a
+    assert [text for _, _, text in ep.stats.events if text.startswith("link")] == \
+        ["link up: $HI", "link down: $BY", "link down: 12 bytes dropped", "link up: $HI",
+         "link down: $BY"]                                    # the last one: close()
