@@ -74,13 +74,17 @@ class _Progress:
 
 def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                  duration_s: float | None = None, progress: bool | None = None,
-                 plots: bool | None = None, on_sample=None) -> RunResult:
+                 plots: bool | None = None, on_sample=None, *, meshcat: bool = False,
+                 record_html: Path | str | None = None,
+                 realtime: float | None = None) -> RunResult:
     """Build the scenario's diagram, simulate, and write outputs as the run goes.
 
     Per vehicle: ``<name>_trajectory.csv`` (flushed every few seconds), ``<name>/`` with the
     Slocum dba and behavior logs for mission vehicles, and at the end ``<name>_trajectory.nc``,
     PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written.
-    ``on_sample(t)`` is called after each logged row."""
+    ``on_sample(t)`` is called after each logged row. ``meshcat``: live 3-D view (published
+    every 0.5 s of wall time); ``record_html``: write the run as a self-contained Meshcat HTML
+    animation; ``realtime``: pace the run at this multiple of real time."""
     from augdrake.diagrams.mission import build_mission_diagram
 
     out = Path(out_dir)
@@ -99,6 +103,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.battery.GetMyContextFromRoot(root),
                       g.pump.GetMyContextFromRoot(root), g.fin.GetMyContextFromRoot(root),
                       g.thruster.GetMyContextFromRoot(root))
+    surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
+                     for name, sh in mh.surface_vehicles.items()}
     period = scenario.outputs.sample_period_s
     next_log = [0.0]
     prog = _Progress(duration, sys.stderr.isatty() if progress is None else progress)
@@ -118,6 +124,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                 g.battery_position_m.Eval(cb)[0], g.ballast_volume_m3.Eval(cpump)[0],
                 g.fin_angle_rad.Eval(cf)[0], g.thrust_n.Eval(ct)[0],
                 g.electrical_power_w.Eval(ct)[0]))
+        for slog in surface_logs.values():
+            slog.write(t)
 
     stop = _StopRequest()
 
@@ -134,6 +142,16 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             return EventStatus.ReachedTermination(None, "interrupted by the user")
         return EventStatus.Succeeded()
 
+    view = None
+    if meshcat or record_html:
+        from augdrake.diagrams.visualization import add_meshcat_view, start_meshcat
+        view = add_meshcat_view(mh, start_meshcat(None if meshcat else 0),
+                                record=record_html is not None)
+        if meshcat:
+            print(f"Meshcat: {view.meshcat.web_url()}", file=sys.stderr)
+        monitor = view.wrap(monitor)
+    if realtime:
+        sim.set_target_realtime_rate(float(realtime))
     mh.install(sim, monitor)
     wall0 = time.perf_counter()
     error = None
@@ -153,7 +171,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     prog.update(t_end, force=True)
     if prog.enabled:
         print(file=sys.stderr)
-    for w in writers.values():
+    for w in list(writers.values()) + list(surface_logs.values()):
         w.close()
     for h in handles.values():
         if h.kind == "slocum":
@@ -185,6 +203,13 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             files.append(nc)
         if h.log_dir is not None:
             files.extend(sorted(h.log_dir.glob("*")))
+    for name, slog in surface_logs.items():
+        files.append(slog.path)
+        vehicles[name] = slog.summary()
+    if view is not None:
+        html = view.finish(root, record_html)
+        if html:
+            files.append(Path(html))
     if (scenario.outputs.plots if plots is None else plots):
         files.extend(_plots(scenario, mh, out))
     summary = dict(scenario=scenario.name, seed=scenario.seed, simulated_s=t_end, wall_s=wall,
@@ -196,6 +221,52 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     files.append(out / "summary.json")
     return RunResult(summary, out, files)
+
+
+class _SurfaceLog:
+    """An ASV's track and its USBL fixes of each tracked glider, written as the run goes."""
+
+    def __init__(self, path: Path, sh, root, frame):
+        import csv
+        self.path, self.sh, self.frame = Path(path), sh, frame
+        self.ctx = sh.ports.system.GetMyContextFromRoot(root)
+        self.usbl = {g: (u, u.system.GetMyContextFromRoot(root)) for g, u in sh.usbl.items()}
+        self._f = open(self.path, "w", newline="")
+        self._w = csv.writer(self._f)
+        cols = ["time", "north", "east", "latitude", "longitude", "heading", "speed"]
+        for g in self.usbl:
+            cols += [f"{g}_usbl_valid", f"{g}_usbl_range_m", f"{g}_usbl_bearing_deg",
+                     f"{g}_usbl_depth_m", f"{g}_usbl_north_m", f"{g}_usbl_east_m"]
+        self._w.writerow(cols)
+        self._last_flush = time.monotonic()
+        self.rows = []
+
+    def write(self, t):
+        x = self.sh.ports.state.Eval(self.ctx)
+        lat, lon = self.frame.to_latlon(x[0], x[1])
+        row = [t, x[0], x[1], float(lat), float(lon), math.degrees(x[5]) % 360.0,
+               math.hypot(x[6], x[7])]
+        for g, (u, uctx) in self.usbl.items():
+            m = u.usbl.Eval(uctx)
+            from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
+            row += [m[U_VALID], m[U_RANGE], math.degrees(m[U_BEARING]), m[U_DEPTH],
+                    m[U_NORTH], m[U_EAST]]
+        self._w.writerow([f"{v:.9g}" for v in row])
+        self.rows.append(row[:3])
+        if time.monotonic() - self._last_flush > 2.0:
+            self._f.flush()
+            self._last_flush = time.monotonic()
+
+    def close(self):
+        if not self._f.closed:
+            self._f.close()
+
+    def summary(self) -> dict:
+        r = np.array(self.rows) if self.rows else np.zeros((1, 3))
+        return dict(model="surface_vehicle", mission=self.sh.ports.cfg.mode,
+                    distance_m=float(np.sum(np.hypot(np.diff(r[:, 1]), np.diff(r[:, 2])))),
+                    final_north_m=float(r[-1, 1]), final_east_m=float(r[-1, 2]),
+                    usbl_targets=list(self.usbl))
 
 
 def _mission_summary(h, root) -> dict:
@@ -237,6 +308,10 @@ def _plots(scenario, mh, out: Path) -> list[Path]:
                                     "ballast V_b (cc)": 1e6 * d["ballast_volume"],
                                     "fin (deg)": np.degrees(d["fin_angle"])})
         files.append(png)
+    for name in mh.surface_vehicles:
+        d = read_trajectory_csv(out / f"{name}_trajectory.csv")
+        if len(d["time"]) >= 2:
+            tracks[name] = d
     if tracks:
         png = out / "track.png"
         waypoints = {}

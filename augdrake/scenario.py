@@ -106,7 +106,9 @@ class MissionConfig:
 
 
 # The sensor configs live beside their systems; the scenario only collects them.
+from .sensors import UsblConfig  # noqa: E402
 from .systems.navigation import NavigationConfig  # noqa: E402
+from .vehicles.surface import SurfaceVehicleConfig  # noqa: E402
 from .systems.range_sensors import AltimeterConfig, DvlConfig, MultibeamConfig  # noqa: E402
 
 
@@ -132,6 +134,17 @@ class VehicleEntry:
     def validate(self):
         if "/" in self.name or not self.name:
             raise InputError("vehicle names are non-empty and contain no '/'", field="name")
+
+
+@dataclass
+class SurfaceVehicleEntry:
+    """A kinematic ASV (waypoints or following a glider) that may carry a USBL transceiver."""
+    name: str
+    vehicle: "SurfaceVehicleConfig"
+    start: StartPose = field(default_factory=StartPose)
+    # Gliders this ASV tracks with its USBL (each gets ``<glider>/usbl``).
+    usbl_to: list[str] = field(default_factory=list)
+    usbl: Optional["UsblConfig"] = None
 
 
 @dataclass
@@ -167,6 +180,7 @@ class Scenario:
     duration_s: float = field(metadata=check(gt=0))
     vehicles: list[VehicleEntry]
     description: str = ""
+    surface_vehicles: list[SurfaceVehicleEntry] = field(default_factory=list)
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
     simulator: dict[str, Any] = field(default_factory=dict)
     outputs: OutputsConfig = field(default_factory=OutputsConfig)
@@ -183,11 +197,21 @@ class Scenario:
                              field="start_utc") from None
         if not self.vehicles:
             raise InputError("a scenario needs at least one vehicle", field="vehicles")
-        names = [v.name for v in self.vehicles]
+        names = [v.name for v in self.vehicles] + [v.name for v in self.surface_vehicles]
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise InputError(f"vehicle names must be unique: {', '.join(sorted(dup))}",
                              field="vehicles")
+        gliders = {v.name for v in self.vehicles}
+        for i, sv in enumerate(self.surface_vehicles):
+            for g in sv.usbl_to:
+                if g not in gliders:
+                    raise InputError(f"usbl_to names an unknown glider {g!r}",
+                                     field=f"surface_vehicles[{i}].usbl_to")
+            follow = sv.vehicle.follow
+            if follow is not None and follow.target not in gliders:
+                raise InputError(f"follow.target {follow.target!r} is not a glider of this "
+                                 "scenario", field=f"surface_vehicles[{i}].vehicle.follow.target")
 
     @property
     def base_dir(self) -> Path:

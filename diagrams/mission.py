@@ -51,11 +51,20 @@ class VehicleHandles:
 
 
 @dataclass
+class SurfaceHandles:
+    entry: object                      # SurfaceVehicleEntry
+    ports: object                      # SurfaceVehiclePorts
+    start_ne: tuple[float, float]
+    usbl: dict = field(default_factory=dict)   # glider name -> UsblPorts
+
+
+@dataclass
 class MissionHandles:
     frame: LocalFrame
     vehicles: dict                     # name -> VehicleHandles
     scene_graph: SceneGraph | None = None
     bathymetry: object = None          # BathymetryHandles
+    surface_vehicles: dict = field(default_factory=dict)   # name -> SurfaceHandles
 
     def install(self, simulator, monitor=None):
         """Set initial states and hook the run-time helpers (tile swaps) into the simulator;
@@ -73,6 +82,9 @@ class MissionHandles:
                 c, s = math.cos(x[5]), math.sin(x[5])
                 x[6:9] = (c * vc[0] + s * vc[1], -s * vc[0] + c * vc[1], vc[2])
                 h.glider.set_initial_state(root, x)
+        for sh in self.surface_vehicles.values():
+            sh.ports.set_initial_state(root, *sh.start_ne,
+                                       heading_rad=math.radians(sh.entry.start.heading_deg))
         if self.bathymetry is not None:
             self.bathymetry.tiles.install(simulator, chain=monitor)
         elif monitor is not None:
@@ -107,8 +119,11 @@ def _mission_points(scenario: Scenario, frame: LocalFrame, starts) -> list:
 
 
 def _seeded(cfg, seed: int):
+    """The sensor's own seed mixed with the vehicle's (itself from the scenario seed): the same
+    scenario and seed give the same noise; changing either changes it."""
     import dataclasses
-    return dataclasses.replace(cfg, seed=seed) if cfg.seed == 0 else cfg
+    mixed = int(np.random.SeedSequence([int(seed), int(cfg.seed)]).generate_state(1)[0])
+    return dataclasses.replace(cfg, seed=mixed)
 
 
 def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
@@ -194,6 +209,25 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
                 profile=entry.mission.slocum.profile, log_dir=h.log_dir,
                 epoch=epoch.timestamp())
         handles[name] = h
+
+    surface = {}
+    if scenario.surface_vehicles:
+        from augdrake.systems.surface_vehicle import add_surface_vehicle, add_usbl
+        for k, sv in enumerate(scenario.surface_vehicles):
+            follow = sv.vehicle.follow
+            target = handles[follow.target].glider.state if follow is not None else None
+            ports = add_surface_vehicle(builder, sv.vehicle, frame, sv.name, target_state=target)
+            venv = add_vehicle_environment(builder, env, frame, epoch, sv.name,
+                                           ports.position_ned,
+                                           stream=len(scenario.vehicles) + k)
+            builder.Connect(venv.current_velocity_ned, ports.current_velocity_ned)
+            sh = SurfaceHandles(sv, ports, sv.start.north_east(frame))
+            for j, gname in enumerate(sv.usbl_to):
+                from augdrake.sensors import UsblConfig
+                ucfg = _seeded(sv.usbl or UsblConfig(), scenario.vehicle_seed(1000 + 31 * k + j))
+                sh.usbl[gname] = add_usbl(builder, ports, handles[gname].glider.state, gname,
+                                          ucfg)
+            surface[sv.name] = sh
     diagram = builder.Build()
     diagram.set_name(f"scenario:{scenario.name}")
-    return diagram, MissionHandles(frame, handles, scene_graph, bathy)
+    return diagram, MissionHandles(frame, handles, scene_graph, bathy, surface)

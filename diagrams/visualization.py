@@ -96,6 +96,8 @@ def view_targets(parts) -> list[ViewTarget]:
     out = []
     for group in groups:
         for name, h in group.items():
+            if hasattr(getattr(h, "ports", None), "waypoints_ne"):  # mission.SurfaceHandles
+                h = h.ports
             if isinstance(h, ViewTarget):
                 out.append(h)
             elif isinstance(h, OutputPort):

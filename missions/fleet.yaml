@@ -1,9 +1,10 @@
-# Three gliders in one run over the Woods Hole DEM in the ACT1951 tide: two 6-DOF field
-# gliders and one kinematic (flight-model) glider, each flying bb_yo.mi from its own start,
-# each with an altimeter against the shared bathymetry tiles, each feeling the current at its
-# own position and depth.
+# Three gliders and a surface vehicle in one run over the Woods Hole DEM in the ACT1951 tide:
+# two 6-DOF field gliders and one kinematic (flight-model) glider, each flying bb_yo.mi from
+# its own start, each with an altimeter against the shared bathymetry tiles, each feeling the
+# current at its own position and depth; an ASV follows glider1 and tracks all three with
+# its USBL transceiver.
 name: fleet
-description: Three gliders (2 dynamic, 1 kinematic) fly bb_yo.mi in Buzzards Bay
+description: Three gliders (2 dynamic, 1 kinematic) fly bb_yo.mi in Buzzards Bay; an ASV follows with a USBL
 origin: {lat_deg: 41.545, lon_deg: -70.69}
 start_utc: "2021-04-10T14:52:00Z"
 duration_s: 7200
@@ -25,6 +26,14 @@ vehicles:
     start: {north_m: 200.0, east_m: -300.0, heading_deg: 90.0}
     mission: {slocum: {file: buzzards_bay/missions/bb_yo.mi}}
     sensors: {altimeter: {max_range_m: 60.0}}
+surface_vehicles:
+  - name: asv1
+    start: {north_m: -100.0, east_m: 0.0, heading_deg: 0.0}
+    vehicle:
+      cruise_speed_m_s: 1.5
+      follow: {target: glider1, offset_north_m: -50.0, offset_east_m: 0.0}
+      transducer_depth_m: 1.0
+    usbl_to: [glider1, glider2, glider3]
 environment:
   current:
     layers:

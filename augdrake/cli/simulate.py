@@ -15,6 +15,11 @@ def register(sub):
     p.add_argument("--out", default="augdrake-out", metavar="DIR",
                    help="output folder (default ./augdrake-out)")
     p.add_argument("--seed", type=int, metavar="N", help="override the scenario seed")
+    p.add_argument("--meshcat", action="store_true",
+                   help="live 3-D view in Meshcat (localhost; URL printed at the start)")
+    p.add_argument("--record-html", metavar="FILE", help="write the run as a Meshcat HTML file")
+    p.add_argument("--realtime", type=float, metavar="X",
+                   help="pace the run at X times real time (default: as fast as possible)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--json-summary", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -25,7 +30,8 @@ def run(args) -> int:
     if args.seed is not None:
         scn.seed = args.seed
     res = run_scenario(scn, args.out, duration_s=args.duration,
-                       plots=False if args.no_plots else None)
+                       plots=False if args.no_plots else None, meshcat=args.meshcat,
+                       record_html=args.record_html, realtime=args.realtime)
     s = res.summary
     if args.json_summary:
         print(json.dumps(s, indent=1))
@@ -34,6 +40,10 @@ def run(args) -> int:
               f"{s['wall_s']:.2f} s wall: {s['realtime_factor']:,.0f}x real time "
               f"({s['steps']} integrator steps){' [interrupted]' if s['interrupted'] else ''}")
         for name, v in s["vehicles"].items():
+            if v["model"] == "surface_vehicle":
+                print(f"  {name} [surface vehicle, {v['mission']}]: {v['distance_m']:.0f} m "
+                      f"travelled, USBL on {', '.join(v['usbl_targets']) or 'nothing'}")
+                continue
             extra = ""
             if v["mission"] == "slocum":
                 extra = (f", mission {v['mission_status']}"

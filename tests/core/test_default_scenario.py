@@ -117,3 +117,29 @@ def test_interrupted_long_run_keeps_readable_outputs(tmp_path):
     from scipy.io import netcdf_file
     with netcdf_file(out / "glider1_trajectory.nc", "r", mmap=False) as nc:
         assert len(nc.variables["time"][:]) == len(d["time"])
+
+
+def test_fleet_with_asv_and_usbl(tmp_path):
+    """Three gliders and an ASV in one diagram: the ASV keeps station 50 m astern of glider1
+    and its USBL ranges match the true slant ranges to each glider."""
+    from augdrake.run import run_scenario
+    scn = load_scenario(MISSIONS_DIR / "fleet.yaml")
+    res = run_scenario(scn, tmp_path, duration_s=900.0, progress=False, plots=False,
+                       record_html=tmp_path / "fleet.html")
+    assert set(res.summary["vehicles"]) == {"glider1", "glider2", "glider3", "asv1"}
+    asv = read_trajectory_csv(tmp_path / "asv1_trajectory.csv")
+    g1 = read_trajectory_csv(tmp_path / "glider1_trajectory.csv")
+    late = asv["time"] > 600
+    k = np.searchsorted(g1["time"], asv["time"][late])
+    gap = np.hypot(g1["north"][k] - asv["north"][late], g1["east"][k] - asv["east"][late])
+    assert np.median(gap) < 90.0
+    for g in ("glider1", "glider2", "glider3"):
+        d = read_trajectory_csv(tmp_path / f"{g}_trajectory.csv")
+        ok = (asv[f"{g}_usbl_valid"] > 0) & (asv["time"] > 100)
+        j = np.searchsorted(d["time"], asv["time"][ok])
+        true = np.sqrt((d["north"][j] - asv["north"][ok]) ** 2 + (d["east"][j] - asv["east"][ok])
+                       ** 2 + (d["depth"][j] - 1.0) ** 2)
+        assert ok.sum() > 50
+        # Ping times and log rows differ by up to one step of glider motion (~0.3 m/s x 4 s).
+        assert np.median(np.abs(asv[f"{g}_usbl_range_m"][ok] - true)) < 2.5
+    assert (tmp_path / "fleet.html").stat().st_size > 1_000_000
