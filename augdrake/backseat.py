@@ -60,8 +60,11 @@ class PtyTransport:
         self.link = None
         if link is not None:
             self.link = Path(link)
-            if self.link.is_symlink() or self.link.exists():
-                self.link.unlink()
+            if self.link.is_symlink():
+                self.link.unlink()            # a stale link from an earlier run
+            elif self.link.exists():
+                os.close(self.master)
+                raise InputError(f"{self.link} exists and is not a symlink", field="link")
             self.link.symlink_to(self.device)
         self.connected = False
         self._stash = b""              # bytes read while probing the connection
@@ -466,6 +469,8 @@ class BackseatEndpoint:
         if self.link_up:
             self.session.bye()
             self._flush()
+            if self.transport.connected:
+                time.sleep(0.1)               # let the backseat read $BY before the hangup
         self.transport.close()
         if self._log_file is not None:
             self._log_file.close()
