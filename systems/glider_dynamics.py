@@ -3,6 +3,9 @@
 A thin LeafSystem around ``augdrake.physics.glider``: it moves data between ports, the
 continuous state and the scalar-generic right-hand side. Defined with TemplateSystem so the
 same model is simulated in float, linearized in AutoDiffXd and inspected symbolically.
+
+``define_plant`` is shared with the kinematic ``GliderFlightModel``: both plants have exactly
+the same ports and 12-state output, so a vehicle file's ``model:`` swaps them in any diagram.
 """
 
 from __future__ import annotations
@@ -15,100 +18,110 @@ from augdrake.physics import glider as phys
 from augdrake.physics.scalar import math_for
 from augdrake.vehicles.params import VehicleParams
 
+PLANT_PORTS_DOC = """Inputs: battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n,
+    current_velocity_ned (3), water_density_kg_m3. Outputs: state (12), position_ned (3),
+    velocity_ned (3), angle_of_attack_rad (atan2(w_r, u_r), body FRD),
+    speed_through_water_m_s.
 
-@TemplateSystem.define("GliderDynamics_")
-def GliderDynamics_(T):
+    Every input must be connected (builders connect explicit constant sources): an
+    unconnected current or density would otherwise be a silent modelling choice."""
 
-    class Impl(LeafSystem_[T]):
-        """Inputs: battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n,
-        current_velocity_ned (3), water_density_kg_m3. Outputs: state (12), position_ned (3),
-        velocity_ned (3), angle_of_attack_rad, speed_through_water_m_s.
 
-        Every input must be connected (builders connect explicit constant sources): an
-        unconnected current or density would otherwise be a silent modelling choice.
-        """
+def define_plant(template_name: str, doc: str, make_constants, derivatives, num_states: int):
+    """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants, x,
+    battery, ballast, fin, thrust, current_ned, rho)`` for the right-hand side."""
 
-        def _construct(self, params: VehicleParams, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._params = params
-            self._c = phys.GliderConstants.from_params(params)
-            self._m = math_for(T)
-            self._is_float = T is float
-            self.DeclareContinuousState(phys.NUM_STATES)
-            self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
-            self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
-            self._u_fin = self.DeclareVectorInputPort("fin_angle_rad", 1)
-            self._u_thrust = self.DeclareVectorInputPort("thrust_n", 1)
-            self._u_current = self.DeclareVectorInputPort("current_velocity_ned", 3)
-            self._u_rho = self.DeclareVectorInputPort("water_density_kg_m3", 1)
-            xc = {self.xc_ticket()}
-            xc_current = {self.xc_ticket(), self._u_current.ticket()}
-            self.DeclareVectorOutputPort("state", phys.NUM_STATES, self._calc_state,
-                                         prerequisites_of_calc=xc)
-            self.DeclareVectorOutputPort("position_ned", 3, self._calc_position,
-                                         prerequisites_of_calc=xc)
-            self.DeclareVectorOutputPort("velocity_ned", 3, self._calc_velocity_ned,
-                                         prerequisites_of_calc=xc)
-            self.DeclareVectorOutputPort("angle_of_attack_rad", 1, self._calc_alpha,
-                                         prerequisites_of_calc=xc_current)
-            self.DeclareVectorOutputPort("speed_through_water_m_s", 1, self._calc_speed,
-                                         prerequisites_of_calc=xc_current)
+    @TemplateSystem.define(template_name)
+    def Plant_(T):
 
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._params, converter=converter)
+        class Impl(LeafSystem_[T]):
 
-        @property
-        def params(self) -> VehicleParams:
-            return self._params
+            def _construct(self, params: VehicleParams, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                self._params = params
+                self._c = make_constants(params)
+                self._m = math_for(T)
+                self._is_float = T is float
+                self.DeclareContinuousState(num_states)
+                self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
+                self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
+                self._u_fin = self.DeclareVectorInputPort("fin_angle_rad", 1)
+                self._u_thrust = self.DeclareVectorInputPort("thrust_n", 1)
+                self._u_current = self.DeclareVectorInputPort("current_velocity_ned", 3)
+                self._u_rho = self.DeclareVectorInputPort("water_density_kg_m3", 1)
+                xc = {self.xc_ticket()}
+                xc_current = {self.xc_ticket(), self._u_current.ticket()}
+                self.DeclareVectorOutputPort("state", num_states, self._calc_state,
+                                             prerequisites_of_calc=xc)
+                self.DeclareVectorOutputPort("position_ned", 3, self._calc_position,
+                                             prerequisites_of_calc=xc)
+                self.DeclareVectorOutputPort("velocity_ned", 3, self._calc_velocity_ned,
+                                             prerequisites_of_calc=xc)
+                self.DeclareVectorOutputPort("angle_of_attack_rad", 1, self._calc_alpha,
+                                             prerequisites_of_calc=xc_current)
+                self.DeclareVectorOutputPort("speed_through_water_m_s", 1, self._calc_speed,
+                                             prerequisites_of_calc=xc_current)
 
-        # -- continuous dynamics -------------------------------------------------------------
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            x = context.get_continuous_state_vector().CopyToVector()
-            if self._is_float:
-                x = x.tolist()
-            xdot = phys.glider_derivatives(
-                self._m, self._c, x,
-                self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
-                self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
-                self._u_current.Eval(context), self._u_rho.Eval(context)[0])
-            derivatives.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
+            def _construct_copy(self, other, converter=None):
+                Impl._construct(self, other._params, converter=converter)
 
-        # -- outputs -------------------------------------------------------------------------
-        def _calc_state(self, context, output):
-            output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
+            @property
+            def params(self) -> VehicleParams:
+                return self._params
 
-        def _calc_position(self, context, output):
-            output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
+            # -- continuous dynamics -----------------------------------------------------------
+            def DoCalcTimeDerivatives(self, context, derivatives_out):
+                x = context.get_continuous_state_vector().CopyToVector()
+                if self._is_float:
+                    x = x.tolist()
+                xdot = derivatives(
+                    self._m, self._c, x,
+                    self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
+                    self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
+                    self._u_current.Eval(context), self._u_rho.Eval(context)[0])
+                derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
-        def _calc_velocity_ned(self, context, output):
-            x = context.get_continuous_state_vector().CopyToVector()
-            R = phys.rotation_body_to_ned(self._m, x[3], x[4], x[5])
-            u, v, w = x[6], x[7], x[8]
-            output.SetFromVector(_as_vector((R[0] * u + R[1] * v + R[2] * w,
-                                             R[3] * u + R[4] * v + R[5] * w,
-                                             R[6] * u + R[7] * v + R[8] * w), T))
+            # -- outputs -----------------------------------------------------------------------
+            def _calc_state(self, context, output):
+                output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
-        def _relative(self, context):
-            x = context.get_continuous_state_vector().CopyToVector()
-            return phys.relative_velocity(self._m, x, self._u_current.Eval(context))
+            def _calc_position(self, context, output):
+                output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
 
-        def _calc_alpha(self, context, output):
-            ur, vr, wr, _ = self._relative(context)
-            output.SetFromVector(_as_vector((phys.angle_of_attack(self._m, ur, wr),), T))
+            def _calc_velocity_ned(self, context, output):
+                x = context.get_continuous_state_vector().CopyToVector()
+                R = phys.rotation_body_to_ned(self._m, x[3], x[4], x[5])
+                u, v, w = x[6], x[7], x[8]
+                output.SetFromVector(_as_vector((R[0] * u + R[1] * v + R[2] * w,
+                                                 R[3] * u + R[4] * v + R[5] * w,
+                                                 R[6] * u + R[7] * v + R[8] * w), T))
 
-        def _calc_speed(self, context, output):
-            ur, vr, wr, _ = self._relative(context)
-            output.SetFromVector(_as_vector((self._m.sqrt(ur * ur + vr * vr + wr * wr),), T))
+            def _relative(self, context):
+                x = context.get_continuous_state_vector().CopyToVector()
+                return phys.relative_velocity(self._m, x, self._u_current.Eval(context))
 
-        # -- helpers for users -------------------------------------------------------------
-        def get_state_output_port(self):
-            return self.GetOutputPort("state")
+            def _calc_alpha(self, context, output):
+                ur, vr, wr, _ = self._relative(context)
+                output.SetFromVector(_as_vector((phys.angle_of_attack(self._m, ur, wr),), T))
 
-        def set_initial_state(self, context, x0):
-            """Set [eta, nu] (12) in this system's context."""
-            context.SetContinuousState(np.asarray(x0, dtype=float) if self._is_float else x0)
+            def _calc_speed(self, context, output):
+                ur, vr, wr, _ = self._relative(context)
+                output.SetFromVector(
+                    _as_vector((self._m.sqrt(ur * ur + vr * vr + wr * wr),), T))
 
-    return Impl
+            # -- helpers for users -----------------------------------------------------------
+            def get_state_output_port(self):
+                return self.GetOutputPort("state")
+
+            def set_initial_state(self, context, x0):
+                """Set [eta, nu] (12) in this system's context."""
+                context.SetContinuousState(np.asarray(x0, dtype=float) if self._is_float
+                                           else x0)
+
+        Impl.__doc__ = doc
+        return Impl
+
+    return Plant_
 
 
 def _as_vector(values, T):
@@ -118,6 +131,9 @@ def _as_vector(values, T):
                     dtype=object)
 
 
+GliderDynamics_ = define_plant(
+    "GliderDynamics_", "The 6-DOF glider plant. " + PLANT_PORTS_DOC,
+    phys.GliderConstants.from_params, phys.glider_derivatives, phys.NUM_STATES)
 GliderDynamics = GliderDynamics_[None]
 
-__all__ = ["GliderDynamics", "GliderDynamics_"]
+__all__ = ["GliderDynamics", "GliderDynamics_", "define_plant"]
