@@ -18,6 +18,9 @@ vehicles:
       dvl: {period_s: 4.0, max_range_m: 90.0}
 environment:
   current:
+    # Sampled every 4 s, at the Slocum cycle's instants (no extra step ends): measured on 1 h
+    # of (a), 519x -> 937x real time, end point within 3 m of the continuous current.
+    sample_period_s: 4.0
     layers:
       - type: profile
         name: stratified
@@ -30,6 +33,10 @@ environment:
         flood_toward_deg: 255.0
         ebb_toward_deg: 69.0
   bathymetry: {flat_depth_m: 1000}
+# The kinematic plant is not stiff: explicit RK3 (error controlled) takes the 4 s event
+# intervals in ~3 steps; measured on 1 h: radau3 554x (36,996 derivative evaluations),
+# runge_kutta3 1,347x (10,455), end points within ~3 m of radau3 at accuracy 1e-4.
+simulator: {integration_scheme: runge_kutta3}
 outputs:
   sample_period_s: 4.0
   plots: false

@@ -99,6 +99,9 @@ vehicles:
       dvl: {period_s: 4.0, max_range_m: 90.0}
 environment:
   current:
+    # Sampled every 4 s, at the Slocum cycle's instants (no extra step ends): measured on 1 h
+    # of (a), 519x -> 937x real time, end point within 3 m of the continuous current.
+    sample_period_s: 4.0
     layers:
       - type: profile
         name: stratified
