@@ -67,9 +67,17 @@ class TrajectoryWriter:
 
 
 def read_trajectory_csv(path: Path) -> dict[str, np.ndarray]:
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    data = np.atleast_1d(data)
-    return {n: np.asarray(data[n], dtype=float) for n in data.dtype.names}
+    # loadtxt's C parser, not genfromtxt: a 30-day log (650,000 rows) took genfromtxt tens of
+    # seconds and ~1 GB of Python floats; the values are the same (both parse with strtod).
+    import warnings
+    with open(path) as f:
+        names = f.readline().strip().split(",")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)   # header only: no rows yet
+            data = np.loadtxt(f, delimiter=",", ndmin=2)
+    if data.size == 0:
+        data = np.empty((0, len(names)))
+    return {n: np.ascontiguousarray(data[:, i]) for i, n in enumerate(names)}
 
 
 def write_trajectory_netcdf(csv_path: Path, nc_path: Path, *, vehicle: str, scenario: str,

@@ -17,3 +17,29 @@ def test_dvl_water_track_pseudo_inverse_equals_least_squares():
             ref, *_ = np.linalg.lstsq(B, radial, rcond=None)
             np.testing.assert_allclose(dvl.water_track_solver() @ radial, ref, rtol=0,
                                        atol=1e-13)
+
+
+def test_trajectory_csv_reader_equals_genfromtxt(tmp_path):
+    from augdrake.io.trajectory import NAMES, TrajectoryWriter, read_trajectory_csv
+    rng = np.random.default_rng(3)
+    rows = rng.normal(0.0, 1e3, (500, len(NAMES))) * 10.0 ** rng.integers(-8, 4, (500, 1))
+    rows[::7, 5] = np.nan
+    rows[3, 2] = np.inf
+    w = TrajectoryWriter(tmp_path / "t.csv")
+    for r in rows:
+        w.write(r)
+    w.close()
+    ref = np.genfromtxt(tmp_path / "t.csv", delimiter=",", names=True)
+    got = read_trajectory_csv(tmp_path / "t.csv")
+    assert tuple(got) == ref.dtype.names == NAMES
+    for n in NAMES:
+        np.testing.assert_array_equal(got[n], ref[n])   # bit-identical, NaN where NaN
+    # Header only (a run interrupted before its first row) and a single row.
+    w = TrajectoryWriter(tmp_path / "empty.csv")
+    w.close()
+    assert all(len(v) == 0 for v in read_trajectory_csv(tmp_path / "empty.csv").values())
+    w = TrajectoryWriter(tmp_path / "one.csv")
+    w.write(rows[0])
+    w.close()
+    one = read_trajectory_csv(tmp_path / "one.csv")
+    assert one["time"].shape == (1,) and one["time"][0] == float(f"{rows[0, 0]:.9g}")
