@@ -114,6 +114,11 @@ environment:
         flood_toward_deg: 255.0
         ebb_toward_deg: 69.0
   bathymetry: {flat_depth_m: 1000}
+# Radau's finite-difference Jacobian costs one evaluation of the whole diagram per
+# continuous state (16 per glider): O(N^2) for N gliders in one diagram. Explicit RK3 is
+# O(N) (steps ~0.16 s, the roll mode's stability limit). Measured, 10 gliders, 600 s:
+# radau3 178x aggregate (33,462 diagram derivative evaluations), runge_kutta3 423x (12,699).
+simulator: {integration_scheme: runge_kutta3}
 outputs:
   sample_period_s: 4.0
   plots: false
