@@ -330,3 +330,32 @@ def test_link_follows_the_start_sensor(tmp_path):
     assert [text for _, _, text in ep.stats.events if text.startswith("link")] == \
         ["link up: $HI", "link down: $BY", "link down: 12 bytes dropped", "link up: $HI",
          "link down: $BY"]                                    # the last one: close()
+
+
+def test_free_running_paced_link(tmp_path):
+    """Without lockstep the simulator never waits: paced at 50x, the client's writes (sent
+    whenever it likes) reach the mission at the cycle after they arrive."""
+    sim, mh = build_sim(tmp_path)
+    rec = Recorder()
+    ep = attach_backseat(sim, mh, "glider1", "tcp", lockstep=False, realtime_factor=50.0)
+    mh.vehicles["glider1"].controller.add_cycle_hook(rec)
+    host, port = ep.address.split(":")
+    sock = socket.create_connection((host, int(port)), timeout=5)
+    try:
+        sim.Initialize()
+        t0 = time.monotonic()
+        sim.AdvanceTo(8.0)                       # the link comes up in the first cycle
+        assert ep.stats.connects == 1
+        sock.sendall(frame("SW,0:5.5"))
+        time.sleep(0.05)
+        sim.AdvanceTo(40.0)
+        wall = time.monotonic() - t0
+    finally:
+        sock.close()
+        ep.close()
+    assert wall >= 0.9 * 40.0 / 50.0             # paced: never faster than 50x
+    assert ep.stats.waits == 0 and ep.stats.timeouts == 0
+    a = rec.series("u_mission_param_a")
+    assert a[0][1] == 11.0 and a[-1][1] == 5.5
+    t_applied = next(t for t, v in a if v == 5.5)
+    assert t_applied == pytest.approx(8.0, abs=4.01)   # the next cycle after it arrived
