@@ -14,7 +14,9 @@ step 3 of the next control cycle, exactly like a pilot typing on the glider; the
 keystrokes until a dialog reads them (``^C`` at a dialog ends the mission, ``^R`` resumes,
 ``^E`` extends, ``^F`` re-reads the .ma files). ``abort`` ends the dive with
 MS_ABORT_USER_INTERRUPT (the glider flies its abort sequence to the surface). ``current`` changes
-the water current on the fly (replace or add a uniform current, or restore the scenario's).
+the water current on the fly (replace or add a uniform current, or restore the scenario's),
+ramped in over 60 s of simulated time by default: a step of ~1 m/s in the current stalls the
+6-DOF plant's error-controlled integrator.
 
 Threads: ``run`` may be called in one thread while ``execute``/``put``/``key``/``get``/``stop``
 are called from another (the terminal); commands that touch the Drake Context are queued and
