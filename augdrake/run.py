@@ -76,7 +76,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                  duration_s: float | None = None, progress: bool | None = None,
                  plots: bool | None = None, on_sample=None, *, meshcat: bool = False,
                  record_html: Path | str | None = None,
-                 realtime: float | None = None) -> RunResult:
+                 realtime: float | None = None, backseat: dict | None = None) -> RunResult:
     """Build the scenario's diagram, simulate, and write outputs as the run goes.
 
     Per vehicle: ``<name>_trajectory.csv`` (flushed every few seconds), ``<name>/`` with the
@@ -84,7 +84,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written.
     ``on_sample(t)`` is called after each logged row. ``meshcat``: live 3-D view (published
     every 0.5 s of wall time); ``record_html``: write the run as a self-contained Meshcat HTML
-    animation; ``realtime``: pace the run at this multiple of real time."""
+    animation; ``realtime``: pace the run at this multiple of real time. ``backseat``: keyword
+    arguments of ``augdrake.backseat.attach_backseat`` (``vehicle``, ``transport``,
+    ``lockstep``, ``timeout_s``, ``link``, ``extctl_ini``): an extctl link a real backseat
+    program talks to while the mission runs."""
     from augdrake.diagrams.mission import build_mission_diagram
 
     out = Path(out_dir)
@@ -153,6 +156,17 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     if realtime:
         sim.set_target_realtime_rate(float(realtime))
     mh.install(sim, monitor)
+    endpoint = None
+    if backseat:
+        from .backseat import attach_backseat
+        opts = dict(backseat)
+        vname = opts.pop("vehicle", None) or next(
+            (n for n, h in handles.items() if h.kind == "slocum"), None)
+        if vname not in handles:
+            from .errors import InputError
+            raise InputError(f"no Slocum vehicle {vname!r} for the backseat", field="backseat")
+        endpoint = attach_backseat(sim, mh, vname, opts.pop("transport", "pty"), **opts)
+        print(f"backseat link for {vname}: {endpoint.address}", file=sys.stderr, flush=True)
     wall0 = time.perf_counter()
     error = None
     with stop:
@@ -163,6 +177,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             stop.requested = True
         except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
             error = str(e).splitlines()[0]
+        finally:
+            if endpoint is not None:
+                endpoint.close()
     interrupted = stop.requested
     wall = time.perf_counter() - wall0
     t_end = root.get_time()
@@ -212,6 +229,11 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             files.append(Path(html))
     if (scenario.outputs.plots if plots is None else plots):
         files.extend(_plots(scenario, mh, out))
+    if endpoint is not None:
+        st = endpoint.stats
+        vehicles_bs = {k: getattr(st, k) for k in ("cycles", "timeouts", "connects")
+                       if hasattr(st, k)}
+        vehicles.setdefault("_backseat", {}).update(vehicles_bs)
     summary = dict(scenario=scenario.name, seed=scenario.seed, simulated_s=t_end, wall_s=wall,
                    realtime_factor=t_end / wall if wall > 0 else float("inf"),
                    steps=sim.get_num_steps_taken(),

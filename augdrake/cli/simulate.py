@@ -18,6 +18,15 @@ def register(sub):
     p.add_argument("--meshcat", action="store_true",
                    help="live 3-D view in Meshcat (localhost; URL printed at the start)")
     p.add_argument("--record-html", metavar="FILE", help="write the run as a Meshcat HTML file")
+    p.add_argument("--backseat", metavar="pty|tcp[:PORT]",
+                   help="open an extctl link for a backseat program (pseudo-terminal or TCP)")
+    p.add_argument("--backseat-vehicle", metavar="NAME",
+                   help="which Slocum vehicle gets the link (default: the first)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="wait for the backseat's answer every cycle (deterministic at any speed)")
+    p.add_argument("--backseat-timeout", type=float, default=2.0, metavar="S",
+                   help="lockstep wait per cycle (default 2 s)")
+    p.add_argument("--backseat-link", metavar="PATH", help="symlink to the pty device")
     p.add_argument("--realtime", type=float, metavar="X",
                    help="pace the run at X times real time (default: as fast as possible)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -31,7 +40,8 @@ def run(args) -> int:
         scn.seed = args.seed
     res = run_scenario(scn, args.out, duration_s=args.duration,
                        plots=False if args.no_plots else None, meshcat=args.meshcat,
-                       record_html=args.record_html, realtime=args.realtime)
+                       record_html=args.record_html, realtime=args.realtime,
+                       backseat=_backseat_options(args))
     s = res.summary
     if args.json_summary:
         print(json.dumps(s, indent=1))
@@ -40,6 +50,9 @@ def run(args) -> int:
               f"{s['wall_s']:.2f} s wall: {s['realtime_factor']:,.0f}x real time "
               f"({s['steps']} integrator steps){' [interrupted]' if s['interrupted'] else ''}")
         for name, v in s["vehicles"].items():
+            if name == "_backseat":
+                print(f"  backseat link: {v}")
+                continue
             if v["model"] == "surface_vehicle":
                 print(f"  {name} [surface vehicle, {v['mission']}]: {v['distance_m']:.0f} m "
                       f"travelled, USBL on {', '.join(v['usbl_targets']) or 'nothing'}")
@@ -56,3 +69,17 @@ def run(args) -> int:
             print(f"run stopped early: {s['error']}")
         print("outputs: " + ", ".join(str(f) for f in res.files))
     return 1 if s["interrupted"] or s.get("error") else 0
+
+
+def _backseat_options(args):
+    if not args.backseat:
+        return None
+    kind, _, port = args.backseat.partition(":")
+    if kind not in ("pty", "tcp"):
+        from ..errors import InputError
+        raise InputError(f"--backseat must be pty or tcp[:PORT], got {args.backseat!r}")
+    opts = dict(transport=args.backseat, vehicle=args.backseat_vehicle,
+                lockstep=args.lockstep, timeout_s=args.backseat_timeout)
+    if args.backseat_link:
+        opts["link"] = args.backseat_link
+    return opts
