@@ -13,13 +13,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
-import typing
 from pathlib import Path
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
-from .errors import InputError
+from .errors import InputError, read_input_text
 
 
 class _Mapping(dict):
@@ -67,10 +66,7 @@ _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _co
 def load_yaml(path: str | Path) -> Any:
     """Parse a YAML file keeping line numbers; syntax errors become InputError."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=str(path)) from None
+    text = read_input_text(path)
     return loads_yaml(text, str(path))
 
 

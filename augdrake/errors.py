@@ -28,3 +28,12 @@ class InputError(ValueError):
             where += ": "
         what = f"{self.field}: " if self.field else ""
         return f"{where}{what}{self.message}"
+
+
+def read_input_text(path) -> str:
+    """A user's text file (BOM tolerated); an unreadable file is an InputError naming it."""
+    from pathlib import Path
+    try:
+        return Path(path).read_text(encoding="utf-8-sig")
+    except OSError as e:
+        raise InputError(f"cannot read file ({e.strerror})", file=str(path)) from None

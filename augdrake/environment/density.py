@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import config as _config
 from ..config import check
-from ..errors import InputError
+from ..errors import InputError, read_input_text
 from .profiles import DepthTable, read_depth_value_csv
 
 
@@ -119,10 +119,7 @@ def teos10_water(depth_m, temperature_c, salinity_psu, lat, lon, *, max_depth_m=
 def _read_ts_csv(path):
     path = Path(path)
     f = str(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    text = read_input_text(path)
     cols = ["depth_m", "temperature_c", "salinity_psu"]
     header, rows = None, []
     for ln, row in enumerate(csv.reader(text.splitlines()), start=1):

@@ -14,7 +14,7 @@ import math
 from bisect import bisect_right
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, read_input_text
 from .tidal import parse_utc
 
 _NAN = float("nan")
@@ -148,10 +148,7 @@ def read_profile_csv(path, *, epoch_unix: float | None = None, below: str = "hol
     be read by accident."""
     path = Path(path)
     f = str(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    text = read_input_text(path)
     header = None
     rows = []
     for ln, row in enumerate(csv.reader(text.splitlines()), start=1):
@@ -248,10 +245,7 @@ def read_legacy_csv(path, meaning: str, interp: str = "linear"):
         raise InputError("legacy profile needs meaning: velocity or ratio")
     path = Path(path)
     f = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    lines = read_input_text(path).splitlines()
     if len(lines) < 4:
         raise InputError("legacy profile needs 3 header lines and data rows", file=f)
     # The old loader skipped 3 lines blindly; a file with only 2 would lose a data row.
@@ -283,10 +277,7 @@ def read_depth_value_csv(path, value_col: str):
     """Two-column table ``depth_m,<value_col>`` (e.g. a tide ratio or density profile)."""
     path = Path(path)
     f = str(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    text = read_input_text(path)
     header, depth, val = None, [], []
     for ln, row in enumerate(csv.reader(text.splitlines()), start=1):
         cells = [c.strip() for c in row]

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import load_yaml
-from ..errors import InputError
+from ..errors import InputError, read_input_text
 
 KNOT = 0.514444  # m/s per knot (spec §1)
 _D2R = math.pi / 180.0
@@ -416,10 +416,7 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
     Times must be GMT/UTC; the sign comes from Event and is checked against the speed."""
     path = Path(path)
     f = str(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    text = read_input_text(path)
     rows = csv.reader(text.splitlines())
     header = None
     events: list[TideEvent] = []

@@ -17,7 +17,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, read_input_text
 
 INCH_M = 0.0254
 
@@ -89,10 +89,7 @@ def _parse_header(name: str, file: str):
 def read_flight_csv(path: str | Path, *, default_density: float | None = None) -> FlightData:
     path = Path(path)
     f = str(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise InputError(f"cannot read file ({e.strerror})", file=f) from None
+    text = read_input_text(path)
     rows = list(csv.reader(text.splitlines()))
     if not rows or not any(c.strip() for c in rows[0]):
         raise InputError("empty file (expected a header line of column names)", file=f, line=1)
