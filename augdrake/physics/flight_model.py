@@ -22,13 +22,13 @@ calibration). Only branch-free arithmetic is used so all three run the same code
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
 from ..vehicles.flight_params import FlightModelParams
+from .glider import _rotation, check_euler, euler_kinematics
 
 # numpy arrays as the "scalar": one model evaluation over a whole data set.
 NUMPY = SimpleNamespace(
@@ -149,14 +149,11 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     if pressure_pa is None:
         pressure_pa = rho * k.grav * m.max(x[2], 0.0)
-    if m.is_float and abs(math.cos(theta)) < 1e-6:
-        raise ValueError(f"pitch reached {math.degrees(theta):.3f} deg: Euler angles singular")
     cf, sf = m.cos(phi), m.sin(phi)
     ct, st = m.cos(theta), m.sin(theta)
     cp, sp = m.cos(psi), m.sin(psi)
-    R = (cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st,
-         sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,
-         -st, ct * sf, ct * cf)
+    check_euler(m, theta, ct)
+    R = _rotation(cf, sf, ct, st, cp, sp)
 
     pumped = -ballast_m3
     al, U, _, _ = steady_glide(m, k, theta, pumped, pressure_pa, rho, thrust_n)
@@ -175,13 +172,7 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     q_t = theta_dot_t
     r_t = turn_rate(m, k, fin_rad, U) * ct
     tv = k.tau_v
-    tt = st / ct
-    return (R[0] * u + R[1] * v + R[2] * w,
-            R[3] * u + R[4] * v + R[5] * w,
-            R[6] * u + R[7] * v + R[8] * w,
-            p + sf * tt * q + cf * tt * r,
-            cf * q - sf * r,
-            (sf * q + cf * r) / ct,
+    return euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r) + (
             (u_t - u) / tv, (v_t - v) / tv, (w_t - w) / tv,
             (-phi / tv - p) / tv, (q_t - q) / tv, (r_t - r) / k.tau_turn)
 

@@ -180,6 +180,26 @@ def relative_velocity(m, x, current_ned):
     return x[6] - ucb, x[7] - vcb, x[8] - wcb, (ucb, vcb, wcb)
 
 
+def check_euler(m, theta, cos_theta):
+    """Fail loudly, not silently, at the Euler-angle singularity (theta = +-90 deg)."""
+    if m.is_float and abs(cos_theta) < _GIMBAL_COS:
+        raise EulerSingularityError(
+            f"pitch reached {math.degrees(theta):.3f} deg: Euler-angle kinematics are singular "
+            "at +-90 deg (the glider is flying vertically)")
+
+
+def euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r):
+    """eta' = J(eta) nu (spec section 1): J1 = R (row-major, from ``_rotation``) and the Z-Y-X
+    Euler-rate matrix J2."""
+    tt = st / ct
+    return (R[0] * u + R[1] * v + R[2] * w,
+            R[3] * u + R[4] * v + R[5] * w,
+            R[6] * u + R[7] * v + R[8] * w,
+            p + sf * tt * q + cf * tt * r,
+            cf * q - sf * r,
+            (sf * q + cf * r) / ct)
+
+
 def angle_of_attack(m, u_r, w_r):
     return m.atan2(w_r, u_r)
 
@@ -204,10 +224,7 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     cf, sf = m.cos(phi), m.sin(phi)
     ct, st = m.cos(theta), m.sin(theta)
     cp, sp = m.cos(psi), m.sin(psi)
-    if m.is_float and abs(ct) < _GIMBAL_COS:
-        raise EulerSingularityError(
-            f"pitch reached {math.degrees(theta):.3f} deg: Euler-angle kinematics are singular "
-            "at +-90 deg (the glider is flying vertically)")
+    check_euler(m, theta, ct)
 
     mass, xg = mass_and_cg(c, battery_m, ballast_m3, rho)
     zg = c.z_g
@@ -326,12 +343,4 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     m_pp, m_rr = ixx + A_pp, izz + A_rr
     dv, dp, dr = _solve3(m, m_vv, m_vp, m_vr, m_vp, m_pp, 0.0, m_vr, 0.0, m_rr, f2, f4, f6)
 
-    # --- Kinematics eta' = J(eta) nu ----------------------------------------------------------
-    tt = st / ct
-    return (R[0] * u + R[1] * v + R[2] * w,
-            R[3] * u + R[4] * v + R[5] * w,
-            R[6] * u + R[7] * v + R[8] * w,
-            p + sf * tt * q + cf * tt * r,
-            cf * q - sf * r,
-            (sf * q + cf * r) / ct,
-            du, dv, dw, dp, dq, dr)
+    return euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r) + (du, dv, dw, dp, dq, dr)
