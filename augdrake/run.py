@@ -310,6 +310,33 @@ def _mission_summary(h, root) -> dict:
     return out
 
 
+def _currents_along(scenario, mh, tracks, arrows_per_track: int = 12):
+    """The current each vehicle met, sampled along its track, for the track plot."""
+    from .environment.currents import make_current_source
+    from .scenario import start_time
+    env = scenario.environment
+    if env.current is None:
+        if not any(env.current_ned_m_s or ()):
+            return None
+        vn0, ve0 = env.current_ned_m_s[0], env.current_ned_m_s[1]
+        field = None
+    else:
+        field = make_current_source(env.current, mh.frame, start_time(scenario.start_utc))
+    rows = []
+    for d in tracks.values():
+        idx = np.linspace(0, len(d["time"]) - 1, arrows_per_track).astype(int)
+        for i in idx:
+            n, e = d["north"][i], d["east"][i]
+            z = d["depth"][i] if "depth" in d else 0.0
+            if field is None:
+                rows.append((n, e, vn0, ve0))
+            else:
+                v = field.velocity_ned(d["time"][i], n, e, z)
+                rows.append((n, e, v[0], v[1]))
+    r = np.array(rows)
+    return r[:, 0], r[:, 1], r[:, 2], r[:, 3]
+
+
 def _plots(scenario, mh, out: Path) -> list[Path]:
     from .io.plots import depth_profile_figure, track_figure
     files = []
@@ -347,6 +374,7 @@ def _plots(scenario, mh, out: Path) -> list[Path]:
                 if pts not in waypoints.values():  # several vehicles flying one mission
                     waypoints[name] = pts
         track_figure(tracks, png, dem=mh.bathymetry.dem if mh.bathymetry else None,
-                     waypoints=waypoints, title=scenario.name)
+                     waypoints=waypoints, title=scenario.name,
+                     currents=_currents_along(scenario, mh, tracks))
         files.append(png)
     return files

@@ -60,8 +60,10 @@ def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra
     plt.close(fig)
 
 
-def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""):
-    """Tracks (north/east) over the bathymetry map with waypoints."""
+def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title="",
+                 currents=None):
+    """Tracks (north/east) over the bathymetry map with waypoints; ``currents``: optional
+    (north, east, v_north, v_east) arrays of the current met along the tracks (arrows)."""
     fig, ax = plt.subplots(figsize=(8, 7))
     if dem is not None:
         pad = 300.0
@@ -96,6 +98,12 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
         if pts:
             ax.plot([p[1] for p in pts], [p[0] for p in pts], "k^--", ms=8, lw=0.8,
                     label=f"{name} waypoints")
+    if currents is not None and len(currents[0]):
+        n, e, vn, ve = currents
+        q = ax.quiver(e, n, ve, vn, color="crimson", alpha=0.8, width=0.004,
+                      scale_units="inches", scale=0.5)
+        ax.quiverkey(q, 0.12, 0.04, 0.25, "current 0.25 m/s", labelpos="E",
+                     coordinates="axes", fontproperties={"size": 8})
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_aspect("equal")
