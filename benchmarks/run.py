@@ -98,10 +98,10 @@ def machine() -> dict:
     except OSError:
         pass
     import os
+    from importlib.metadata import PackageNotFoundError, version
     try:
-        import pydrake
-        drake = getattr(pydrake, "__version__", "?")
-    except ImportError:
+        drake = version("drake")
+    except PackageNotFoundError:
         drake = "?"
     return dict(cpu=cpu, cores=os.cpu_count(), python=platform.python_version(),
                 drake=drake, platform=platform.platform())
