@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import EventStatus
 
-from .geo import LocalFrame
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
+from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
 from .simconfig import make_simulator, simulator_config_from_dict
 
 
@@ -249,18 +249,15 @@ class _SurfaceLog:
     """An ASV's track and its USBL fixes of each tracked glider, written as the run goes."""
 
     def __init__(self, path: Path, sh, root, frame):
-        import csv
-        self.path, self.sh, self.frame = Path(path), sh, frame
+        self.sh, self.frame = sh, frame
         self.ctx = sh.ports.system.GetMyContextFromRoot(root)
         self.usbl = {g: (u, u.system.GetMyContextFromRoot(root)) for g, u in sh.usbl.items()}
-        self._f = open(self.path, "w", newline="")
-        self._w = csv.writer(self._f)
         cols = ["time", "north", "east", "latitude", "longitude", "heading", "speed"]
         for g in self.usbl:
             cols += [f"{g}_usbl_valid", f"{g}_usbl_range_m", f"{g}_usbl_bearing_deg",
                      f"{g}_usbl_depth_m", f"{g}_usbl_north_m", f"{g}_usbl_east_m"]
-        self._w.writerow(cols)
-        self._last_flush = time.monotonic()
+        self._writer = TrajectoryWriter(path, cols)
+        self.path = self._writer.path
         self.rows = []
 
     def write(self, t):
@@ -270,18 +267,13 @@ class _SurfaceLog:
                math.hypot(x[6], x[7])]
         for g, (u, uctx) in self.usbl.items():
             m = u.usbl.Eval(uctx)
-            from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
             row += [m[U_VALID], m[U_RANGE], math.degrees(m[U_BEARING]), m[U_DEPTH],
                     m[U_NORTH], m[U_EAST]]
-        self._w.writerow([f"{v:.9g}" for v in row])
+        self._writer.write(row)
         self.rows.append(row[:3])
-        if time.monotonic() - self._last_flush > 2.0:
-            self._f.flush()
-            self._last_flush = time.monotonic()
 
     def close(self):
-        if not self._f.closed:
-            self._f.close()
+        self._writer.close()
 
     def summary(self) -> dict:
         r = np.array(self.rows) if self.rows else np.zeros((1, 3))

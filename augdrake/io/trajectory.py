@@ -39,14 +39,15 @@ NAMES = tuple(c[0] for c in COLUMNS)
 
 
 class TrajectoryWriter:
-    """Append rows to ``<dir>/<vehicle>_trajectory.csv``; flushes at least every few seconds."""
+    """Append rows to a CSV log (default: the glider trajectory columns); flushes at least
+    every few seconds, so an interrupted run keeps what it logged."""
 
-    def __init__(self, path: Path, flush_every_s: float = 2.0):
+    def __init__(self, path: Path, columns=NAMES, flush_every_s: float = 2.0):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f = open(self.path, "w", newline="")
         self._w = csv.writer(self._f)
-        self._w.writerow(NAMES)
+        self._w.writerow(columns)
         self._f.flush()
         self._flush_every = flush_every_s
         self._last_flush = time.monotonic()
