@@ -116,8 +116,10 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario,
     assert rec["params"]["start_utc"] == "2030-01-01T00:00:00Z"
     rows = (out / "runs.csv").read_text().splitlines()
     assert sum(",failed," in r for r in rows) == 1
-    res2 = run_batch(sweep, out, client=client, progress=False)
+    # The re-run goes through --scheduler (an existing cluster's address) and leaves it up.
+    res2 = run_batch(sweep, out, scheduler=client.scheduler.address, progress=False)
     assert res2.skipped == 2 and res2.results[1]["status"] == "failed"
+    assert client.submit(sum, [1, 2]).result() == 3
 
 
 def test_random_sweep_is_seeded_and_checks_its_input(tmp_path, scenario):
