@@ -138,13 +138,18 @@ def test_run_in_a_thread_with_put_and_stop_from_another(tmp_path):
     sim.set_target_realtime_rate(200.0)                    # 4 s cycles every 20 ms
     th = threading.Thread(target=con.run, args=(5000.0,), daemon=True)
     th.start()
+    def wait_for(cond, timeout_s=30.0):
+        # Wall-clock pacing is only a ceiling: on a loaded machine the run can be slower.
+        t0 = time.monotonic()
+        while not cond() and time.monotonic() - t0 < timeout_s:
+            time.sleep(0.02)
+        return cond()
+
     try:
-        time.sleep(0.3)
-        assert con.running
+        assert wait_for(lambda: con.running and con.time > 120.0)
         assert con.execute("put u_mission_param_b 3") == "u_mission_param_b = 3 (next cycle)"
         con.execute("current 0.2 180")                     # queued for the sim thread
-        time.sleep(0.3)
-        assert con.get("u_mission_param_b") == 3.0
+        assert wait_for(lambda: con.get("u_mission_param_b") == 3.0)
         assert con.execute("stop") == "stopping"
     finally:
         con.stop()
