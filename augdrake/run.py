@@ -15,7 +15,7 @@ from pydrake.systems.framework import EventStatus
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
 from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
-from .simconfig import make_simulator, simulator_config_from_dict
+from .simconfig import make_simulator, scenario_simulator_config
 
 
 @dataclass
@@ -96,7 +96,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     diagram, mh = build_mission_diagram(scenario, log_dir=out)
     frame = mh.frame
     handles = mh.vehicles
-    sim = make_simulator(diagram, simulator_config_from_dict(scenario.simulator))
+    sim_cfg = scenario_simulator_config(
+        scenario, [h.glider.params.model for h in handles.values()])
+    sim = make_simulator(diagram, sim_cfg)
     root = sim.get_mutable_context()
 
     writers, ctxs = {}, {}
@@ -234,7 +236,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         vehicles_bs = {k: getattr(st, k) for k in ("cycles", "timeouts", "connects")
                        if hasattr(st, k)}
         vehicles.setdefault("_backseat", {}).update(vehicles_bs)
-    summary = dict(scenario=scenario.name, seed=scenario.seed, simulated_s=t_end, wall_s=wall,
+    summary = dict(scenario=scenario.name, seed=scenario.seed,
+                   integration_scheme=sim_cfg.integration_scheme, simulated_s=t_end, wall_s=wall,
                    realtime_factor=t_end / wall if wall > 0 else float("inf"),
                    steps=sim.get_num_steps_taken(),
                    derivative_evaluations=sim.get_integrator().get_num_derivative_evaluations(),

@@ -72,3 +72,19 @@ def make_simulator(diagram, config: SimulatorConfig | None = None, context=None)
     # Witness-function isolation reads the accuracy from the context, not the integrator.
     sim.get_mutable_context().SetAccuracy(config.accuracy)
     return sim
+
+
+def scenario_simulator_config(scenario, models) -> SimulatorConfig:
+    """The scenario's simulator settings; when it names no integration scheme, pick the one
+    measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one 6-DOF glider (the
+    roll mode makes explicit schemes crawl), runge_kutta3 when no plant is 6-DOF (the flight
+    model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (radau's
+    finite-difference Jacobian costs one whole-diagram evaluation per state, O(N^2): with 10
+    gliders RK3 was 2.4x faster; with 2 dynamic + 1 kinematic the two were equal)."""
+    data = dict(scenario.simulator or {})
+    if "integration_scheme" not in data:
+        dynamic = sum(1 for m in models if m == "dynamic")
+        if dynamic == 0 or dynamic >= 4:
+            data["integration_scheme"] = "runge_kutta3"
+    cfg = simulator_config_from_dict(data)
+    return cfg

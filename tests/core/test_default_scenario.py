@@ -143,3 +143,13 @@ def test_fleet_with_asv_and_usbl(tmp_path):
         # Ping times and log rows differ by up to one step of glider motion (~0.3 m/s x 4 s).
         assert np.median(np.abs(asv[f"{g}_usbl_range_m"][ok] - true)) < 2.5
     assert (tmp_path / "fleet.html").stat().st_size > 1_000_000
+
+
+def test_integrator_chosen_for_the_plants():
+    from augdrake.simconfig import scenario_simulator_config
+    scn = load_scenario()
+    assert scenario_simulator_config(scn, ["dynamic"]).integration_scheme == "radau3"
+    assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "runge_kutta3"
+    assert scenario_simulator_config(scn, ["dynamic"] * 10).integration_scheme == "runge_kutta3"
+    scn.simulator = {"integration_scheme": "radau3"}       # the user's choice wins
+    assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "radau3"
