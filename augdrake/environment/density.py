@@ -9,7 +9,6 @@ are held and density still follows pressure; above it, the first row is held.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,8 +18,8 @@ import numpy as np
 
 from .. import config as _config
 from ..config import check
-from ..errors import InputError, read_input_text
-from .profiles import DepthTable, read_depth_value_csv
+from ..errors import InputError
+from .profiles import DepthTable, csv_table_rows, read_depth_value_csv
 
 
 @dataclass
@@ -117,22 +116,9 @@ def teos10_water(depth_m, temperature_c, salinity_psu, lat, lon, *, max_depth_m=
 
 
 def _read_ts_csv(path):
-    path = Path(path)
     f = str(path)
-    text = read_input_text(path)
-    cols = ["depth_m", "temperature_c", "salinity_psu"]
-    header, rows = None, []
-    for ln, row in enumerate(csv.reader(text.splitlines()), start=1):
-        cells = [c.strip() for c in row]
-        if not any(cells) or cells[0].startswith("#"):
-            continue
-        if header is None:
-            header = [c.lower() for c in cells]
-            if header != cols:
-                raise InputError(f"header must be {','.join(cols)}", file=f, line=ln)
-            continue
-        if len(cells) != 3:
-            raise InputError(f"expected 3 cells, got {len(cells)}", file=f, line=ln)
+    rows = []
+    for ln, cells in csv_table_rows(path, ("depth_m", "temperature_c", "salinity_psu")):
         try:
             vals = [float(c) for c in cells]
         except ValueError:

@@ -273,23 +273,31 @@ def read_legacy_csv(path, meaning: str, interp: str = "linear"):
                           interp=interp)
 
 
-def read_depth_value_csv(path, value_col: str):
-    """Two-column table ``depth_m,<value_col>`` (e.g. a tide ratio or density profile)."""
-    path = Path(path)
+def csv_table_rows(path, columns):
+    """(line, cells) of a small CSV table whose header must be exactly ``columns`` (case-
+    insensitive); blank and ``#`` lines skipped, each row checked for its cell count."""
     f = str(path)
-    text = read_input_text(path)
-    header, depth, val = None, [], []
-    for ln, row in enumerate(csv.reader(text.splitlines()), start=1):
+    header = None
+    for ln, row in enumerate(csv.reader(read_input_text(path).splitlines()), start=1):
         cells = [c.strip() for c in row]
         if not any(cells) or cells[0].startswith("#"):
             continue
         if header is None:
             header = [c.lower() for c in cells]
-            if header != ["depth_m", value_col]:
-                raise InputError(f"header must be depth_m,{value_col}", file=f, line=ln)
+            if header != list(columns):
+                raise InputError(f"header must be {','.join(columns)}", file=f, line=ln)
             continue
-        if len(cells) != 2:
-            raise InputError(f"expected 2 cells, got {len(cells)}", file=f, line=ln)
+        if len(cells) != len(columns):
+            raise InputError(f"expected {len(columns)} cells, got {len(cells)}", file=f,
+                             line=ln)
+        yield ln, cells
+
+
+def read_depth_value_csv(path, value_col: str):
+    """Two-column table ``depth_m,<value_col>`` (e.g. a tide ratio or density profile)."""
+    f = str(path)
+    depth, val = [], []
+    for ln, cells in csv_table_rows(path, ("depth_m", value_col)):
         d = _num(cells[0], f, ln, "depth_m", False)
         if depth and not d > depth[-1]:
             raise InputError(f"non-monotonic depth {d} m after {depth[-1]} m", file=f, line=ln)
