@@ -6,6 +6,8 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
+
 from augdrake.geo import LocalFrame
 from augdrake.slocum.engine import SlocumEngine
 from augdrake.slocum.mission import deg_to_ddmm
@@ -107,3 +109,15 @@ def fly(engine: SlocumEngine, plant: CrudePlant, t_end: float, record=None):
         plant.advance(cmds, engine.pump_c, dt)
         t += dt
     return events, rows
+
+
+def turning_points(depth):
+    """Depths at local extrema of a depth series (ignoring flat runs)."""
+    d = np.asarray(depth)
+    out = []
+    for i in range(1, len(d) - 1):
+        if d[i] > d[i - 1] and d[i] >= d[i + 1]:
+            out.append(("bottom", i, d[i]))
+        elif d[i] < d[i - 1] and d[i] <= d[i + 1]:
+            out.append(("top", i, d[i]))
+    return out

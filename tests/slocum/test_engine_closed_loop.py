@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from glider_plant import CrudePlant, fly  # noqa: E402
+from glider_plant import CrudePlant, fly, turning_points  # noqa: E402
 
 from augdrake.io.dba import read_dba  # noqa: E402
 from augdrake.slocum import engine as E  # noqa: E402
@@ -33,18 +33,6 @@ def wh_card(tmp_path, mi_text):
     p = tmp_path / "missions" / "t.mi"
     p.write_text(mi_text)
     return load_mission(p)
-
-
-def turning_points(depth):
-    """Depths at local extrema of a depth series (ignoring flat runs)."""
-    d = np.asarray(depth)
-    out = []
-    for i in range(1, len(d) - 1):
-        if d[i] > d[i - 1] and d[i] >= d[i + 1]:
-            out.append(("bottom", i, d[i]))
-        elif d[i] < d[i - 1] and d[i] <= d[i + 1]:
-            out.append(("top", i, d[i]))
-    return out
 
 
 @pytest.fixture(scope="module")

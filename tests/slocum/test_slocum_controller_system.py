@@ -12,7 +12,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 sys.path.insert(0, str(Path(__file__).parent))
-from glider_plant import CrudePlant  # noqa: E402
+from glider_plant import CrudePlant, turning_points  # noqa: E402
 
 from augdrake.io.dba import read_dba  # noqa: E402
 from augdrake.slocum import engine as E  # noqa: E402
@@ -208,17 +208,6 @@ def test_stock_mission_on_the_field_vehicle_with_navigation(model):
     assert np.degrees(abs(np.median(r[diving, 1]) - (-0.4538))) < 3.0
     dist = r[:, 4]
     assert dist[-1] < dist[dist > 0][0] - 150.0                 # closing on waypoint A
-
-
-def turning_points(depth):
-    d = np.asarray(depth)
-    out = []
-    for i in range(1, len(d) - 1):
-        if d[i] > d[i - 1] and d[i] >= d[i + 1]:
-            out.append(("bottom", i, d[i]))
-        elif d[i] < d[i - 1] and d[i] <= d[i + 1]:
-            out.append(("top", i, d[i]))
-    return out
 
 
 @pytest.mark.slow
