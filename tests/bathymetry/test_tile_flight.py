@@ -5,15 +5,10 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.geometry import SceneGraph
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from augdrake.environment.dem import DemConfig, LocalDem
 from augdrake.geo import LocalFrame
-from augdrake.systems.bathymetry import (ReplayedState, add_bathymetry, rotation_ned_body,
-                                         straight_track)
-from augdrake.systems.range_sensors import Altimeter, AltimeterConfig, Dvl, DvlConfig
+from augdrake.systems.bathymetry import rotation_ned_body, straight_track
 
 
 def vendor_sine_dem():
@@ -25,24 +20,12 @@ def vendor_sine_dem():
     return LocalDem(-300.0, -200.0, res, 45.0 - 8.0 * np.sin(2 * np.pi * np.hypot(N, E) / 350.0))
 
 
-def build(tmp_path, dem, fn, tile_m, keep):
-    b = DiagramBuilder()
-    sg = b.AddSystem(SceneGraph())
-    cfg = DemConfig(tile_m=tile_m, overlap_m=10.0, keep_tiles=keep, pin_margin_m=20.0,
-                    prefetch_m=20.0, update_period_s=1.0, cache_dir=tmp_path)
-    h = add_bathymetry(b, sg, cfg, LocalFrame(41.5, -70.7), dem=dem, max_sensor_range_m=90.0)
-    src = b.AddSystem(ReplayedState(fn))
-    alt = b.AddSystem(Altimeter(AltimeterConfig(period_s=1.0, sigma_m=0, sigma_fraction=0,
-                                                dropout=0), h.grid))
-    dvl = b.AddSystem(Dvl(DvlConfig(period_s=1.0, sigma_mps=0), h.grid))
-    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
-    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
-    for s in (alt, dvl):
-        b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-        b.Connect(src.get_output_port(), s.GetInputPort("state"))
-    sim = Simulator(b.Build())
-    h.tiles.install(sim)
-    return sim, h, alt, dvl
+def tiled(tmp_path, tile_m, keep):
+    return DemConfig(tile_m=tile_m, overlap_m=10.0, keep_tiles=keep, pin_margin_m=20.0,
+                     prefetch_m=20.0, update_period_s=1.0, cache_dir=tmp_path)
+
+
+FRAME = LocalFrame(41.5, -70.7)
 
 
 def fly(sim, h, alt, dvl, fn, t_end):
@@ -57,13 +40,14 @@ def fly(sim, h, alt, dvl, fn, t_end):
     return rows
 
 
-def test_flight_across_tile_swaps_is_continuous(tmp_path):
+def test_flight_across_tile_swaps_is_continuous(tmp_path, altimeter_dvl_on_replay):
     dem = vendor_sine_dem()
     # 2.4 km east at 20 m/s (fast, to keep the test short), 25 m deep, pitched -26 deg.
     fn = straight_track([0.0, -100.0, 25.0], math.radians(90), 20.0, math.radians(-26))
     T = 120
     # Horizontal motion of a pitched glider is speed * cos(pitch).
-    sim, h, alt, dvl = build(tmp_path, dem, fn, tile_m=200.0, keep=12)
+    sim, h, alt, dvl = altimeter_dvl_on_replay(tiled(tmp_path, 200.0, 12), FRAME, fn, dem=dem,
+                                               period_s=1.0, max_sensor_range_m=90.0)
     rows = fly(sim, h, alt, dvl, fn, T)
     loads = sum(len(l) for _, l, _ in h.tiles.swap_log)
     evicts = sum(len(e) for _, _, e in h.tiles.swap_log)
@@ -87,7 +71,7 @@ def test_flight_across_tile_swaps_is_continuous(tmp_path):
     assert jumps.max() < 20.0 * 8.0 * 2 * np.pi / 350.0 * 1.5
 
 
-def test_rendered_ray_across_boundary_equals_one_merged_tile(tmp_path):
+def test_rendered_ray_across_boundary_equals_one_merged_tile(tmp_path, altimeter_dvl_on_replay):
     dem = vendor_sine_dem()
     x = np.zeros(12)
     x[0:3] = [195.0, 200.0, 20.0]       # at a corner of 200 m tiles (200, 200)
@@ -95,7 +79,9 @@ def test_rendered_ray_across_boundary_equals_one_merged_tile(tmp_path):
     fn = lambda t: x
     out = []
     for tile_m in (200.0, 5000.0):      # many small tiles vs a single tile holding everything
-        sim, h, alt, dvl = build(tmp_path / str(tile_m), dem, fn, tile_m, keep=16)
+        sim, h, alt, dvl = altimeter_dvl_on_replay(
+            tiled(tmp_path / str(tile_m), tile_m, 16), FRAME, fn, dem=dem, period_s=1.0,
+            max_sensor_range_m=90.0)
         sim.AdvanceTo(0.5)
         c = sim.get_context()
         out.append((alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0],

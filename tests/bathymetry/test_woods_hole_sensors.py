@@ -4,35 +4,18 @@ agree with the grid ray cast of the same DEM over Buzzards Bay."""
 import math
 
 import numpy as np
-import pytest
-from pydrake.geometry import SceneGraph
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from augdrake.environment.dem import DEFAULT_ORIGIN, DemConfig, seafloor_depth
 from augdrake.geo import LocalFrame
-from augdrake.systems.bathymetry import ReplayedState, add_bathymetry, rotation_ned_body, straight_track
-from augdrake.systems.range_sensors import Altimeter, AltimeterConfig, Dvl, DvlConfig
+from augdrake.systems.bathymetry import rotation_ned_body, straight_track
 
 
-def test_buzzards_bay_run(tmp_path):
+def test_buzzards_bay_run(tmp_path, altimeter_dvl_on_replay):
     frame = LocalFrame(*DEFAULT_ORIGIN)
     # 3 m deep heading north-west across Buzzards Bay (water 15-25 m), 200 s at 2 m/s.
     fn = straight_track([1200.0, -1300.0, 3.0], math.radians(315), 2.0, math.radians(-26))
-    b = DiagramBuilder()
-    sg = b.AddSystem(SceneGraph())
-    h = add_bathymetry(b, sg, DemConfig(cache_dir=tmp_path), frame, max_sensor_range_m=100.0)
-    src = b.AddSystem(ReplayedState(fn))
-    alt = b.AddSystem(Altimeter(AltimeterConfig(period_s=4.0, sigma_m=0, sigma_fraction=0,
-                                                dropout=0), h.grid))
-    dvl = b.AddSystem(Dvl(DvlConfig(period_s=4.0, sigma_mps=0), h.grid))
-    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
-    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
-    for s in (alt, dvl):
-        b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-        b.Connect(src.get_output_port(), s.GetInputPort("state"))
-    sim = Simulator(b.Build())
-    h.tiles.install(sim)
+    sim, h, alt, dvl = altimeter_dvl_on_replay(DemConfig(cache_dir=tmp_path), frame, fn,
+                                               period_s=4.0, max_sensor_range_m=100.0)
     n_ok = 0
     for k in range(50):
         sim.AdvanceTo(4.0 * k + 0.1)
