@@ -34,6 +34,10 @@ class DbaWriter:
         self.units = list(units)
         self.bytes = [sensor_bytes(u) for u in units]
         self._fmt = ["{:.15g}" if b == 8 else "{:.7g}" for b in self.bytes]
+        # The whole row as one printf format: ~5x cheaper than a format() call per value
+        # (rows of ~150 values every cycle). printf "%g" and format "g" share CPython's
+        # float-to-string code, so the text is the same; NaN prints as "nan" and is renamed.
+        self._row_fmt = " ".join("%.15g" if b == 8 else "%.7g" for b in self.bytes) + " \n"
         self.flush_every = flush_every
         self._n = 0
         stamp = time.strftime("%a_%b_%d_%H:%M:%S_%Y", time.gmtime(open_time_unix))
@@ -62,14 +66,23 @@ class DbaWriter:
         self._f.write(" ".join(str(b) for b in self.bytes) + " \n")
 
     def write_row(self, values) -> None:
+        values = tuple(values)
+        try:
+            line = self._row_fmt % values
+        except TypeError:       # None, a non-number or a short row: the per-value path
+            self._write_row_slow(values)
+        else:
+            self._f.write(line.replace("nan", "NaN") if "nan" in line else line)
+        self._n += 1
+        if self._n % self.flush_every == 0:
+            self._f.flush()
+
+    def _write_row_slow(self, values) -> None:
         parts = []
         for fmt, v in zip(self._fmt, values):
             parts.append("NaN" if v is None or (isinstance(v, float) and math.isnan(v))
                          else fmt.format(v))
         self._f.write(" ".join(parts) + " \n")
-        self._n += 1
-        if self._n % self.flush_every == 0:
-            self._f.flush()
 
     def close(self) -> None:
         if not self._f.closed:

@@ -3,6 +3,8 @@ mission runs, plus the behavior-transition log (``<name>.log``) with one line pe
 
 from __future__ import annotations
 
+import math
+from operator import itemgetter
 from pathlib import Path
 
 from ..io.dba import DbaWriter
@@ -28,6 +30,10 @@ class MissionLog:
                              open_time_unix=engine.epoch)
         self.events = open(self.dir / f"{name}.log", "w")
         self._k = 0
+        # one C call for the ~150 values of a row (the names were keys of s when the log
+        # opened and stay so; a missing one falls back to NaN below)
+        self._row = itemgetter(*self.names) if len(self.names) > 1 else \
+            (lambda s, k=self.names[0]: (s[k],))
 
     def record(self, engine) -> None:
         if not engine.stepped:
@@ -36,7 +42,11 @@ class MissionLog:
             self.events.write(f"{engine.epoch + t:.3f} {t:10.1f} {text}\n")
         if self._k % self.every == 0:
             s = engine.s
-            self.dba.write_row([s.get(k, float("nan")) for k in self.names])
+            try:
+                row = self._row(s)
+            except KeyError:
+                row = [s.get(k, math.nan) for k in self.names]
+            self.dba.write_row(row)
         self._k += 1
 
     def close(self) -> None:
