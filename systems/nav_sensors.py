@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 from augdrake import sensors as S
 from augdrake.geo import LocalFrame
@@ -46,6 +47,19 @@ def _ticket(system: LeafSystem, port):
 
 def _optional(port, context, default):
     return port.Eval(context) if port.HasValue(context) else default
+
+
+def _advanced_state_cache(system: LeafSystem, prerequisites):
+    """Cache entry holding ``system._advance(context)``, the discrete state the next update
+    stores, read by both the output and the update. The update events at a tick see the
+    context the controller has just read the outputs from (its update does not change these
+    systems' inputs), so the update is a cache hit instead of a second ``_advance``; when
+    it is not, it computes the same value."""
+    def calc(context, value):
+        value.set_value(system._advance(context))
+    return system.DeclareCacheEntry(
+        "advanced_state", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(0)),
+                                        calc=calc), prerequisites)
 
 
 class PressureSensor(LeafSystem):
@@ -136,9 +150,10 @@ class Gps(LeafSystem):
         self._xd = self.DeclareDiscreteState(S.gps_initial_state(initial_depth_m))
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.check_period_s, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "gps_fix", GPS_FIX_SIZE, self._calc,
-            {self.time_ticket(), self.xd_ticket(), _ticket(self, self.state_in)})
+        self._advanced = _advanced_state_cache(
+            self, {self.time_ticket(), self.xd_ticket(), _ticket(self, self.state_in)})
+        self.DeclareVectorOutputPort("gps_fix", GPS_FIX_SIZE, self._calc,
+                                     {self._advanced.ticket()})
 
     def _init(self, context, xd):
         # Start the surfacing interpolation from the true initial depth, not a guess.
@@ -157,11 +172,11 @@ class Gps(LeafSystem):
         return s
 
     def _update(self, context, xd):
-        xd.get_mutable_vector(self._xd).SetFromVector(self._advance(context))
+        xd.get_mutable_vector(self._xd).SetFromVector(self._advanced.Eval(context))
         return EventStatus.Succeeded()
 
     def _calc(self, context, out):
-        s = self._advance(context)
+        s = self._advanced.Eval(context)
         out.SetFromVector([s[S.G_VALID], s[S.G_LAST_LAT], s[S.G_LAST_LON], s[S.G_LAST_TIME],
                            s[S.G_LAST_N], s[S.G_LAST_E]])
 
@@ -218,9 +233,10 @@ class BatteryMonitor(LeafSystem):
         self._xd = self.DeclareDiscreteState(S.energy_initial_state())
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.update_period_s, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "battery", BATTERY_SIZE, self._calc,
-            {self.time_ticket(), self.xd_ticket(), self.all_input_ports_ticket()})
+        self._advanced = _advanced_state_cache(
+            self, {self.time_ticket(), self.xd_ticket(), self.all_input_ports_ticket()})
+        self.DeclareVectorOutputPort("battery", BATTERY_SIZE, self._calc,
+                                     {self._advanced.ticket()})
 
     def _inputs(self, context):
         x = self.state_in.Eval(context)
@@ -240,11 +256,11 @@ class BatteryMonitor(LeafSystem):
         return S.energy_advance(self.cfg, s, context.get_time(), *self._inputs(context))
 
     def _update(self, context, xd):
-        xd.get_mutable_vector(self._xd).SetFromVector(self._advance(context))
+        xd.get_mutable_vector(self._xd).SetFromVector(self._advanced.Eval(context))
         return EventStatus.Succeeded()
 
     def _calc(self, context, out):
-        s = self._advance(context)
+        s = self._advanced.Eval(context)
         ah = s[S.E_CHARGE_AH]
         v = S.battery_voltage(self.cfg, ah, s[S.E_POWER_W])
         out.SetFromVector([v, ah, self.cfg.capacity_ah - ah, s[S.E_POWER_W], s[S.E_ENERGY_J]])

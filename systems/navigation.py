@@ -68,7 +68,7 @@ class DeadReckoning(LeafSystem):
         self._xd = self.DeclareDiscreteState(N.nav_initial_state(self.cfg, x0, y0))
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.cycle_time_s, 0.0, self._update)
-        self.DeclareVectorOutputPort(
+        self._nav_out = self.DeclareVectorOutputPort(
             "navigation", NAVIGATION_SIZE, self._calc,
             {self.time_ticket(), self.xd_ticket(), self.all_input_ports_ticket()})
 
@@ -93,7 +93,10 @@ class DeadReckoning(LeafSystem):
                              self.heading_in.Eval(context)[0], valid, gx, gy, thr, cur)
 
     def _update(self, context, xd):
-        xd.get_mutable_vector(self._xd).SetFromVector(self._advance(context))
+        # The output is the advanced state. At an update instant the controller has already
+        # read it (its update runs first and does not change our inputs), so this Eval is a
+        # cache hit instead of a second nav_advance; on a miss it computes the same value.
+        xd.get_mutable_vector(self._xd).SetFromVector(self._nav_out.Eval(context))
         return EventStatus.Succeeded()
 
     def dr_latlon(self, x_lmc: float, y_lmc: float):
