@@ -15,7 +15,7 @@ from augdrake.systems.glider_dynamics import PLANT_PORTS_DOC, define_plant
 GliderFlightModel_ = define_plant(
     "GliderFlightModel_", "The kinematic flight-model plant. " + PLANT_PORTS_DOC,
     lambda p: fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2),
-    fmp.flight_derivatives, fmp.NUM_STATES)
+    fmp.flight_derivatives, fmp.NUM_STATES, physics_module=fmp)
 GliderFlightModel = GliderFlightModel_[None]
 
 __all__ = ["GliderFlightModel", "GliderFlightModel_"]

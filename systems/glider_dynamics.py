@@ -10,10 +10,13 @@ the same ports and 12-state output, so a vehicle file's ``model:`` swaps them in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from augdrake.physics import compiled
 from augdrake.physics import glider as phys
 from augdrake.physics.scalar import math_for
 from augdrake.vehicles.params import VehicleParams
@@ -27,9 +30,15 @@ PLANT_PORTS_DOC = """Inputs: battery_position_m, ballast_volume_m3, fin_angle_ra
     unconnected current or density would otherwise be a silent modelling choice."""
 
 
-def define_plant(template_name: str, doc: str, make_constants, derivatives, num_states: int):
+def define_plant(template_name: str, doc: str, make_constants, derivatives, num_states: int,
+                 physics_module=None):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants, x,
-    battery, ballast, fin, thrust, current_ned, rho)`` for the right-hand side."""
+    battery, ballast, fin, thrust, current_ned, rho)`` for the right-hand side.
+
+    ``physics_module``: the module defining ``derivatives``; the float plant then runs its
+    compiled version (augdrake.physics.compiled: the same source, ~20x faster, checked equal to
+    the Python float path by tests/core/test_compiled_physics.py). The Euler-singularity check,
+    which raises with a formatted message, stays in Python."""
 
     @TemplateSystem.define(template_name)
     def Plant_(T):
@@ -42,6 +51,12 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 self._c = make_constants(params)
                 self._m = math_for(T)
                 self._is_float = T is float
+                self._fast = None
+                if self._is_float and physics_module is not None and compiled.enabled():
+                    self._fast = compiled.compile_module(
+                        physics_module, [derivatives.__name__],
+                        stripped=["check_euler"])[derivatives.__name__]
+                    self._record = compiled.as_record(self._c)
                 self.DeclareContinuousState(num_states)
                 self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
                 self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
@@ -72,6 +87,15 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
             # -- continuous dynamics -----------------------------------------------------------
             def DoCalcTimeDerivatives(self, context, derivatives_out):
                 x = context.get_continuous_state_vector().CopyToVector()
+                if self._fast is not None:
+                    theta = x[4]
+                    phys.check_euler(self._m, theta, math.cos(theta))
+                    derivatives_out.SetFromVector(np.array(self._fast(
+                        self._record, x,
+                        self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
+                        self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
+                        self._u_current.Eval(context), self._u_rho.Eval(context)[0])))
+                    return
                 if self._is_float:
                     x = x.tolist()
                 xdot = derivatives(
@@ -133,7 +157,8 @@ def _as_vector(values, T):
 
 GliderDynamics_ = define_plant(
     "GliderDynamics_", "The 6-DOF glider plant. " + PLANT_PORTS_DOC,
-    phys.GliderConstants.from_params, phys.glider_derivatives, phys.NUM_STATES)
+    phys.GliderConstants.from_params, phys.glider_derivatives, phys.NUM_STATES,
+    physics_module=phys)
 GliderDynamics = GliderDynamics_[None]
 
 __all__ = ["GliderDynamics", "GliderDynamics_", "define_plant"]

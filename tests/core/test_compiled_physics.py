@@ -1,0 +1,113 @@
+"""The compiled float physics (augdrake.physics.compiled) is the same model as the Python one:
+random states on every shipped vehicle, both plants, and whole simulations agree."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from augdrake.physics import compiled
+from augdrake.physics import flight_model as fmp
+from augdrake.physics import glider as phys
+from augdrake.physics.glider import EulerSingularityError
+from augdrake.physics.scalar import FLOAT
+from augdrake.vehicles.params import load_vehicle
+
+pytestmark = pytest.mark.skipif(not compiled.enabled(), reason="numba unavailable/disabled")
+
+VEHICLES = ("verification", "field", "comet", "comet_dynamic")
+
+
+def _cases(rng, n):
+    for _ in range(n):
+        x = rng.normal(size=12) * np.array([50, 50, 300, .3, .5, 3, .4, .05, .05, .05, .05, .05])
+        x[2] = abs(x[2]) if rng.uniform() < 0.9 else rng.uniform(-0.3, 0.3)  # some at the surface
+        x[6] = abs(x[6]) + 0.05
+        yield (x, rng.uniform(-.03, .03), rng.uniform(-2.5e-4, 2.5e-4), rng.uniform(-.5, .5),
+               rng.uniform(0, 3) if rng.uniform() < 0.3 else 0.0, rng.normal(size=3) * 0.3,
+               rng.uniform(1000, 1030))
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_compiled_6dof_equals_python_float(vehicle):
+    c = phys.GliderConstants.from_params(load_vehicle(vehicle))
+    fast = compiled.compile_module(phys, ["glider_derivatives"],
+                                   stripped=["check_euler"])["glider_derivatives"]
+    rec = compiled.as_record(c)
+    worst = 0.0
+    for x, b, vb, fin, thr, cur, rho in _cases(np.random.default_rng(7), 400):
+        ref = np.array(phys.glider_derivatives(FLOAT, c, x.tolist(), b, vb, fin, thr,
+                                               tuple(cur), rho))
+        got = np.array(fast(rec, x, b, vb, fin, thr, cur, rho))
+        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
+    assert worst <= 1e-10
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_compiled_flight_model_equals_python_float(vehicle):
+    p = load_vehicle(vehicle)
+    k = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2)
+    fast = compiled.compile_module(fmp, ["flight_derivatives"],
+                                   stripped=["check_euler"])["flight_derivatives"]
+    rec = compiled.as_record(k)
+    worst = 0.0
+    for x, b, vb, fin, thr, cur, rho in _cases(np.random.default_rng(8), 400):
+        ref = np.array(fmp.flight_derivatives(FLOAT, k, x.tolist(), b, vb, fin, thr,
+                                              tuple(cur), rho))
+        got = np.array(fast(rec, x, b, vb, fin, thr, cur, rho))
+        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
+    assert worst <= 1e-10
+
+
+def _glide(plant_factory, fast: bool, battery_m, ballast_m3, rho, seconds=600.0):
+    """The plant alone with fixed dive actuators in a cross current, radau3 (the product
+    integrator): the compiled and Python right-hand sides give the same trajectory."""
+    b = DiagramBuilder()
+    plant = b.AddSystem(plant_factory())
+    if not fast:
+        plant._fast = None
+    for name, value in (("battery_position_m", [battery_m]), ("ballast_volume_m3", [ballast_m3]),
+                        ("fin_angle_rad", [0.05]), ("thrust_n", [0.0]),
+                        ("current_velocity_ned", [0.05, 0.2, 0.0]),
+                        ("water_density_kg_m3", [rho])):
+        src = b.AddSystem(ConstantVectorSource(value))
+        b.Connect(src.get_output_port(), plant.GetInputPort(name))
+    d = b.Build()
+    sim = Simulator(d)
+    x0 = np.zeros(12)
+    x0[2], x0[4], x0[6] = 5.0, -0.3, 0.3
+    plant.GetMyMutableContextFromRoot(sim.get_mutable_context()).SetContinuousState(x0)
+    sim.AdvanceTo(seconds)
+    return plant.GetMyContextFromRoot(sim.get_context()).get_continuous_state_vector(
+        ).CopyToVector()
+
+
+@pytest.mark.parametrize("vehicle,battery_m,ballast_m3,rho", [
+    ("field", -0.004, 1.5e-4, 1025.0), ("comet", 0.0, 2.3e-4, 1004.0)])
+def test_simulation_same_with_and_without_compiled_physics(vehicle, battery_m, ballast_m3, rho):
+    from augdrake.diagrams.glider import make_plant
+    params = load_vehicle(vehicle)   # field: 6-DOF, comet: kinematic
+    a = _glide(lambda: make_plant(params), True, battery_m, ballast_m3, rho)
+    b = _glide(lambda: make_plant(params), False, battery_m, ballast_m3, rho)
+    assert a[2] > 20.0   # it really dived
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+
+
+def test_compiled_plant_still_fails_loudly_at_the_euler_singularity():
+    from augdrake.systems.glider_dynamics import GliderDynamics
+    plant = GliderDynamics(load_vehicle("verification"))
+    assert plant._fast is not None
+    ctx = plant.CreateDefaultContext()
+    x = np.zeros(12)
+    x[4] = math.pi / 2
+    ctx.SetContinuousState(x)
+    for port, value in (("battery_position_m", [0.0]), ("ballast_volume_m3", [0.0]),
+                        ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
+                        ("current_velocity_ned", [0.0, 0.0, 0.0]),
+                        ("water_density_kg_m3", [1024.0])):
+        plant.GetInputPort(port).FixValue(ctx, value)
+    with pytest.raises(EulerSingularityError, match="singular"):
+        plant.EvalTimeDerivatives(ctx)
