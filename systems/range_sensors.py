@@ -37,6 +37,7 @@ from pydrake.geometry import (
     DepthRenderCamera,
     QueryObject,
     RenderCameraCore,
+    Role,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -154,14 +155,42 @@ class _RangeSensor(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 12)
         self.renders = 0
         self.skips = 0
+        self._lever = float(np.linalg.norm(self.p_BS))
+        # Slack of the attitude-aware bound over the rendering's own error (measured <= 0.03 mm;
+        # this is the sensors' accuracy target, 0.5 % of range + 0.1 m).
+        self._bound_margin = 0.1 + 0.005 * self.max_range
+        self._gen = None            # (seed, Generator, reusable Philox state dict, its counter)
+        self._down_b = np.empty(3)
+        self._tiles_ok = None       # (geometry version, chunk rectangle) last verified
 
     def provably_out_of_range(self, state) -> bool:
-        """True when the shallowest seafloor under the footprint disc (radius = max range) lies
-        deeper than max range below the sensor: then no beam can reach the bottom."""
+        """True when no beam can reach the seafloor within max range, from a lower bound of the
+        seafloor depth under the footprint disc (radius = max range + lever arm).
+
+        Two bounds, cheapest first: the seafloor lies deeper than the reach below the vehicle
+        (any attitude); or, with the attitude, every beam's unit direction descends at most
+        ``uz`` per metre, so a return needs ``range >= gap / uz``: out of range when the gap
+        below the sensor's highest possible point exceeds ``max_range * uz`` (plus a margin far
+        above the rendering error). A skipped ping is exactly a render whose every beam would
+        have come back empty (NaN), so skipping changes no output."""
         if self.grid is None:
             return False
-        n, e, d = float(state[0]), float(state[1]), float(state[2])
-        return self.grid.min_depth_in_disc(n, e, self.reach) - d > self.reach
+        d = float(state[2])
+        gap = self.grid.min_depth_in_disc(float(state[0]), float(state[1]), self.reach) - d
+        if gap > self.reach:
+            return True
+        top = gap - self._lever
+        if top <= self._bound_margin:
+            return False
+        phi, theta = float(state[3]), float(state[4])
+        ct = math.cos(theta)
+        # Third row of R_NB (Z-Y-X Euler): the NED "down" axis in body coordinates.
+        down_b = self._down_b
+        down_b[0] = -math.sin(theta)
+        down_b[1] = ct * math.sin(phi)
+        down_b[2] = ct * math.cos(phi)
+        uz = float((self.beams.dirs_b @ down_b).max())
+        return top > self.max_range * max(uz, 0.0) + self._bound_margin
 
     def beam_ranges(self, query, state) -> np.ndarray:
         """Noiseless slant ranges of every beam (NaN = no return in range).
@@ -169,11 +198,19 @@ class _RangeSensor(LeafSystem):
         With a QueryObject: rendered against the SceneGraph mesh. With ``query=None`` (the
         ``query_object`` port left unconnected, e.g. a kinematic run without SceneGraph): the
         grid ray cast on the DEM, which is the reference the rendering is tested against."""
+        r = self._measured(state, lambda: query)
+        return np.full(len(self.beams.scale), np.nan) if r is None else r
+
+    def _measured(self, state, get_query):
+        """Beam ranges, or None when the ping is provably out of range. ``get_query()`` is only
+        called when the seafloor can be in range (most pings in deep water never need the
+        QueryObject)."""
         beams = self.beams
         if self.provably_out_of_range(state):
             self.skips += 1
-            return np.full(len(beams.scale), np.nan)
+            return None
         self.renders += 1
+        query = get_query()
         if query is None:
             if self.grid is None:
                 raise RuntimeError(f"{self.get_name()}: query_object is not connected and no "
@@ -198,21 +235,53 @@ class _RangeSensor(LeafSystem):
     def _query_or_none(self, context):
         return self._query.Eval(context) if self._query.HasValue(context) else None
 
+    def _ping_ranges(self, context, state):
+        """Beam ranges for the ping in ``context``, or None when provably out of range."""
+        return self._measured(state, lambda: self._query_or_none(context))
+
     def check_tiles(self, query, state):
         if self.grid is None:
             return
         insp = query.inspector()
         n, e = float(state[0]), float(state[1])
+        # Registrations change SceneGraph's perception geometry version. Once every chunk of the
+        # footprint's chunk rectangle is seen registered, later footprints in the same rectangle
+        # need no name look-ups until the version changes.
+        C, r = self.grid.C, self.reach
+        rect = (math.floor((e - r) / C), math.floor((e + r) / C),
+                math.floor((n - r) / C), math.floor((n + r) / C))
+        version = insp.geometry_version()
+        ok = self._tiles_ok
+        if ok is not None and ok[1] == rect and ok[0].IsSameAs(version, Role.kPerception):
+            return
+        self._tiles_ok = None
         for k in self.grid.chunk_keys_in_disc(n, e, self.reach):
             if not is_tile_registered(insp, k) and self.grid.chunk_mesh_path(k) is not None:
                 raise RuntimeError(
                     f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
                     f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "
                     "or shorten bathymetry.update_period_s)")
+        if all(is_tile_registered(insp, k) for k in self.grid.chunk_keys_in_rect(*rect)):
+            self._tiles_ok = (version, rect)
 
     def _rng(self, seed, t):
+        """The Generator of the ping at time t: Philox(key=seed, counter=ping index), fresh.
+
+        Building a Philox costs ~10 us (it gathers OS entropy for a SeedSequence it then
+        ignores); setting a kept Philox to the same fresh state (counter, empty buffer) costs
+        ~1 us and yields the identical stream."""
         k = int(round(t / self.period))
-        return np.random.Generator(np.random.Philox(key=seed, counter=k))
+        gen = self._gen
+        if gen is None or gen[0] != seed:
+            bg = np.random.Philox(key=seed, counter=0)
+            st = bg.state
+            gen = self._gen = (seed, np.random.Generator(bg), st, st["state"]["counter"])
+        if not 0 <= k < 2**64:
+            return np.random.Generator(np.random.Philox(key=seed, counter=k))
+        gen[3][0] = k
+        g = gen[1]
+        g.bit_generator.state = gen[2]
+        return g
 
 
 class Altimeter(_RangeSensor):
@@ -247,12 +316,17 @@ class Altimeter(_RangeSensor):
 
     def measure(self, query, state) -> float:
         """Noiseless slant range (m) of the cone return, NaN for no bottom in range."""
-        r = self.beam_ranges(query, state)
-        return float(np.nanmin(r)) if np.isfinite(r).any() else math.nan
+        return self._cone_range(self._measured(state, lambda: query))
+
+    @staticmethod
+    def _cone_range(r) -> float:
+        if r is None or not np.isfinite(r).any():
+            return math.nan
+        return float(np.nanmin(r))
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
-        r = self.measure(self._query_or_none(context), state)
+        r = self._cone_range(self._ping_ranges(context, state))
         c = self.cfg
         valid = 0.0
         if math.isfinite(r):
@@ -290,6 +364,8 @@ class Dvl(_RangeSensor):
         init = np.full(6, np.nan)
         init[3] = 0.0
         init[4] = 0.0
+        self._out_init = init.copy()
+        self._p_BS_f = tuple(float(v) for v in self.p_BS)
         self._xd = self.DeclareDiscreteState(BasicVector(init))
         self._xr = self.DeclareDiscreteState(BasicVector(np.full(4, np.nan)))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
@@ -324,17 +400,23 @@ class Dvl(_RangeSensor):
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
         c = self.cfg
-        ranges = self.measure_ranges(self._query_or_none(context), state)
-        ok = np.isfinite(ranges)
+        ranges = self._ping_ranges(context, state)      # None: provably no bottom in range
+        n_ok = 0
+        if ranges is not None:
+            ok = np.isfinite(ranges)
+            n_ok = int(np.count_nonzero(ok))
         g = self._rng(c.seed, context.get_time())
         B = self.beams.dirs_b
-        # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin).
-        v_b = np.asarray(state[6:9], float) + np.cross(np.asarray(state[9:12], float), self.p_BS)
-        out = np.full(6, np.nan)
-        out[3] = 0.0
-        out[4] = 0.0
+        # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin), in the
+        # operation order of np.cross (which costs ~15 us on 3-vectors).
+        w0, w1, w2 = float(state[9]), float(state[10]), float(state[11])
+        r0, r1, r2 = self._p_BS_f
+        v_b = np.array([float(state[6]) + (w1 * r2 - w2 * r1),
+                        float(state[7]) + (w2 * r0 - w0 * r2),
+                        float(state[8]) + (w0 * r1 - w1 * r0)])
+        out = self._out_init.copy()
         noise = g.standard_normal(4) * c.sigma_mps
-        if ok.sum() >= 3:
+        if n_ok >= 3:
             radial = B @ v_b + noise
             sol, *_ = np.linalg.lstsq(B[ok], radial[ok], rcond=None)
             out[0:3] = sol
@@ -346,6 +428,8 @@ class Dvl(_RangeSensor):
             radial = B @ v_rel + noise
             out[0:3] = self.water_track_solver() @ radial
             out[3], out[4] = 1.0, 2.0
+        if ranges is None:
+            ranges = np.full(4, np.nan)
         if c.sigma_range_m > 0:
             ranges = ranges + g.standard_normal(4) * c.sigma_range_m
         discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
@@ -390,7 +474,9 @@ class Multibeam(_RangeSensor):
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
         c = self.cfg
-        r = self.measure(self._query_or_none(context), state)
+        r = self._ping_ranges(context, state)
+        if r is None:
+            r = np.full(len(self.beams.scale), np.nan)
         ok = np.isfinite(r)
         if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
             g = self._rng(c.seed, context.get_time())

@@ -77,6 +77,7 @@ class TileGrid:
                 self._bmin = np.nanmin(blocks, axis=(1, 3))
                 self._bmax = np.nanmax(blocks, axis=(1, 3))
         self._bmin = np.where(np.isnan(self._bmin), np.inf, self._bmin)
+        self._disc_min: dict = {}
         self._bmax = np.where(np.isnan(self._bmax), -np.inf, self._bmax)
 
     # ---- keys and extents
@@ -111,6 +112,12 @@ class TileGrid:
                                                                  (j + 1) * C):
                     out.append((i, j))
         return out
+
+    def chunk_keys_in_rect(self, i0: int, i1: int, j0: int, j1: int) -> list:
+        """Global chunk keys with i0 <= ci <= i1, j0 <= cj <= j1 that hold DEM data."""
+        C = self.C
+        return [(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)
+                if self._overlaps(i * C, (i + 1) * C, j * C, (j + 1) * C)]
 
     def chunk_tile(self, ckey) -> TileKey:
         return (ckey[0] // self.k, ckey[1] // self.k)
@@ -156,19 +163,29 @@ class TileGrid:
 
     def min_depth_in_disc(self, n: float, e: float, r: float) -> float:
         """A lower bound of the seafloor depth within the horizontal disc (m): the minimum over
-        coarse blocks touching the disc's bounding square. +inf when the footprint has no known
-        bottom at all (unknown bottom or off the DEM)."""
+        the coarse blocks holding every DEM node of the cells that meet the disc's bounding
+        square (so also of the mesh triangles and bilinear patches there, which interpolate
+        those nodes). +inf when the footprint has no known bottom at all (unknown bottom or off
+        the DEM)."""
         d = self.dem
-        s = d.res * self._b
-        i0 = int(math.floor((n - r - d.north0) / s))
-        i1 = int(math.floor((n + r - d.north0) / s)) + 1
-        j0 = int(math.floor((e - r - d.east0) / s))
-        j1 = int(math.floor((e + r - d.east0) / s)) + 1
+        res, b = d.res, self._b
+        # Cells [k, k + 1] meeting [lo, hi] have nodes floor(lo) .. floor(hi) + 1.
+        i0 = math.floor((n - r - d.north0) / res) // b
+        i1 = (math.floor((n + r - d.north0) / res) + 1) // b + 1
+        j0 = math.floor((e - r - d.east0) / res) // b
+        j1 = (math.floor((e + r - d.east0) / res) + 1) // b + 1
         hb, wb = self._bmin.shape
         i0, i1, j0, j1 = max(i0, 0), min(i1, hb), max(j0, 0), min(j1, wb)
         if i0 >= i1 or j0 >= j1:
             return math.inf
-        return float(self._bmin[i0:i1, j0:j1].min())
+        key = (i0, i1, j0, j1)
+        v = self._disc_min.get(key)
+        if v is None:
+            # Pings along a track fall in the same few block windows: memoise them (bounded).
+            if len(self._disc_min) > 4096:
+                self._disc_min.clear()
+            v = self._disc_min[key] = float(self._bmin[i0:i1, j0:j1].min())
+        return v
 
     # ---- meshes
 
