@@ -7,7 +7,8 @@ command through ``augdrake.physics.actuators``; limits and rates come from the v
 from __future__ import annotations
 
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
-from pydrake.systems.primitives import Adder, Gain, Integrator, Saturation
+from pydrake.systems.primitives import (Adder, FirstOrderLowPassFilter, Gain, Integrator,
+                                         Saturation)
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.physics import actuators as law
@@ -65,16 +66,39 @@ def FinServo(limits: ServoLimits):
     return RateLimitedServo(limits, "fin_angle", "rad")
 
 
-@TemplateSystem.define("Thruster_")
-def Thruster_(T):
+@TemplateSystem.define("ThrusterPowerTarget_")
+def ThrusterPowerTarget_(T):
 
     class Impl(LeafSystem_[T]):
-        """Thruster: command (volts or watts, per the vehicle file) -> electrical power state
-        (first-order spin-up) -> thrust by momentum theory at the current speed through water.
+        """``thruster_cmd`` (volts or watts, per the vehicle file) -> ``target_power_w``, the
+        electrical power the motor settles to. Depends on the command only, so with a discrete
+        controller it is computed once per command change, not per derivative evaluation."""
 
-        Inputs ``thruster_cmd``, ``speed_through_water_m_s``; outputs ``electrical_power_w``
-        (state only) and ``thrust_n`` (state + speed). Never watts as newtons.
-        """
+        def _construct(self, params: ThrusterParams, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._p = params
+            self._m = math_for(T)
+            self._cmd = self.DeclareVectorInputPort("thruster_cmd", 1)
+            self.DeclareVectorOutputPort("target_power_w", 1, self._calc,
+                                         prerequisites_of_calc={self._cmd.ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._p, converter=converter)
+
+        def _calc(self, context, output):
+            p = self._p
+            output.SetAtIndex(0, law.thruster_power_w(self._m, self._cmd.Eval(context)[0],
+                                                      p.power_poly_w, p.command_max))
+
+    return Impl
+
+
+@TemplateSystem.define("ActuatorDiskThrust_")
+def ActuatorDiskThrust_(T):
+
+    class Impl(LeafSystem_[T]):
+        """``electrical_power_w`` and ``speed_through_water_m_s`` -> ``thrust_n`` by momentum
+        theory (shaft power = efficiency x electrical power). Never watts as newtons."""
 
         def _construct(self, params: ThrusterParams, water_density_kg_m3=1025.0,
                        converter=None):
@@ -85,30 +109,15 @@ def Thruster_(T):
             self._area = law.disk_area(params.prop_diameter_m)
             self._m = math_for(T)
             self._is_float = T is float
-            self.DeclareContinuousState(1)
-            self._cmd = self.DeclareVectorInputPort("thruster_cmd", 1)
+            self._power = self.DeclareVectorInputPort("electrical_power_w", 1)
             self._speed = self.DeclareVectorInputPort("speed_through_water_m_s", 1)
-            self.DeclareVectorOutputPort("electrical_power_w", 1, self._calc_power,
-                                         prerequisites_of_calc={self.xc_ticket()})
-            self.DeclareVectorOutputPort(
-                "thrust_n", 1, self._calc_thrust,
-                prerequisites_of_calc={self.xc_ticket(), self._speed.ticket()})
+            self.DeclareVectorOutputPort("thrust_n", 1, self._calc)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, *other._args, converter=converter)
 
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            p = self._p
-            P = context.get_continuous_state_vector().GetAtIndex(0)
-            target = law.thruster_power_w(self._m, self._cmd.Eval(context)[0], p.power_poly_w,
-                                          p.command_max)
-            derivatives.get_mutable_vector().SetAtIndex(0, (target - P) / p.spin_up_time_s)
-
-        def _calc_power(self, context, output):
-            output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(0))
-
-        def _calc_thrust(self, context, output):
-            P = context.get_continuous_state_vector().GetAtIndex(0)
+        def _calc(self, context, output):
+            P = self._power.Eval(context)[0]
             if self._is_float and P <= 0.0:
                 # Exactly what the general law gives at zero power (s = V, T = 0), without
                 # pulling the speed through the water: most of a glider's life is unpowered.
@@ -121,4 +130,25 @@ def Thruster_(T):
     return Impl
 
 
-Thruster = Thruster_[None]
+def Thruster(params: ThrusterParams, water_density_kg_m3=1025.0):
+    """Thruster: ``thruster_cmd`` -> electrical power (first-order spin-up, time constant
+    ``spin_up_time_s``) -> ``thrust_n`` at the current ``speed_through_water_m_s``; outputs
+    ``electrical_power_w`` (the spin-up state: no feedthrough) and ``thrust_n``.
+
+    A Diagram: the command law and the thrust are small Python TemplateSystems, the spin-up is
+    Drake's C++ FirstOrderLowPassFilter, so the only Python left in the derivative loop is the
+    thrust output (a constant 0 while the motor is off, as it is most of a glider's life)."""
+    b = DiagramBuilder()
+    target = b.AddNamedSystem("power_target", ThrusterPowerTarget_[float](params))
+    spin_up = b.AddNamedSystem("spin_up", FirstOrderLowPassFilter(params.spin_up_time_s, 1))
+    thrust = b.AddNamedSystem("thrust", ActuatorDiskThrust_[float](params,
+                                                                 water_density_kg_m3))
+    b.Connect(target.get_output_port(), spin_up.get_input_port())
+    b.Connect(spin_up.get_output_port(), thrust.GetInputPort("electrical_power_w"))
+    b.ExportInput(target.get_input_port(), "thruster_cmd")
+    b.ExportInput(thrust.GetInputPort("speed_through_water_m_s"), "speed_through_water_m_s")
+    b.ExportOutput(spin_up.get_output_port(), "electrical_power_w")
+    b.ExportOutput(thrust.GetOutputPort("thrust_n"), "thrust_n")
+    diagram = b.Build()
+    diagram.set_name("thruster")
+    return diagram
