@@ -10,7 +10,10 @@ plant's SI inputs; ``sensors_from_status`` builds the ``m_*`` dictionary from th
 
 All mutable state lives in the engine object, and ``copy.deepcopy`` copies only that state
 (the parsed mission and the geodetic frame are shared), so a Drake Context can hold an engine
-as an abstract state value and clone it cheaply.
+as an abstract state value and clone it cheaply. The copy is copy-on-write: a clone shares the
+containers with its source until either of them is first changed through the engine's methods
+(``step``, ``put``, ``keystroke``, ...), which copies them then. Read an engine you did not
+create only through its attributes; write to it only through its methods.
 """
 
 from __future__ import annotations
@@ -935,35 +938,50 @@ class SlocumEngine:
         self.t_thr = -1e18
         self.thr_on = 0.0
         self.warned: set[str] = set()
+        self._shared = False            # containers shared with a clone (copy before writing)
 
     def __deepcopy__(self, memo):
-        # Every leaf value of the engine is immutable (floats, ints, strings, tuples), so a
-        # structural copy of the containers is a deep copy; the mission and the geodetic
-        # frame are shared. ~20x cheaper than generic deepcopy, and Drake copies abstract
-        # state on every unrestricted update in the diagram.
+        # Drake copies abstract state twice per unrestricted update (context -> scratch state,
+        # scratch -> context), and only the scratch copy is then stepped. So the copy is lazy:
+        # both engines share the containers and whichever is changed first copies them
+        # (_own). Every leaf value is immutable (floats, ints, strings, tuples), so that
+        # structural copy is a deep copy; the mission and the geodetic frame stay shared.
         new = object.__new__(self.__class__)
         memo[id(self)] = new
         d = self.__dict__.copy()
+        d["_shared"] = True
+        new.__dict__ = d
+        self._shared = True
+        return new
+
+    def _own(self) -> None:
+        """Before the first change after a copy: make the containers this engine's own."""
+        d = self.__dict__
         for k, v in d.items():
             if type(v) in _CONTAINERS:
                 d[k] = v.copy()
         d["behaviors"] = [b.copy() for b in self.behaviors]
         if self.seq is not None:
             d["seq"] = copy.copy(self.seq)
-        new.__dict__ = d
-        return new
+        self._shared = False
 
     # ---------------------------------------------------------------- small API
     def event(self, text: str) -> None:
+        if self._shared:
+            self._own()
         self.events.append((self.t, text))
 
     def put(self, name: str, value: float) -> None:
         """Console ``put`` / extctl ``$SW``: applied at step 3 of the next cycle."""
+        if self._shared:
+            self._own()
         self.pending_puts.append((name.lower(), float(value)))
 
     def keystroke(self, key: str) -> None:
         if key not in ("^C", "^R", "^E", "^P", "^F"):
             raise ValueError(f"unknown keystroke {key!r}")
+        if self._shared:
+            self._own()
         self.keys.append(key)
 
     def reread(self) -> bool:
@@ -972,6 +990,8 @@ class SlocumEngine:
         the behavior list is refused with an event, keeping the old arguments."""
         from ..errors import InputError
         from .mission import load_mission
+        if self._shared:
+            self._own()
         m = self.mission
         try:
             new = load_mission(m.path, m.mafiles, m.autoexec, masterdata=m.masterdata)
@@ -990,9 +1010,13 @@ class SlocumEngine:
         return True
 
     def take_key(self) -> str | None:
+        if self._shared:
+            self._own()
         return self.keys.pop(0) if self.keys else None
 
     def cmd(self, ch: str, mode: int, value: float) -> None:
+        if self._shared:
+            self._own()
         self.cc_mode[ch] = mode
         self.cc_value[ch] = value
 
@@ -1095,6 +1119,8 @@ class SlocumEngine:
 
     # ---------------------------------------------------------------- mission state
     def abort(self, code: int, why: str = "") -> bool:
+        if self._shared:
+            self._own()
         if self.status == "running":
             self.status = "aborting"
             self.abort_code = code
@@ -1106,6 +1132,8 @@ class SlocumEngine:
     def end_mission(self, code: int, why: str = "") -> None:
         if self.status == "ended":
             return
+        if self._shared:
+            self._own()
         self.status = "ended"
         self.result = code
         self.s["x_mission_status"] = float(code)
@@ -1127,6 +1155,8 @@ class SlocumEngine:
             self.events = []
             self.stepped = False
             return self.commands        # the abort sequence runs on a 15 s cycle
+        if self._shared:
+            self._own()
         self.events = []
         self.stepped = True
         s = self.s

@@ -459,8 +459,22 @@ def test_engine_deepcopy_is_independent_and_shares_the_mission():
     assert c.mission is eng.mission and c.frame is eng.frame
     assert c.behaviors[0].k is eng.behaviors[0].k
     before = dict(eng.s)
+    states = [b.state for b in eng.behaviors]
     c.step(20.0, plant.sensors())
     assert eng.s == before and c.s["m_cycle_number"] == before["m_cycle_number"] + 1
+    assert [b.state for b in eng.behaviors] == states
+    # the copy is lazy (copy-on-write): changing the source later leaves its copies alone
+    c2 = copy.deepcopy(eng)
+    eng.put("u_mission_param_a", 7.0)
+    eng.keystroke("^C")
+    eng.step(20.0, plant.sensors())
+    assert c2.s == before and c2.pending_puts == [] and c2.keys == []
+    assert eng.s["u_mission_param_a"] == 7.0
+    # and a copy of a copy stepped like the first copy gives the same cycle
+    c3 = copy.deepcopy(c2)
+    c3.step(20.0, plant.sensors())
+    assert c2.s == before and c3.s["m_cycle_number"] == c.s["m_cycle_number"]
+    assert c3.s == c.s
 
 
 def test_deep_mission_24h_deep_pump(tmp_path):
