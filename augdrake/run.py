@@ -103,7 +103,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
 
     writers, ctxs = {}, {}
     for name, h in handles.items():
-        writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv")
+        writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv", latlon=frame.to_latlon)
         g = h.glider
         ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.battery.GetMyContextFromRoot(root),
                       g.pump.GetMyContextFromRoot(root), g.fin.GetMyContextFromRoot(root),
@@ -120,9 +120,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             cp, cb, cpump, cf, ct = ctxs[name]
             x = g.state.Eval(cp)
             vned = g.velocity_ned.Eval(cp)
-            lat, lon = frame.to_latlon(x[0], x[1])
-            writers[name].write((
-                t, x[0], x[1], x[2], float(lat), float(lon), math.degrees(x[3]),
+            writers[name].write((   # lat/lon: filled from north/east when the writer flushes
+                t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(x[3]),
                 math.degrees(x[4]), math.degrees(x[5]) % 360.0, x[6], x[7], x[8], -vned[2],
                 g.speed_through_water_m_s.Eval(cp)[0],
                 math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),

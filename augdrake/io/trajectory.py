@@ -40,30 +40,60 @@ NAMES = tuple(c[0] for c in COLUMNS)
 
 class TrajectoryWriter:
     """Append rows to a CSV log (default: the glider trajectory columns); flushes at least
-    every few seconds, so an interrupted run keeps what it logged."""
+    every few seconds, so an interrupted run keeps what it logged.
 
-    def __init__(self, path: Path, columns=NAMES, flush_every_s: float = 2.0):
+    Rows are buffered between flushes and formatted in one go (one printf format per row).
+    ``latlon``: a function (north array, east array) -> (lat array, lon array), e.g.
+    ``LocalFrame.to_latlon``; the ``latitude``/``longitude`` columns of rows written with any
+    value there are then filled from their ``north``/``east`` columns at flush time, one
+    vectorized geodesy call per flush instead of one per row (the same numbers: the projection
+    is evaluated point by point either way)."""
+
+    def __init__(self, path: Path, columns=NAMES, flush_every_s: float = 2.0, latlon=None):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f = open(self.path, "w", newline="")
-        self._w = csv.writer(self._f)
-        self._w.writerow(columns)
+        csv.writer(self._f).writerow(columns)   # the header as csv quotes it
         self._f.flush()
+        # csv.writer's excel dialect: comma separated, CRLF; numbers are never quoted.
+        self._fmt = ",".join(["%.9g"] * len(columns)) + "\r\n"
+        self._latlon = latlon
+        if latlon is not None:
+            cols = list(columns)
+            self._ne = (cols.index("north"), cols.index("east"))
+            self._ll = (cols.index("latitude"), cols.index("longitude"))
+        self._rows = []
         self._flush_every = flush_every_s
         self._last_flush = time.monotonic()
         self.rows = 0
 
     def write(self, row):
-        self._w.writerow([f"{v:.9g}" for v in row])
+        self._rows.append(row)
         self.rows += 1
         now = time.monotonic()
         if now - self._last_flush > self._flush_every:
-            self._f.flush()
+            self.flush()
             self._last_flush = now
+
+    def flush(self):
+        rows = self._rows
+        if rows:
+            self._rows = []
+            if self._latlon is not None:
+                (i_n, i_e), (i_lat, i_lon) = self._ne, self._ll
+                lat, lon = self._latlon(np.array([r[i_n] for r in rows]),
+                                        np.array([r[i_e] for r in rows]))
+                rows = [list(r) for r in rows]
+                for r, a, b in zip(rows, np.atleast_1d(lat).tolist(),
+                                   np.atleast_1d(lon).tolist()):
+                    r[i_lat], r[i_lon] = a, b
+            fmt = self._fmt
+            self._f.write("".join([fmt % tuple(r) for r in rows]))
+        self._f.flush()
 
     def close(self):
         if not self._f.closed:
-            self._f.flush()
+            self.flush()
             self._f.close()
 
 

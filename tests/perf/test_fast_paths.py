@@ -43,3 +43,27 @@ def test_trajectory_csv_reader_equals_genfromtxt(tmp_path):
     w.close()
     one = read_trajectory_csv(tmp_path / "one.csv")
     assert one["time"].shape == (1,) and one["time"][0] == float(f"{rows[0, 0]:.9g}")
+
+
+def test_trajectory_writer_batched_latlon_equals_per_row_geodesy(tmp_path):
+    """Lat/lon filled at flush time (one vectorized projection call) are the per-row values."""
+    from augdrake.geo import LocalFrame
+    from augdrake.io.trajectory import NAMES, TrajectoryWriter, read_trajectory_csv
+    frame = LocalFrame(41.52, -70.67)
+    rng = np.random.default_rng(5)
+    w = TrajectoryWriter(tmp_path / "ll.csv", latlon=frame.to_latlon, flush_every_s=0.0)
+    ref = []
+    for i in range(300):
+        n, e = rng.normal(0.0, 2e4, 2)
+        lat, lon = frame.to_latlon(n, e)
+        ref.append((float(lat), float(lon)))
+        row = [float(i), n, e, 10.0, 0.0, 0.0] + [0.0] * (len(NAMES) - 6)
+        w.write(row)
+        if i == 150:
+            w.flush()
+    w.close()
+    got = read_trajectory_csv(tmp_path / "ll.csv")
+    ref = np.array(ref)
+    np.testing.assert_array_equal(got["latitude"], [float(f"{v:.9g}") for v in ref[:, 0]])
+    np.testing.assert_array_equal(got["longitude"], [float(f"{v:.9g}") for v in ref[:, 1]])
+    assert got["time"].tolist() == list(range(300))
