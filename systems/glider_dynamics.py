@@ -57,6 +57,10 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                         physics_module, [derivatives.__name__],
                         stripped=["check_euler"])[derivatives.__name__]
                     self._record = compiled.as_record(self._c)
+                    # Load (or compile) the machine code now, while the diagram is built, not
+                    # inside the first derivative evaluation of a run.
+                    self._fast(self._record, np.zeros(num_states), 0.0, 0.0, 0.0, 0.0,
+                               np.zeros(3), 1000.0)
                 self.DeclareContinuousState(num_states)
                 self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
                 self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
