@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
+from pyproj.enums import TransformDirection
 
 from augdrake import navigation as N
 from augdrake import sensors as S
@@ -37,6 +38,8 @@ NAVIGATION_SIZE = N.NAV_SIZE
 
 # A thruster drawing more than this is "on" for the speed estimate.
 _THRUSTER_ON_W = 0.5
+
+_INVERSE = TransformDirection.INVERSE
 
 
 class DeadReckoning(LeafSystem):
@@ -150,16 +153,20 @@ class GliderStatus(LeafSystem):
                                      {self.time_ticket(), self.all_input_ports_ticket()})
         self._ll_key = None
         self._ll = (math.nan,) * 4
+        self._v = [math.nan] * ST.STATUS_SIZE     # scratch row; every field is written
 
     def _latlons(self, n_true, e_true, x_lmc, y_lmc):
-        """(true lat, true lon, DR lat, DR lon): one pyproj call for both points (~40 us a
-        call dominates this system), memoized for repeated reads of one tick."""
+        """(true lat, true lon, DR lat, DR lon), memoized for repeated reads of one tick.
+        Two scalar calls of the frame's transformer (pyproj's point path, ~1 us each; the
+        same PROJ operation as LocalFrame.to_latlon, whose array path costs ~6 us here)."""
         key = (n_true, e_true, x_lmc, y_lmc)
         if key != self._ll_key:
             n_dr, e_dr = N.ne_from_lmc(x_lmc, y_lmc, self.mag_var)
-            lat, lon = self.frame.to_latlon(np.array([n_true, n_dr]), np.array([e_true, e_dr]))
+            tf = self.frame._tf
+            lon_t, lat_t = tf.transform(float(e_true), float(n_true), direction=_INVERSE)
+            lon_d, lat_d = tf.transform(float(e_dr), float(n_dr), direction=_INVERSE)
             self._ll_key = key
-            self._ll = (float(lat[0]), float(lon[0]), float(lat[1]), float(lon[1]))
+            self._ll = (lat_t, lon_t, lat_d, lon_d)
         return self._ll
 
     def _calc(self, context, out):
@@ -170,7 +177,7 @@ class GliderStatus(LeafSystem):
         nav = self.nav_in.Eval(context)
         alt = _optional(self.alt_in, context, (math.nan, 0.0))
         bat = _optional(self.battery_in, context, (math.nan,) * BATTERY_SIZE)
-        v = out.get_mutable_value()
+        v = self._v           # a list, one SetFromVector: cheaper than 34 numpy item writes
         v[ST.S_DEPTH_M] = p[P_DEPTH_M]
         v[ST.S_PRESSURE_PA] = p[P_PRESSURE_PA]
         v[ST.S_ALTITUDE_M] = alt[0]
@@ -203,6 +210,7 @@ class GliderStatus(LeafSystem):
         v[ST.S_BATTERY_REMAINING_AH] = bat[B_REMAINING_AH]
         v[ST.S_X_LMC_M] = nav[N.N_X_LMC]
         v[ST.S_Y_LMC_M] = nav[N.N_Y_LMC]
+        out.SetFromVector(v)
 
 
 @dataclass
