@@ -11,7 +11,6 @@ cloned with the Context; the parsed mission and geodetic frame are shared, not c
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
@@ -95,8 +94,7 @@ class SlocumController(LeafSystem):
             bat, vb, fin, thr = actuator_commands(eng, thruster_command=self._thr[0],
                                                   thruster_command_max=self._thr[1])
             state.get_mutable_discrete_state(self._cmds).SetFromVector(
-                np.array([bat, vb, fin, thr, eng.s["x_mission_status"],
-                          1.0 if eng.running else 0.0]))
+                [bat, vb, fin, thr, eng.s["x_mission_status"], 1.0 if eng.running else 0.0])
         return EventStatus.Succeeded()
 
     def close_log(self) -> None:

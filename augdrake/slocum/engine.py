@@ -107,6 +107,11 @@ class _Static:
         self.spec = spec
         self.values = {k: av.value for k, av in spec.args.items()}
         self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
+        # the arguments that are plain numbers: one dict read per arg() (~50 a cycle)
+        self.fixed = {k: v for k, v in self.values.items() if k not in self.refs}
+
+
+_NO_ARG = object()
 
 
 class Behavior:
@@ -132,6 +137,9 @@ class Behavior:
 
     # argument read with u_mission_param dereference every cycle (spec 7)
     def arg(self, eng: "SlocumEngine", name: str) -> float:
+        v = self.k.fixed.get(name, _NO_ARG)
+        if v is not _NO_ARG:
+            return v
         ref = self.k.refs.get(name)
         if ref is not None:
             return eng.s.get(ref, 0.0)
@@ -1555,39 +1563,50 @@ def actuator_commands(engine: SlocumEngine, cmds: dict[str, float] | None = None
 
 def sensors_from_status(status) -> dict[str, float]:
     """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
-    g = status
-    nan = math.isnan
+    # one conversion to Python floats, then plain list reads (numpy item reads cost ~5x more)
+    g = status.tolist() if hasattr(status, "tolist") else [float(v) for v in status]
 
     def latlon(v):
-        return INVALID_LATLON if nan(v) else deg_to_ddmm(float(v))
+        return INVALID_LATLON if v != v else deg_to_ddmm(v)
 
-    alt = float(g[SI["altitude_m"]])
-    alt_ok = g[SI["altitude_valid"]] > 0.5 and not nan(alt)
-    gps_ok = g[SI["gps_valid"]] > 0.5 and not nan(g[SI["gps_lat_deg"]])
-    pumped = -float(g[SI["ballast_volume_m3"]]) * 1e6
+    alt = g[_S_ALT]
+    alt_ok = g[_S_ALT_VALID] > 0.5 and alt == alt
+    gps_ok = g[_S_GPS_VALID] > 0.5 and g[_S_GPS_LAT] == g[_S_GPS_LAT]
+    pumped = -g[_S_BALLAST] * 1e6
     return {
-        "m_depth": float(g[SI["depth_m"]]),
-        "m_pressure": float(g[SI["pressure_pa"]]) * 1e-5,
+        "m_depth": g[_S_DEPTH],
+        "m_pressure": g[_S_PRESSURE] * 1e-5,
         "m_altitude": alt if alt_ok else -1.0,
         "m_altimeter_status": 0.0 if alt_ok else 1.0,
-        "m_roll": float(g[SI["roll_rad"]]),
-        "m_pitch": float(g[SI["pitch_rad"]]),
-        "m_heading": wrap_2pi(float(g[SI["magnetic_heading_rad"]])),
-        "m_hdg_rate": float(g[SI["yaw_rate_rad_s"]]),
-        "m_depth_rate": float(g[SI["depth_rate_m_s"]]),
-        "m_speed": float(g[SI["speed_m_s"]]),
-        "m_lat": latlon(g[SI["dr_lat_deg"]]),
-        "m_lon": latlon(g[SI["dr_lon_deg"]]),
-        "m_gps_lat": latlon(g[SI["gps_lat_deg"]]),
-        "m_gps_lon": latlon(g[SI["gps_lon_deg"]]),
+        "m_roll": g[_S_ROLL],
+        "m_pitch": g[_S_PITCH],
+        "m_heading": wrap_2pi(g[_S_MAG_HEADING]),
+        "m_hdg_rate": g[_S_YAW_RATE],
+        "m_depth_rate": g[_S_DEPTH_RATE],
+        "m_speed": g[_S_SPEED],
+        "m_lat": latlon(g[_S_DR_LAT]),
+        "m_lon": latlon(g[_S_DR_LON]),
+        "m_gps_lat": latlon(g[_S_GPS_LAT]),
+        "m_gps_lon": latlon(g[_S_GPS_LON]),
         "m_gps_status": 0.0 if gps_ok else 1.0,
-        "m_water_vx": float(g[SI["water_vx_m_s"]]),
-        "m_water_vy": float(g[SI["water_vy_m_s"]]),
-        "m_fin": float(g[SI["fin_angle_rad"]]),
-        "m_battpos": float(g[SI["battery_position_m"]]) / INCH,
+        "m_water_vx": g[_S_WATER_VX],
+        "m_water_vy": g[_S_WATER_VY],
+        "m_fin": g[_S_FIN],
+        "m_battpos": g[_S_BATTPOS] / INCH,
         "m_de_oil_vol": pumped,
         "m_ballast_pumped": pumped,
-        "m_thruster_power": float(g[SI["thruster_power_w"]]),
-        "xs_true_lat": latlon(g[SI["true_lat_deg"]]),
-        "xs_true_lon": latlon(g[SI["true_lon_deg"]]),
+        "m_thruster_power": g[_S_THRUSTER_W],
+        "xs_true_lat": latlon(g[_S_TRUE_LAT]),
+        "xs_true_lon": latlon(g[_S_TRUE_LON]),
     }
+
+
+(_S_DEPTH, _S_PRESSURE, _S_ALT, _S_ALT_VALID, _S_ROLL, _S_PITCH, _S_MAG_HEADING, _S_YAW_RATE,
+ _S_DEPTH_RATE, _S_SPEED, _S_DR_LAT, _S_DR_LON, _S_GPS_LAT, _S_GPS_LON, _S_GPS_VALID,
+ _S_WATER_VX, _S_WATER_VY, _S_FIN, _S_BATTPOS, _S_BALLAST, _S_THRUSTER_W, _S_TRUE_LAT,
+ _S_TRUE_LON) = (SI[k] for k in (
+     "depth_m", "pressure_pa", "altitude_m", "altitude_valid", "roll_rad", "pitch_rad",
+     "magnetic_heading_rad", "yaw_rate_rad_s", "depth_rate_m_s", "speed_m_s", "dr_lat_deg",
+     "dr_lon_deg", "gps_lat_deg", "gps_lon_deg", "gps_valid", "water_vx_m_s", "water_vy_m_s",
+     "fin_angle_rad", "battery_position_m", "ballast_volume_m3", "thruster_power_w",
+     "true_lat_deg", "true_lon_deg"))
