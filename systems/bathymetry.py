@@ -22,6 +22,7 @@ reporting a missing tile as "no bottom".
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,7 +84,16 @@ def world_point_to_ned(p_w) -> np.ndarray:
 
 
 def add_vtk_renderer(scene_graph: SceneGraph, name: str = RENDERER) -> str:
-    """Add the headless VTK render engine (EGL) the range sensors render depth with, once."""
+    """Add the headless VTK render engine (EGL) the range sensors render depth with, once.
+
+    Without a GPU, EGL renders through Mesa's llvmpipe, which by default hands every frame to
+    one worker thread per core. The range sensors' frames are 3 x 3 (or 1 x N) pixels, far too
+    small to split, and waking the workers after milliseconds of simulation costs more than the
+    drawing (measured in benchmark (b): ~540 -> ~440 us per ping render on this 2-core machine,
+    images bit-identical). So unless the user chose otherwise, llvmpipe draws on the calling
+    thread. Mesa reads the variable when its first screen is created, i.e. before the first
+    render engine of the process; other drivers ignore it."""
+    os.environ.setdefault("LP_NUM_THREADS", "0")
     if not scene_graph.HasRenderer(name):
         scene_graph.AddRenderer(name, MakeRenderEngineVtk(RenderEngineVtkParams(backend="EGL")))
     return name
@@ -178,10 +188,14 @@ class BathymetryTiles(LeafSystem):
         Skipped while no vehicle has moved more than ``move_threshold_m`` since the last update
         (the pin margin is far larger, so the footprint stays covered)."""
         pos = self.positions(root_context)
-        if not force and self._last_pos is not None and len(pos) == len(self._last_pos) and all(
-                abs(a[0] - b[0]) + abs(a[1] - b[1]) < self.move_threshold
-                for a, b in zip(pos, self._last_pos)):
-            return False
+        last = self._last_pos
+        if not force and last is not None and len(pos) == len(last):
+            thr = self.move_threshold
+            for (a0, a1), (b0, b1) in zip(pos, last):
+                if abs(a0 - b0) + abs(a1 - b1) >= thr:
+                    break
+            else:
+                return False
         self._last_pos = pos
         load, evict = self.manager.update(pos)
         # Prefetch: mesh files of the cached neighbourhood are written ahead of need, so a
@@ -219,17 +233,22 @@ class BathymetryTiles(LeafSystem):
         self.apply(root, force=True)
         self._next_t = root.get_time() + self.period
 
+        # Called after every step: keep the no-op path to a time comparison (no enum look-ups,
+        # no new EventStatus).
+        succeeded = EventStatus.Succeeded()
+        stop = (EventStatus.Severity.kReachedTermination, EventStatus.Severity.kFailed)
+        period, apply = self.period, self.apply
+
         def monitor(ctx):
             if chain is not None:
                 st = chain(ctx)
-                if st is not None and st.severity() in (EventStatus.Severity.kReachedTermination,
-                                                        EventStatus.Severity.kFailed):
+                if st is not None and st.severity() in stop:
                     return st
             t = ctx.get_time()
             if t >= self._next_t:
-                self.apply(ctx)
-                self._next_t = t + self.period
-            return EventStatus.Succeeded()
+                apply(ctx)
+                self._next_t = t + period
+            return succeeded
 
         simulator.set_monitor(monitor)
 

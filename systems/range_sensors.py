@@ -154,7 +154,8 @@ class _RangeSensor(LeafSystem):
                                                     AbstractValue.Make(QueryObject()))
         self._state = self.DeclareVectorInputPort("state", 12)
         self.renders = 0
-        self.skips = 0
+        self.skips = 0            # provably out of range: no render
+        self.dropped = 0          # altimeter dropouts drawn before rendering: no render
         self._lever = float(np.linalg.norm(self.p_BS))
         # Slack of the attitude-aware bound over the rendering's own error (measured <= 0.03 mm;
         # this is the sensors' accuracy target, 0.5 % of range + 0.1 m).
@@ -205,10 +206,13 @@ class _RangeSensor(LeafSystem):
         """Beam ranges, or None when the ping is provably out of range. ``get_query()`` is only
         called when the seafloor can be in range (most pings in deep water never need the
         QueryObject)."""
-        beams = self.beams
         if self.provably_out_of_range(state):
             self.skips += 1
             return None
+        return self._render(state, get_query)
+
+    def _render(self, state, get_query) -> np.ndarray:
+        beams = self.beams
         self.renders += 1
         query = get_query()
         if query is None:
@@ -326,14 +330,22 @@ class Altimeter(_RangeSensor):
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
-        r = self._cone_range(self._ping_ranges(context, state))
         c = self.cfg
-        valid = 0.0
-        if math.isfinite(r):
+        r, valid = math.nan, 0.0
+        if self.provably_out_of_range(state):
+            self.skips += 1
+        else:
+            # Each ping has its own generator (Philox counter = ping index) whose first draw is
+            # the dropout: drawn before the render, a dropped ping needs no render, and the
+            # readings are those of drawing it after a return.
             g = self._rng(c.seed, context.get_time())
             if g.random() >= c.dropout:
-                r = r + g.standard_normal() * (c.sigma_m + c.sigma_fraction * r)
-                valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
+                r = self._cone_range(self._render(state, lambda: self._query_or_none(context)))
+                if math.isfinite(r):
+                    r = r + g.standard_normal() * (c.sigma_m + c.sigma_fraction * r)
+                    valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
+            else:
+                self.dropped += 1
         discrete_state.get_mutable_vector(self._xd).SetFromVector(
             [r if valid else math.nan, valid])
 
