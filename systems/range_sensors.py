@@ -35,6 +35,7 @@ from pydrake.geometry import (
     ClippingRange,
     DepthRange,
     DepthRenderCamera,
+    GeometryVersion,
     QueryObject,
     RenderCameraCore,
     Role,
@@ -254,7 +255,7 @@ class _RangeSensor(LeafSystem):
         C, r = self.grid.C, self.reach
         rect = (math.floor((e - r) / C), math.floor((e + r) / C),
                 math.floor((n - r) / C), math.floor((n + r) / C))
-        version = insp.geometry_version()
+        version = insp.geometry_version()      # a view of the live version: copy to keep
         ok = self._tiles_ok
         if ok is not None and ok[1] == rect and ok[0].IsSameAs(version, Role.kPerception):
             return
@@ -266,7 +267,7 @@ class _RangeSensor(LeafSystem):
                     f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "
                     "or shorten bathymetry.update_period_s)")
         if all(is_tile_registered(insp, k) for k in self.grid.chunk_keys_in_rect(*rect)):
-            self._tiles_ok = (version, rect)
+            self._tiles_ok = (GeometryVersion(version), rect)
 
     def _rng(self, seed, t):
         """The Generator of the ping at time t: Philox(key=seed, counter=ping index), fresh.

@@ -360,3 +360,79 @@ def test_unknown_bottom_and_off_dem_give_no_echo(tmp_path):
         else:
             assert math.isnan(a)
             assert np.isnan(rig.out(rig.mb, "multibeam_ranges_m")[60:68]).all()
+
+
+def test_attitude_bound_skips_only_pings_that_render_empty(tmp_path):
+    """The out-of-range bound with the attitude skips a ping only when every beam rendered
+    would come back empty; near the range limit it skips pings the attitude-free bound would
+    render (a DVL beam 30 deg off vertical reaches ~78 m down at 90 m range)."""
+    depth = 300.0
+    dem = grid_dem(lambda N, E: depth + 0.01 * N)           # gently sloped
+    x0 = np.zeros(12)
+    x0[0:3] = [0.0, 0.0, 200.0]
+    rig = Rig(dem, x0, tmp_path).at(0.5)
+    root = rig.sim.get_context()
+    rng = np.random.default_rng(4)
+    extra_skips = 0
+    for s in (rig.alt, rig.dvl, rig.mb):
+        q = s.GetInputPort("query_object").Eval(s.GetMyContextFromRoot(root))
+        for _ in range(40):
+            x = x0.copy()
+            x[2] = depth - rng.uniform(0.3, 1.1) * s.max_range     # around the range limit
+            x[3:6] = rng.uniform(-0.5, 0.5), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
+            skip = s.provably_out_of_range(x)
+            rendered = s._render(x, lambda: q)
+            if skip:
+                assert np.isnan(rendered).all(), (s.get_name(), x[2:6])
+                gap = s.grid.min_depth_in_disc(x[0], x[1], s.reach) - x[2]
+                extra_skips += gap <= s.reach         # the attitude-free bound would render
+    assert extra_skips >= 10
+
+
+def test_kept_generator_gives_the_fresh_philox_stream():
+    """Pings reset one kept Philox to (seed, ping index) instead of building a new one: the
+    draws equal a freshly built generator's, in any order of pings and seeds."""
+    s = Altimeter(AltimeterConfig(period_s=4.0))
+    for seed, t in ((7, 0.0), (7, 8.0), (2**63 + 5, 4.0), (7, 4.0), (7, 1e6), (9, 8.0)):
+        fresh = np.random.Generator(np.random.Philox(key=seed, counter=int(round(t / 4.0))))
+        g = s._rng(seed, t)
+        assert g.random() == fresh.random()
+        assert np.array_equal(g.standard_normal(5), fresh.standard_normal(5))
+        # A partly used generator is reset, not continued.
+        again = s._rng(seed, t).standard_normal(3)
+        fresh = np.random.Generator(np.random.Philox(key=seed, counter=int(round(t / 4.0))))
+        assert np.array_equal(again, fresh.standard_normal(3))
+
+
+def test_removed_tile_under_the_footprint_raises(tmp_path):
+    """The registered-chunk check is cached per SceneGraph geometry version: removing a chunk
+    under the footprint must make the next ping raise, never report "no bottom"."""
+    x = np.zeros(12)
+    x[0:3] = [10.0, 10.0, 20.0]
+    x[4] = math.radians(-26)
+    rig = Rig(grid_dem(lambda N, E: np.full_like(N, 50.0)), x, tmp_path,
+              alt=AltimeterConfig(period_s=1.0, dropout=0)).at(1.5)
+    assert rig.alt.renders == 2                  # the second through the cached check
+    assert rig.out(rig.alt, "altitude_m")[0] == pytest.approx(30.0, abs=1.0)
+    tiles = rig.h.tiles
+    key = rig.h.grid.chunk_keys_in_disc(x[0], x[1], 1.0)[0]
+    sg = tiles.scene_graph
+    root = rig.sim.get_mutable_context()
+    sg.RemoveGeometry(sg.GetMyMutableContextFromRoot(root), tiles.source_id, tiles._gids.pop(key))
+    with pytest.raises(RuntimeError, match="not loaded"):
+        rig.at(2.5)
+
+
+def test_disc_bound_covers_the_far_nodes_of_edge_cells():
+    """min_depth_in_disc bounds the surface (bilinear patches / triangles) of every cell that
+    meets the disc, including a shallow node just past the disc's bounding square."""
+    from augdrake.environment.tiles import TileGrid
+    res, b = 10.0, 16
+    D = np.full((100, 100), 100.0)
+    D[32, :] = 5.0                     # row 32 = first node of block 2 (rows 32..47)
+    dem = LocalDem(0.0, 0.0, res, D)
+    g = TileGrid(dem, 600.0, 20.0, block_cells=b)
+    n, e, r = 150.0, 500.0, 165.0      # bounding square ends at n = 315, inside cell 31..32
+    p = n + r                          # a point of the disc inside that cell
+    assert dem.depth_at(p, e) < 100.0
+    assert g.min_depth_in_disc(n, e, r) <= dem.depth_at(p, e)
