@@ -77,8 +77,9 @@ class TileGrid:
                 self._bmin = np.nanmin(blocks, axis=(1, 3))
                 self._bmax = np.nanmax(blocks, axis=(1, 3))
         self._bmin = np.where(np.isnan(self._bmin), np.inf, self._bmin)
-        self._disc_min: dict = {}
         self._bmax = np.where(np.isnan(self._bmax), -np.inf, self._bmax)
+        self._disc_min: dict = {}
+        self._extent = (dem.east0, dem.east_max, dem.north0, dem.north_max)
 
     # ---- keys and extents
 
@@ -87,29 +88,34 @@ class TileGrid:
 
     def keys_in_disc(self, n: float, e: float, r: float) -> list:
         """Keys of every tile whose nominal square intersects the disc, that holds DEM data."""
-        L = self.L
-        out = []
-        for i in range(int(math.floor((e - r) / L)), int(math.floor((e + r) / L)) + 1):
-            for j in range(int(math.floor((n - r) / L)), int(math.floor((n + r) / L)) + 1):
-                # distance from the disc centre to the square [iL,(i+1)L] x [jL,(j+1)L]
-                de = max(i * L - e, 0.0, e - (i + 1) * L)
-                dn = max(j * L - n, 0.0, n - (j + 1) * L)
-                if de * de + dn * dn <= r * r and self.exists((i, j)):
-                    out.append((i, j))
-        return out
+        return self._squares_in_disc(self.L, n, e, r)
 
     def chunk_keys_in_disc(self, n: float, e: float, r: float) -> list:
         """Global chunk keys (ci, cj) = (floor(e / C), floor(n / C)) of chunks whose square
         intersects the disc and holds DEM data. Chunk (ci, cj) belongs to tile
         (ci // k, cj // k)."""
-        C = self.C
+        return self._squares_in_disc(self.C, n, e, r)
+
+    def _squares_in_disc(self, L: float, n: float, e: float, r: float) -> list:
+        """(i, j) of the squares [iL, (i+1)L] x [jL, (j+1)L] (east x north) that meet the disc
+        and the DEM's extent, i-major. Runs on every tile re-plan (several discs per vehicle),
+        so the DEM extent is read once and rows/columns are rejected before the inner loop."""
+        e_lo, e_hi, n_lo, n_hi = self._extent
+        rr = r * r
+        js = []
+        for j in range(int(math.floor((n - r) / L)), int(math.floor((n + r) / L)) + 1):
+            if not ((j + 1) * L < n_lo or j * L > n_hi):
+                dn = max(j * L - n, 0.0, n - (j + 1) * L)
+                js.append((j, dn * dn))
         out = []
-        for i in range(int(math.floor((e - r) / C)), int(math.floor((e + r) / C)) + 1):
-            for j in range(int(math.floor((n - r) / C)), int(math.floor((n + r) / C)) + 1):
-                de = max(i * C - e, 0.0, e - (i + 1) * C)
-                dn = max(j * C - n, 0.0, n - (j + 1) * C)
-                if de * de + dn * dn <= r * r and self._overlaps(i * C, (i + 1) * C, j * C,
-                                                                 (j + 1) * C):
+        for i in range(int(math.floor((e - r) / L)), int(math.floor((e + r) / L)) + 1):
+            if (i + 1) * L < e_lo or i * L > e_hi:
+                continue
+            # distance from the disc centre to the square, squared
+            de = max(i * L - e, 0.0, e - (i + 1) * L)
+            de2 = de * de
+            for j, dn2 in js:
+                if de2 + dn2 <= rr:
                     out.append((i, j))
         return out
 

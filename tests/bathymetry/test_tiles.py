@@ -148,3 +148,24 @@ def test_grid_ray_across_tile_boundary_equals_merged(tmp_path):
         hit = o + r * d
         t = g.tile(g.key_at(hit[0], hit[1]))
         assert t.dem.raycast(o, d[None], 120.0)[0] == pytest.approx(r, abs=1e-9)
+
+
+def test_disc_selection_matches_brute_force(tmp_path):
+    """Tile and chunk keys of a disc: exactly the squares within r of the centre that overlap
+    the DEM (checked against the distance to each square's nearest point)."""
+    dem = sine_dem(half_n=1000.0, half_e=1300.0)
+    g = TileGrid(dem, tile_m=500.0, overlap_m=20.0, cache_dir=tmp_path, chunk_m=125.0)
+    rng = np.random.default_rng(5)
+    for n, e, r in zip(rng.uniform(-1600, 1600, 60), rng.uniform(-1900, 1900, 60),
+                       rng.uniform(0.0, 700.0, 60)):
+        for L, got in ((g.L, g.keys_in_disc(n, e, r)), (g.C, g.chunk_keys_in_disc(n, e, r))):
+            want = []
+            for i in range(-20, 20):
+                for j in range(-20, 20):
+                    # nearest point of the square to the centre
+                    qe, qn = min(max(e, i * L), (i + 1) * L), min(max(n, j * L), (j + 1) * L)
+                    on_dem = not ((i + 1) * L < -1300 or i * L > 1300
+                                  or (j + 1) * L < -1000 or j * L > 1000)
+                    if math.hypot(qe - e, qn - n) <= r and on_dem:
+                        want.append((i, j))
+            assert sorted(got) == want
