@@ -2,9 +2,10 @@
 
 A thin LeafSystem around ``augdrake.slocum.engine.SlocumEngine``: one periodic unrestricted
 update every ``u_cycle_time`` (default 4 s) reads ``glider_status``, converts it to the m_*
-sensors the firmware sees, steps the engine, and stores the SI actuator commands in a discrete
-state vector that the four command outputs read (so the outputs never depend on the input: no
-direct feedthrough, and the actuator targets are held between cycles). The whole engine (behavior
+sensors the firmware sees, steps the engine, and stores the SI actuator commands in discrete
+state that the four command outputs expose (so the outputs never depend on the input: no
+direct feedthrough, and the actuator targets are held between cycles). One discrete group per
+output, published by state output ports: no Python call when the actuators read them. The whole engine (behavior
 stack, autopilot integrators, sequencing, clocks) is an abstract state value in the Context,
 cloned with the Context; the parsed mission and geodetic frame are shared, not copied.
 """
@@ -47,17 +48,13 @@ class SlocumController(LeafSystem):
         self.cycle_time = float(engine.s["u_cycle_time"])
         self._status = self.DeclareVectorInputPort("glider_status", STATUS_SIZE)
         self._engine = self.DeclareAbstractState(AbstractValue.Make(engine))
-        # SI commands + [x_mission_status, running]; the glider starts on the surface, neutral
-        self._cmds = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]))
-        deps = {self.discrete_state_ticket(self._cmds)}
-        for i, name in enumerate(_OUTPUTS):
-            self.DeclareVectorOutputPort(
-                name, 1, lambda c, o, i=i: o.SetAtIndex(0, c.get_discrete_state(
-                    self._cmds).GetAtIndex(i)), prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort(
-            "mission_status", 2,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._cmds).value()[4:6]),
-            prerequisites_of_calc=deps)
+        # the four SI commands, then [x_mission_status, running]; the glider starts on the
+        # surface, neutral
+        self._cmds = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in _OUTPUTS]
+        self._mission = self.DeclareDiscreteState(BasicVector([0.0, 1.0]))
+        for name, group in zip(_OUTPUTS, self._cmds):
+            self.DeclareStateOutputPort(name, group)
+        self.DeclareStateOutputPort("mission_status", self._mission)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
         self._log_dir = log_dir
         self._log = None
@@ -93,8 +90,11 @@ class SlocumController(LeafSystem):
                 self._log.record(eng)
             bat, vb, fin, thr = actuator_commands(eng, thruster_command=self._thr[0],
                                                   thruster_command_max=self._thr[1])
-            state.get_mutable_discrete_state(self._cmds).SetFromVector(
-                [bat, vb, fin, thr, eng.s["x_mission_status"], 1.0 if eng.running else 0.0])
+            xd = state.get_mutable_discrete_state()
+            for group, v in zip(self._cmds, (bat, vb, fin, thr)):
+                xd.get_mutable_vector(group).SetAtIndex(0, v)
+            xd.get_mutable_vector(self._mission).SetFromVector(
+                [eng.s["x_mission_status"], 1.0 if eng.running else 0.0])
         return EventStatus.Succeeded()
 
     def close_log(self) -> None:
