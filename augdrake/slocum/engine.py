@@ -98,6 +98,7 @@ def utc_code_to_epoch(code: float, year_base: int = 2000) -> float:
 # behaviors
 
 _CONTAINERS = (dict, list, set)
+_CONTAINER_TYPES = frozenset(_CONTAINERS)
 
 
 class _Static:
@@ -129,9 +130,10 @@ class Behavior:
         """Independent copy sharing the immutable static data (all leaves are immutable)."""
         new = object.__new__(self.__class__)
         d = self.__dict__.copy()
-        for k, v in d.items():
-            if type(v) in _CONTAINERS:
-                d[k] = v.copy()
+        if not _CONTAINER_TYPES.isdisjoint(map(type, d.values())):   # most hold none
+            for k, v in d.items():
+                if type(v) in _CONTAINERS:
+                    d[k] = v.copy()
         new.__dict__ = d
         return new
 
@@ -849,6 +851,12 @@ BEHAVIOR_CLASSES = {
 # --------------------------------------------------------------------------------------------
 # the engine
 
+def _cc_names(ch: str) -> tuple[str, str, str, str]:
+    return f"cc_final_{ch}_mode", f"cc_final_{ch}_value", f"cc_{ch}_mode", f"cc_{ch}_value"
+
+
+_CC_NAMES = {ch: _cc_names(ch) for ch in D.CHANNELS}   # built once, not 32 f-strings a cycle
+
 @dataclass
 class _Seq:
     """Inflection sequencing state (spec 12.3)."""
@@ -1279,10 +1287,12 @@ class SlocumEngine:
                 return
         s = self.s
         for ch in cm:
-            s[f"cc_final_{ch}_mode"] = float(cm[ch])
-            s[f"cc_final_{ch}_value"] = cv[ch]
-            s[f"cc_{ch}_mode"] = float(cm[ch])
-            s[f"cc_{ch}_value"] = cv[ch]
+            final_mode, final_value, mode, value = _CC_NAMES.get(ch) or _cc_names(ch)
+            m, v = float(cm[ch]), cv[ch]
+            s[final_mode] = m
+            s[final_value] = v
+            s[mode] = m
+            s[value] = v
         self.cc_final_mode_prev = dict(cm)
         # idle-stack abort (spec 9.3): pitch, heading and buoyancy must be commanded
         if cm["heading"] == -1:
