@@ -124,6 +124,8 @@ def test_state_lives_in_the_context_and_clones_independently():
     assert eng.s["x_inflecting"] == 1 and eng.s["dc_c_ballast_pumped"] == -226.0
     assert vb == pytest.approx(-eng.s["c_ballast_pumped"] * 1e-6)
     assert bat == pytest.approx(eng.s["c_battpos"] * 0.0254)
+    assert ctrl.GetOutputPort("fin_angle_cmd_rad").Eval(cctx)[0] == eng.s["c_fin"]
+    assert ctrl.GetOutputPort("thruster_cmd").Eval(cctx)[0] == E.actuator_commands(eng)[3]
     assert ctrl.GetOutputPort("mission_status").Eval(cctx).tolist() == [0.0, 1.0]
     clone = ctx.Clone()
     sim.AdvanceTo(80.0)
