@@ -378,6 +378,8 @@ class Dvl(_RangeSensor):
         init[3] = 0.0
         init[4] = 0.0
         self._out_init = init.copy()
+        self._no_ranges = np.full(4, np.nan)
+        self._no_ranges.setflags(write=False)
         self._p_BS_f = tuple(float(v) for v in self.p_BS)
         self._xd = self.DeclareDiscreteState(BasicVector(init))
         self._xr = self.DeclareDiscreteState(BasicVector(np.full(4, np.nan)))
@@ -442,7 +444,7 @@ class Dvl(_RangeSensor):
             out[0:3] = self.water_track_solver() @ radial
             out[3], out[4] = 1.0, 2.0
         if ranges is None:
-            ranges = np.full(4, np.nan)
+            ranges = self._no_ranges
         if c.sigma_range_m > 0:
             ranges = ranges + g.standard_normal(4) * c.sigma_range_m
         discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
