@@ -471,6 +471,8 @@ class Multibeam(_RangeSensor):
         self.beams = _DepthBeams(renderer, N, 1, fx, fx * 10.0, R_BC, cfg.min_range_m,
                                  cfg.max_range_m, [(i, 0) for i in range(N)], self.p_BS)
         self.beam_angles_rad = np.arctan((np.arange(N) + 0.5 - N / 2.0) / fx)
+        self._no_ranges = np.full(N, np.nan)
+        self._no_points = np.full(3 * N, np.nan)
         self._xd = self.DeclareDiscreteState(BasicVector(np.full(N, np.nan)))
         self._xp = self.DeclareDiscreteState(BasicVector(np.full(3 * N, np.nan)))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
@@ -491,7 +493,11 @@ class Multibeam(_RangeSensor):
         c = self.cfg
         r = self._ping_ranges(context, state)
         if r is None:
-            r = np.full(len(self.beams.scale), np.nan)
+            # No return: no noise is drawn and every point is origin + NaN * direction, i.e.
+            # the same quiet NaN as the ranges.
+            discrete_state.get_mutable_vector(self._xd).SetFromVector(self._no_ranges)
+            discrete_state.get_mutable_vector(self._xp).SetFromVector(self._no_points)
+            return
         ok = np.isfinite(r)
         if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
             g = self._rng(c.seed, context.get_time())

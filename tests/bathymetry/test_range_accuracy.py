@@ -436,3 +436,20 @@ def test_disc_bound_covers_the_far_nodes_of_edge_cells():
     p = n + r                          # a point of the disc inside that cell
     assert dem.depth_at(p, e) < 100.0
     assert g.min_depth_in_disc(n, e, r) <= dem.depth_at(p, e)
+
+
+def test_multibeam_without_return_is_the_full_computation_bitwise(tmp_path):
+    """A provably empty multibeam ping writes constant NaNs: the same bytes as computing
+    origin + NaN * direction for every beam (with a lever arm and any attitude)."""
+    off = (0.5, -0.2, 0.3)
+    x = np.zeros(12)
+    x[0:3] = [20.0, -30.0, 100.0]
+    x[3:6] = [0.2, -0.4, 2.0]
+    rig = Rig(grid_dem(lambda N, E: np.full_like(N, 400.0)), x, tmp_path,
+              mb=MultibeamConfig(mount_offset_m=off)).at(0.5)
+    assert rig.mb.skips >= 1 and rig.mb.renders == 0
+    R = rotation_ned_body(*x[3:6])
+    r = np.full(rig.mb.cfg.beams, np.nan)
+    pts = (x[:3] + R @ np.array(off))[None, :] + r[:, None] * (R @ rig.mb.beams.dirs_b.T).T
+    assert rig.out(rig.mb, "multibeam_points_ned").tobytes() == pts.ravel().tobytes()
+    assert rig.out(rig.mb, "multibeam_ranges_m").tobytes() == r.tobytes()
