@@ -6,6 +6,7 @@ command through ``augdrake.physics.actuators``; limits and rates come from the v
 
 from __future__ import annotations
 
+from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import (Adder, FirstOrderLowPassFilter, Gain, Integrator,
                                          Saturation)
@@ -93,7 +94,11 @@ def ThrusterPowerTarget_(T):
     return Impl
 
 
-@TemplateSystem.define("ActuatorDiskThrust_")
+# float and AutoDiffXd only: the symbolic form of the 8-step Newton solve is a deeply nested
+# Expression, and Drake's feedthrough inspection walks it unmemoized when a diagram is built
+# (measured: 0.7 s per Build). Without an Expression version Drake assumes feedthrough from
+# both inputs, which is the truth here. The plants themselves still convert to Expression.
+@TemplateSystem.define("ActuatorDiskThrust_", T_list=(float, AutoDiffXd))
 def ActuatorDiskThrust_(T):
 
     class Impl(LeafSystem_[T]):
