@@ -66,6 +66,18 @@ def _splitmix64(x: int) -> int:
     return x ^ (x >> 31)
 
 
+_U64 = np.uint64
+
+
+def _splitmix64_u64(x: np.ndarray) -> np.ndarray:
+    """_splitmix64 on a uint64 array (numpy uint64 arithmetic wraps modulo 2**64, which is
+    what the masks do in the scalar version, so the results are the same integers)."""
+    x = x + _U64(0x9E3779B97F4A7C15)
+    x = (x ^ (x >> _U64(30))) * _U64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> _U64(27))) * _U64(0x94D049BB133111EB)
+    return x ^ (x >> _U64(31))
+
+
 class NoiseStream:
     """Standard normals as a pure function of (seed, stream, k): a counter-based generator
     (SplitMix64 hash of the counter, Box-Muller), so there is no generator state to carry in
@@ -74,10 +86,14 @@ class NoiseStream:
 
     Costs ~2 us per sample (numpy's default_rng([seed, stream, k]) costs ~10-20 us to build),
     and memoizes the last sample index, because one Drake tick evaluates each output several
-    times (before and after updates, several consumers).
+    times (before and after updates, several consumers). A sensor read every tick asks for
+    k, k + 1, ...: then the integer hashing of the next ``BLOCK`` samples is done at once on
+    uint64 arrays (the same integers), and each sample only pays the Box-Muller step, in
+    Python's math (numpy's transcendental functions may differ in the last bit).
     """
 
-    __slots__ = ("seed", "stream", "n", "_key", "_k", "_z")
+    BLOCK = 256
+    __slots__ = ("seed", "stream", "n", "_key", "_k", "_z", "_k0", "_u")
 
     def __init__(self, seed: int, stream: int, n: int):
         if seed < 0:
@@ -87,22 +103,53 @@ class NoiseStream:
                                                                  & _M64))
         self._k = None
         self._z = None
+        self._k0 = None                 # first sample index of the precomputed block
+        self._u = None                  # per sample of the block: [u1, u2] per pair
 
     def normals(self, k: int) -> tuple:
         if k != self._k:
-            base = _splitmix64(self._key ^ (k & _M64))
+            j = k - self._k0 if self._k0 is not None else -1
+            if 0 <= j < self.BLOCK:
+                pairs = self._u[j]
+            elif self._k is not None and k == self._k + 1 and 0 <= k < 2 ** 63 - self.BLOCK:
+                self._uniform_block(k)
+                pairs = self._u[0]
+            else:                       # random access: one sample, no block
+                self._k = k
+                self._z = self._normals_one(k)
+                return self._z
             z = []
-            for i in range((self.n + 1) // 2):
-                a = _splitmix64(base + 2 * i)
-                b = _splitmix64(base + 2 * i + 1)
-                u1 = ((a >> 11) + 1) * 2.0 ** -53          # (0, 1]
-                u2 = (b >> 11) * 2.0 ** -53                # [0, 1)
+            for u1, u2 in pairs:
                 r = math.sqrt(-2.0 * math.log(u1))
                 z.append(r * math.cos(TWO_PI * u2))
                 z.append(r * math.sin(TWO_PI * u2))
             self._z = tuple(z[:self.n])
             self._k = k
         return self._z
+
+    def _uniform_block(self, k0: int) -> None:
+        m = (self.n + 1) // 2
+        ks = np.arange(k0, k0 + self.BLOCK, dtype=np.uint64)
+        base = _splitmix64_u64(_U64(self._key) ^ ks)
+        h = _splitmix64_u64(base[:, None] + np.arange(2 * m, dtype=np.uint64)[None, :])
+        u1 = ((h[:, 0::2] >> _U64(11)) + _U64(1)).astype(np.float64) * 2.0 ** -53   # exact
+        u2 = (h[:, 1::2] >> _U64(11)).astype(np.float64) * 2.0 ** -53
+        self._u = np.stack([u1, u2], axis=-1).tolist()
+        self._k0 = k0
+
+    def _normals_one(self, k: int) -> tuple:
+        """The definition, one sample (what the block path reproduces)."""
+        base = _splitmix64(self._key ^ (k & _M64))
+        z = []
+        for i in range((self.n + 1) // 2):
+            a = _splitmix64(base + 2 * i)
+            b = _splitmix64(base + 2 * i + 1)
+            u1 = ((a >> 11) + 1) * 2.0 ** -53          # (0, 1]
+            u2 = (b >> 11) * 2.0 ** -53                # [0, 1)
+            r = math.sqrt(-2.0 * math.log(u1))
+            z.append(r * math.cos(TWO_PI * u2))
+            z.append(r * math.sin(TWO_PI * u2))
+        return tuple(z[:self.n])
 
 
 def draw(seed: int, stream: int, k: int) -> np.random.Generator:

@@ -304,3 +304,18 @@ def test_noise_streams_reproducible_and_seed_dependent():
     assert abs(np.corrcoef(za.ravel(), zc.ravel())[0, 1]) < 0.2
     with pytest.raises(InputError):
         S.NoiseStream(-1, 1, 1)
+
+
+def test_noise_stream_block_path_equals_the_one_sample_definition():
+    # sequential reads use the uint64-array hashing of a block of samples; random reads and
+    # the definition (_normals_one) must give the very same numbers, across block edges
+    for seed, stream, n in ((0, S.STREAM_PRESSURE, 1), (2, S.STREAM_ATTITUDE, 6),
+                            (2 ** 63 + 7, S.STREAM_GPS, 2), (12345, S.STREAM_COMPASS, 5)):
+        seq, ref = S.NoiseStream(seed, stream, n), S.NoiseStream(seed, stream, n)
+        k0 = 2 ** 40 - 3
+        ks = list(range(k0, k0 + 2 * S.NoiseStream.BLOCK + 5)) + [k0 + 7, k0 + 10 ** 6, 17]
+        for k in ks:
+            assert seq.normals(k) == ref._normals_one(k)
+    ns = S.NoiseStream(9, S.STREAM_ATTITUDE, 6)
+    z = np.array([ns.normals(k) for k in range(3000)])
+    assert abs(z.mean()) < 0.05 and abs(z.std() - 1.0) < 0.05
