@@ -73,6 +73,20 @@ def ned_to_world(state) -> RigidTransform:
     return RigidTransform(_R_WN.multiply(R_NB), [y, x, -z])
 
 
+_pose_memo = [b"", None]
+
+
+def vehicle_world_pose(state) -> RigidTransform:
+    """``ned_to_world(state)`` remembered for the last state (compared bitwise): at a ping the
+    vehicle's SceneGraph pose and every range sensor that renders need the same X_WB. Treat the
+    result as read-only (it is shared)."""
+    key = np.asarray(state[:6], float).tobytes()
+    if key != _pose_memo[0]:
+        _pose_memo[1] = ned_to_world(state)
+        _pose_memo[0] = key
+    return _pose_memo[1]
+
+
 def ned_point_to_world(p_ned) -> np.ndarray:
     p = np.asarray(p_ned, float)
     return p[..., [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
@@ -127,7 +141,7 @@ class VehiclePose(LeafSystem):
     def _calc(self, context, output):
         poses = output.get_mutable_value()
         poses.clear()
-        poses.set_value(self.frame_id, ned_to_world(self._state.Eval(context)))
+        poses.set_value(self.frame_id, vehicle_world_pose(self._state.Eval(context)))
 
 
 def _perception_props(renderer: str) -> PerceptionProperties:

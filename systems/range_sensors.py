@@ -47,7 +47,8 @@ from pydrake.systems.sensors import CameraInfo
 from augdrake.config import check
 from augdrake.environment.tiles import TileGrid
 
-from .bathymetry import RENDERER, R_WN, is_tile_registered, ned_to_world, rotation_ned_body
+from .bathymetry import (RENDERER, R_WN, is_tile_registered, rotation_ned_body,
+                         vehicle_world_pose)
 
 
 @dataclass
@@ -226,7 +227,7 @@ class _RangeSensor(LeafSystem):
             r[r < beams.min_range] = np.nan
             return r
         self.check_tiles(query, state)
-        return beams.ranges(query, ned_to_world(state))
+        return beams.ranges(query, vehicle_world_pose(state))
 
     def origin_ned(self, state, R_NB=None) -> np.ndarray:
         """NED position of the sensor (vehicle origin + lever arm)."""
