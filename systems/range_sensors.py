@@ -12,16 +12,19 @@ ping renders one tiny depth image whose pixel rays *are* the beams: a pinhole ca
 rendered depth is the z-distance along the optical axis, so a beam's slant range is
 ``depth * |ray|``. Altimeter and DVL use 3 x 3 images (centre and the four edge pixels), the
 multibeam one 1 x N row. Before rendering, a cheap bound from the DEM (the shallowest seafloor
-under the footprint disc) proves "no bottom within range" in deep water and skips the render.
-Every tile under the footprint must be registered in SceneGraph, else the ping raises
-(a missing tile is never reported as "no bottom").
+under the footprint disc, and how steeply the beams descend at the current attitude) proves "no
+bottom within range" in deep water and skips the render; a skipped ping is one whose every beam
+would have rendered empty, so outputs do not depend on it. Every tile under the footprint must
+be registered in SceneGraph, else the ping raises (a missing tile is never reported as "no
+bottom").
 
 With the ``query_object`` port left unconnected (a kinematic run without SceneGraph) and a
 TileGrid given, a sensor ray-casts the DEM grid instead (``LocalDem.raycast``, the reference
 the rendering is tested against).
 
-Noise is drawn from ``numpy.random.Philox(key=seed, counter=ping index)``: the same seed gives
-bit-identical readings whatever the order or number of Contexts, and no global RNG is touched.
+Noise is drawn from ``numpy.random.Philox(key=seed, counter=ping index)`` (one kept Philox per
+sensor, reset to that fresh state at each ping): the same seed gives bit-identical readings
+whatever the order or number of Contexts, and no global RNG is touched.
 """
 
 from __future__ import annotations
@@ -273,7 +276,7 @@ class _RangeSensor(LeafSystem):
     def _rng(self, seed, t):
         """The Generator of the ping at time t: Philox(key=seed, counter=ping index), fresh.
 
-        Building a Philox costs ~10 us (it gathers OS entropy for a SeedSequence it then
+        Building a Philox costs ~8-10 us (it gathers OS entropy for a SeedSequence it then
         ignores); setting a kept Philox to the same fresh state (counter, empty buffer) costs
         ~1 us and yields the identical stream."""
         k = int(round(t / self.period))
