@@ -153,7 +153,6 @@ class GliderStatus(LeafSystem):
                                      {self.time_ticket(), self.all_input_ports_ticket()})
         self._ll_key = None
         self._ll = (math.nan,) * 4
-        self._v = [math.nan] * ST.STATUS_SIZE     # scratch row; every field is written
 
     def _latlons(self, n_true, e_true, x_lmc, y_lmc):
         """(true lat, true lon, DR lat, DR lon), memoized for repeated reads of one tick.
@@ -177,7 +176,7 @@ class GliderStatus(LeafSystem):
         nav = self.nav_in.Eval(context)
         alt = _optional(self.alt_in, context, (math.nan, 0.0))
         bat = _optional(self.battery_in, context, (math.nan,) * BATTERY_SIZE)
-        v = self._v           # a list, one SetFromVector: cheaper than 34 numpy item writes
+        v = [math.nan] * ST.STATUS_SIZE    # one SetFromVector: cheaper than numpy item writes
         v[ST.S_DEPTH_M] = p[P_DEPTH_M]
         v[ST.S_PRESSURE_PA] = p[P_PRESSURE_PA]
         v[ST.S_ALTITUDE_M] = alt[0]

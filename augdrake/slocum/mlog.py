@@ -48,6 +48,8 @@ class MissionLog:
                 row = [s.get(k, math.nan) for k in self.names]
             self.dba.write_row(row)
         self._k += 1
+        if self._k % self.dba.flush_every == 0:
+            self.events.flush()         # readable during the run, like the dba
 
     def close(self) -> None:
         self.dba.close()
