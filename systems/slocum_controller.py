@@ -5,9 +5,10 @@ update every ``u_cycle_time`` (default 4 s) reads ``glider_status``, converts it
 sensors the firmware sees, steps the engine, and stores the SI actuator commands in discrete
 state that the four command outputs expose (so the outputs never depend on the input: no
 direct feedthrough, and the actuator targets are held between cycles). One discrete group per
-output, published by state output ports: no Python call when the actuators read them. The whole engine (behavior
-stack, autopilot integrators, sequencing, clocks) is an abstract state value in the Context,
-cloned with the Context; the parsed mission and geodetic frame are shared, not copied.
+output, published by state output ports: no Python call when the actuators read them. The
+whole engine (behavior stack, autopilot integrators, sequencing, clocks) is an abstract state
+value in the Context, cloned with the Context; the parsed mission and geodetic frame are
+shared, not copied.
 """
 
 from __future__ import annotations
