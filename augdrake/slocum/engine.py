@@ -857,6 +857,7 @@ def _cc_names(ch: str) -> tuple[str, str, str, str]:
 
 _CC_NAMES = {ch: _cc_names(ch) for ch in D.CHANNELS}   # built once, not 32 f-strings a cycle
 
+
 @dataclass
 class _Seq:
     """Inflection sequencing state (spec 12.3)."""
