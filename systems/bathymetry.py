@@ -186,7 +186,7 @@ class BathymetryTiles(LeafSystem):
         # The schedule (check every update_period_s, re-plan past this threshold) is part of the
         # results, not only of the coverage: which chunks are registered at a ping can change a
         # rendered depth in its last float32 bits where two chunks share boundary cells
-        # (measured: checking every 3.8 s instead moved one altimeter reading by 1e-5 m).
+        # (measured: checking every 3.8 s instead changed one range reading in the dba by 1e-5 m).
         self.move_threshold = max(1.0, 0.1 * manager.hysteresis)
         self.swap_log: list = []   # (t, loaded keys, evicted keys)
 
