@@ -82,7 +82,7 @@ def case_ping(args):
     x[4] = math.radians(-26)
     x[6] = 0.5
     fn = lambda t: x
-    alt = Altimeter(AltimeterConfig(), None, name="alt")
+    alt = Altimeter(AltimeterConfig(dropout=0), None, name="alt")   # every ping renders
     dvl = Dvl(DvlConfig(), None, name="dvl")
     mb = Multibeam(MultibeamConfig(beams=128), None, name="mb")
     sim, h, (alt, dvl, mb), t_install = rig(dem, fn, [alt, dvl, mb], cfg)
