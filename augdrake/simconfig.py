@@ -4,8 +4,16 @@ Measured on this project's 2-core machine (benchmarks/dynamics.py, 1 h of flight
 explicit RK3 is stability-limited by the roll mode (eigenvalue about -15 1/s for the
 verification vehicle: I_xx is only ~0.3 kg m^2) to ~0.17 s steps as soon as the glider turns or
 feels a cross current (~1,900x real time), while the L-stable Radau IIA (3rd order, error
-controlled) takes 5-10 s steps on the same run (~14,500x). So the default is radau3 at
-accuracy 1e-3 with a 10 s maximum step; runge_kutta3 (or any Drake scheme) is one YAML line away.
+controlled) takes 5-10 s steps on the same run (~14,500x). So the default is radau3 with a 10 s
+maximum step; runge_kutta3 (or any Drake scheme) is one YAML line away.
+
+Accuracy 1e-2 (benchmarks/RESULTS.md, "accuracy"): against a 1e-5 reference, 1 h of benchmark
+(a) ends 0.9 m away at 1e-2 and 1.9 m at 1e-3; the 4.5 h default mission ends 30 m (1e-2) and
+19 m (1e-3) from it after 3.2 km, with 168 / 170 / 171 (reference) inflections; 24 h of the
+kinematic benchmark (c) flies the reference's 14 inflections and 3 waypoints at 1e-2 (1e-3: 13
+and 2: over a day a Slocum mission's event timing is chaotic at any of these accuracies). Both radau3
+and RK3 need ~1.7x fewer derivative evaluations at 1e-2 (radau's Newton iterations converge to
+the looser tolerance sooner). Set ``accuracy`` in a scenario's ``simulator:`` for more.
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes
 
 from .errors import InputError
 
-DEFAULTS = dict(integration_scheme="radau3", max_step_size=10.0, accuracy=1e-3,
+DEFAULTS = dict(integration_scheme="radau3", max_step_size=10.0, accuracy=1e-2,
                 use_error_control=True, target_realtime_rate=0.0,
                 publish_every_time_step=False)
 
@@ -78,9 +86,10 @@ def scenario_simulator_config(scenario, models) -> SimulatorConfig:
     """The scenario's simulator settings; when it names no integration scheme, pick the one
     measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one 6-DOF glider (the
     roll mode makes explicit schemes crawl), runge_kutta3 when no plant is 6-DOF (the flight
-    model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (radau's
-    finite-difference Jacobian costs one whole-diagram evaluation per state, O(N^2): with 10
-    gliders RK3 was 2.4x faster; with 2 dynamic + 1 kinematic the two were equal)."""
+    model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (one step
+    size for all: radau's Newton iterations on the stacked system fail often and each failure
+    costs a finite-difference Jacobian of the whole diagram; 10 gliders, 900 s: runge_kutta3
+    55x, radau3 23x at accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778)."""
     data = dict(scenario.simulator or {})
     if "integration_scheme" not in data:
         dynamic = sum(1 for m in models if m == "dynamic")
