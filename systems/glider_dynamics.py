@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.physics import compiled
@@ -70,8 +70,9 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 self._u_rho = self.DeclareVectorInputPort("water_density_kg_m3", 1)
                 xc = {self.xc_ticket()}
                 xc_current = {self.xc_ticket(), self._u_current.ticket()}
-                self.DeclareVectorOutputPort("state", num_states, self._calc_state,
-                                             prerequisites_of_calc=xc)
+                # A state output port: read straight from the Context in C++ (the range
+                # sensors, navigation sensors, tile monitor and logger all read it).
+                self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
                 self.DeclareVectorOutputPort("position_ned", 3, self._calc_position,
                                              prerequisites_of_calc=xc)
                 self.DeclareVectorOutputPort("velocity_ned", 3, self._calc_velocity_ned,
@@ -110,9 +111,6 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
             # -- outputs -----------------------------------------------------------------------
-            def _calc_state(self, context, output):
-                output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
-
             def _calc_position(self, context, output):
                 output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
 
