@@ -31,35 +31,30 @@ def _cases(rng, n):
                rng.uniform(1000, 1030))
 
 
+def _worst_relative_difference(module, name, constants, seed):
+    """Compiled vs Python float right-hand side of ``module.name`` over random states."""
+    fast = compiled.compile_module(module, [name], stripped=["check_euler"])[name]
+    python = getattr(module, name)
+    rec = compiled.as_record(constants)
+    worst = 0.0
+    for x, b, vb, fin, thr, cur, rho in _cases(np.random.default_rng(seed), 400):
+        ref = np.array(python(FLOAT, constants, x.tolist(), b, vb, fin, thr, tuple(cur), rho))
+        got = np.array(fast(rec, x, b, vb, fin, thr, cur, rho))
+        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
+    return worst
+
+
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_compiled_6dof_equals_python_float(vehicle):
     c = phys.GliderConstants.from_params(load_vehicle(vehicle))
-    fast = compiled.compile_module(phys, ["glider_derivatives"],
-                                   stripped=["check_euler"])["glider_derivatives"]
-    rec = compiled.as_record(c)
-    worst = 0.0
-    for x, b, vb, fin, thr, cur, rho in _cases(np.random.default_rng(7), 400):
-        ref = np.array(phys.glider_derivatives(FLOAT, c, x.tolist(), b, vb, fin, thr,
-                                               tuple(cur), rho))
-        got = np.array(fast(rec, x, b, vb, fin, thr, cur, rho))
-        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
-    assert worst <= 1e-10
+    assert _worst_relative_difference(phys, "glider_derivatives", c, 7) <= 1e-10
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_compiled_flight_model_equals_python_float(vehicle):
     p = load_vehicle(vehicle)
     k = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2)
-    fast = compiled.compile_module(fmp, ["flight_derivatives"],
-                                   stripped=["check_euler"])["flight_derivatives"]
-    rec = compiled.as_record(k)
-    worst = 0.0
-    for x, b, vb, fin, thr, cur, rho in _cases(np.random.default_rng(8), 400):
-        ref = np.array(fmp.flight_derivatives(FLOAT, k, x.tolist(), b, vb, fin, thr,
-                                              tuple(cur), rho))
-        got = np.array(fast(rec, x, b, vb, fin, thr, cur, rho))
-        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
-    assert worst <= 1e-10
+    assert _worst_relative_difference(fmp, "flight_derivatives", k, 8) <= 1e-10
 
 
 def _glide(plant_factory, fast: bool, battery_m, ballast_m3, rho, seconds=600.0):
