@@ -92,22 +92,17 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
             # -- continuous dynamics -----------------------------------------------------------
             def DoCalcTimeDerivatives(self, context, derivatives_out):
                 x = context.get_continuous_state_vector().CopyToVector()
+                u = (self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
+                     self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
+                     self._u_current.Eval(context), self._u_rho.Eval(context)[0])
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
-                    derivatives_out.SetFromVector(np.array(self._fast(
-                        self._record, x,
-                        self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
-                        self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
-                        self._u_current.Eval(context), self._u_rho.Eval(context)[0])))
+                    derivatives_out.SetFromVector(np.array(self._fast(self._record, x, *u)))
                     return
                 if self._is_float:
                     x = x.tolist()
-                xdot = derivatives(
-                    self._m, self._c, x,
-                    self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
-                    self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
-                    self._u_current.Eval(context), self._u_rho.Eval(context)[0])
+                xdot = derivatives(self._m, self._c, x, *u)
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
             # -- outputs -----------------------------------------------------------------------
