@@ -22,13 +22,14 @@ calibration). Only branch-free arithmetic is used so all three run the same code
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
 from ..vehicles.flight_params import FlightModelParams
-from .glider import _rotation, check_euler, euler_kinematics
+from .glider import _rotation, check_euler, euler_kinematics, submerged_fraction
 
 # numpy arrays as the "scalar": one model evaluation over a whole data set.
 NUMPY = SimpleNamespace(
@@ -43,6 +44,9 @@ _NEWTON_ITERS = 16
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 NUM_STATES = 12
 GRAVITY = 9.81
+# sqrt(v + eps) - sqrt(eps): exactly 0 at v = 0 with a finite derivative there (AutoDiff).
+_EPS_DRIFT = 1e-14
+_SQRT_EPS_DRIFT = math.sqrt(_EPS_DRIFT)
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,10 @@ class FlightConstants:
     tau_turn: float
     tau_v: float
     grav: float = GRAVITY
+    # Free surface (m): the displaced volume fades over |z| < surface_band, so a buoyant glider
+    # floats at the surface instead of climbing out of the water; 0 = none (the default, e.g. for
+    # calibration on submerged data). The plant sets the hull radius, as the 6-DOF model does.
+    surface_band: float = 0.0
 
     @staticmethod
     def from_params(p: FlightModelParams, gravity: float = GRAVITY) -> "FlightConstants":
@@ -82,9 +90,11 @@ class FlightConstants:
         return FlightConstants(**d)
 
 
-def net_buoyancy(m, k: FlightConstants, pumped_m3, pressure_pa, rho):
-    """F_B - F_g (N, + up). pumped_m3 is the Slocum pumped volume dV = -V_b."""
-    return k.grav * (rho * (k.V_g * (1.0 - k.eps * pressure_pa) + pumped_m3) - k.m_g)
+def net_buoyancy(m, k: FlightConstants, pumped_m3, pressure_pa, rho, submerged=1.0):
+    """F_B - F_g (N, + up). pumped_m3 is the Slocum pumped volume dV = -V_b; ``submerged``:
+    the fraction of the displaced volume under water (free surface)."""
+    return k.grav * (rho * (k.V_g * (1.0 - k.eps * pressure_pa) + pumped_m3) * submerged
+                     - k.m_g)
 
 
 def solve_alpha(m, k: FlightConstants, theta):
@@ -108,10 +118,11 @@ def solve_alpha(m, k: FlightConstants, theta):
     return al * theta / tha
 
 
-def steady_glide(m, k: FlightConstants, theta, pumped_m3, pressure_pa, rho, thrust=0.0):
+def steady_glide(m, k: FlightConstants, theta, pumped_m3, pressure_pa, rho, thrust=0.0,
+                 submerged=1.0):
     """(alpha, U, w_up, u_horizontal) of the steady glide; U = 0 where the balance has no
     forward solution (pitch and buoyancy of opposite sign, e.g. at inflections)."""
-    nb = net_buoyancy(m, k, pumped_m3, pressure_pa, rho)
+    nb = net_buoyancy(m, k, pumped_m3, pressure_pa, rho, submerged)
     al = solve_alpha(m, k, theta)
     g = theta + al
     sg, cg = m.sin(g), m.cos(g)
@@ -156,11 +167,21 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     R = _rotation(cf, sf, ct, st, cp, sp)
 
     pumped = -ballast_m3
-    al, U, _, _ = steady_glide(m, k, theta, pumped, pressure_pa, rho, thrust_n)
+    sub = submerged_fraction(m, k.surface_band, x[2])
+    al, U, _, _ = steady_glide(m, k, theta, pumped, pressure_pa, rho, thrust_n, sub)
     # Body velocity relative to the water: FRD angle of attack is -alpha.
     ur_t = U * m.cos(al)
     wr_t = -U * m.sin(al)
+    # Stalled (no forward glide: net buoyancy and path of opposite sign, e.g. a buoyant glider
+    # in the nose-down surface attitude): the share of the net buoyancy the glide balance
+    # cannot carry moves the hull vertically against its broadside drag (the polar at 90 deg),
+    # instead of freezing it where it stalled. Zero, and continuous, wherever the glide exists.
+    nb = net_buoyancy(m, k, pumped, pressure_pa, rho, sub)
+    stall = m.max(-(nb * m.sin(theta + al) + thrust_n * m.cos(al)), 0.0)
+    cd90 = k.cd0 + k.cd1 * (0.5 * math.pi) * (0.5 * math.pi)
+    drift = m.sqrt(2.0 * stall / (rho * k.S * cd90) + _EPS_DRIFT) - _SQRT_EPS_DRIFT
     cn, ce, cd = current_ned
+    cd = cd - drift * nb / m.sqrt(nb * nb + 1e-12)   # NED: rising (nb > 0) is -z
     u_t = ur_t + R[0] * cn + R[3] * ce + R[6] * cd
     v_t = R[1] * cn + R[4] * ce + R[7] * cd
     w_t = wr_t + R[2] * cn + R[5] * ce + R[8] * cd

@@ -150,12 +150,13 @@ def mass_and_cg(c: GliderConstants, battery_m, ballast_m3, rho):
     return m, x_g
 
 
-def submerged_fraction(m, c: GliderConstants, z):
+def submerged_fraction(m, band, z):
     """Fraction of the displaced volume under water at CB depth z: a C1 smoothstep from 0 at
-    z = -band (hull one radius out of the water) to 1 at z = +band."""
-    if c.surface_band <= 0.0:
+    z = -band (hull one radius out of the water) to 1 at z = +band; band 0: no free surface.
+    Shared by the 6-DOF and the kinematic plant."""
+    if band <= 0.0:
         return 1.0
-    t = m.min(m.max((z + c.surface_band) / (2.0 * c.surface_band), 0.0), 1.0)
+    t = m.min(m.max((z + band) / (2.0 * band), 0.0), 1.0)
     return t * t * (3.0 - 2.0 * t)
 
 
@@ -229,7 +230,7 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     mass, xg = mass_and_cg(c, battery_m, ballast_m3, rho)
     zg = c.z_g
     W = mass * c.grav
-    B = (c.m_h + c.m_s + c.m_w0) * (rho / c.rho_ref) * c.grav * submerged_fraction(m, c, x[2])
+    B = (c.m_h + c.m_s + c.m_w0) * (rho / c.rho_ref) * c.grav * submerged_fraction(m, c.surface_band, x[2])
 
     # --- Rigid-body mass matrix blocks (y_g = 0) -------------------------------------------
     if c.inertia_explicit:

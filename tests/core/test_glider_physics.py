@@ -180,6 +180,7 @@ def test_free_surface_floats_the_glider():
     x0[2] = 2.0
     z = solve_ivp(f, (0, 400), x0, method="Radau", rtol=1e-8, atol=1e-10).y[2, -1]
     m_total = C.m_h + C.m_s + 1024.0 * vb
-    assert submerged_fraction(FLOAT, C, z) == pytest.approx(m_total / (C.m_h + C.m_s), abs=1e-6)
+    assert submerged_fraction(FLOAT, C.surface_band, z) == pytest.approx(m_total / (C.m_h + C.m_s), abs=1e-6)
     assert 0.0 < z < 0.105  # CB within one hull radius under the surface
-    assert submerged_fraction(FLOAT, C, 0.2) == 1.0 and submerged_fraction(FLOAT, C, -0.2) == 0.0
+    assert submerged_fraction(FLOAT, C.surface_band, 0.2) == 1.0 and submerged_fraction(
+        FLOAT, C.surface_band, -0.2) == 0.0

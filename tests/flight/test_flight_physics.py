@@ -100,3 +100,44 @@ def test_no_feedthrough_and_scalar_conversion():
     assert ctx.num_continuous_states() == 12
     sym = g.ToSymbolic()
     assert sym.num_output_ports() == 5
+
+
+def _float_kinematic(battery_m, ballast_m3, seconds, z0=5.0, theta0=0.0):
+    """comet (kinematic) with fixed actuators from depth z0; returns the depth history."""
+    from augdrake.simconfig import make_simulator
+    v = load_vehicle("comet")
+    b = DiagramBuilder()
+    plant = b.AddSystem(GliderFlightModel(v))
+    for name, value in (("battery_position_m", [battery_m]), ("ballast_volume_m3", [ballast_m3]),
+                        ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
+                        ("current_velocity_ned", [0.0, 0.0, 0.0]),
+                        ("water_density_kg_m3", [1004.0])):
+        b.Connect(b.AddSystem(ConstantVectorSource(value)).get_output_port(),
+                  plant.GetInputPort(name))
+    d = b.Build()
+    sim = make_simulator(d)
+    x0 = np.zeros(12)
+    x0[2], x0[4] = z0, theta0
+    plant.GetMyMutableContextFromRoot(sim.get_mutable_context()).SetContinuousState(x0)
+    zs = []
+    for t in np.arange(10.0, seconds + 1e-9, 10.0):
+        sim.AdvanceTo(t)
+        zs.append(plant.GetMyContextFromRoot(sim.get_context()).get_continuous_state_vector()
+                  .GetAtIndex(2))
+    return np.array(zs), v.hull.radius_m
+
+
+@pytest.mark.parametrize("battery_m", [-0.02, 0.02])   # nose up (glides up) / nose down (stalls)
+def test_buoyant_kinematic_glider_rises_to_the_surface_and_floats(battery_m):
+    """A pumped-out glider reaches the surface and floats there (its displaced volume fades
+    over one hull radius), whether it can glide up (nose up) or is stalled nose-down (the
+    Slocum surface attitude: it rises vertically with the buoyancy the glide cannot carry)."""
+    z, band = _float_kinematic(battery_m, -2.3e-4, 1200.0)
+    assert z[-1] < 0.5                       # at the surface: the GPS antenna is out
+    assert np.all(z > -band)                 # never out of the water
+    assert abs(z[-1] - z[-2]) < 1e-3         # and staying there
+
+
+def test_heavy_kinematic_glider_still_dives_through_the_surface_band():
+    z, _ = _float_kinematic(0.02, 2.3e-4, 600.0, z0=0.0, theta0=-0.4)
+    assert z[-1] > 30.0
