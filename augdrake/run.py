@@ -251,21 +251,21 @@ class _SurfaceLog:
     """An ASV's track and its USBL fixes of each tracked glider, written as the run goes."""
 
     def __init__(self, path: Path, sh, root, frame):
-        self.sh, self.frame = sh, frame
+        self.sh = sh
         self.ctx = sh.ports.system.GetMyContextFromRoot(root)
         self.usbl = {g: (u, u.system.GetMyContextFromRoot(root)) for g, u in sh.usbl.items()}
         cols = ["time", "north", "east", "latitude", "longitude", "heading", "speed"]
         for g in self.usbl:
             cols += [f"{g}_usbl_valid", f"{g}_usbl_range_m", f"{g}_usbl_bearing_deg",
                      f"{g}_usbl_depth_m", f"{g}_usbl_north_m", f"{g}_usbl_east_m"]
-        self._writer = TrajectoryWriter(path, cols)
+        self._writer = TrajectoryWriter(path, cols, latlon=frame.to_latlon)
         self.path = self._writer.path
         self.rows = []
 
     def write(self, t):
         x = self.sh.ports.state.Eval(self.ctx)
-        lat, lon = self.frame.to_latlon(x[0], x[1])
-        row = [t, x[0], x[1], float(lat), float(lon), math.degrees(x[5]) % 360.0,
+        # lat/lon: filled from north/east when the writer flushes
+        row = [t, x[0], x[1], 0.0, 0.0, math.degrees(x[5]) % 360.0,
                math.hypot(x[6], x[7])]
         for g, (u, uctx) in self.usbl.items():
             m = u.usbl.Eval(uctx)
