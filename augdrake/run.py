@@ -194,6 +194,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     for h in handles.values():
         if h.kind == "slocum":
             h.controller.close_log()
+        for log in h.sensor_logs.values():
+            log.close()
 
     files = []
     vehicles = {}
@@ -221,6 +223,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             files.append(nc)
         if h.log_dir is not None:
             files.extend(sorted(h.log_dir.glob("*")))
+        else:
+            files.extend(log.path for log in h.sensor_logs.values())
+        v.update(_sensor_summary(h, mh))
     for name, slog in surface_logs.items():
         files.append(slog.path)
         vehicles[name] = slog.summary()
@@ -283,6 +288,39 @@ class _SurfaceLog:
                     distance_m=float(np.sum(np.hypot(np.diff(r[:, 1]), np.diff(r[:, 2])))),
                     final_north_m=float(r[-1, 1]), final_east_m=float(r[-1, 2]),
                     usbl_targets=list(self.usbl))
+
+
+def _sensor_summary(h, mh) -> dict:
+    """Per range-sensor log: rows, and how the measurements compare with the truth (DVL bottom
+    track against the true velocity over ground, multibeam soundings against the DEM)."""
+    out = {}
+    for kind, log in h.sensor_logs.items():
+        d = read_trajectory_csv(log.path)
+        if kind == "altimeter":
+            ok = d["altitude_valid"] > 0.5
+            out["altimeter"] = dict(pings=log.pings, valid=int(ok.sum()))
+        elif kind == "dvl":
+            bt = d["mode"] == 1.0
+            s = dict(pings=log.pings, bottom_track=int(bt.sum()),
+                     water_track=int((d["mode"] == 2.0).sum()))
+            if bt.any():
+                err = np.stack([d[f"v{a}_m_s"][bt] - d[f"true_{b}_m_s"][bt]
+                                for a, b in (("x", "u"), ("y", "v"), ("z", "w"))])
+                s["bottom_track_rms_error_m_s"] = [float(v) for v in
+                                                   np.sqrt(np.mean(err ** 2, axis=1))]
+            out["dvl"] = s
+        elif kind == "multibeam":
+            s = dict(pings=log.pings, soundings=int(len(d["time"])))
+            dem = mh.bathymetry.dem if mh.bathymetry is not None else None
+            if dem is not None and len(d["time"]):
+                res = d["depth"] - dem.depth_at(d["north"], d["east"])
+                res = res[np.isfinite(res)]
+                if len(res):
+                    s.update(depth_minus_dem_mean_m=float(np.mean(res)),
+                             depth_minus_dem_std_m=float(np.std(res)),
+                             depth_minus_dem_p95_abs_m=float(np.percentile(np.abs(res), 95)))
+            out["multibeam"] = s
+    return {"sensors": out} if out else {}
 
 
 def _mission_summary(h, root) -> dict:
@@ -351,6 +389,14 @@ def _plots(scenario, mh, out: Path) -> list[Path]:
                                     "ballast V_b (cc)": 1e6 * d["ballast_volume"],
                                     "fin (deg)": np.degrees(d["fin_angle"])})
         files.append(png)
+        log = h.sensor_logs.get("multibeam")
+        if log is not None:
+            from .io.plots import soundings_figure
+            s = read_trajectory_csv(log.path)
+            if len(s["time"]):
+                png = out / f"{name}_soundings.png"
+                soundings_figure(s, png, dem=mh.bathymetry.dem, title=f"{scenario.name}: {name}")
+                files.append(png)
     for name in mh.surface_vehicles:
         d = read_trajectory_csv(out / f"{name}_trajectory.csv")
         if len(d["time"]) >= 2:

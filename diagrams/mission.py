@@ -32,7 +32,8 @@ class VehicleHandles:
     navigation: object = None          # NavigationPorts (Slocum missions)
     sensors: dict = field(default_factory=dict)
     environment: object = None
-    log_dir: Path | None = None
+    log_dir: Path | None = None        # the Slocum mission log (dba + behavior log)
+    sensor_logs: dict = field(default_factory=dict)   # kind -> augdrake.io.sensor_logs log
 
     @property
     def name(self) -> str:
@@ -128,7 +129,8 @@ def _seeded(cfg, seed: int):
 
 def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
     """Returns (diagram, MissionHandles). ``log_dir``: where Slocum controllers write their
-    dba/behavior logs as they run (one sub-folder per vehicle)."""
+    dba/behavior logs and the range sensors their ping logs (``augdrake.io.sensor_logs``) as
+    they run, one sub-folder per vehicle."""
     from augdrake.systems.range_sensors import Altimeter, Dvl, Multibeam
 
     builder = DiagramBuilder()
@@ -176,6 +178,9 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
             if kind == "dvl":
                 builder.Connect(venv.current_velocity_ned, s.GetInputPort("current_velocity_ned"))
             h.sensors[kind] = s
+        if log_dir is not None and h.sensors:
+            from augdrake.io.sensor_logs import attach_sensor_logs
+            h.sensor_logs = attach_sensor_logs(h.sensors, Path(log_dir) / name, frame)
 
         if entry.mission.yo is not None:
             h.controller = add_yo_controller(builder, glider, entry.mission.yo)
@@ -208,6 +213,10 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
                 origin_latlon=(frame.lat0_deg, frame.lon0_deg),
                 profile=entry.mission.slocum.profile, log_dir=h.log_dir,
                 epoch=epoch.timestamp())
+            if "altimeter" in h.sensors:
+                # The mission's c_alt_time spaces (or stops) the pings, as on the glider.
+                builder.Connect(h.controller.GetOutputPort("altimeter_ping_interval_s"),
+                                h.sensors["altimeter"].GetInputPort("ping_interval_s"))
         handles[name] = h
 
     surface = {}

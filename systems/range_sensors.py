@@ -168,6 +168,16 @@ class _RangeSensor(LeafSystem):
         self._gen = None            # (seed, Generator, reusable Philox state dict, its counter)
         self._down_b = np.empty(3)
         self._tiles_ok = None       # (geometry version, chunk rectangle) last verified
+        self._ping_hooks = []
+
+    def add_ping_hook(self, hook) -> None:
+        """Call ``hook(t, state, *values)`` after every ping, inside the update event, with
+        the plant ``state`` the ping saw and the values it stores (Altimeter: altitude,
+        valid; Dvl: the 6 velocity/valid/mode/altitude values and the 4 ranges; Multibeam:
+        the N ranges and the 3N points). For logs (``augdrake.io.sensor_logs``): exactly one
+        call per ping of a simulation; a side channel like the Slocum mission log, so use it
+        with one Context at a time."""
+        self._ping_hooks.append(hook)
 
     def provably_out_of_range(self, state) -> bool:
         """True when no beam can reach the seafloor within max range, from a lower bound of the
@@ -300,6 +310,11 @@ class Altimeter(_RangeSensor):
     seafloor along the beam cone, the shortest of its centre ray and four rays on the cone, with
     noise sigma_m + sigma_fraction * r; NaN when invalid) and ``altitude_valid`` (1/0: a return
     within [min_range, max_range] and no dropout).
+
+    Optional input ``ping_interval_s`` (the Slocum mission's c_alt_time, from
+    ``SlocumController.altimeter_ping_interval_s``): < 0 the altimeter is off (outputs NaN /
+    0), 0 it pings every period, N > 0 at the first period instant at least N s after its last
+    ping (outputs held in between). Unconnected: every period.
     """
 
     def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
@@ -314,7 +329,9 @@ class Altimeter(_RangeSensor):
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
                                  [(1, 1), (2, 1), (0, 1), (1, 2), (1, 0)], self.p_BS)
         self.beam_dir_body = np.array(z_b)
-        self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0]))
+        self._interval = self.DeclareVectorInputPort("ping_interval_s", 1)
+        # [altitude, valid, time of the last ping]
+        self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0, -np.inf]))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
         self.DeclareVectorOutputPort("altitude_m", 1, lambda c, o: o.SetAtIndex(
             0, c.get_discrete_state(self._xd).GetAtIndex(0)), prerequisites_of_calc={
@@ -334,6 +351,15 @@ class Altimeter(_RangeSensor):
         return float(np.nanmin(r))
 
     def _ping(self, context, discrete_state):
+        t = context.get_time()
+        if self._interval.HasValue(context):
+            interval = self._interval.Eval(context)[0]
+            if interval < 0.0:              # off: no reading
+                discrete_state.get_mutable_vector(self._xd).SetFromVector(
+                    [math.nan, 0.0, context.get_discrete_state(self._xd).GetAtIndex(2)])
+                return
+            if t - context.get_discrete_state(self._xd).GetAtIndex(2) < interval - 1e-9:
+                return                      # spaced out: hold the last ping
         state = self._state.Eval(context)
         c = self.cfg
         r, valid = math.nan, 0.0
@@ -343,7 +369,7 @@ class Altimeter(_RangeSensor):
             # Each ping has its own generator (Philox counter = ping index) whose first draw is
             # the dropout: drawn before the render, a dropped ping needs no render, and the
             # readings are those of drawing it after a return.
-            g = self._rng(c.seed, context.get_time())
+            g = self._rng(c.seed, t)
             if g.random() >= c.dropout:
                 r = self._cone_range(self._render(state, lambda: self._query_or_none(context)))
                 if math.isfinite(r):
@@ -351,8 +377,10 @@ class Altimeter(_RangeSensor):
                     valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
             else:
                 self.dropped += 1
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            [r if valid else math.nan, valid])
+        r = r if valid else math.nan
+        discrete_state.get_mutable_vector(self._xd).SetFromVector([r, valid, t])
+        for hook in self._ping_hooks:
+            hook(t, state, r, valid)
 
 
 class Dvl(_RangeSensor):
@@ -453,6 +481,8 @@ class Dvl(_RangeSensor):
             ranges = ranges + g.standard_normal(4) * c.sigma_range_m
         discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
         discrete_state.get_mutable_vector(self._xr).SetFromVector(ranges)
+        for hook in self._ping_hooks:
+            hook(context.get_time(), state, out, ranges)
 
 
 class Multibeam(_RangeSensor):
@@ -501,6 +531,8 @@ class Multibeam(_RangeSensor):
             # the same quiet NaN as the ranges.
             discrete_state.get_mutable_vector(self._xd).SetFromVector(self._no_ranges)
             discrete_state.get_mutable_vector(self._xp).SetFromVector(self._no_points)
+            for hook in self._ping_hooks:
+                hook(context.get_time(), state, self._no_ranges, self._no_points)
             return
         ok = np.isfinite(r)
         if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
@@ -509,8 +541,11 @@ class Multibeam(_RangeSensor):
         R_NB = rotation_ned_body(*state[3:6])
         dirs_n = (R_NB @ self.beams.dirs_b.T).T
         pts = self.origin_ned(state, R_NB)[None, :] + r[:, None] * dirs_n
+        pts = pts.ravel()
         discrete_state.get_mutable_vector(self._xd).SetFromVector(r)
-        discrete_state.get_mutable_vector(self._xp).SetFromVector(pts.ravel())
+        discrete_state.get_mutable_vector(self._xp).SetFromVector(pts)
+        for hook in self._ping_hooks:
+            hook(context.get_time(), state, r, pts)
 
 
 @dataclass

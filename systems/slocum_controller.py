@@ -29,8 +29,10 @@ class SlocumController(LeafSystem):
     """Input ``glider_status`` (augdrake/status.py layout). Outputs (size 1 each)
     ``battery_position_cmd_m`` (+ forward), ``ballast_volume_cmd_m3`` (V_b, + heavier),
     ``fin_angle_cmd_rad`` (+ starboard), ``thruster_cmd`` (volts or watts, see
-    ``actuator_commands``) and ``mission_status`` (size 2: x_mission_status, 1 while the
-    mission runs / 0 once it has ended).
+    ``actuator_commands``), ``mission_status`` (size 2: x_mission_status, 1 while the
+    mission runs / 0 once it has ended) and ``altimeter_ping_interval_s`` (the mission's
+    c_alt_time: < 0 off, 0 every ping period, N: at most one ping per N s; for the
+    Altimeter's ``ping_interval_s`` input).
 
     ``engine_options``: the SlocumEngine switches (stack_idle, initial_wpt_rule, lmc_rotation,
     device_check, comms_delay_s).
@@ -53,9 +55,11 @@ class SlocumController(LeafSystem):
         # surface, neutral
         self._cmds = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in _OUTPUTS]
         self._mission = self.DeclareDiscreteState(BasicVector([0.0, 1.0]))
+        self._alt_time = self.DeclareDiscreteState(BasicVector([float(engine.s["c_alt_time"])]))
         for name, group in zip(_OUTPUTS, self._cmds):
             self.DeclareStateOutputPort(name, group)
         self.DeclareStateOutputPort("mission_status", self._mission)
+        self.DeclareStateOutputPort("altimeter_ping_interval_s", self._alt_time)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
         self._log_dir = log_dir
         self._log = None
@@ -96,6 +100,7 @@ class SlocumController(LeafSystem):
                 xd.get_mutable_vector(group).SetAtIndex(0, v)
             xd.get_mutable_vector(self._mission).SetFromVector(
                 [eng.s["x_mission_status"], 1.0 if eng.running else 0.0])
+            xd.get_mutable_vector(self._alt_time).SetAtIndex(0, eng.s["c_alt_time"])
         return EventStatus.Succeeded()
 
     def close_log(self) -> None:

@@ -546,8 +546,30 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
                  str(path), raw_behaviors[0].line)
     if not raw_behaviors:
         ctx.error("mission has no behaviors", str(path))
+    _altimeter_checks(ctx, mission)
     mission.diagnostics = ctx.diags
     return mission
+
+
+_ALTITUDE_ARGS = ("d_target_altitude", "c_target_altitude", "target_altitude")
+
+
+def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
+    """An altitude target needs pings: c_alt_time < 0 (sensors_in's default) keeps the altimeter
+    off on the glider, and here too (spec 11.8), so the check would never fire."""
+    settings = [b.args["c_alt_time"] for b in mission.behaviors
+                if b.name == "sensors_in" and "c_alt_time" in b.args]
+    if "c_alt_time" in mission.sensors:
+        settings.append(mission.sensors["c_alt_time"])
+    if any(av.value >= 0 for av in settings):
+        return
+    for b in mission.behaviors:
+        for arg in _ALTITUDE_ARGS:
+            av = b.args.get(arg)
+            if av is not None and av.value > 0:
+                ctx.warn(f"the {b.name} altitude target ({av.value:g} m) needs altimeter pings, "
+                         "but c_alt_time is off (< 0) in this mission, so it never fires (set "
+                         "b_arg: c_alt_time(sec) 0 in sensors_in)", av.file, av.line, arg)
 
 
 def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,

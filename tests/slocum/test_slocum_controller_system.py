@@ -90,7 +90,7 @@ def test_ports_and_no_direct_feedthrough():
     assert c.get_input_port(0).size() == STATUS_SIZE
     names = [c.get_output_port(i).get_name() for i in range(c.num_output_ports())]
     assert names == ["battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
-                     "thruster_cmd", "mission_status"]
+                     "thruster_cmd", "mission_status", "altimeter_ping_interval_s"]
     assert not c.HasAnyDirectFeedthrough()
     assert c.cycle_time == 4.0
 
