@@ -567,9 +567,12 @@ def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
         for arg in _ALTITUDE_ARGS:
             av = b.args.get(arg)
             if av is not None and av.value > 0:
-                ctx.warn(f"the {b.name} altitude target ({av.value:g} m) needs altimeter pings, "
-                         "but c_alt_time is off (< 0) in this mission, so it never fires (set "
-                         "b_arg: c_alt_time(sec) 0 in sensors_in)", av.file, av.line, arg)
+                given = av.file is not None
+                ctx.warn(f"the {b.name} altitude target ({av.value:g} m"
+                         f"{'' if given else ', its default'}) needs altimeter pings, but "
+                         "c_alt_time is off (< 0) in this mission, so it never fires (set "
+                         "b_arg: c_alt_time(sec) 0 in sensors_in)",
+                         av.file if given else b.file, av.line if given else b.line, arg)
 
 
 def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,

@@ -237,7 +237,9 @@ def test_broken_mission_reports_every_bad_line():
     got = sorted((Path(d.file).name, d.line) for d in m.errors)
     assert got == [("broken.mi", 4), ("broken.mi", 6), ("broken.mi", 10), ("broken.mi", 11),
                    ("broken.mi", 12), ("broken.mi", 14), ("goto_l31.ma", 8)]
-    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3)]
+    # and the yo's default 5 m altitude target with the altimeter off (sensors_in's default)
+    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3),
+                                                                  ("broken.mi", 9)]
 
 
 def test_cli_check(capsys):
@@ -251,7 +253,7 @@ def test_cli_check(capsys):
     rc = cli_main(["mission", "check", str(MISSIONS / "broken/missions/broken.mi"), "--quiet"])
     cap = capsys.readouterr()
     assert rc == 2 and "broken.mi:12: error: hover_forever: unknown behavior" in cap.err
-    assert "7 error(s), 1 warning(s)" in cap.out
+    assert "7 error(s), 2 warning(s)" in cap.out
 
 
 def test_cli_mission_run_writes_logs(tmp_path, capsys):
@@ -296,3 +298,22 @@ def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
     rc = cli_main(["mission", "check", str(p), "--masterdata", str(md), "--changed"])
     out = capsys.readouterr().out
     assert rc == 0 and "masterdata.mi:5" in out and f"masterdata {md}" in out
+
+
+@pytest.mark.parametrize("sensors_in, warned", [("", True), ("    b_arg: c_alt_time(sec) -1\n", True),
+                                                ("    b_arg: c_alt_time(sec) 0\n", False),
+                                                ("    b_arg: c_alt_time(sec) 30\n", False)])
+def test_altitude_target_without_altimeter_pings_is_warned(tmp_path, sensors_in, warned):
+    mi = BASE + ("behavior: yo\n    b_arg: d_target_depth(m) 20\n"
+                 "    b_arg: d_target_altitude(m) 4\n"
+                 "behavior: sensors_in\n" + sensors_in)
+    m = parse_mission(card(tmp_path, mi))
+    w = [d for d in m.warnings if d.field == "d_target_altitude"]
+    assert bool(w) == warned
+    if warned:
+        assert w[0].line == 5 and "c_alt_time" in w[0].message
+    # the same altitude target off: nothing to warn about
+    (tmp_path / "off").mkdir()
+    m = parse_mission(card(tmp_path / "off", mi.replace("d_target_altitude(m) 4",
+                                                        "d_target_altitude(m) -1")))
+    assert not [d for d in m.warnings if d.field == "d_target_altitude"]
