@@ -306,7 +306,7 @@ def add_bathymetry(builder, scene_graph: SceneGraph, dem_cfg: DemConfig, frame, 
     After ``Build()`` and creating the Simulator call ``handles.tiles.install(simulator)``.
     """
     if dem is None:
-        dem = load_dem(dem_cfg, frame)
+        dem = load_dem(dem_cfg, frame, mission_points_ne)
     if mission_points_ne is not None:
         dem = check_coverage(dem, mission_points_ne, dem_cfg, margin_m=max_sensor_range_m)
     renderer = add_vtk_renderer(scene_graph)

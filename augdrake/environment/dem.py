@@ -74,6 +74,10 @@ class DemConfig:
     flat_depth_m: float | None = field(default=None, metadata=check(gt=0.0))
     # When the DEM does not cover the mission area: error (default) or this flat depth + warning.
     fallback_depth_m: float | None = field(default=None, metadata=check(gt=0.0))
+    # Only the source within this distance of the mission's points (start positions and
+    # waypoints, their bounding box) is read, so a regional or global DEM needs no cropping by
+    # hand; the window never reaches past MAX_RADIUS_M from the origin.
+    window_margin_m: float = field(default=25_000.0, metadata=check(gt=0.0))
 
     def validate(self):
         if self.overlap_m * 2 >= self.tile_m:
@@ -99,10 +103,20 @@ class SourceGrid:
 
 
 def _sha1(path: Path) -> str:
+    """A fingerprint of the file: SHA-1 of its bytes, or for files over 64 MB (regional and
+    global DEMs, read through a window) of its size and first and last megabyte, so opening a
+    10 GB grid does not cost a minute of hashing."""
     h = hashlib.sha1()
+    size = path.stat().st_size
     with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
+        if size > 64 << 20:
+            h.update(str(size).encode())
+            h.update(f.read(1 << 20))
+            f.seek(size - (1 << 20))
+            h.update(f.read(1 << 20))
+        else:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
     return h.hexdigest()
 
 
@@ -180,9 +194,73 @@ def _attr(v, key):
     return a.get(key)
 
 
+@dataclass(frozen=True)
+class Window:
+    """The part of a source grid to read: x and y bounds in the source's own coordinates
+    (lon/lat degrees for geographic grids, CRS metres for projected ones)."""
+    x_lo: float
+    x_hi: float
+    y_lo: float
+    y_hi: float
+
+    def indices(self, x: np.ndarray, y: np.ndarray, path) -> tuple[slice, slice]:
+        """(row slice over y, column slice over x) of the nodes inside, one node padded on
+        every side (so bilinear interpolation at the window's edge still has its cell)."""
+        lo, hi = self.x_lo, self.x_hi
+        if np.nanmax(x) > 180.0 and hi < 0.0:      # 0..360 E longitudes
+            lo, hi = lo + 360.0, hi + 360.0
+        cols = _padded_range(x, lo, hi)
+        rows = _padded_range(y, self.y_lo, self.y_hi)
+        if cols is None or rows is None:
+            raise InputError(f"DEM does not cover the mission area (x {self.x_lo:.4f}.."
+                             f"{self.x_hi:.4f}, y {self.y_lo:.4f}..{self.y_hi:.4f} in the file's "
+                             "coordinates)", file=str(path))
+        return rows, cols
+
+
+def _padded_range(c: np.ndarray, lo: float, hi: float) -> slice | None:
+    inside = np.flatnonzero((c >= lo) & (c <= hi))
+    if len(inside) == 0:
+        # a window narrower than one cell: the two nodes around it
+        k = int(np.searchsorted(np.sort(c), lo))
+        if not (0 < k < len(c)) or not (min(c[0], c[-1]) <= lo <= max(c[0], c[-1])):
+            return None
+        order = np.argsort(c)
+        inside = np.sort(order[[k - 1, k]])
+    return slice(max(int(inside[0]) - 1, 0), min(int(inside[-1]) + 2, len(c)))
+
+
+def mission_window(frame, points_ne, margin_m: float, geographic: bool,
+                   crs: str | None = None) -> Window:
+    """The source-coordinate bounds of the local rectangle around ``points_ne`` (their bounding
+    box plus ``margin_m``, clipped to MAX_RADIUS_M around the origin). The rectangle's edges are
+    sampled densely because straight local edges are curves in lon/lat or a UTM grid."""
+    pts = np.atleast_2d(np.asarray(points_ne, float))
+    n_lo, n_hi = (max(float(pts[:, 0].min()) - margin_m, -MAX_RADIUS_M),
+                  min(float(pts[:, 0].max()) + margin_m, MAX_RADIUS_M))
+    e_lo, e_hi = (max(float(pts[:, 1].min()) - margin_m, -MAX_RADIUS_M),
+                  min(float(pts[:, 1].max()) + margin_m, MAX_RADIUS_M))
+    t = np.linspace(0.0, 1.0, 129)
+    bn = np.concatenate([n_lo + (n_hi - n_lo) * t, np.full_like(t, n_hi),
+                         n_hi - (n_hi - n_lo) * t, np.full_like(t, n_lo)])
+    be = np.concatenate([np.full_like(t, e_lo), e_lo + (e_hi - e_lo) * t,
+                         np.full_like(t, e_hi), e_hi - (e_hi - e_lo) * t])
+    lat, lon = frame.to_latlon(bn, be)
+    if geographic:
+        x, y = np.asarray(lon), np.asarray(lat)
+    else:
+        from pyproj import Transformer
+        x, y = Transformer.from_crs("EPSG:4326", crs, always_xy=True).transform(lon, lat)
+    return Window(float(np.min(x)), float(np.max(x)), float(np.min(y)), float(np.max(y)))
+
+
 def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: str | None = None,
-                crs: str | None = None) -> SourceGrid:
-    """Read a gridded DEM from NetCDF (classic through scipy, NetCDF4/HDF5 through netCDF4)."""
+                crs: str | None = None, window=None) -> SourceGrid:
+    """Read a gridded DEM from NetCDF (classic through scipy, NetCDF4/HDF5 through netCDF4).
+
+    ``window``: a function (geographic, crs) -> :class:`Window`; only those nodes of the
+    elevation variable are read (memory-mapped for classic files), so a DEM far larger than
+    memory can serve a small mission."""
     path = Path(path)
     try:
         head = path.open("rb").read(8)
@@ -191,7 +269,8 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
     if head[:3] == b"CDF":
         from scipy.io import netcdf_file
         try:
-            ds = netcdf_file(str(path), "r", mmap=False, maskandscale=False)
+            # mmap: only the window's pages are read (without it scipy reads every variable)
+            ds = netcdf_file(str(path), "r", mmap=window is not None, maskandscale=False)
         except Exception as e:  # scipy raises TypeError/ValueError on truncated files
             raise InputError(f"corrupt NetCDF file ({e})", file=str(path)) from None
         variables = ds.variables
@@ -235,9 +314,17 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
                              file=str(path), field="variable")
         x = np.array(variables[lon][:], dtype=np.float64)
         y = np.array(variables[lat][:], dtype=np.float64)
-        z = np.array(v[:], dtype=np.float64)
         dims = tuple(getattr(v, "dimensions", ()))
-        if dims and dims[0] == getattr(variables[lon], "dimensions", (None,))[0]:
+        x_first = bool(dims) and dims[0] == getattr(variables[lon], "dimensions", (None,))[0]
+        if window is None:
+            z = np.array(v[:], dtype=np.float64)
+        else:
+            if x.ndim != 1 or y.ndim != 1:
+                raise InputError("DEM coordinates must be 1-D", file=str(path))
+            rows, cols = window(geographic, crs).indices(x, y, path)
+            z = np.array(v[cols, rows] if x_first else v[rows, cols], dtype=np.float64)
+            x, y = x[cols], y[rows]
+        if x_first:
             z = z.T
         fill = _attr(v, "_FillValue")
         if fill is None:
@@ -255,6 +342,7 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
         attrs = {"positive": _attr(v, "positive")}
         sign = _sign_from(variable, attrs, z_positive, str(path))
     finally:
+        v = variables = None       # no array may still map the file when it closes
         ds.close()
     return _finish(x, y, sign * mask_nodata(z), geographic, crs, path)
 
@@ -285,7 +373,7 @@ def _finish(x, y, depth, geographic, crs, path) -> SourceGrid:
                       checksum=_sha1(path))
 
 
-def read_geotiff(path: str | Path, *, z_positive: str | None = None) -> SourceGrid:
+def read_geotiff(path: str | Path, *, z_positive: str | None = None, window=None) -> SourceGrid:
     """Read a GeoTIFF DEM with rasterio (optional dependency: ``pip install augdrake[geotiff]``).
 
     Pixel-is-area rasters give the value at the pixel centre, so node coordinates are the pixel
@@ -299,21 +387,31 @@ def read_geotiff(path: str | Path, *, z_positive: str | None = None) -> SourceGr
                          file=str(path)) from None
     try:
         with rasterio.open(str(path)) as ds:
-            z = ds.read(1).astype(np.float64)
             T = ds.transform
             nodata = ds.nodata
             crs = ds.crs
             point = (ds.tags().get("AREA_OR_POINT", "Area").lower() == "point")
+            if abs(T.b) > 0 or abs(T.d) > 0:
+                raise InputError("rotated GeoTIFF geotransforms are not supported",
+                                 file=str(path))
+            if crs is None:
+                raise InputError("GeoTIFF has no CRS", file=str(path))
+            geographic = bool(crs.is_geographic)
+            half = 0.0 if point else 0.5
+            x = T.c + T.a * (np.arange(ds.width) + half)
+            y = T.f + T.e * (np.arange(ds.height) + half)
+            if window is None:
+                z = ds.read(1).astype(np.float64)
+            else:
+                from rasterio.windows import Window as RasterWindow
+                rows, cols = window(geographic, None if geographic else crs.to_string()
+                                    ).indices(x, y, path)
+                z = ds.read(1, window=RasterWindow(cols.start, rows.start,
+                                                   cols.stop - cols.start,
+                                                   rows.stop - rows.start)).astype(np.float64)
+                x, y = x[cols], y[rows]
     except rasterio.errors.RasterioIOError as e:
         raise InputError(f"cannot read GeoTIFF ({e})", file=str(path)) from None
-    if abs(T.b) > 0 or abs(T.d) > 0:
-        raise InputError("rotated GeoTIFF geotransforms are not supported", file=str(path))
-    half = 0.0 if point else 0.5
-    x = T.c + T.a * (np.arange(z.shape[1]) + half)
-    y = T.f + T.e * (np.arange(z.shape[0]) + half)
-    if crs is None:
-        raise InputError("GeoTIFF has no CRS", file=str(path))
-    geographic = bool(crs.is_geographic)
     sign = 1.0 if z_positive == "down" else -1.0   # GeoTIFF DEMs are elevations by convention
     return _finish(x, y, sign * mask_nodata(z, nodata), geographic,
                    None if geographic else crs.to_string(), path)
@@ -388,7 +486,16 @@ def read_npz(path: str | Path, *, z_positive: str | None = None, crs: str | None
     return _finish(x, y, sign * mask_nodata(d[zname]), geographic, crs, path)
 
 
-def read_source(cfg: DemConfig) -> SourceGrid:
+def _cropped(src: SourceGrid, window) -> SourceGrid:
+    """A source grid read whole (XYZ and NumPy files), cut to the window."""
+    rows, cols = window(src.geographic, src.crs).indices(src.x, src.y, src.source)
+    return SourceGrid(src.x[cols], src.y[rows], src.depth[rows, cols], src.geographic, src.crs,
+                      src.source, src.checksum)
+
+
+def read_source(cfg: DemConfig, window=None) -> SourceGrid:
+    """The configured DEM file as a SourceGrid; ``window``: a function (geographic, crs) ->
+    :class:`Window` bounding what is read (e.g. :func:`mission_window`)."""
     path = Path(cfg.file) if cfg.file is not None else default_dem_path()
     if not path.exists():
         raise InputError("DEM file not found", file=str(path), field="bathymetry.file")
@@ -402,12 +509,22 @@ def read_source(cfg: DemConfig) -> SourceGrid:
             raise InputError(f"cannot tell the DEM format from '{suf}': set bathymetry.format",
                              file=str(path), field="format")
     if fmt == "netcdf":
-        return read_netcdf(path, variable=cfg.variable, z_positive=cfg.z_positive, crs=cfg.crs)
+        return read_netcdf(path, variable=cfg.variable, z_positive=cfg.z_positive, crs=cfg.crs,
+                           window=window)
     if fmt == "geotiff":
-        return read_geotiff(path, z_positive=cfg.z_positive)
+        return read_geotiff(path, z_positive=cfg.z_positive, window=window)
     if fmt == "xyz":
-        return read_xyz(path, z_positive=cfg.z_positive, crs=cfg.crs)
-    return read_npz(path, z_positive=cfg.z_positive, crs=cfg.crs)
+        src = read_xyz(path, z_positive=cfg.z_positive, crs=cfg.crs)
+    else:
+        src = read_npz(path, z_positive=cfg.z_positive, crs=cfg.crs)
+    return src if window is None else _finish_window(_cropped(src, window))
+
+
+def _finish_window(src: SourceGrid) -> SourceGrid:
+    if not np.isfinite(src.depth).any():
+        raise InputError("DEM has no valid data in the mission area (all NoData)",
+                         file=src.source)
+    return src
 
 
 # --------------------------------------------------------------------------------------------
@@ -604,11 +721,19 @@ def flat_dem(depth_m: float, half_size_m: float = 50_000.0, res: float = 500.0) 
                     source=f"flat:{depth_m}", checksum=f"flat-{depth_m}-{half_size_m}-{res}")
 
 
-def load_dem(cfg: DemConfig, frame) -> LocalDem:
-    """Read, clean and project the configured DEM into ``frame`` (an augdrake.geo.LocalFrame)."""
+def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
+    """Read, clean and project the configured DEM into ``frame`` (an augdrake.geo.LocalFrame).
+
+    ``mission_points_ne``: (north, east) points of the mission (start positions, waypoints);
+    only the source within ``cfg.window_margin_m`` of their bounding box is read."""
     if cfg.flat_depth_m is not None:
         return flat_dem(cfg.flat_depth_m)
-    src = read_source(cfg)
+    window = None
+    if mission_points_ne is not None and len(mission_points_ne):
+        def window(geographic, crs):
+            return mission_window(frame, mission_points_ne, cfg.window_margin_m, geographic,
+                                  crs)
+    src = read_source(cfg, window)
     src.depth = fill_small_holes(src.depth, cfg.fill_max_cells)
     dem = _resample(src, frame, cfg.resolution_m)
     if cfg.datum_offset_m:
