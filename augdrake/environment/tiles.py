@@ -319,6 +319,7 @@ class TileManager:
         self.cache: OrderedDict = OrderedDict()    # tile key -> None, most recently needed last
         self.active: set = set()                   # chunk keys
         self.pinned: set = set()
+        self._wanted = None
         self.prefetch_chunks: set = set()
         self.loads = 0          # chunk registrations
         self.unloads = 0
@@ -341,6 +342,11 @@ class TileManager:
     def update(self, positions_ne) -> tuple[list, list]:
         g = self.grid
         pinned, wanted = self.needed(positions_ne)
+        if pinned == self.pinned and wanted == self._wanted and self.active == pinned:
+            # Nothing to change: the same chunks are pinned and already active, and the same
+            # tiles wanted, which the last update left last in the LRU in this same order.
+            return [], []
+        self._wanted = wanted
         self.pinned = pinned
         keep_active = set()
         if self.active - pinned:
