@@ -8,40 +8,36 @@ from __future__ import annotations
 
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.systems.framework import DiagramBuilder, LeafSystem_
-from pydrake.systems.primitives import (Adder, FirstOrderLowPassFilter, Gain, Integrator,
-                                         Saturation)
+from pydrake.symbolic import Variable
+from pydrake.systems.primitives import FirstOrderLowPassFilter, SymbolicVectorSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.physics import actuators as law
-from augdrake.physics.scalar import math_for
+from augdrake.physics.scalar import GENERIC, math_for
 from augdrake.vehicles.params import ServoLimits, ThrusterParams
 
 
 def RateLimitedServo(limits: ServoLimits, quantity: str, unit: str):
     """A rate-limited first-order servo, x' = clip((clip(cmd, min, max) - x)/tau, -rate, rate),
-    as a small Diagram of Drake's C++ primitives (Saturation, Adder, Gain, Integrator).
+    as one Drake C++ ``SymbolicVectorSystem`` whose dynamics are the expression that
+    ``augdrake.physics.actuators.servo_rate`` builds from symbolic variables (the same law,
+    written once), inside a Diagram that names its ports: input ``<quantity>_cmd_<unit>``,
+    output ``<quantity>_<unit>`` (the state: no feedthrough).
 
-    Same law as ``augdrake.physics.actuators.servo_rate`` (a test checks they agree), but
-    evaluated in C++: ~3 us per derivative instead of ~12 us for a Python LeafSystem, and
-    scalar-convertible (AutoDiffXd, Expression) for free. Input ``<quantity>_cmd_<unit>``,
-    output ``<quantity>_<unit>`` (the integrator state: no feedthrough).
+    One leaf instead of a chain of six primitives (two saturations, two gains, an adder and an
+    integrator) matters in big diagrams: every continuous-state change invalidates each
+    primitive's cache, and with ten gliders that bookkeeping outgrew the CPU's caches
+    (whole-diagram derivative 449 -> 251 us, measured on benchmark (d)'s diagram). Scalar
+    conversion (AutoDiffXd, Expression) is Drake's own.
     """
+    x, cmd = Variable(f"{quantity}_{unit}"), Variable(f"{quantity}_cmd_{unit}")
+    rate = law.servo_rate(GENERIC, x, cmd, limits.min, limits.max, limits.rate_per_s,
+                          limits.time_constant_s)
     b = DiagramBuilder()
-    command_limit = b.AddNamedSystem("command_limit", Saturation([limits.min], [limits.max]))
-    error = b.AddNamedSystem("error", Adder(2, 1))
-    negate = b.AddNamedSystem("negate", Gain(-1.0, 1))
-    gain = b.AddNamedSystem("inverse_time_constant", Gain(1.0 / limits.time_constant_s, 1))
-    rate_limit = b.AddNamedSystem("rate_limit",
-                                  Saturation([-limits.rate_per_s], [limits.rate_per_s]))
-    position = b.AddNamedSystem("position", Integrator(1))
-    b.Connect(command_limit.get_output_port(), error.get_input_port(0))
-    b.Connect(position.get_output_port(), negate.get_input_port())
-    b.Connect(negate.get_output_port(), error.get_input_port(1))
-    b.Connect(error.get_output_port(), gain.get_input_port())
-    b.Connect(gain.get_output_port(), rate_limit.get_input_port())
-    b.Connect(rate_limit.get_output_port(), position.get_input_port())
-    b.ExportInput(command_limit.get_input_port(), f"{quantity}_cmd_{unit}")
-    b.ExportOutput(position.get_output_port(), f"{quantity}_{unit}")
+    position = b.AddNamedSystem("position", SymbolicVectorSystem(
+        state=[x], input=[cmd], dynamics=[rate], output=[x]))
+    b.ExportInput(position.get_input_port(0), f"{quantity}_cmd_{unit}")
+    b.ExportOutput(position.get_output_port(0), f"{quantity}_{unit}")
     diagram = b.Build()
     diagram.set_name(quantity)
     return diagram
