@@ -199,6 +199,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
 
     files = []
     vehicles = {}
+    sensor_data = {}        # vehicle -> kind -> the ping log read back (summary and plots)
     for name, h in handles.items():
         csv_path = writers[name].path
         files.append(csv_path)
@@ -225,7 +226,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             files.extend(sorted(h.log_dir.glob("*")))
         else:
             files.extend(log.path for log in h.sensor_logs.values())
-        v.update(_sensor_summary(h, mh))
+        sensor_data[name] = {kind: read_trajectory_csv(log.path)
+                             for kind, log in h.sensor_logs.items()}
+        v.update(_sensor_summary(h, mh, sensor_data[name]))
     for name, slog in surface_logs.items():
         files.append(slog.path)
         vehicles[name] = slog.summary()
@@ -234,7 +237,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         if html:
             files.append(Path(html))
     if (scenario.outputs.plots if plots is None else plots):
-        files.extend(_plots(scenario, mh, out))
+        files.extend(_plots(scenario, mh, out, sensor_data))
     if endpoint is not None:
         st = endpoint.stats
         vehicles_bs = {k: getattr(st, k) for k in ("cycles", "timeouts", "connects")
@@ -290,12 +293,13 @@ class _SurfaceLog:
                     usbl_targets=list(self.usbl))
 
 
-def _sensor_summary(h, mh) -> dict:
-    """Per range-sensor log: rows, and how the measurements compare with the truth (DVL bottom
-    track against the true velocity over ground, multibeam soundings against the DEM)."""
+def _sensor_summary(h, mh, data: dict) -> dict:
+    """Per range-sensor log (``data``: kind -> the log read back): pings, and how the
+    measurements compare with the truth (DVL bottom track against the true velocity over
+    ground, multibeam soundings against the DEM; the soundings get a ``residual_m`` column)."""
     out = {}
     for kind, log in h.sensor_logs.items():
-        d = read_trajectory_csv(log.path)
+        d = data[kind]
         if kind == "altimeter":
             ok = d["altitude_valid"] > 0.5
             out["altimeter"] = dict(pings=log.pings, valid=int(ok.sum()))
@@ -313,8 +317,8 @@ def _sensor_summary(h, mh) -> dict:
             s = dict(pings=log.pings, soundings=int(len(d["time"])))
             dem = mh.bathymetry.dem if mh.bathymetry is not None else None
             if dem is not None and len(d["time"]):
-                res = d["depth"] - dem.depth_at(d["north"], d["east"])
-                res = res[np.isfinite(res)]
+                d["residual_m"] = d["depth"] - dem.depth_at(d["north"], d["east"])
+                res = d["residual_m"][np.isfinite(d["residual_m"])]
                 if len(res):
                     s.update(depth_minus_dem_mean_m=float(np.mean(res)),
                              depth_minus_dem_std_m=float(np.std(res)),
@@ -369,7 +373,7 @@ def _currents_along(scenario, mh, tracks, arrows_per_track: int = 12):
     return r[:, 0], r[:, 1], r[:, 2], r[:, 3]
 
 
-def _plots(scenario, mh, out: Path) -> list[Path]:
+def _plots(scenario, mh, out: Path, sensor_data: dict) -> list[Path]:
     from .io.plots import depth_profile_figure, track_figure
     files = []
     tracks = {}
@@ -389,14 +393,13 @@ def _plots(scenario, mh, out: Path) -> list[Path]:
                                     "ballast V_b (cc)": 1e6 * d["ballast_volume"],
                                     "fin (deg)": np.degrees(d["fin_angle"])})
         files.append(png)
-        log = h.sensor_logs.get("multibeam")
-        if log is not None:
+        s = sensor_data.get(name, {}).get("multibeam")
+        if s is not None and len(s["time"]):
             from .io.plots import soundings_figure
-            s = read_trajectory_csv(log.path)
-            if len(s["time"]):
-                png = out / f"{name}_soundings.png"
-                soundings_figure(s, png, dem=mh.bathymetry.dem, title=f"{scenario.name}: {name}")
-                files.append(png)
+            png = out / f"{name}_soundings.png"
+            soundings_figure(s, png, residual=s.get("residual_m"),
+                             title=f"{scenario.name}: {name}")
+            files.append(png)
     for name in mh.surface_vehicles:
         d = read_trajectory_csv(out / f"{name}_trajectory.csv")
         if len(d["time"]) >= 2:

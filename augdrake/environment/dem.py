@@ -489,6 +489,9 @@ def read_npz(path: str | Path, *, z_positive: str | None = None, crs: str | None
 def _cropped(src: SourceGrid, window) -> SourceGrid:
     """A source grid read whole (XYZ and NumPy files), cut to the window."""
     rows, cols = window(src.geographic, src.crs).indices(src.x, src.y, src.source)
+    if not np.isfinite(src.depth[rows, cols]).any():
+        raise InputError("DEM has no valid data in the mission area (all NoData)",
+                         file=src.source)
     return SourceGrid(src.x[cols], src.y[rows], src.depth[rows, cols], src.geographic, src.crs,
                       src.source, src.checksum)
 
@@ -517,14 +520,7 @@ def read_source(cfg: DemConfig, window=None) -> SourceGrid:
         src = read_xyz(path, z_positive=cfg.z_positive, crs=cfg.crs)
     else:
         src = read_npz(path, z_positive=cfg.z_positive, crs=cfg.crs)
-    return src if window is None else _finish_window(_cropped(src, window))
-
-
-def _finish_window(src: SourceGrid) -> SourceGrid:
-    if not np.isfinite(src.depth).any():
-        raise InputError("DEM has no valid data in the mission area (all NoData)",
-                         file=src.source)
-    return src
+    return src if window is None else _cropped(src, window)
 
 
 # --------------------------------------------------------------------------------------------

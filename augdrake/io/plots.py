@@ -115,13 +115,14 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
     plt.close(fig)
 
 
-def soundings_figure(d: dict, path: Path, *, dem=None, title="", max_points: int = 200_000):
+def soundings_figure(d: dict, path: Path, *, residual=None, title="", max_points: int = 200_000):
     """Multibeam soundings (``augdrake.io.sensor_logs`` columns): the map coloured by depth,
-    and with a DEM the histogram of sounding depth minus the DEM's (the survey's error)."""
+    and with ``residual`` (sounding depth minus the DEM's, per sounding) its histogram: the
+    survey's error."""
     n, e, z = d["north"], d["east"], d["depth"]
     step = max(1, len(n) // max_points)
-    fig, axes = plt.subplots(1, 2 if dem is not None else 1, figsize=(12 if dem is not None
-                                                                      else 7, 5.5))
+    fig, axes = plt.subplots(1, 2 if residual is not None else 1,
+                             figsize=(12 if residual is not None else 7, 5.5))
     axes = np.atleast_1d(axes)
     ax = axes[0]
     sc = ax.scatter(e[::step], n[::step], c=z[::step], s=0.5, cmap="viridis_r")
@@ -131,9 +132,8 @@ def soundings_figure(d: dict, path: Path, *, dem=None, title="", max_points: int
     ax.set_aspect("equal")
     ax.set_title(f"{title}: {len(n):,} soundings")
     ax.grid(True, alpha=0.3)
-    if dem is not None:
-        res = z - dem.depth_at(n, e)
-        res = res[np.isfinite(res)]
+    if residual is not None:
+        res = residual[np.isfinite(residual)]
         ax = axes[1]
         if len(res):
             ax.hist(res, bins=100, color="steelblue")

@@ -43,10 +43,6 @@ class _Log:
         self._writer = TrajectoryWriter(self.path, columns=columns, latlon=latlon)
         self.pings = 0
 
-    @property
-    def rows(self) -> int:
-        return self._writer.rows
-
     def close(self) -> None:
         self._writer.close()
 
