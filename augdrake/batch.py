@@ -60,6 +60,7 @@ class SweepConfig:
     # Per-run outputs (the trajectory CSV and summary are always written).
     plots: bool = False
     netcdf: bool = False
+    sensor_logs: bool = True        # False: no per-ping CSVs (saves disk over many runs)
 
     def validate(self):
         for name, spec in self.parameters.items():
@@ -208,7 +209,7 @@ def _write_json(path: Path, data: dict):
 
 
 def execute_run(scenario_path: str, params: dict, duration_s, run_dir: str, plots: bool = False,
-                netcdf: bool = False) -> dict:
+                netcdf: bool = False, sensor_logs: bool = True) -> dict:
     """Run one sweep member and write ``run_dir/result.json``; never raises."""
     from .run import run_scenario
     from .scenario import load_scenario
@@ -219,6 +220,7 @@ def execute_run(scenario_path: str, params: dict, duration_s, run_dir: str, plot
     try:
         scn = apply_parameters(load_scenario(scenario_path), params)
         scn.outputs.plots, scn.outputs.netcdf = plots, netcdf
+        scn.outputs.sensor_logs = sensor_logs
         r = run_scenario(scn, out, duration_s=duration_s, progress=False, plots=plots)
         res["summary"] = r.summary
         if r.summary.get("error") or r.summary.get("interrupted"):
@@ -311,7 +313,7 @@ def _run_on(client, sw, todo, out, results, total, skipped, show):
     for rid, p in todo:
         f = client.submit(execute_run, str(sw.scenario), p, sw.duration_s,
                           str((out / "runs" / rid).resolve()), sw.plots, sw.netcdf,
-                          key=f"augdrake-{rid}", pure=False)
+                          sw.sensor_logs, key=f"augdrake-{rid}", pure=False)
         futures[f] = (rid, p)
     t0 = time.perf_counter()
     failed = 0

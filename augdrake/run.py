@@ -93,7 +93,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     duration = float(duration_s if duration_s is not None else scenario.duration_s)
-    diagram, mh = build_mission_diagram(scenario, log_dir=out)
+    diagram, mh = build_mission_diagram(scenario, log_dir=out,
+                                        sensor_logs=scenario.outputs.sensor_logs)
     frame = mh.frame
     handles = mh.vehicles
     sim_cfg = scenario_simulator_config(

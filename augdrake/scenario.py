@@ -170,6 +170,8 @@ class OutputsConfig:
     sample_period_s: float = field(default=5.0, metadata=check(gt=0))
     plots: bool = True
     netcdf: bool = True
+    # Every altimeter / DVL / multibeam ping to <vehicle>/*.csv as the run goes.
+    sensor_logs: bool = True
 
 
 @dataclass

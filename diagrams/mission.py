@@ -127,10 +127,11 @@ def _seeded(cfg, seed: int):
     return dataclasses.replace(cfg, seed=mixed)
 
 
-def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
+def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
+                          sensor_logs: bool = True):
     """Returns (diagram, MissionHandles). ``log_dir``: where Slocum controllers write their
-    dba/behavior logs and the range sensors their ping logs (``augdrake.io.sensor_logs``) as
-    they run, one sub-folder per vehicle."""
+    dba/behavior logs and (with ``sensor_logs``) the range sensors their ping logs
+    (``augdrake.io.sensor_logs``) as they run, one sub-folder per vehicle."""
     from augdrake.systems.range_sensors import Altimeter, Dvl, Multibeam
 
     builder = DiagramBuilder()
@@ -178,7 +179,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None):
             if kind == "dvl":
                 builder.Connect(venv.current_velocity_ned, s.GetInputPort("current_velocity_ned"))
             h.sensors[kind] = s
-        if log_dir is not None and h.sensors:
+        if log_dir is not None and sensor_logs and h.sensors:
             from augdrake.io.sensor_logs import attach_sensor_logs
             h.sensor_logs = attach_sensor_logs(h.sensors, Path(log_dir) / name, frame)
 

@@ -150,3 +150,13 @@ def test_c_alt_time_stops_or_spaces_the_pings(tmp_path, c_alt_time, spacing):
         np.testing.assert_array_equal(np.diff(alt["time"]), spacing)
         assert len(alt["time"]) == 600 // 12             # t = 0, 12, ..., 588
         assert np.mean(status == 0) > 0.8              # held between pings, still good
+
+
+def test_sensor_logs_can_be_turned_off(tmp_path):
+    scn = _scenario(tmp_path, sensors="altimeter: {period_s: 4.0}, dvl: {period_s: 4.0}",
+                    duration_s=60)
+    scn.outputs.sensor_logs = False
+    res = run_scenario(scn, tmp_path / "out", progress=False, plots=False)
+    assert not list((tmp_path / "out" / "g1").glob("*.csv"))
+    assert "sensors" not in res.summary["vehicles"]["g1"]
+    assert (tmp_path / "out" / "g1" / "bb_yo.dba").exists()    # the mission log stays
