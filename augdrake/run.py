@@ -98,7 +98,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     frame = mh.frame
     handles = mh.vehicles
     sim_cfg = scenario_simulator_config(
-        scenario, [h.glider.params.model for h in handles.values()])
+        scenario, [h.glider.params.model for h in handles.values()],
+        [h.glider.params for h in handles.values()])
     sim = make_simulator(diagram, sim_cfg)
     root = sim.get_mutable_context()
 

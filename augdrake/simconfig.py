@@ -18,7 +18,10 @@ the looser tolerance sooner). Set ``accuracy`` in a scenario's ``simulator:`` fo
 
 from __future__ import annotations
 
+import math
 from typing import Any
+
+import numpy as np
 
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.common.yaml import yaml_load_typed
@@ -82,18 +85,59 @@ def make_simulator(diagram, config: SimulatorConfig | None = None, context=None)
     return sim
 
 
-def scenario_simulator_config(scenario, models) -> SimulatorConfig:
+def scenario_simulator_config(scenario, models, params=()) -> SimulatorConfig:
     """The scenario's simulator settings; when it names no integration scheme, pick the one
     measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one 6-DOF glider (the
     roll mode makes explicit schemes crawl), runge_kutta3 when no plant is 6-DOF (the flight
     model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (one step
     size for all: radau's Newton iterations on the stacked system fail often and each failure
     costs a finite-difference Jacobian of the whole diagram; 10 gliders, 900 s: runge_kutta3
-    55x, radau3 23x at accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778)."""
+    55x, radau3 23x at accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778).
+
+    ``params``: the vehicles' VehicleParams. With runge_kutta3, 6-DOF vehicles and no
+    ``max_step_size`` of the user's, the step is capped at RK3's stability limit on the
+    fastest mode of each 6-DOF plant (:func:`rk3_stable_step`): the error controller otherwise
+    grows the step past it and rejects the result (benchmark (d), 4 h: 17,839 rejected steps,
+    327,168 evaluations; capped: 216 and 281,460, 8 % faster)."""
     data = dict(scenario.simulator or {})
     if "integration_scheme" not in data:
         dynamic = sum(1 for m in models if m == "dynamic")
         if dynamic == 0 or dynamic >= 4:
             data["integration_scheme"] = "runge_kutta3"
     cfg = simulator_config_from_dict(data)
+    if cfg.integration_scheme == "runge_kutta3" and "max_step_size" not in data:
+        seen = {}           # one linearization per distinct vehicle (ten copies of one)
+        for p in params:
+            if p.model == "dynamic" and repr(p) not in seen:
+                seen[repr(p)] = rk3_stable_step(p)
+        if seen:
+            cfg.max_step_size = min(cfg.max_step_size, *seen.values())
     return cfg
+
+
+def _rk3_growth(z):
+    return np.abs(1.0 + z + z * z / 2.0 + z ** 3 / 6.0)
+
+
+def rk3_stable_step(params) -> float:
+    """The largest step (s) for which explicit third-order Runge-Kutta is stable on every mode
+    of the 6-DOF plant linearized about a steady 26-degree dive (|R(h lambda)| <= 1 with R the
+    RK3 stability polynomial; for a real eigenvalue h = 2.51/|lambda|). For the field vehicle
+    the roll mode, lambda ~ -16 1/s (I_xx is only ~0.3 kg m^2), gives 0.157 s. inf when no
+    trim is found (then nothing is capped)."""
+    from .linearize import trim_and_linearize
+    try:
+        lin = trim_and_linearize(params, ballast_m3=0.5 * params.actuators.ballast_volume_m3.max,
+                                 pitch_rad=-0.4538)
+    except Exception:        # no steady dive for this vehicle: leave the step to the controller
+        return math.inf
+    t = np.linspace(0.0, 3.0, 30_001)[1:]          # |h lambda| up to 3 (RK3's region ends ~2.5)
+    best = math.inf
+    for lam in lin.eigenvalues():
+        if abs(lam) < 1e-9 or lam.real >= 0.0:
+            continue                                 # neutral or unstable modes: no bound
+        z = t * (lam / abs(lam))
+        out = np.flatnonzero(_rk3_growth(z) > 1.0 + 1e-12)
+        if len(out):
+            best = min(best, float(t[out[0] - 1] / abs(lam)) if out[0] > 0 else 0.0)
+    return best

@@ -153,3 +153,26 @@ def test_integrator_chosen_for_the_plants():
     assert scenario_simulator_config(scn, ["dynamic"] * 10).integration_scheme == "runge_kutta3"
     scn.simulator = {"integration_scheme": "radau3"}       # the user's choice wins
     assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "radau3"
+
+
+def test_rk3_step_is_capped_at_the_roll_mode_stability_limit():
+    from augdrake.linearize import trim_and_linearize
+    from augdrake.simconfig import rk3_stable_step, scenario_simulator_config
+    from augdrake.vehicles.params import load_vehicle
+    field = load_vehicle("field")
+    h = rk3_stable_step(field)
+    lin = trim_and_linearize(field, ballast_m3=0.5 * field.actuators.ballast_volume_m3.max,
+                             pitch_rad=-0.4538)
+    fastest = min(lin.eigenvalues(), key=lambda lam: lam.real)
+    assert abs(fastest.imag) < 1e-9 and fastest.real < -10.0       # the real roll mode
+    # RK3's stability interval on the negative real axis ends at |h lambda| = 2.5127
+    assert h * abs(fastest.real) == pytest.approx(2.5127, abs=1e-3)
+    scn = load_scenario()
+    cfg = scenario_simulator_config(scn, ["dynamic"] * 10, [field] * 10)
+    assert cfg.integration_scheme == "runge_kutta3" and cfg.max_step_size == pytest.approx(h)
+    # radau3 (one glider), a kinematic fleet and a user's own max step are left alone
+    assert scenario_simulator_config(scn, ["dynamic"], [field]).max_step_size == 10.0
+    kin = load_vehicle("comet")
+    assert scenario_simulator_config(scn, ["kinematic"] * 3, [kin] * 3).max_step_size == 10.0
+    scn.simulator = {"max_step_size": 0.5}
+    assert scenario_simulator_config(scn, ["dynamic"] * 10, [field] * 10).max_step_size == 0.5
