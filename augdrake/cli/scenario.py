@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..scenario import load_scenario
-from ..simconfig import simulator_config_from_dict
+from ..simconfig import scenario_simulator_config
 
 
 def register(sub):
@@ -20,7 +20,9 @@ def run_check(args) -> int:
 
     scn = load_scenario(args.scenario)
     diagram, mh = build_mission_diagram(scn)  # DEM coverage, mission waypoints, wiring
-    sim = simulator_config_from_dict(scn.simulator)
+    # the settings a run will use (scheme chosen for the plants, RK3 stability cap)
+    params = [h.glider.params for h in mh.vehicles.values()]
+    sim = scenario_simulator_config(scn, [p.model for p in params], params)
     print(f"scenario '{scn.name}' ({scn.source}): OK")
     print(f"  origin {scn.origin.lat_deg:.5f}, {scn.origin.lon_deg:.5f}; start {scn.start_utc}; "
           f"duration {scn.duration_s / 3600:.2f} h; seed {scn.seed}")
@@ -41,6 +43,6 @@ def run_check(args) -> int:
         print(f"  vehicle {name}: {h.glider.params.name} ({h.glider.params.model}), {what}, "
               f"range sensors: {sensors}, start N {h.start_ne[0]:.0f} m E {h.start_ne[1]:.0f} m")
     print(f"  simulator: {sim.integration_scheme}, accuracy {sim.accuracy}, max step "
-          f"{sim.max_step_size} s; diagram has {diagram.num_continuous_states()} continuous "
+          f"{sim.max_step_size:.4g} s; diagram has {diagram.num_continuous_states()} continuous "
           "states")
     return 0
