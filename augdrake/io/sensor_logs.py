@@ -89,19 +89,12 @@ def attach_sensor_logs(sensors: dict, directory, frame) -> dict:
     Returns kind -> log."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
+    make = {"altimeter": AltimeterLog, "dvl": DvlLog,
+            "multibeam": lambda path: SoundingLog(path, frame)}
     logs = {}
     for kind, sensor in sensors.items():
-        path = directory / FILE_NAMES[kind]
-        if kind == "altimeter":
-            log = AltimeterLog(path)
-        elif kind == "dvl":
-            log = DvlLog(path)
-        elif kind == "multibeam":
-            log = SoundingLog(path, frame)
-        else:
-            continue
-        sensor.add_ping_hook(log)
-        logs[kind] = log
+        logs[kind] = make[kind](directory / FILE_NAMES[kind])
+        sensor.add_ping_hook(logs[kind])
     return logs
 
 
