@@ -346,6 +346,8 @@ SENSORS: dict[str, SensorDef] = {
     "u_ap_thruster_delta_cmd": _s(10, "%"),
     "u_thruster_ap_period": _s(30, "sec"),
     "u_thruster_inflection_holdoff": _s(1, "bool"),
+    "u_thruster_burst_volts": _s(6, "volts"),
+    "u_thruster_burst_secs": _s(15, "sec"),
     "u_abort_c_battpos": _s(1000, "in", doc="1000 = not set: -x_battpos_max"),
     "u_abort_cycle_time": _s(15, "sec"),
     "u_mission_mode": _s(0, "X"),

@@ -299,6 +299,8 @@ class Surface(Behavior):
         self.hold_heading = 0.0
         self.dialog_done = False
         self.t_fix = None
+        self.fixes = 0              # cycles with a valid fix since the surfacing began
+        self.fixes_before = 0       # ... when substate 10 began
 
     def can_start(self, eng):
         xa = eng.s["x_surface_active"]
@@ -334,7 +336,8 @@ class Surface(Behavior):
                 if eng.cc_mode["heading"] == -1:
                     eng.cmd("heading", 1, self.hold_heading)
                 return False
-        if self.sub in (2, 3, 4, 5) and s["m_depth"] > s["u_reqd_depth_at_surface"] + 1.0:
+        if self.sub in (2, 3, 4, 5, 9, 10) and \
+                s["m_depth"] > s["u_reqd_depth_at_surface"] + 1.0:
             # Sank back (project rule): without an air bladder model the posture alone may
             # not hold the glider up; climb again rather than wait for a GPS that cannot come.
             eng.event(f"behavior {self.name}: sank to {s['m_depth']:.1f} m at the surface, "
@@ -344,6 +347,8 @@ class Surface(Behavior):
         gps_ok = s["m_gps_status"] == 0
         if gps_ok and self.t_fix is None:
             self.t_fix = t
+        if gps_ok and self.sub >= 2:
+            self.fixes += 1
         if self.sub == 2 and dt_sub >= self.arg(eng, "sensor_input_wait_time"):
             self._go(eng, 3)
         elif self.sub == 3:
@@ -363,7 +368,7 @@ class Surface(Behavior):
                     self.wait_until = t + self.arg(eng, "keystroke_wait_time")
                     self._go(eng, 7)
                 else:
-                    self._go(eng, 13)
+                    self._leave_dialog(eng)
         elif self.sub == 7:
             key = eng.take_key()
             if key == "^E":
@@ -376,11 +381,21 @@ class Surface(Behavior):
                 if t >= self.wait_until and self.end_action(eng) == 5 and key is None:
                     eng.end_mission(MS_COMPLETED_NORMALLY, f"{self.name}: dialog timed out")
                     return False
-                self._go(eng, 13)
+                self._leave_dialog(eng)
             elif key == "^C":
                 s["x_in_surface_dialog"] = 0.0
                 eng.end_mission(MS_ABORT_USER_INTERRUPT, f"{self.name}: ^C at the dialog")
                 return False
+        elif self.sub == 9:
+            if dt_sub >= s["u_thruster_burst_secs"]:
+                self._go(eng, 10)
+                self.fixes_before = self.fixes
+        elif self.sub == 10:
+            if self.fixes > self.fixes_before or \
+                    dt_sub >= self.arg(eng, "gps_postfix_wait_time"):
+                if self.fixes == self.fixes_before:
+                    eng.event(f"behavior {self.name}: no final GPS fix after {dt_sub:.0f} s")
+                self._go(eng, 13)
         elif self.sub == 13:
             ea = self.end_action(eng)
             if ea == 3 and not (s["m_dist_to_wpt"] > self.arg(eng, "end_wpt_dist")):
@@ -388,6 +403,10 @@ class Surface(Behavior):
             else:
                 return True
         _posture(eng, self)
+        if self.sub == 9:
+            # from the cycle it starts in: volts -> % of the battery voltage (mode 1, spec 12.5)
+            eng.cmd("thruster", 1, 100.0 * s["u_thruster_burst_volts"]
+                    / max(s["m_battery"], 1e-3))
         return False
 
     def end_action(self, eng):
@@ -395,6 +414,18 @@ class Surface(Behavior):
         if ea == 4 and self.dialog_done:
             return 2
         return ea
+
+    def _leave_dialog(self, eng):
+        """After the GPS waits and any dialog: the thruster burst (substate 9) when the
+        surfacing ends in another dive, a thruster is installed and ``thruster_burst`` is set;
+        then the final GPS fix (substate 10: the next fix, or ``gps_postfix_wait_time`` as the
+        spec's "short timeout", a project rule) so the dive starts from a fresh position."""
+        if self.iarg(eng, "thruster_burst") and eng.thruster_installed and \
+                self.end_action(eng) != 0:
+            self._go(eng, 9)
+        else:
+            self._go(eng, 10)
+            self.fixes_before = self.fixes
 
     def on_end(self, eng):
         eng.t_surface_end = eng.t
@@ -877,12 +908,14 @@ class SlocumEngine:
                  profile: str = "twr-10.5", epoch: float = DEFAULT_EPOCH,
                  comms_delay_s: float = 60.0, stack_idle: str = "any",
                  initial_wpt_rule: str = "closest", lmc_rotation: str = "magnetic",
-                 device_check: bool = True):
+                 device_check: bool = True, thruster_installed: bool = True):
         """``profile``: firmware profile (spec 8.2). Open-question switches (spec 20):
         ``stack_idle`` "any" (project rule) or "all" (literal reading of code 1);
         ``initial_wpt_rule`` "closest" or "midpoint" (waypoint after the closest leg
         midpoint) for initial_wpt -2; ``lmc_rotation`` "magnetic" (LMC y = magnetic north) or
-        "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion."""
+        "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion.
+        ``thruster_installed``: the vehicle has a thruster (every augdrake vehicle model carries
+        one; False disables the surface thruster burst)."""
         for name, v, ok in (("profile", profile, ("twr-10.5", "bsd")),
                             ("stack_idle", stack_idle, ("any", "all")),
                             ("initial_wpt_rule", initial_wpt_rule, ("closest", "midpoint")),
@@ -893,6 +926,7 @@ class SlocumEngine:
         self.initial_wpt_rule = initial_wpt_rule
         self.lmc_rotation = lmc_rotation
         self.device_check = device_check
+        self.thruster_installed = bool(thruster_installed)
         self.dev_prev: dict[str, tuple[float, float]] = {}
         mission.raise_errors()
         self.mission = mission

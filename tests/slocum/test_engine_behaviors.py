@@ -267,3 +267,77 @@ def test_adjust_for_inflection_overshoot_on_a_slow_deep_pump():
     assert min(bottoms[0.0]) > 955.0                  # every turn overshoots without it
     late = bottoms[1.0][1:]                           # after the first measured turn
     assert late and all(abs(b - 950.0) < 4.0 for b in late)
+
+
+SURF_ONLY = """behavior: abend
+behavior: surface
+    b_arg: start_when(enum) 0
+    b_arg: end_action(enum) {end}
+    b_arg: gps_wait_time(s) 60
+    b_arg: keystroke_wait_time(sec) 20
+    b_arg: thruster_burst(bool) {burst}
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+"""
+
+
+def _substates(events):
+    """[(t, from, to)] of the first surface behavior's SUBSTATE events."""
+    out = []
+    for t, e in events:
+        if "SUBSTATE" in e:
+            a, b = e.split("SUBSTATE ")[1].split(" -> ")
+            out.append((t, int(a), int(b)))
+    return out
+
+
+def test_surface_thruster_burst_then_final_gps_fix(tmp_path):
+    """Substates 9 (burst at u_thruster_burst_volts for u_thruster_burst_secs) and 10 (the next
+    GPS fix) run after the dialog of a surfacing that ends in another dive (spec 11.2)."""
+    m = card(tmp_path, SURF_ONLY.format(end=1, burst=1))
+    eng = SlocumEngine(m)
+    events, rows = fly(eng, CrudePlant(LAT0, LON0), 600,
+                       record=["x_surface_substate", "c_thruster_on", "m_battery"])
+    subs = _substates(events)
+    path = [b for _, _, b in subs]
+    assert path[:8] == [1, 2, 3, 4, 5, 7, 9, 10]
+    t9 = next(t for t, _, b in subs if b == 9)
+    t10 = next(t for t, _, b in subs if b == 10)
+    t13 = next(t for t, a, b in subs if a == 10)
+    assert 15.0 <= t10 - t9 < 15.0 + eng.cycle_time        # u_thruster_burst_secs
+    assert t13 - t10 == eng.cycle_time                      # GPS valid: the next cycle's fix
+    burst = [r for r in rows if r["x_surface_substate"] == 9]
+    assert burst and all(r["c_thruster_on"] == pytest.approx(100 * 6.0 / r["m_battery"])
+                         for r in burst)                    # 6 V of the battery voltage
+    assert all(r["c_thruster_on"] == 0.0 for r in rows if r["x_surface_substate"] != 9)
+
+
+def test_surface_without_burst_or_ending_the_mission_skips_substate_9(tmp_path):
+    for end, burst in ((1, 0), (0, 1)):
+        eng = SlocumEngine(card(tmp_path / f"{end}{burst}", SURF_ONLY.format(end=end,
+                                                                              burst=burst)))
+        events, _ = fly(eng, CrudePlant(LAT0, LON0), 600)
+        path = [b for _, _, b in _substates(events)]
+        assert 9 not in path and 10 in path
+        assert path[path.index(10) + 1] == 13
+    assert eng.result == E.MS_COMPLETED_NORMALLY        # end_action 0 after the final fix
+
+
+def test_final_gps_fix_times_out_without_a_fix(tmp_path):
+    eng = SlocumEngine(card(tmp_path, SURF_ONLY.format(end=1, burst=0)))
+    plant = CrudePlant(LAT0, LON0)
+    sensors = plant.sensors
+
+    def no_fix_in_10():
+        s = sensors()
+        if eng.s["x_surface_substate"] == 10:
+            s["m_gps_status"] = 1.0            # antenna washed over: no fix
+        return s
+    plant.sensors = no_fix_in_10
+    events, _ = fly(eng, plant, 900)
+    subs = _substates(events)
+    t10 = next(t for t, _, b in subs if b == 10)
+    t13 = next(t for t, a, b in subs if a == 10)
+    assert 60.0 <= t13 - t10 < 60.0 + eng.cycle_time        # gps_postfix_wait_time
+    assert any("no final GPS fix after" in e for _, e in events)
