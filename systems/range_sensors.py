@@ -458,22 +458,32 @@ class Dvl(_RangeSensor):
         # operation order of np.cross (which costs ~15 us on 3-vectors).
         w0, w1, w2 = float(state[9]), float(state[10]), float(state[11])
         r0, r1, r2 = self._p_BS_f
-        v_b = np.array([float(state[6]) + (w1 * r2 - w2 * r1),
-                        float(state[7]) + (w2 * r0 - w0 * r2),
-                        float(state[8]) + (w0 * r1 - w1 * r0)])
+        vb0 = float(state[6]) + (w1 * r2 - w2 * r1)
+        vb1 = float(state[7]) + (w2 * r0 - w0 * r2)
+        vb2 = float(state[8]) + (w0 * r1 - w1 * r0)
         out = self._out_init.copy()
         noise = g.standard_normal(4) * c.sigma_mps
         if n_ok >= 3:
-            radial = B @ v_b + noise
+            radial = B @ np.array([vb0, vb1, vb2]) + noise
             sol, *_ = np.linalg.lstsq(B[ok], radial[ok], rcond=None)
             out[0:3] = sol
             out[3], out[4] = 1.0, 1.0
             out[5] = float(np.mean(ranges[ok])) * math.cos(math.radians(c.beam_angle_deg))
         elif c.water_track and self._current.HasValue(context):
-            R_NB = rotation_ned_body(*state[3:6])
-            v_rel = v_b - R_NB.T @ np.asarray(self._current.Eval(context), float)
-            radial = B @ v_rel + noise
-            out[0:3] = self.water_track_solver() @ radial
+            # The least-squares solve of the four radial velocities B v_rel + noise is
+            # v_rel + pinv(B) noise (pinv(B) B = I): the same solution to rounding (~1e-17) as
+            # the matrix products, in scalar form with R_NB^T c (Z-Y-X Euler) written out
+            # (measured: ~9 us less per ping, most of a deep-water ping).
+            cn, ce, cd = self._current.Eval(context).tolist()
+            phi, th, psi = float(state[3]), float(state[4]), float(state[5])
+            cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+            cp, sp = math.cos(psi), math.sin(psi)
+            e0, e1, e2 = (self.water_track_solver() @ noise).tolist()
+            out[0] = vb0 - (ct * cp * cn + ct * sp * ce - st * cd) + e0
+            out[1] = vb1 - ((sf * st * cp - cf * sp) * cn + (sf * st * sp + cf * cp) * ce
+                            + sf * ct * cd) + e1
+            out[2] = vb2 - ((cf * st * cp + sf * sp) * cn + (cf * st * sp - sf * cp) * ce
+                            + cf * ct * cd) + e2
             out[3], out[4] = 1.0, 2.0
         if ranges is None:
             ranges = self._no_ranges
