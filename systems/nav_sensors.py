@@ -232,7 +232,13 @@ class BatteryMonitor(LeafSystem):
         self.rho_in = self.DeclareVectorInputPort("water_density_kg_m3", 1)
         self._xd = self.DeclareDiscreteState(S.energy_initial_state())
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.update_period_s, 0.0, self._update)
+        # An unrestricted update, not a discrete one: Drake computes every unrestricted update
+        # of an instant from the same context, the one the controller's tick (also unrestricted)
+        # has just read ``battery`` from, so this is a cache hit. As a discrete update it ran
+        # after the controller's state change had invalidated the servo positions' output caches
+        # (their values unchanged), recomputing the same advance every tick (~7 % of benchmark
+        # (c)). Same values either way: the inputs do not depend on the commands.
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.cfg.update_period_s, 0.0, self._update)
         self._advanced = _advanced_state_cache(
             self, {self.time_ticket(), self.xd_ticket(), self.all_input_ports_ticket()})
         self.DeclareVectorOutputPort("battery", BATTERY_SIZE, self._calc,
@@ -255,8 +261,8 @@ class BatteryMonitor(LeafSystem):
         s = context.get_discrete_state(self._xd).get_value()
         return S.energy_advance(self.cfg, s, context.get_time(), *self._inputs(context))
 
-    def _update(self, context, xd):
-        xd.get_mutable_vector(self._xd).SetFromVector(self._advanced.Eval(context))
+    def _update(self, context, state):
+        state.get_mutable_discrete_state(self._xd).SetFromVector(self._advanced.Eval(context))
         return EventStatus.Succeeded()
 
     def _calc(self, context, out):

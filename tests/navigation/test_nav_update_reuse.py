@@ -65,3 +65,29 @@ def test_updates_store_the_published_state_computed_once_per_tick(make_yo):
     # the run covered the dive and the surface with fixes, and the battery drained
     assert fixes > 10 and np.nanmax(dr.get_output_port().Eval(ctx[dr])) > 0
     assert bat[B_AMPHR] > 0.0
+
+
+def test_battery_advances_once_per_tick_with_the_slocum_controller_in_the_loop():
+    """With the controller changing its commands every tick (which invalidates the servo
+    positions' output caches, values unchanged), the battery update still reuses the advance the
+    controller's read computed: it shares the controller's unrestricted-update pass."""
+    from pathlib import Path
+
+    from augdrake.diagrams.mission import build_mission_diagram
+    from augdrake.scenario import load_scenario
+    from augdrake.simconfig import make_simulator, scenario_simulator_config
+    repo = Path(__file__).resolve().parents[2]
+    scn = load_scenario(repo / "benchmarks" / "scenarios" / "c_deep_kinematic.yaml")
+    d, mh = build_mission_diagram(scn, log_dir=None)
+    bm = next(s for s in d.GetSystems() if s.get_name() == "glider1/battery_monitor")
+    _counting(bm)
+    h = mh.vehicles["glider1"]
+    sim = make_simulator(d, scenario_simulator_config(scn, [h.glider.params.model],
+                                                      [h.glider.params]))
+    mh.install(sim)
+    sim.Initialize()
+    n0 = bm.n_advance
+    sim.AdvanceTo(600.0)
+    ticks = 600 // 4           # the ticks at 4, 8, ..., 600 s
+    assert bm.n_advance - n0 == ticks
+    assert bm.get_output_port().Eval(bm.GetMyContextFromRoot(sim.get_context()))[B_AMPHR] > 0
