@@ -164,7 +164,9 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
     ``gps_x/gps_y``: the fix in LMC (see :func:`lmc_from_ne`), used only if ``gps_valid``.
     ``true_current_ne``: optional truth (vn, ve) at the vehicle, only for the logged score.
     """
-    s = s.copy()
+    # A list of Python floats inside, an array out: the same IEEE arithmetic as on the array's
+    # items, without numpy scalar overhead on every read and write (~50 of them per step).
+    s = s.tolist()
     below = depth_m > cfg.dive_depth_m
     state = s[N_DR_STATE]
 
@@ -255,7 +257,7 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
         if state == AWAIT_POSTFIX and t - s[N_T_FIX] >= s[N_DR_FIX_TIME]:
             state = _finalize(cfg, s, t)
     s[N_DR_STATE] = state
-    return s
+    return np.array(s)
 
 
 def _estimate(cfg: NavConfig, s, err_x, err_y):

@@ -394,7 +394,7 @@ def gps_advance(cfg: GpsConfig, s: np.ndarray, t: float, depth_m: float):
     Dipping below the threshold at a sample resets the acquisition. Idempotent at fixed t
     (Drake evaluates the output before and after the discrete update at the same time).
     """
-    s = s.copy()
+    s = s.tolist()          # Python floats inside (see navigation.nav_advance)
     t_prev, d_prev = s[G_T_PREV], s[G_DEPTH_PREV]
     up = depth_m <= cfg.max_depth_m
     if not up:
@@ -410,7 +410,7 @@ def gps_advance(cfg: GpsConfig, s: np.ndarray, t: float, depth_m: float):
     s[G_T_PREV], s[G_DEPTH_PREV] = t, depth_m
     fix_due = bool(up and t >= s[G_SURFACE_SINCE] + s[G_TTFF] - 1e-9)
     s[G_VALID] = 1.0 if fix_due else 0.0
-    return s, fix_due
+    return np.array(s), fix_due
 
 
 def gps_take_fix(cfg: GpsConfig, s: np.ndarray, t: float, north: float, east: float,
@@ -532,10 +532,10 @@ def energy_advance(cfg: EnergyConfig, s: np.ndarray, t: float, ballast_m3: float
     pressure-independent term. Battery and fin motors cost energy per distance moved; the
     thruster and hotel loads are powers held over the sample interval.
     """
-    s = s.copy()
+    s = s.tolist()          # Python floats inside (see navigation.nav_advance)
     dt = t - s[E_T_PREV]
     if dt <= 0.0:
-        return s
+        return np.array(s)
     dv = ballast_m3 - s[E_BALLAST_PREV]
     e = abs(dv) * cfg.pump_energy_per_m3_j
     if dv < 0.0:
@@ -549,7 +549,7 @@ def energy_advance(cfg: EnergyConfig, s: np.ndarray, t: float, ballast_m3: float
     s[E_POWER_W] = e / dt
     s[E_T_PREV], s[E_BALLAST_PREV], s[E_BATTERY_PREV], s[E_FIN_PREV] = \
         t, ballast_m3, battery_m, fin_rad
-    return s
+    return np.array(s)
 
 
 def battery_voltage(cfg: EnergyConfig, charge_used_ah: float, power_w: float) -> float:

@@ -109,8 +109,13 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
             def _calc_position(self, context, output):
                 output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
 
-            def _calc_velocity_ned(self, context, output):
+            def _state(self, context):
+                # float: Python floats (numpy scalar arithmetic costs ~5x more per operation)
                 x = context.get_continuous_state_vector().CopyToVector()
+                return x.tolist() if self._is_float else x
+
+            def _calc_velocity_ned(self, context, output):
+                x = self._state(context)
                 R = phys.rotation_body_to_ned(self._m, x[3], x[4], x[5])
                 u, v, w = x[6], x[7], x[8]
                 output.SetFromVector(_as_vector((R[0] * u + R[1] * v + R[2] * w,
@@ -118,8 +123,9 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                                                  R[6] * u + R[7] * v + R[8] * w), T))
 
             def _relative(self, context):
-                x = context.get_continuous_state_vector().CopyToVector()
-                return phys.relative_velocity(self._m, x, self._u_current.Eval(context))
+                c = self._u_current.Eval(context)
+                return phys.relative_velocity(self._m, self._state(context),
+                                              c.tolist() if self._is_float else c)
 
             def _calc_alpha(self, context, output):
                 ur, vr, wr, _ = self._relative(context)

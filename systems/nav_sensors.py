@@ -83,10 +83,12 @@ class PressureSensor(LeafSystem):
             {self.time_ticket(), _ticket(self, self.state_in), _ticket(self, self.rho_in)})
 
     def _calc(self, context, out):
-        depth = self.state_in.Eval(context)[2]
+        # Python floats from the ports: numpy scalars would carry their overhead into every
+        # operation downstream (and into round()).
+        depth = self.state_in.Eval(context).tolist()[2]
         rho = self.cfg.density_kg_m3
         if self.rho_in.HasValue(context):
-            rho = self.rho_in.Eval(context)[0]
+            rho = self.rho_in.Eval(context).tolist()[0]
         z = self._noise.normals(S.sample_index(context.get_time(), self.cfg.sample_period_s))
         p, d = S.measure_pressure(self.cfg, depth, self.lat, rho, z[0], self._table)
         out.SetFromVector([p, d, 1.0])
@@ -106,7 +108,7 @@ class Imu(LeafSystem):
                                      {self.time_ticket(), _ticket(self, self.state_in)})
 
     def _calc(self, context, out):
-        x = self.state_in.Eval(context)
+        x = self.state_in.Eval(context).tolist()
         z = self._noise.normals(S.sample_index(context.get_time(), self.cfg.sample_period_s))
         out.SetFromVector(S.measure_attitude(self.cfg, x[3], x[4], x[5], x[9], x[10], x[11], z))
 
@@ -124,7 +126,7 @@ class Compass(LeafSystem):
                                      {self.time_ticket(), _ticket(self, self.state_in)})
 
     def _calc(self, context, out):
-        psi = self.state_in.Eval(context)[5]
+        psi = self.state_in.Eval(context).tolist()[5]
         z = self._noise.normals(S.sample_index(context.get_time(), self.cfg.sample_period_s))
         out.SetAtIndex(0, S.magnetic_heading(self.cfg, psi, z[0]))
 
@@ -162,7 +164,7 @@ class Gps(LeafSystem):
         return EventStatus.Succeeded()
 
     def _advance(self, context):
-        x = self.state_in.Eval(context)
+        x = self.state_in.Eval(context).tolist()
         t = context.get_time()
         s = context.get_discrete_state(self._xd).get_value()
         s, due = S.gps_advance(self.cfg, s, t, x[2])
@@ -245,11 +247,11 @@ class BatteryMonitor(LeafSystem):
                                      {self._advanced.ticket()})
 
     def _inputs(self, context):
-        x = self.state_in.Eval(context)
-        rho = _optional(self.rho_in, context, (1025.0,))[0]
-        thr = _optional(self.power_in, context, (0.0,))[0]
-        return (self.ballast_in.Eval(context)[0], self.batt_in.Eval(context)[0],
-                self.fin_in.Eval(context)[0], rho * self.g * max(x[2], 0.0), thr)
+        z = self.state_in.Eval(context).tolist()[2]
+        rho = float(_optional(self.rho_in, context, (1025.0,))[0])
+        thr = float(_optional(self.power_in, context, (0.0,))[0])
+        return (self.ballast_in.Eval(context).tolist()[0], self.batt_in.Eval(context).tolist()[0],
+                self.fin_in.Eval(context).tolist()[0], rho * self.g * max(z, 0.0), thr)
 
     def _init(self, context, xd):
         b, d, f, _, _ = self._inputs(context)

@@ -83,17 +83,19 @@ class DeadReckoning(LeafSystem):
 
     def _advance(self, context):
         s = context.get_discrete_state(self._xd).get_value()
-        p = self.pressure_in.Eval(context)
-        a = self.attitude_in.Eval(context)
-        g = self.gps_in.Eval(context)
+        # Python floats from the ports (numpy scalar arithmetic costs ~5x more).
+        p = self.pressure_in.Eval(context).tolist()
+        a = self.attitude_in.Eval(context).tolist()
+        g = self.gps_in.Eval(context).tolist()
         valid = g[F_VALID] > 0.5
         gx = gy = math.nan
         if valid:
             gx, gy = N.lmc_from_ne(g[F_NORTH], g[F_EAST], self.mag_var)
         thr = _optional(self.power_in, context, (0.0,))[0] > _THRUSTER_ON_W
-        cur = self.current_in.Eval(context) if self.current_in.HasValue(context) else None
+        cur = self.current_in.Eval(context).tolist() if self.current_in.HasValue(context) \
+            else None
         return N.nav_advance(self.cfg, s, context.get_time(), p[P_DEPTH_M], a[A_PITCH],
-                             self.heading_in.Eval(context)[0], valid, gx, gy, thr, cur)
+                             self.heading_in.Eval(context).tolist()[0], valid, gx, gy, thr, cur)
 
     def _update(self, context, xd):
         # The output is the advanced state. At an update instant the controller has already
@@ -169,11 +171,11 @@ class GliderStatus(LeafSystem):
         return self._ll
 
     def _calc(self, context, out):
-        x = self.state_in.Eval(context)
-        p = self.pressure_in.Eval(context)
-        a = self.attitude_in.Eval(context)
-        g = self.gps_in.Eval(context)
-        nav = self.nav_in.Eval(context)
+        x = self.state_in.Eval(context).tolist()
+        p = self.pressure_in.Eval(context).tolist()
+        a = self.attitude_in.Eval(context).tolist()
+        g = self.gps_in.Eval(context).tolist()
+        nav = self.nav_in.Eval(context).tolist()
         alt = _optional(self.alt_in, context, (math.nan, 0.0))
         bat = _optional(self.battery_in, context, (math.nan,) * BATTERY_SIZE)
         v = [math.nan] * ST.STATUS_SIZE    # one SetFromVector: cheaper than numpy item writes

@@ -38,7 +38,7 @@ class OceanCurrent(LeafSystem):
                                    self.time_ticket()})
 
     def _calc(self, context, out: BasicVector):
-        n, e, d = self._pos.Eval(context)
+        n, e, d = self._pos.Eval(context).tolist()
         out.SetFromVector(self.source.velocity_ned(context.get_time(), n, e, d))
 
 
