@@ -92,9 +92,11 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
             # -- continuous dynamics -----------------------------------------------------------
             def DoCalcTimeDerivatives(self, context, derivatives_out):
                 x = context.get_continuous_state_vector().CopyToVector()
-                u = (self._u_battery.Eval(context)[0], self._u_ballast.Eval(context)[0],
-                     self._u_fin.Eval(context)[0], self._u_thrust.Eval(context)[0],
-                     self._u_current.Eval(context), self._u_rho.Eval(context)[0])
+                # .item(): Python floats (cheaper to read than numpy scalars, and for numba's
+                # argument typing: measured 5.1 -> 4.7 us for the reads and the compiled call)
+                u = (self._u_battery.Eval(context).item(), self._u_ballast.Eval(context).item(),
+                     self._u_fin.Eval(context).item(), self._u_thrust.Eval(context).item(),
+                     self._u_current.Eval(context), self._u_rho.Eval(context).item())
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
