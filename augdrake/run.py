@@ -107,8 +107,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     for name, h in handles.items():
         writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv", latlon=frame.to_latlon)
         g = h.glider
-        ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.battery.GetMyContextFromRoot(root),
-                      g.pump.GetMyContextFromRoot(root), g.fin.GetMyContextFromRoot(root),
+        ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.servos.GetMyContextFromRoot(root),
                       g.thruster.GetMyContextFromRoot(root))
     surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
                      for name, sh in mh.surface_vehicles.items()}
@@ -119,7 +118,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     def log_all(t):
         for name, h in handles.items():
             g = h.glider
-            cp, cb, cpump, cf, ct = ctxs[name]
+            cp, cs, ct = ctxs[name]
             x = g.state.Eval(cp)
             vned = g.velocity_ned.Eval(cp)
             writers[name].write((   # lat/lon: filled from north/east when the writer flushes
@@ -127,8 +126,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                 math.degrees(x[4]), math.degrees(x[5]) % 360.0, x[6], x[7], x[8], -vned[2],
                 g.speed_through_water_m_s.Eval(cp)[0],
                 math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
-                g.battery_position_m.Eval(cb)[0], g.ballast_volume_m3.Eval(cpump)[0],
-                g.fin_angle_rad.Eval(cf)[0], g.thrust_n.Eval(ct)[0],
+                g.battery_position_m.Eval(cs)[0], g.ballast_volume_m3.Eval(cs)[0],
+                g.fin_angle_rad.Eval(cs)[0], g.thrust_n.Eval(ct)[0],
                 g.electrical_power_w.Eval(ct)[0]))
         for slog in surface_logs.values():
             slog.write(t)

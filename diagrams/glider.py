@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
-from augdrake.systems.actuators import BatteryDrive, BuoyancyPump, FinServo, Thruster
+from augdrake.systems.actuators import Servos, Thruster
 from augdrake.systems.glider_dynamics import GliderDynamics
 from augdrake.vehicles.params import VehicleParams
 
@@ -19,7 +19,8 @@ class GliderPorts:
     name: str
     params: VehicleParams
     plant: object
-    battery: object
+    servos: object      # the Diagram of the three servos (its context evaluates their ports)
+    battery: object     # its leaves (set_servo_position, their state)
     pump: object
     fin: object
     thruster: object
@@ -70,15 +71,13 @@ def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None 
     name = name or params.name
     act = params.actuators
     plant = builder.AddNamedSystem(f"{name}/plant", make_plant(params))
-    battery = builder.AddNamedSystem(f"{name}/battery", BatteryDrive(act.battery_position_m))
-    pump = builder.AddNamedSystem(f"{name}/pump", BuoyancyPump(act.ballast_volume_m3))
-    fin = builder.AddNamedSystem(f"{name}/fin", FinServo(act.fin_angle_rad))
+    servos = builder.AddNamedSystem(f"{name}/servos", Servos(act))
+    battery, pump, fin = (servos.GetSubsystemByName(n) for n in ("battery", "pump", "fin"))
     thruster = builder.AddNamedSystem(
         f"{name}/thruster", Thruster(act.thruster, params.reference_density_kg_m3))
 
-    builder.Connect(battery.get_output_port(), plant.GetInputPort("battery_position_m"))
-    builder.Connect(pump.get_output_port(), plant.GetInputPort("ballast_volume_m3"))
-    builder.Connect(fin.get_output_port(), plant.GetInputPort("fin_angle_rad"))
+    for port in ("battery_position_m", "ballast_volume_m3", "fin_angle_rad"):
+        builder.Connect(servos.GetOutputPort(port), plant.GetInputPort(port))
     builder.Connect(thruster.GetOutputPort("thrust_n"), plant.GetInputPort("thrust_n"))
     builder.Connect(plant.GetOutputPort("speed_through_water_m_s"),
                     thruster.GetInputPort("speed_through_water_m_s"))
@@ -101,20 +100,20 @@ def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None 
                              f"'external', got {source!r}")
 
     return GliderPorts(
-        name=name, params=params, plant=plant, battery=battery, pump=pump, fin=fin,
-        thruster=thruster,
-        battery_position_cmd_m=battery.get_input_port(),
-        ballast_volume_cmd_m3=pump.get_input_port(),
-        fin_angle_cmd_rad=fin.get_input_port(),
+        name=name, params=params, plant=plant, servos=servos, battery=battery, pump=pump,
+        fin=fin, thruster=thruster,
+        battery_position_cmd_m=servos.GetInputPort("battery_position_cmd_m"),
+        ballast_volume_cmd_m3=servos.GetInputPort("ballast_volume_cmd_m3"),
+        fin_angle_cmd_rad=servos.GetInputPort("fin_angle_cmd_rad"),
         thruster_cmd=thruster.GetInputPort("thruster_cmd"),
         state=plant.GetOutputPort("state"),
         position_ned=plant.GetOutputPort("position_ned"),
         velocity_ned=plant.GetOutputPort("velocity_ned"),
         angle_of_attack_rad=plant.GetOutputPort("angle_of_attack_rad"),
         speed_through_water_m_s=plant.GetOutputPort("speed_through_water_m_s"),
-        battery_position_m=battery.get_output_port(),
-        ballast_volume_m3=pump.get_output_port(),
-        fin_angle_rad=fin.get_output_port(),
+        battery_position_m=servos.GetOutputPort("battery_position_m"),
+        ballast_volume_m3=servos.GetOutputPort("ballast_volume_m3"),
+        fin_angle_rad=servos.GetOutputPort("fin_angle_rad"),
         thrust_n=thruster.GetOutputPort("thrust_n"),
         electrical_power_w=thruster.GetOutputPort("electrical_power_w"),
         current_velocity_ned=exposed.get("current_velocity_ned"),

@@ -14,15 +14,15 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.physics import actuators as law
 from augdrake.physics.scalar import GENERIC, math_for
-from augdrake.vehicles.params import ServoLimits, ThrusterParams
+from augdrake.vehicles.params import Actuators, ServoLimits, ThrusterParams
 
 
-def RateLimitedServo(limits: ServoLimits, quantity: str, unit: str):
+def servo_leaf(limits: ServoLimits, quantity: str, unit: str) -> SymbolicVectorSystem:
     """A rate-limited first-order servo, x' = clip((clip(cmd, min, max) - x)/tau, -rate, rate),
     as one Drake C++ ``SymbolicVectorSystem`` whose dynamics are the expression that
     ``augdrake.physics.actuators.servo_rate`` builds from symbolic variables (the same law,
-    written once), inside a Diagram that names its ports: input ``<quantity>_cmd_<unit>``,
-    output ``<quantity>_<unit>`` (the state: no feedthrough).
+    written once). Input ``u0`` = the command, output ``y0`` = the state (no feedthrough): the
+    Diagrams below give the ports their names.
 
     One leaf instead of a chain of six primitives (two saturations, two gains, an adder and an
     integrator) matters in big diagrams: every continuous-state change invalidates each
@@ -33,13 +33,43 @@ def RateLimitedServo(limits: ServoLimits, quantity: str, unit: str):
     x, cmd = Variable(f"{quantity}_{unit}"), Variable(f"{quantity}_cmd_{unit}")
     rate = law.servo_rate(GENERIC, x, cmd, limits.min, limits.max, limits.rate_per_s,
                           limits.time_constant_s)
+    return SymbolicVectorSystem(state=[x], input=[cmd], dynamics=[rate], output=[x])
+
+
+def RateLimitedServo(limits: ServoLimits, quantity: str, unit: str):
+    """One servo (:func:`servo_leaf`) in a Diagram that names its ports: input
+    ``<quantity>_cmd_<unit>``, output ``<quantity>_<unit>`` (the state: no feedthrough)."""
     b = DiagramBuilder()
-    position = b.AddNamedSystem("position", SymbolicVectorSystem(
-        state=[x], input=[cmd], dynamics=[rate], output=[x]))
+    position = b.AddNamedSystem("position", servo_leaf(limits, quantity, unit))
     b.ExportInput(position.get_input_port(0), f"{quantity}_cmd_{unit}")
     b.ExportOutput(position.get_output_port(0), f"{quantity}_{unit}")
     diagram = b.Build()
     diagram.set_name(quantity)
+    return diagram
+
+
+# (leaf name, quantity, unit, Actuators field) of a glider's three servos
+SERVOS = (("battery", "battery_position", "m", "battery_position_m"),
+          ("pump", "ballast_volume", "m3", "ballast_volume_m3"),
+          ("fin", "fin_angle", "rad", "fin_angle_rad"))
+
+
+def Servos(actuators: Actuators):
+    """A glider's battery drive, buoyancy pump and fin servo (:func:`servo_leaf` each, leaves
+    ``battery``, ``pump``, ``fin``) in one Diagram: inputs ``battery_position_cmd_m``,
+    ``ballast_volume_cmd_m3``, ``fin_angle_cmd_rad``; outputs ``battery_position_m``,
+    ``ballast_volume_m3``, ``fin_angle_rad``.
+
+    One Diagram for the three rather than a :func:`RateLimitedServo` each: every nested
+    Diagram adds a context level that each state and time change walks, and three of them per
+    glider cost benchmark (d) (ten gliders) 18 % of its run time (0.5 h: 20.4 -> 16.9 s)."""
+    b = DiagramBuilder()
+    for leaf, quantity, unit, field_name in SERVOS:
+        s = b.AddNamedSystem(leaf, servo_leaf(getattr(actuators, field_name), quantity, unit))
+        b.ExportInput(s.get_input_port(0), f"{quantity}_cmd_{unit}")
+        b.ExportOutput(s.get_output_port(0), f"{quantity}_{unit}")
+    diagram = b.Build()
+    diagram.set_name("servos")
     return diagram
 
 
