@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Multiplexer
 
 from augdrake.diagrams.glider import GliderPorts, add_glider
 from augdrake.diagrams.world import add_vehicle_environment
@@ -190,12 +189,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
             from augdrake.systems.navigation import add_navigation
             altitude = None
             if "altimeter" in h.sensors:
-                mux = builder.AddNamedSystem(f"{name}/altitude_mux", Multiplexer([1, 1]))
-                builder.Connect(h.sensors["altimeter"].GetOutputPort("altitude_m"),
-                                mux.get_input_port(0))
-                builder.Connect(h.sensors["altimeter"].GetOutputPort("altitude_valid"),
-                                mux.get_input_port(1))
-                altitude = mux.get_output_port()
+                altitude = h.sensors["altimeter"].GetOutputPort("altitude")
             h.navigation = add_navigation(
                 builder, entry.navigation.with_seed(seed), frame, state=glider.state,
                 battery_position=glider.battery_position_m,

@@ -308,8 +308,8 @@ class Altimeter(_RangeSensor):
 
     Outputs (held between pings, period ``cfg.period_s``): ``altitude_m`` (slant range to the
     seafloor along the beam cone, the shortest of its centre ray and four rays on the cone, with
-    noise sigma_m + sigma_fraction * r; NaN when invalid) and ``altitude_valid`` (1/0: a return
-    within [min_range, max_range] and no dropout).
+    noise sigma_m + sigma_fraction * r; NaN when invalid), ``altitude_valid`` (1/0: a return
+    within [min_range, max_range] and no dropout) and ``altitude`` (both: [altitude_m, valid]).
 
     Optional input ``ping_interval_s`` (the Slocum mission's c_alt_time, from
     ``SlocumController.altimeter_ping_interval_s``): < 0 the altimeter is off (outputs NaN /
@@ -338,6 +338,10 @@ class Altimeter(_RangeSensor):
             self.xd_ticket()})
         self.DeclareVectorOutputPort("altitude_valid", 1, lambda c, o: o.SetAtIndex(
             0, c.get_discrete_state(self._xd).GetAtIndex(1)), prerequisites_of_calc={
+            self.xd_ticket()})
+        # Both as one vector, the navigation's ``altitude`` input (one read per tick).
+        self.DeclareVectorOutputPort("altitude", 2, lambda c, o: o.SetFromVector(
+            c.get_discrete_state(self._xd).value()[:2]), prerequisites_of_calc={
             self.xd_ticket()})
 
     def measure(self, query, state) -> float:
