@@ -388,8 +388,7 @@ class Surface(Behavior):
                 return False
         elif self.sub == 9:
             if dt_sub >= s["u_thruster_burst_secs"]:
-                self._go(eng, 10)
-                self.fixes_before = self.fixes
+                self._await_final_fix(eng)
         elif self.sub == 10:
             if self.fixes > self.fixes_before or \
                     dt_sub >= self.arg(eng, "gps_postfix_wait_time"):
@@ -424,8 +423,11 @@ class Surface(Behavior):
                 self.end_action(eng) != 0:
             self._go(eng, 9)
         else:
-            self._go(eng, 10)
-            self.fixes_before = self.fixes
+            self._await_final_fix(eng)
+
+    def _await_final_fix(self, eng):
+        self._go(eng, 10)
+        self.fixes_before = self.fixes      # substate 10 ends at the next one
 
     def on_end(self, eng):
         eng.t_surface_end = eng.t
