@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
-from augdrake.systems.actuators import Servos, Thruster
+from augdrake.systems.actuators import SERVOS, Servos, Thruster
 from augdrake.systems.glider_dynamics import GliderDynamics
 from augdrake.vehicles.params import VehicleParams
 
@@ -72,7 +72,7 @@ def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None 
     act = params.actuators
     plant = builder.AddNamedSystem(f"{name}/plant", make_plant(params))
     servos = builder.AddNamedSystem(f"{name}/servos", Servos(act))
-    battery, pump, fin = (servos.GetSubsystemByName(n) for n in ("battery", "pump", "fin"))
+    battery, pump, fin = (servos.GetSubsystemByName(leaf) for leaf, *_ in SERVOS)
     thruster = builder.AddNamedSystem(
         f"{name}/thruster", Thruster(act.thruster, params.reference_density_kg_m3))
 
