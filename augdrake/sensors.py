@@ -30,8 +30,8 @@ PA_PER_BAR = 1.0e5
 PA_PER_DBAR = 1.0e4
 
 # Stream identifiers keep the noise of different quantities of one sensor independent.
-STREAM_PRESSURE, STREAM_ATTITUDE, STREAM_COMPASS, STREAM_GPS, STREAM_GPS_TTFF, STREAM_USBL = \
-    range(1, 7)
+STREAM_PRESSURE, STREAM_ATTITUDE, STREAM_COMPASS, STREAM_GPS, STREAM_GPS_TTFF, STREAM_USBL, \
+    STREAM_DVL_VELOCITY, STREAM_DVL_RANGE = range(1, 9)
 
 
 def wrap_2pi(a: float) -> float:

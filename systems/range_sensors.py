@@ -49,6 +49,7 @@ from pydrake.systems.sensors import CameraInfo
 
 from augdrake.config import check
 from augdrake.environment.tiles import TileGrid
+from augdrake.sensors import STREAM_DVL_RANGE, STREAM_DVL_VELOCITY, NoiseStream
 
 from .bathymetry import (RENDERER, R_WN, is_tile_registered, rotation_ned_body,
                          vehicle_world_pose)
@@ -410,6 +411,10 @@ class Dvl(_RangeSensor):
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
                                  [(2, 1), (1, 2), (0, 1), (1, 0)], self.p_BS)
         self._current = self.DeclareVectorInputPort("current_velocity_ned", 3)
+        # Counter-based noise (ping index k = t / period), like the navigation sensors: a
+        # deep-water ping costs a few us of Python floats instead of a reseeded numpy Generator
+        self._noise_v = NoiseStream(cfg.seed, STREAM_DVL_VELOCITY, 4)
+        self._noise_r = NoiseStream(cfg.seed, STREAM_DVL_RANGE, 4)
         init = np.full(6, np.nan)
         init[3] = 0.0
         init[4] = 0.0
@@ -448,6 +453,11 @@ class Dvl(_RangeSensor):
             self._B_pinv = np.linalg.pinv(self.beams.dirs_b)
         return self._B_pinv
 
+    def _pinv_rows(self):
+        if getattr(self, "_P_rows", None) is None:
+            self._P_rows = self.water_track_solver().tolist()
+        return self._P_rows
+
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
         c = self.cfg
@@ -456,7 +466,7 @@ class Dvl(_RangeSensor):
         if ranges is not None:
             ok = np.isfinite(ranges)
             n_ok = int(np.count_nonzero(ok))
-        g = self._rng(c.seed, context.get_time())
+        k = int(round(context.get_time() / self.period))
         B = self.beams.dirs_b
         # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin), in the
         # operation order of np.cross (which costs ~15 us on 3-vectors).
@@ -466,9 +476,10 @@ class Dvl(_RangeSensor):
         vb1 = float(state[7]) + (w2 * r0 - w0 * r2)
         vb2 = float(state[8]) + (w0 * r1 - w1 * r0)
         out = self._out_init.copy()
-        noise = g.standard_normal(4) * c.sigma_mps
+        sig = c.sigma_mps
+        n0, n1, n2, n3 = self._noise_v.normals(k)
         if n_ok >= 3:
-            radial = B @ np.array([vb0, vb1, vb2]) + noise
+            radial = B @ np.array([vb0, vb1, vb2]) + np.array([n0, n1, n2, n3]) * sig
             sol, *_ = np.linalg.lstsq(B[ok], radial[ok], rcond=None)
             out[0:3] = sol
             out[3], out[4] = 1.0, 1.0
@@ -482,7 +493,11 @@ class Dvl(_RangeSensor):
             phi, th, psi = float(state[3]), float(state[4]), float(state[5])
             cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
             cp, sp = math.cos(psi), math.sin(psi)
-            e0, e1, e2 = (self.water_track_solver() @ noise).tolist()
+            P = self._pinv_rows()
+            n0, n1, n2, n3 = n0 * sig, n1 * sig, n2 * sig, n3 * sig
+            e0 = P[0][0] * n0 + P[0][1] * n1 + P[0][2] * n2 + P[0][3] * n3
+            e1 = P[1][0] * n0 + P[1][1] * n1 + P[1][2] * n2 + P[1][3] * n3
+            e2 = P[2][0] * n0 + P[2][1] * n1 + P[2][2] * n2 + P[2][3] * n3
             out[0] = vb0 - (ct * cp * cn + ct * sp * ce - st * cd) + e0
             out[1] = vb1 - ((sf * st * cp - cf * sp) * cn + (sf * st * sp + cf * cp) * ce
                             + sf * ct * cd) + e1
@@ -492,7 +507,7 @@ class Dvl(_RangeSensor):
         if ranges is None:
             ranges = self._no_ranges
         if c.sigma_range_m > 0:
-            ranges = ranges + g.standard_normal(4) * c.sigma_range_m
+            ranges = ranges + np.array(self._noise_r.normals(k)) * c.sigma_range_m
         discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
         discrete_state.get_mutable_vector(self._xr).SetFromVector(ranges)
         for hook in self._ping_hooks:

@@ -89,7 +89,8 @@ def test_dvl_scalar_water_track_equals_the_least_squares_of_the_noisy_beams():
         ctx.SetTime(4.0 * k)
         dvl._ping(ctx, xd)
         got = xd.get_vector(0).CopyToVector()
-        noise = dvl._rng(dvl.cfg.seed, 4.0 * k).standard_normal(4) * dvl.cfg.sigma_mps
+        ping = int(round(4.0 * k / dvl.cfg.period_s))            # the ping index of t
+        noise = np.array(dvl._noise_v.normals(ping)) * dvl.cfg.sigma_mps
         v = x[6:9] + np.cross(x[9:12], dvl.p_BS) - rotation_ned_body(*x[3:6]).T @ c
         ref, *_ = np.linalg.lstsq(B, B @ v + noise, rcond=None)
         np.testing.assert_allclose(got[0:3], ref, rtol=0, atol=1e-12)
