@@ -223,6 +223,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                                     attrs=dict(origin_lat=scenario.origin.lat_deg,
                                                origin_lon=scenario.origin.lon_deg))
             files.append(nc)
+            if h.log_dir is not None:
+                # The OG1.0 file of what the glider recorded (its dba), for glider tools
+                from .io.og1 import dba_to_og1
+                for dba in sorted(Path(h.log_dir).glob("*.dba")):
+                    files.append(dba_to_og1(dba, platform_name=name,
+                                            attrs=dict(scenario=scenario.name)))
         if h.log_dir is not None:
             files.extend(sorted(h.log_dir.glob("*")))
         else:

@@ -98,7 +98,11 @@ class DbaWriter:
 def read_dba(path):
     """(tags dict, names, units, data array rows x sensors). Bad files raise InputError."""
     path = Path(path)
-    lines = path.read_text().splitlines()
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read the dba: {e.strerror if isinstance(e, OSError) else e}",
+                         file=str(path))
     tags = {}
     i = 0
     while i < len(lines) and ":" in lines[i] and not lines[i].startswith(" "):
@@ -120,8 +124,17 @@ def read_dba(path):
     if len(names) != n or len(units) != n:
         raise InputError(f"label lines list {len(names)} names and {len(units)} units, header "
                          f"says {n}", file=str(path), line=i + 1)
+    body = lines[i + nlabel:]
+    try:        # numpy's C parser (a 30-day log has ~650,000 rows); the loop below names errors
+        data = np.loadtxt(body, dtype=float, ndmin=2)
+        if data.size == 0:
+            data = data.reshape(0, n)
+        if data.shape[1] == n:
+            return tags, names, units, data
+    except ValueError:
+        pass
     rows = []
-    for j, ln in enumerate(lines[i + nlabel:], start=i + nlabel + 1):
+    for j, ln in enumerate(body, start=i + nlabel + 1):
         parts = ln.split()
         if not parts:
             continue

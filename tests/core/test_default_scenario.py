@@ -176,3 +176,27 @@ def test_rk3_step_is_capped_at_the_roll_mode_stability_limit():
     assert scenario_simulator_config(scn, ["kinematic"] * 3, [kin] * 3).max_step_size == 10.0
     scn.simulator = {"max_step_size": 0.5}
     assert scenario_simulator_config(scn, ["dynamic"] * 10, [field] * 10).max_step_size == 0.5
+
+
+def test_default_run_writes_og1(default_run):
+    """The README's run leaves an OG1.0 file of the glider's own record (its dba): one
+    measurement per control cycle, GPS fixes only at the surface, the dives in PHASE, and the
+    dead-reckoned track near the simulator's truth."""
+    import netCDF4
+    from augdrake.io.dba import read_dba
+    from augdrake.io.og1 import PHASE_ASCENT, PHASE_DESCENT, PHASE_SURFACING
+    _, out = default_run
+    files = list((out / "glider1").glob("unit_glider1_*_P.nc"))
+    assert len(files) == 1
+    _, names, _, data = read_dba(out / "glider1" / "bb_yo.dba")
+    with netCDF4.Dataset(files[0]) as nc:
+        assert len(nc.dimensions["N_MEASUREMENTS"]) == data.shape[0]
+        ph = nc["PHASE"][:]
+        assert {PHASE_ASCENT, PHASE_DESCENT, PHASE_SURFACING} <= set(ph.tolist())
+        fix = ~np.ma.getmaskarray(nc["TIME_GPS"][:])
+        assert fix.sum() >= 2
+        assert np.all(np.asarray(nc["DEPTH"][:])[fix] < 1.0)      # fixes only at the surface
+        lat, lat_true = nc["LATITUDE"][:], nc["LATITUDE_TRUE"][:]
+        ok = ~np.ma.getmaskarray(lat) & ~np.ma.getmaskarray(lat_true)
+        assert ok.sum() > 0.9 * len(lat)
+        assert np.max(np.abs(lat[ok] - lat_true[ok])) * 111e3 < 150.0   # DR error < 150 m

@@ -1,0 +1,129 @@
+"""OG1.0 NetCDF from a dba mission log: variables, units, GPS rows, PHASE, errors."""
+
+import netCDF4
+import numpy as np
+import pytest
+
+from augdrake.errors import InputError
+from augdrake.io.dba import DbaWriter
+from augdrake.io.og1 import (PHASE_ASCENT, PHASE_DESCENT, PHASE_INFLEXION, PHASE_PARKING,
+                             PHASE_PROPELLED, PHASE_SURFACING, dba_to_og1, glider_phase)
+
+T0 = 1618066320.0            # 2021-04-10 14:52:00 UTC
+NAMES = ["m_present_time", "m_mission_start_time", "m_depth", "m_pressure", "m_depth_rate",
+         "m_lat", "m_lon", "m_gps_lat", "m_gps_lon", "m_gps_status", "m_heading", "m_pitch",
+         "m_roll", "m_tot_num_inflections", "m_thruster_power", "xs_true_lat", "xs_true_lon"]
+UNITS = ["timestamp", "timestamp", "m", "bar", "m/s", "lat", "lon", "lat", "lon", "enum",
+         "rad", "rad", "rad", "nodim", "watt", "nodim", "nodim"]
+
+
+def _profile():
+    """4 s cycles: 3 at the surface with GPS, a dive to 20 m, an inflection, a climb with the
+    thruster on for 3 cycles, and 3 more surface cycles with a new fix."""
+    depth = [0.0, 0.0, 0.0] + list(np.arange(2.0, 21.0, 2.0)) + list(np.arange(18.0, 0.0, -2.0)) \
+        + [0.0, 0.0, 0.0]
+    n = len(depth)
+    t = T0 + 4.0 * np.arange(n)
+    rate = np.gradient(depth, t)
+    infl = np.zeros(n)
+    k = int(np.argmax(depth))
+    infl[k + 1:] = 1
+    thr = np.zeros(n)
+    thr[k + 4:k + 7] = 3.5
+    rows = []
+    for i in range(n):
+        at_surface = depth[i] == 0.0
+        fix = (3949.2000 if i < 3 else 3949.3000) if at_surface else 3949.2000
+        rows.append([t[i], T0, depth[i], depth[i] / 10.0, rate[i],
+                     69696969.0 if i == 0 else 3949.2 + 0.001 * i, -7037.2 - 0.001 * i,
+                     fix if (at_surface or i > 2) else 69696969.0, -7037.2,
+                     0.0 if at_surface else 1.0,
+                     np.radians(-10.0 + i), np.radians(-26.0), np.radians(1.0), infl[i],
+                     thr[i], 3949.2 + 0.001 * i, -7037.2 - 0.001 * i])
+    return np.array(rows), k
+
+
+def _write(path, rows, names=NAMES, units=UNITS):
+    with DbaWriter(path, names, units, mission_name="test.mi", glider="unit_097") as w:
+        for r in rows:
+            w.write_row(r)
+    return path
+
+
+def test_og1_variables_units_and_attributes(tmp_path):
+    rows, k = _profile()
+    nc_path = dba_to_og1(_write(tmp_path / "t.dba", rows), platform_name="g1",
+                         attrs={"contributor_name": "A. Pilot"})
+    assert nc_path.name == "unit_g1_20210410T145200_P.nc"
+    with netCDF4.Dataset(nc_path) as nc:
+        assert nc.data_model == "NETCDF4" and nc.featureType == "trajectory"
+        assert "OG-1.0" in nc.Conventions and nc.id == "unit_g1_20210410T145200_P"
+        for a in ("title", "platform", "platform_vocabulary", "rtqc_method", "start_date",
+                  "date_created", "contributor_name", "contributor_email"):
+            assert getattr(nc, a)
+        assert nc.contributor_name == "A. Pilot"
+        # the simulated end time (the last row), not the wall clock: reproducible files
+        assert nc.date_created == "20210410T145336"            # T0 + 96 s
+        np.testing.assert_array_equal(nc["TIME"][:], rows[:, 0])
+        np.testing.assert_allclose(nc["DEPTH"][:], rows[:, 2])
+        np.testing.assert_allclose(nc["PRES"][:], rows[:, 3] * 10.0, rtol=1e-6)  # bar -> dbar
+        lat = nc["LATITUDE"][:]
+        assert np.ma.is_masked(lat[0])                              # 69696969: no value yet
+        np.testing.assert_allclose(lat[1:], 39.0 + (49.2 + 0.001 * np.arange(1, len(rows))) / 60)
+        np.testing.assert_allclose(nc["LONGITUDE"][:], -(70.0 + (37.2 + 0.001 *
+                                                                 np.arange(len(rows))) / 60))
+        np.testing.assert_allclose(nc["HEADING"][:], np.mod(-10.0 + np.arange(len(rows)), 360),
+                                   atol=1e-4)
+        np.testing.assert_allclose(nc["PITCH"][:], -26.0, atol=1e-5)
+        # A fix counts once, on the cycle it arrives: the first surface fix and the new one
+        tg = nc["TIME_GPS"][:]
+        got = np.flatnonzero(~np.ma.getmaskarray(tg))
+        first_new = int(np.flatnonzero(rows[:, 9] == 0)[3])
+        assert got.tolist() == [0, first_new]
+        np.testing.assert_allclose(nc["LATITUDE_GPS"][:][got], [39.82, 39 + 49.3 / 60])
+        assert nc["TRAJECTORY"][...] == "unit_g1_20210410T145200"
+        assert nc["PLATFORM_MODEL"][...] == "Slocum G2"
+        assert float(nc["DEPLOYMENT_TIME"][...]) == T0
+        np.testing.assert_allclose(float(nc["DEPLOYMENT_LATITUDE"][...]), 39.82)
+        assert "LATITUDE_TRUE" in nc.variables
+        ph = nc["PHASE"][:]
+        assert ph[0] == PHASE_SURFACING and ph[-1] == PHASE_SURFACING
+        assert ph[4] == PHASE_DESCENT and ph[k] == PHASE_INFLEXION
+        assert set(ph[k + 4:k + 7]) == {PHASE_PROPELLED}
+        assert ph[k + 8] == PHASE_ASCENT
+
+
+def test_phase_rules():
+    depth = np.array([0.5, 5.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 8.0])
+    rate = np.array([0.0, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, -0.2])
+    infl = np.zeros(9)
+    ph = glider_phase(depth, rate, infl, None)
+    assert ph.tolist() == [PHASE_SURFACING, PHASE_DESCENT, PHASE_DESCENT] + \
+        [PHASE_PARKING] * 5 + [PHASE_ASCENT]
+
+
+def test_og1_errors_name_the_file_and_field(tmp_path):
+    rows, _ = _profile()
+    p = _write(tmp_path / "no_time.dba", rows[:, 1:], NAMES[1:], UNITS[1:])
+    with pytest.raises(InputError, match="m_present_time") as e:
+        dba_to_og1(p)
+    assert "no_time.dba" in str(e.value)
+    with pytest.raises(InputError, match="cannot read"):
+        dba_to_og1(tmp_path / "missing.dba")
+    keep = [i for i, n in enumerate(NAMES) if n not in ("m_depth", "m_pressure")]
+    p = _write(tmp_path / "no_depth.dba", rows[:, keep], [NAMES[i] for i in keep],
+               [UNITS[i] for i in keep])
+    with pytest.raises(InputError, match="m_depth"):
+        dba_to_og1(p)
+
+
+def test_og1_cli(tmp_path):
+    from augdrake.cli.main import main
+    rows, _ = _profile()
+    p = _write(tmp_path / "c.dba", rows)
+    assert main(["og1", str(p), "-o", str(tmp_path / "x.nc"), "--serial", "unit_097",
+                 "--observed", "--attr", "institution=WHOI"]) == 0
+    with netCDF4.Dataset(tmp_path / "x.nc") as nc:
+        assert nc.institution == "WHOI" and "simulated" not in nc.title
+        assert nc["PLATFORM_SERIAL_NUMBER"][...] == "unit_097"
+    assert main(["og1", str(p), "--attr", "novalue"]) == 2
