@@ -10,6 +10,7 @@ a tangent plane that drops away with the Earth's curvature.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from pyproj import Geod, Transformer
@@ -46,3 +47,52 @@ class LocalFrame:
 def distance_m(lat1, lon1, lat2, lon2):
     """Geodesic distance on WGS84 (m)."""
     return WGS84.inv(lon1, lat1, lon2, lat2)[2]
+
+
+# UTM latitude bands C..X (no I, O): 8 degrees each from 80 S; X spans 72-84 N.
+UTM_BANDS = "CDEFGHJKLMNPQRSTUVWX"
+
+
+def utm_band_letter(zc: int) -> str | None:
+    """The band letter of Slocum's ``utm_zc`` byte: the letter's index from 'A' = 0, so the
+    masterdata default 19 is 'T' (with zone ``utm_zd`` 19: 19T, New England). None when the
+    index is not a UTM band (A, B, I, O, Y, Z or out of range)."""
+    zc = int(zc)
+    if not 0 <= zc < 26:
+        return None
+    letter = chr(ord("A") + zc)
+    return letter if letter in UTM_BANDS else None
+
+
+def check_utm(zd, zc) -> str | None:
+    """A problem with a UTM zone number / Slocum band byte, or None."""
+    if int(zd) != zd or not 1 <= int(zd) <= 60:
+        return f"utm_zd {zd:g} is not a UTM zone (1..60)"
+    if int(zc) != zc or utm_band_letter(zc) is None:
+        return (f"utm_zc {zc:g} is not a UTM latitude band (the letter's index from A = 0: "
+                f"C = 2 .. X = 23, no I or O; e.g. T = 19)")
+    return None
+
+
+def utm_band_latitudes(letter: str) -> tuple[float, float]:
+    i = UTM_BANDS.index(letter)
+    lo = -80.0 + 8.0 * i
+    return lo, (84.0 if letter == "X" else lo + 8.0)
+
+
+@lru_cache(maxsize=None)
+def _utm_transformer(zone: int, south: bool) -> Transformer:
+    # WGS 84 / UTM zone N: EPSG 32601..32660 (north), 32701..32760 (south)
+    return Transformer.from_crs(f"EPSG:{(32700 if south else 32600) + zone}", "EPSG:4326",
+                                always_xy=True)
+
+
+def utm_to_latlon(zd: int, zc: int, easting_m: float, northing_m: float) -> tuple[float, float]:
+    """(lat, lon) in degrees of a WGS84 UTM position; the hemisphere comes from the band (N and
+    above: north, northing from the equator; C..M: south, false northing 10,000 km)."""
+    problem = check_utm(zd, zc)
+    if problem:
+        raise ValueError(problem)
+    south = utm_band_letter(zc) < "N"
+    lon, lat = _utm_transformer(int(zd), south).transform(float(easting_m), float(northing_m))
+    return lat, lon

@@ -134,6 +134,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
 
     stop = _StopRequest()
 
+    succeeded = EventStatus.Succeeded()     # called after every step: no new object each time
+    show = prog.update if prog.enabled else None
+
     def monitor(context):
         t = context.get_time()
         if t >= next_log[0]:
@@ -141,11 +144,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             next_log[0] = t + period
             if on_sample is not None:   # e.g. benchmarks/run.py: memory over simulated time
                 on_sample(t)
-        prog.update(t)
+        if show is not None:
+            show(t)
         if stop.requested:
             # End the run between steps, so nothing unwinds through Drake mid-step.
             return EventStatus.ReachedTermination(None, "interrupted by the user")
-        return EventStatus.Succeeded()
+        return succeeded
 
     view = None
     if meshcat or record_html:

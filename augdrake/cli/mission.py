@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..geo import utm_band_letter, utm_to_latlon
 from ..slocum import defaults as D
 from ..slocum.mission import parse_mission
 
@@ -83,6 +84,10 @@ def run_check(args) -> int:
             for i, w in enumerate(b.waypoints):
                 if w.units == 2:
                     pos = f"lat {w.lat_deg:.6f} lon {w.lon_deg:.6f}  (DDMM {w.y:g} {w.x:g})"
+                elif w.units == 1:
+                    lat, lon = utm_to_latlon(w.utm_zd, w.utm_zc, w.x, w.y)
+                    pos = (f"lat {lat:.6f} lon {lon:.6f}  (UTM {w.utm_zd}"
+                           f"{utm_band_letter(w.utm_zc)} {w.x:g} E {w.y:g} N)")
                 else:
                     pos = f"LMC x {w.x:g} m east, y {w.y:g} m north"
                 print(f"      waypoint {i}: {pos}  {Path(w.file).name}:{w.line}", file=out)

@@ -22,7 +22,7 @@ import copy
 import math
 from dataclasses import dataclass
 
-from ..geo import LocalFrame
+from ..geo import LocalFrame, utm_to_latlon
 from ..status import STATUS_INDEX as SI
 from . import defaults as D
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
@@ -565,7 +565,9 @@ class GotoWpt(_Nav):
     def _target(self, eng):
         from .mission import Waypoint
         return eng.waypoint_lmc(Waypoint(self.arg(eng, "wpt_x"), self.arg(eng, "wpt_y"),
-                                         self.iarg(eng, "wpt_units")))
+                                         self.iarg(eng, "wpt_units"),
+                                         utm_zd=self.iarg(eng, "utm_zd"),
+                                         utm_zc=self.iarg(eng, "utm_zc")))
 
     def run(self, eng):
         if self.k.refs:                   # a BSD may move the target every cycle
@@ -1095,7 +1097,9 @@ class SlocumEngine:
             return self.latlon_to_lmc(ddmm_to_deg(w.y), ddmm_to_deg(w.x))
         if w.units == 0:
             return (w.x, w.y)
-        raise ValueError("UTM waypoints are not supported")
+        if w.units == 1:        # spec 6.3: UTM -> lat/lon -> LMC
+            return self.latlon_to_lmc(*utm_to_latlon(w.utm_zd, w.utm_zc, w.x, w.y))
+        raise ValueError(f"unknown waypoint units {w.units}")
 
     # ---------------------------------------------------------------- activation codes
     def when(self, b: Behavior, code: int, *, start: bool) -> bool:

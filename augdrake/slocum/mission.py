@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from ..geo import check_utm, utm_band_latitudes, utm_band_letter, utm_to_latlon
 from . import defaults as D
 
 INVALID_LATLON = 69696969.0
@@ -69,12 +70,15 @@ class ArgValue:
 @dataclass(frozen=True)
 class Waypoint:
     """One goto_list waypoint. units 2: x = longitude, y = latitude (signed DDMM.MMMM);
-    units 0: LMC metres (x east, y north); units 1: UTM (x easting, y northing)."""
+    units 0: LMC metres (x east, y north); units 1: UTM (x easting, y northing) in zone
+    ``utm_zd`` and band ``utm_zc`` (Slocum's byte: the band letter's index from A = 0)."""
     x: float
     y: float
     units: int
     file: str | None = None
     line: int | None = None
+    utm_zd: int = 19
+    utm_zc: int = 19
 
     @property
     def lat_deg(self) -> float:
@@ -445,7 +449,14 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str) ->
         try:
             D.deref_name(av.value)
         except ValueError as e:
-            ctx.error(str(e), f, ln, name)
+            hint = ""
+            if name.startswith(("wpt_x", "wpt_y")):
+                # a UTM northing north of ~9 N is >= 1e6 too: the language cannot say it
+                hint = ("; a UTM coordinate this large cannot be written as a literal (values "
+                        ">= 1,000,000 are references): set it in a u_mission_param "
+                        "(sensor: u_mission_param_a(X) ...) and give its reference, e.g. "
+                        "1000000, to goto_wpt")
+            ctx.error(str(e) + hint, f, ln, name)
         return av          # resolved every cycle; range checks do not apply
     v = av.value
     if adef.integral and v != round(v):
@@ -653,9 +664,11 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
                       "heading_value")
     elif rb.name == "goto_wpt":
         if int(args["wpt_units"].value) == 1:
-            ctx.error("UTM waypoints (wpt_units 1) are not supported yet; use 2 (DDMM)",
-                      args["wpt_units"].file or f, args["wpt_units"].line or rb.line,
-                      "wpt_units")
+            xa, ya = args["wpt_x"], args["wpt_y"]
+            if xa.ref is None and ya.ref is None:
+                _check_utm_waypoint(ctx, args, xa, ya, f, rb, "wpt_x")
+            else:
+                _check_utm_zone(ctx, args, f, rb)
         elif int(args["wpt_units"].value) == 2:
             for k, kind in (("wpt_x", "longitude"), ("wpt_y", "latitude")):
                 av = args[k]
@@ -669,6 +682,38 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
             ctx.warn("autoballast (use_bpump 0) is not implemented; flying it as absolute "
                      "(mode 2) with the bpump_value", ub.file, ub.line, prefix + "use_bpump")
     return spec
+
+
+def _check_utm_zone(ctx, args, f, rb) -> bool:
+    zd, zc = args["utm_zd"], args["utm_zc"]
+    bad = check_utm(zd.value, zc.value)
+    if bad:
+        av = zc if "utm_zc" in bad else zd
+        ctx.error(bad, av.file or f, av.line or rb.line, "utm_zc" if av is zc else "utm_zd")
+        return False
+    return True
+
+
+def _check_utm_waypoint(ctx, args, xa, ya, f, rb, field_name) -> bool:
+    """A UTM waypoint (spec 6.3, wpt_units 1): a real zone and band, an easting inside a zone
+    and a position that falls in the named band. True when usable."""
+    if not _check_utm_zone(ctx, args, f, rb):
+        return False
+    e, n = xa.value, ya.value
+    if not (100_000.0 <= e <= 900_000.0 and 0.0 <= n <= 10_000_000.0):
+        ctx.error(f"UTM easting {e:g} / northing {n:g} m is outside a zone (easting "
+                  "100,000-900,000 m, northing 0-10,000,000 m)", xa.file or f,
+                  xa.line or rb.line, field_name)
+        return False
+    zd, zc = int(args["utm_zd"].value), int(args["utm_zc"].value)
+    letter = utm_band_letter(zc)
+    lat, _ = utm_to_latlon(zd, zc, e, n)
+    lo, hi = utm_band_latitudes(letter)
+    if not lo - 0.5 <= lat <= hi + 0.5:
+        ctx.warn(f"UTM waypoint ({e:g} E, {n:g} N) in zone {zd}{letter} lies at latitude "
+                 f"{lat:.3f}, outside band {letter} ({lo:g} to {hi:g}): check utm_zc",
+                 xa.file or f, xa.line or rb.line, field_name)
+    return True
 
 
 def _check_num_waypoints(ctx, args, count, p, rb):
@@ -702,14 +747,22 @@ def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
                           rb.line, f"wpt_x_{n}")
                 continue
             units = int(ua.value)
+            if xa.ref is not None or ya.ref is not None:
+                ctx.error(f"inline goto_list waypoints are read once, at load: wpt_x_{n}/"
+                          f"wpt_y_{n} cannot be u_mission_param references (goto_wpt resolves "
+                          "them every cycle)", xa.file or f, xa.line or rb.line, f"wpt_x_{n}")
+                continue
             if ua.origin == "default" and (abs(xa.value) > 1000 or abs(ya.value) > 1000):
                 ctx.warn(f"wpt_units_{n} not given, so wpt_x_{n}/wpt_y_{n} are LMC metres "
                          f"({xa.value:g}, {ya.value:g}); these look like DDMM lat/lon - add "
                          f"'b_arg: wpt_units_{n}(enum) 2' if so", xa.file, xa.line,
                          f"wpt_units_{n}")
             if units == 1:
-                ctx.error("UTM waypoints (wpt_units 1) are not supported yet; use 2 (DDMM)",
-                          ua.file or f, ua.line or rb.line, f"wpt_units_{n}")
+                if not _check_utm_waypoint(ctx, args, xa, ya, f, rb, f"wpt_x_{n}"):
+                    continue
+                spec.waypoints.append(Waypoint(xa.value, ya.value, 1, xa.file, xa.line,
+                                               int(args["utm_zd"].value),
+                                               int(args["utm_zc"].value)))
                 continue
             if units == 2:
                 bad = check_ddmm(xa.value, "longitude") or check_ddmm(ya.value, "latitude")
