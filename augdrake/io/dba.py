@@ -95,22 +95,35 @@ class DbaWriter:
         self.close()
 
 
-def read_dba(path):
-    """(tags dict, names, units, data array rows x sensors). Bad files raise InputError."""
+def read_dba(path, columns=None):
+    """(tags dict, names, units, data array rows x sensors). Bad files raise InputError.
+
+    ``columns``: read only these sensors (those the file has, in this order): the rows are
+    parsed straight from the file, so a 30-day log (~650,000 rows of ~150 values, ~0.6 GB of
+    text) never sits in memory as text, only the selected columns as floats."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read the dba: {e.strerror if isinstance(e, OSError) else e}",
-                         file=str(path))
+        f = open(path)
+    except OSError as e:
+        raise InputError(f"cannot read the dba: {e.strerror}", file=str(path))
+    try:
+        with f:
+            return _read_dba(f, path, columns)
+    except UnicodeDecodeError as e:
+        raise InputError(f"cannot read the dba: {e}", file=str(path))
+
+
+def _read_dba(f, path, columns):
     tags = {}
-    i = 0
-    while i < len(lines) and ":" in lines[i] and not lines[i].startswith(" "):
-        k, v = lines[i].split(":", 1)
+    i = 0                       # header lines consumed
+    line = f.readline()
+    while line and ":" in line and not line.startswith(" "):
+        k, v = line.split(":", 1)
         if " " in k.strip():
             break
         tags[k.strip()] = v.strip()
         i += 1
+        line = f.readline()
         if len(tags) == int(tags.get("num_ascii_tags", 10**6)):
             break
     try:
@@ -119,28 +132,47 @@ def read_dba(path):
     except (KeyError, ValueError):
         raise InputError("not a dba file: missing sensors_per_cycle / num_label_lines tags",
                          file=str(path), line=i + 1)
-    names = lines[i].split()
-    units = lines[i + 1].split()
+    names = line.split()
+    units = f.readline().split()
     if len(names) != n or len(units) != n:
         raise InputError(f"label lines list {len(names)} names and {len(units)} units, header "
                          f"says {n}", file=str(path), line=i + 1)
-    body = lines[i + nlabel:]
-    try:        # numpy's C parser (a 30-day log has ~650,000 rows); the loop below names errors
-        data = np.loadtxt(body, dtype=float, ndmin=2)
+    for _ in range(nlabel - 2):
+        f.readline()
+    first = i + nlabel + 1                  # line number of the first row
+    sel = list(range(n)) if columns is None else [names.index(c) for c in columns
+                                                  if c in names]
+    names, units = [names[j] for j in sel], [units[j] for j in sel]
+    start = f.tell()
+    try:        # numpy's C parser, streaming; the loop below names the bad line
+        data = np.loadtxt(f, dtype=float, ndmin=2, usecols=sel if sel else None)
         if data.size == 0:
-            data = data.reshape(0, n)
-        if data.shape[1] == n:
+            data = data.reshape(0, len(sel))
+        if data.shape[1] == len(sel):
             return tags, names, units, data
     except ValueError:
         pass
+    f.seek(start)
     rows = []
-    for j, ln in enumerate(body, start=i + nlabel + 1):
+    for j, ln in enumerate(f, start=first):
         parts = ln.split()
         if not parts:
             continue
         if len(parts) != n:
             raise InputError(f"row has {len(parts)} values, expected {n}", file=str(path),
                              line=j)
-        rows.append([float(p) for p in parts])
-    data = np.array(rows, dtype=float).reshape(len(rows), n)
+        try:
+            rows.append([float(parts[k]) for k in sel])
+        except ValueError:
+            bad = next(p for p in parts if not _is_number(p))
+            raise InputError(f"value {bad!r} is not a number", file=str(path), line=j)
+    data = np.array(rows, dtype=float).reshape(len(rows), len(sel))
     return tags, names, units, data
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -43,6 +43,11 @@ PHASE_METHOD = (
     "parking")
 
 _VOCAB = "https://vocab.nerc.ac.uk/collection/OG1/current/"
+# the dba columns an OG1 file is made of (only these are read: a 30-day log is ~0.6 GB)
+_COLUMNS = ("m_present_time", "m_mission_start_time", "m_depth", "m_pressure", "m_depth_rate",
+            "m_lat", "m_lon", "m_gps_lat", "m_gps_lon", "m_gps_status", "m_heading",
+            "m_pitch", "m_roll", "m_tot_num_inflections", "m_thruster_power", "xs_true_lat",
+            "xs_true_lon")
 
 
 def _degrees(v) -> np.ndarray:
@@ -95,7 +100,7 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     ``date_created`` is the last logged time, not the wall clock, so that one scenario and seed
     give the same file content."""
     dba_path = Path(dba_path)
-    tags, names, units, data = read_dba(dba_path)
+    tags, names, units, data = read_dba(dba_path, columns=_COLUMNS)
     col = {n: i for i, n in enumerate(names)}
 
     def get(name, required=False):

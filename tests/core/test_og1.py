@@ -127,3 +127,20 @@ def test_og1_cli(tmp_path):
         assert nc.institution == "WHOI" and "simulated" not in nc.title
         assert nc["PLATFORM_SERIAL_NUMBER"][...] == "unit_097"
     assert main(["og1", str(p), "--attr", "novalue"]) == 2
+
+
+def test_read_dba_selected_columns_and_bad_values(tmp_path):
+    from augdrake.io.dba import read_dba
+    rows, _ = _profile()
+    p = _write(tmp_path / "s.dba", rows)
+    _, names, units, data = read_dba(p, columns=["m_depth", "nonexistent", "m_present_time"])
+    assert names == ["m_depth", "m_present_time"] and units == ["m", "timestamp"]
+    np.testing.assert_array_equal(data, rows[:, [2, 0]])
+    _, names_all, _, full = read_dba(p)
+    assert names_all == NAMES and full.shape == rows.shape
+    text = p.read_text().splitlines()
+    text[20] = text[20].replace(text[20].split()[3], "abc", 1)
+    (tmp_path / "bad.dba").write_text("\n".join(text) + "\n")
+    with pytest.raises(InputError, match="'abc' is not a number") as e:
+        read_dba(tmp_path / "bad.dba")
+    assert "bad.dba:21" in str(e.value)
