@@ -119,8 +119,12 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     if depth is None and pres_bar is None:
         raise InputError("the dba has neither m_depth nor m_pressure (needed for OG1 DEPTH)",
                          file=str(dba_path), field="m_depth")
-    if depth is None:
-        depth = pres_bar * 10.0 * 0.9929       # dbar -> m, mid-latitude seawater (UNESCO)
+    lat = _degrees(get("m_lat")) if "m_lat" in col else None
+    lon = _degrees(get("m_lon")) if "m_lon" in col else None
+    if depth is None:           # TEOS-10 depth from pressure at the glider's latitude
+        import gsw
+        at = np.where(np.isfinite(lat), lat, 45.0) if lat is not None else 45.0
+        depth = -gsw.z_from_p(pres_bar * 10.0, at)
     name = platform_name or tags.get("filename", dba_path.stem).split("-")[0]
     serial = platform_serial or f"unit_{name}"
     start = get("m_mission_start_time")
@@ -128,8 +132,6 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     ident = og1_id(serial, t0, data_mode)
     nc_path = Path(nc_path) if nc_path is not None else dba_path.parent / f"{ident}.nc"
 
-    lat = _degrees(get("m_lat")) if "m_lat" in col else None
-    lon = _degrees(get("m_lon")) if "m_lon" in col else None
     gps_ok = None
     if "m_gps_lat" in col and "m_gps_lon" in col:
         glat, glon = _degrees(get("m_gps_lat")), _degrees(get("m_gps_lon"))

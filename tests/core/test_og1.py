@@ -110,6 +110,14 @@ def test_og1_errors_name_the_file_and_field(tmp_path):
     assert "no_time.dba" in str(e.value)
     with pytest.raises(InputError, match="cannot read"):
         dba_to_og1(tmp_path / "missing.dba")
+    # pressure only: DEPTH from TEOS-10 (gsw) at the glider's latitude
+    keep = [i for i, n in enumerate(NAMES) if n != "m_depth"]
+    p = _write(tmp_path / "pres_only.dba", rows[:, keep], [NAMES[i] for i in keep],
+               [UNITS[i] for i in keep])
+    with netCDF4.Dataset(dba_to_og1(p, tmp_path / "p.nc")) as nc:
+        d = np.asarray(nc["DEPTH"][:])
+        assert np.all(np.abs(d - rows[:, 2]) < 0.01 * rows[:, 2] + 1e-9)  # ~0.7 % less at 39.8 N
+        assert d.max() < rows[:, 2].max()              # 20 dbar is a little less than 20 m
     keep = [i for i, n in enumerate(NAMES) if n not in ("m_depth", "m_pressure")]
     p = _write(tmp_path / "no_depth.dba", rows[:, keep], [NAMES[i] for i in keep],
                [UNITS[i] for i in keep])
