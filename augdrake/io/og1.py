@@ -77,6 +77,15 @@ def glider_phase(depth, depth_rate, inflections, thruster_w) -> np.ndarray:
     return phase
 
 
+def _finite(a) -> np.ndarray:
+    return a[np.isfinite(a)] if a is not None else np.zeros(0)
+
+
+def _first_finite(a) -> float:
+    f = _finite(a)
+    return float(f[0]) if len(f) else FILL
+
+
 def _stamp(t: float) -> str:
     return time.strftime("%Y%m%dT%H%M%S", time.gmtime(t))
 
@@ -245,14 +254,11 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
         scalar("DEPLOYMENT_TIME", t0, dtype="f8", long_name="date of deployment",
                standard_name="time", calendar="gregorian",
                units="seconds since 1970-01-01T00:00:00Z")
-        first = lambda a: float(a[np.isfinite(a)][0]) if a is not None and \
-            np.isfinite(a).any() else FILL                              # noqa: E731
-        dlat = first(glat if gps_ok is not None else lat)
-        dlon = first(glon if gps_ok is not None else lon)
+        dlat = _first_finite(glat if gps_ok is not None else lat)
+        dlon = _first_finite(glon if gps_ok is not None else lon)
         scalar("DEPLOYMENT_LATITUDE", dlat, dtype="f8", long_name="latitude of deployment")
         scalar("DEPLOYMENT_LONGITUDE", dlon, dtype="f8", long_name="longitude of deployment")
 
-        good = lambda a: a[np.isfinite(a)] if a is not None else np.zeros(0)  # noqa: E731
         g = dict(
             title="OceanGliders trajectory file" + (" (simulated)" if simulated else ""),
             platform="sub-surface gliders",
@@ -276,8 +282,8 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
             Conventions="CF-1.10, ACDD-1.3, OG-1.0",
             source=f"Slocum dba {dba_path.name}",
         )
-        for key, arr in (("geospatial_lat", good(lat)), ("geospatial_lon", good(lon)),
-                         ("geospatial_vertical", good(depth))):
+        for key, arr in (("geospatial_lat", _finite(lat)), ("geospatial_lon", _finite(lon)),
+                         ("geospatial_vertical", _finite(depth))):
             if len(arr):
                 g[f"{key}_min"], g[f"{key}_max"] = float(arr.min()), float(arr.max())
         if simulated:
