@@ -229,10 +229,15 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             files.append(nc)
             if h.log_dir is not None:
                 # The OG1.0 file of what the glider recorded (its dba), for glider tools
+                from .errors import InputError
                 from .io.og1 import dba_to_og1
                 for dba in sorted(Path(h.log_dir).glob("*.dba")):
-                    files.append(dba_to_og1(dba, platform_name=name,
-                                            attrs=dict(scenario=scenario.name)))
+                    try:
+                        files.append(dba_to_og1(dba, platform_name=name,
+                                                attrs=dict(scenario=scenario.name)))
+                    except InputError as e:     # a derived file: never lose the run for it
+                        v["og1_error"] = e.one_line()
+                        print(f"warning: no OG1 file: {e.one_line()}", file=sys.stderr)
         if h.log_dir is not None:
             files.extend(sorted(h.log_dir.glob("*")))
         else:

@@ -152,3 +152,25 @@ def test_read_dba_selected_columns_and_bad_values(tmp_path):
     with pytest.raises(InputError, match="'abc' is not a number") as e:
         read_dba(tmp_path / "bad.dba")
     assert "bad.dba:21" in str(e.value)
+
+
+def test_a_bad_og1_input_does_not_lose_the_run(tmp_path, monkeypatch):
+    """The OG1 file is derived at the end: if it cannot be made, the run still writes its
+    summary and says why."""
+    import json
+
+    import augdrake.io.og1 as og1
+    from augdrake.run import run_scenario
+    from augdrake.scenario import MISSIONS_DIR, load_scenario
+
+    def broken(path, *a, **k):
+        raise InputError("the dba has no m_present_time column (needed for OG1)",
+                         file=str(path), field="m_present_time")
+    monkeypatch.setattr(og1, "dba_to_og1", broken)
+    res = run_scenario(load_scenario(MISSIONS_DIR / "default.yaml"), tmp_path,
+                       duration_s=60.0, progress=False, plots=False)
+    v = res.summary["vehicles"]["glider1"]
+    assert "m_present_time" in v["og1_error"] and "bb_yo.dba" in v["og1_error"]
+    assert json.loads((tmp_path / "summary.json").read_text())["vehicles"]["glider1"][
+        "og1_error"] == v["og1_error"]
+    assert not list((tmp_path / "glider1").glob("*.nc"))
