@@ -415,6 +415,8 @@ class Dvl(_RangeSensor):
         # deep-water ping costs a few us of Python floats instead of a reseeded numpy Generator
         self._noise_v = NoiseStream(cfg.seed, STREAM_DVL_VELOCITY, 4)
         self._noise_r = NoiseStream(cfg.seed, STREAM_DVL_RANGE, 4)
+        self._B_pinv = np.linalg.pinv(self.beams.dirs_b)
+        self._P_rows = self._B_pinv.tolist()        # the same, as floats for the scalar ping
         init = np.full(6, np.nan)
         init[3] = 0.0
         init[4] = 0.0
@@ -449,14 +451,7 @@ class Dvl(_RangeSensor):
         """Least-squares velocity from all four radial beams: the beam geometry is fixed, so
         its pseudo-inverse is computed once (measured: ~100 us of lstsq per ping otherwise;
         equal to lstsq to ~1e-16)."""
-        if getattr(self, "_B_pinv", None) is None:
-            self._B_pinv = np.linalg.pinv(self.beams.dirs_b)
         return self._B_pinv
-
-    def _pinv_rows(self):
-        if getattr(self, "_P_rows", None) is None:
-            self._P_rows = self.water_track_solver().tolist()
-        return self._P_rows
 
     def _ping(self, context, discrete_state):
         state = self._state.Eval(context)
@@ -493,7 +488,7 @@ class Dvl(_RangeSensor):
             phi, th, psi = float(state[3]), float(state[4]), float(state[5])
             cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
             cp, sp = math.cos(psi), math.sin(psi)
-            P = self._pinv_rows()
+            P = self._P_rows
             n0, n1, n2, n3 = n0 * sig, n1 * sig, n2 * sig, n3 * sig
             e0 = P[0][0] * n0 + P[0][1] * n1 + P[0][2] * n2 + P[0][3] * n3
             e1 = P[1][0] * n0 + P[1][1] * n1 + P[1][2] * n2 + P[1][3] * n3

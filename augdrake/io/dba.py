@@ -164,7 +164,7 @@ def _read_dba(f, path, columns):
         try:
             rows.append([float(parts[k]) for k in sel])
         except ValueError:
-            bad = next(p for p in parts if not _is_number(p))
+            bad = next(parts[k] for k in sel if not _is_number(parts[k]))
             raise InputError(f"value {bad!r} is not a number", file=str(path), line=j)
     data = np.array(rows, dtype=float).reshape(len(rows), len(sel))
     return tags, names, units, data

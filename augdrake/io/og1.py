@@ -97,7 +97,7 @@ def og1_id(platform_serial: str, start_time_unix: float, data_mode: str = "P") -
 
 def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
                platform_name: str | None = None, data_mode: str = "P",
-               depth_rating_m: float | None = None, attrs: dict | None = None,
+               attrs: dict | None = None,
                simulated: bool = True) -> Path:
     """Write the OG1.0 NetCDF of one dba mission log; returns its path.
 
@@ -163,9 +163,7 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
         def var(vname, values, dtype="f8", fill=FILL, **a):
             v = nc.createVariable(vname, dtype, ("N_MEASUREMENTS",), fill_value=fill)
             arr = np.asarray(values, float)
-            if np.issubdtype(np.dtype(dtype), np.floating):
-                arr = np.where(np.isfinite(arr), arr, fill)
-            v[:] = arr.astype(dtype)
+            v[:] = np.where(np.isfinite(arr), arr, fill).astype(dtype)
             v.setncatts(a)
             return v
 
@@ -247,10 +245,6 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
         scalar("PLATFORM_SERIAL_NUMBER", serial, long_name="glider serial number")
         scalar("PLATFORM_NAME", name, long_name="Local or nickname of the glider")
         scalar("PLATFORM_MAKER", "Teledyne Webb Research", long_name="glider manufacturer")
-        if depth_rating_m is not None:
-            scalar("PLATFORM_DEPTH_RATING", int(round(depth_rating_m)), dtype="i4",
-                   long_name="depth limit in meters of the glider for this mission",
-                   convention="positive value expected - e.g. 100m depth = 100")
         scalar("DEPLOYMENT_TIME", t0, dtype="f8", long_name="date of deployment",
                standard_name="time", calendar="gregorian",
                units="seconds since 1970-01-01T00:00:00Z")
