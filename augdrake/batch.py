@@ -248,6 +248,24 @@ def finished(run_dir: Path) -> dict | None:
 
 # ---- the batch (client side)
 
+def local_cluster(workers: int = 2):
+    """The default cluster: ``workers`` single-threaded worker processes (Drake systems hold
+    the GIL, so threads would only take turns), no dashboard.
+
+    The workers run without Dask's statistical profiler: it takes the GIL every 10 ms to
+    sample the running task's stack for a dashboard this cluster does not serve. Its cost is
+    small and hard to separate from this machine's drift (the 100-run (c) batch: 17 min 25 s
+    with it, 16 min 51 s without)."""
+    import logging
+
+    import dask
+    from dask.distributed import LocalCluster
+    # The nanny hands the workers the configuration in force when it spawns them.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
+
+
 @dataclass
 class BatchResult:
     out_dir: Path
@@ -283,14 +301,11 @@ def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
     if todo:
         own = None
         if client is None:
-            from dask.distributed import Client, LocalCluster
+            from dask.distributed import Client
             if scheduler:
                 client = own = Client(scheduler)
             else:
-                import logging
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
-                client = own = Client(cluster)
+                client = own = Client(local_cluster(workers))
         try:
             _run_on(client, sw, todo, out, results, len(runs), skipped, show)
         finally:

@@ -222,22 +222,21 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         vehicles[name] = v
         if scenario.outputs.netcdf:
             nc = out / f"{name}_trajectory.nc"
-            write_trajectory_netcdf(csv_path, nc, vehicle=name, scenario=scenario.name,
-                                    start_utc=scenario.start_utc,
-                                    attrs=dict(origin_lat=scenario.origin.lat_deg,
-                                               origin_lon=scenario.origin.lon_deg))
-            files.append(nc)
+            attrs = dict(origin_lat=scenario.origin.lat_deg, origin_lon=scenario.origin.lon_deg)
+            made = _derived(v, "netcdf_error", "no trajectory NetCDF",
+                            lambda: write_trajectory_netcdf(
+                                csv_path, nc, vehicle=name, scenario=scenario.name,
+                                start_utc=scenario.start_utc, attrs=attrs))
+            if made is not _FAILED:
+                files.append(nc)
             if h.log_dir is not None:
                 # The OG1.0 file of what the glider recorded (its dba), for glider tools
-                from .errors import InputError
                 from .io.og1 import dba_to_og1
                 for dba in sorted(Path(h.log_dir).glob("*.dba")):
-                    try:
-                        files.append(dba_to_og1(dba, platform_name=name,
-                                                attrs=dict(scenario=scenario.name)))
-                    except InputError as e:     # a derived file: never lose the run for it
-                        v["og1_error"] = e.one_line()
-                        print(f"warning: no OG1 file: {e.one_line()}", file=sys.stderr)
+                    og1 = _derived(v, "og1_error", "no OG1 file", lambda: dba_to_og1(
+                        dba, platform_name=name, attrs=dict(scenario=scenario.name)))
+                    if og1 is not _FAILED:
+                        files.append(og1)
         if h.log_dir is not None:
             files.extend(sorted(h.log_dir.glob("*")))
         else:
@@ -252,8 +251,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         html = view.finish(root, record_html)
         if html:
             files.append(Path(html))
+    run_errors = {}
     if (scenario.outputs.plots if plots is None else plots):
-        files.extend(_plots(scenario, mh, out, sensor_data))
+        pngs = _derived(run_errors, "plots_error", "no plots",
+                        lambda: _plots(scenario, mh, out, sensor_data))
+        if pngs is not _FAILED:
+            files.extend(pngs)
     if endpoint is not None:
         st = endpoint.stats
         vehicles_bs = {k: getattr(st, k) for k in ("cycles", "timeouts", "connects")
@@ -265,10 +268,29 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                    steps=sim.get_num_steps_taken(),
                    derivative_evaluations=sim.get_integrator().get_num_derivative_evaluations(),
                    interrupted=interrupted, error=error,
-                   vehicles=vehicles)
+                   vehicles=vehicles, **run_errors)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     files.append(out / "summary.json")
     return RunResult(summary, out, files)
+
+
+_FAILED = object()
+
+
+def _derived(record: dict, key: str, what: str, make):
+    """Make a derived output (NetCDF, OG1, plots) after the run. Its logs are already on disk
+    and the summary is still to be written, so a failure here (a bad dba, a full disk, a path
+    that is a directory) is a warning and ``record[key]``, never a lost run."""
+    from .errors import InputError
+    try:
+        return make()
+    except InputError as e:
+        msg = e.one_line()
+    except Exception as e:  # noqa: BLE001 - any failure of a derived file
+        msg = f"{type(e).__name__}: {e}".splitlines()[0]
+    record[key] = msg
+    print(f"warning: {what}: {msg}", file=sys.stderr)
+    return _FAILED
 
 
 class _SurfaceLog:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from augdrake.batch import covariance_ellipse, expand, load_sweep, run_batch
+from augdrake.batch import covariance_ellipse, expand, load_sweep, local_cluster, run_batch
 from augdrake.errors import InputError
 from augdrake.scenario import MISSIONS_DIR
 
@@ -49,10 +49,8 @@ def scenario(tmp_path):
 
 @pytest.fixture(scope="module")
 def client():
-    from dask.distributed import Client, LocalCluster
-    import logging
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    from dask.distributed import Client
+    cluster = local_cluster(2)
     c = Client(cluster)
     yield c
     c.close()
@@ -148,3 +146,17 @@ def test_covariance_ellipse_matches_the_sample_covariance():
     c_inv = np.linalg.inv(np.cov(pts.T))
     d = e - pts.mean(axis=0)
     np.testing.assert_allclose(np.einsum("ij,jk,ik->i", d, c_inv, d), 1.0, rtol=1e-9)
+
+
+def _worker_profiling(dask_worker):
+    import dask
+    return (dask.config.get("distributed.worker.profile.enabled"),
+            sorted(k for k in dask_worker.periodic_callbacks if k.startswith("profile")))
+
+
+def test_default_cluster_workers_run_without_the_sampling_profiler(client):
+    # The profiler takes the GIL every 10 ms to sample the running task for a dashboard the
+    # default cluster does not serve: its workers must not start it.
+    got = client.run(_worker_profiling)
+    assert len(got) == 2
+    assert all(v == (False, []) for v in got.values()), got

@@ -174,3 +174,31 @@ def test_a_bad_og1_input_does_not_lose_the_run(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "summary.json").read_text())["vehicles"]["glider1"][
         "og1_error"] == v["og1_error"]
     assert not list((tmp_path / "glider1").glob("*.nc"))
+
+
+def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
+    """A real write failure of the end-of-run files (here a directory where the trajectory
+    NetCDF, the OG1 file and a plot go) is a warning in the summary, not a lost summary."""
+    import json
+
+    from augdrake.io.trajectory import read_trajectory_csv
+    from augdrake.run import run_scenario
+    from augdrake.scenario import MISSIONS_DIR, load_scenario
+
+    scn = load_scenario(MISSIONS_DIR / "default.yaml")
+    (tmp_path / "glider1_trajectory.nc").mkdir()
+    probe = run_scenario(scn, tmp_path / "probe", duration_s=20.0, progress=False, plots=False)
+    og1_name = next(p.name for p in probe.files if p.name.startswith("unit_glider1_"))
+    (tmp_path / "glider1").mkdir()
+    (tmp_path / "glider1" / og1_name).mkdir()
+    (tmp_path / "glider1_depth.png").mkdir()
+
+    res = run_scenario(scn, tmp_path, duration_s=20.0, progress=False, plots=True)
+    v = res.summary["vehicles"]["glider1"]
+    assert v["netcdf_error"].startswith(("OSError", "IsADirectoryError", "PermissionError"))
+    assert "og1_error" in v
+    saved = json.loads((tmp_path / "summary.json").read_text())["vehicles"]["glider1"]
+    assert saved["netcdf_error"] == v["netcdf_error"] and saved["og1_error"] == v["og1_error"]
+    assert len(read_trajectory_csv(tmp_path / "glider1_trajectory.csv")["time"]) > 2
+    assert (tmp_path / "glider1_trajectory.nc") not in res.files
+    assert "glider1_depth.png" in res.summary["plots_error"]
