@@ -248,22 +248,31 @@ def finished(run_dir: Path) -> dict | None:
 
 # ---- the batch (client side)
 
-def local_cluster(workers: int = 2):
+def local_cluster(workers: int = 2, memory_limit="auto"):
     """The default cluster: ``workers`` single-threaded worker processes (Drake systems hold
-    the GIL, so threads would only take turns), no dashboard.
+    the GIL, so threads would only take turns), no dashboard. Two settings differ from
+    Dask's defaults, and are handed to each nanny so a restarted worker keeps them:
 
-    The workers run without Dask's statistical profiler: it takes the GIL every 10 ms to
-    sample the running task's stack for a dashboard this cluster does not serve. Its cost is
-    small and hard to separate from this machine's drift (the 100-run (c) batch: 17 min 25 s
-    with it, 16 min 51 s without)."""
+    - Never pause a worker for memory. Every finished run leaves its Drake diagram behind
+      (pydrake keeps Python-implemented LeafSystems alive: ~5 MB per 24 h run of benchmark
+      (c)), and a paused worker waits for memory that never comes back: the sweep stalls
+      without an error (measured: a 450 MB worker paused after 44 of 60 short runs and stayed
+      paused). Without the pause the nanny restarts the worker at its terminate threshold and
+      the run in flight is retried (the same sweep: 60 of 60). With this machine's default
+      limit (half of 24 GB per worker) that is after ~2,000 runs per worker.
+    - No statistical profiler: it takes the GIL every 10 ms to sample the running task for a
+      dashboard this cluster does not serve (cost within this machine's drift: the 100-run
+      (c) batch 17 min 25 s with it, 16 min 51 s without).
+    """
     import logging
 
     import dask
     from dask.distributed import LocalCluster
-    # The nanny hands the workers the configuration in force when it spawns them.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+    config = dask.config.merge(dask.config.config, {"distributed": {"worker": {
+        "profile": {"enabled": False}, "memory": {"pause": False}}}})
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                        dashboard_address=None, silence_logs=logging.ERROR,
+                        memory_limit=memory_limit, config=config)
 
 
 @dataclass

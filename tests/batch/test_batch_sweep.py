@@ -148,15 +148,22 @@ def test_covariance_ellipse_matches_the_sample_covariance():
     np.testing.assert_allclose(np.einsum("ij,jk,ik->i", d, c_inv, d), 1.0, rtol=1e-9)
 
 
-def _worker_profiling(dask_worker):
+def _worker_settings(dask_worker):
     import dask
     return (dask.config.get("distributed.worker.profile.enabled"),
-            sorted(k for k in dask_worker.periodic_callbacks if k.startswith("profile")))
+            dask.config.get("distributed.worker.memory.pause"),
+            tuple(sorted(k for k in dask_worker.periodic_callbacks if k.startswith("profile"))))
 
 
-def test_default_cluster_workers_run_without_the_sampling_profiler(client):
-    # The profiler takes the GIL every 10 ms to sample the running task for a dashboard the
-    # default cluster does not serve: its workers must not start it.
-    got = client.run(_worker_profiling)
-    assert len(got) == 2
-    assert all(v == (False, []) for v in got.values()), got
+def test_default_cluster_workers_never_pause_and_do_not_profile_even_after_a_restart(client):
+    # Finished runs leak their Drake diagrams (upstream pydrake), so a worker paused for memory
+    # would wait forever and stall the sweep; the 10 ms stack sampler serves no dashboard.
+    # A nanny restarts a worker that reaches its memory limit: the restarted one must keep
+    # the settings.
+    def settings():
+        got = client.run(_worker_settings)
+        assert len(got) == 2
+        return set(got.values())
+    assert settings() == {(False, False, ())}
+    client.restart_workers(list(client.scheduler_info()["workers"]))
+    assert settings() == {(False, False, ())}
