@@ -23,6 +23,12 @@ worker as the run finishes. Re-running the same sweep skips runs whose result.js
 (failed runs are tried again). A failed run never stops the others. At the end: ``OUT/runs.csv``
 (one row per run and vehicle; also ``runs.parquet`` when pyarrow is installed) and
 ``OUT/spread.png`` (final positions with 1- and 2-sigma ellipses).
+
+On a cluster of your own (``--scheduler``), start the workers with one thread each and with
+``distributed.worker.memory.pause: false`` (e.g. ``DASK_DISTRIBUTED__WORKER__MEMORY__PAUSE=False
+dask worker ADDRESS --nthreads 1``): every finished run leaves ~5 MB behind in its worker
+(pydrake keeps Python LeafSystems alive), so a worker that pauses for memory never resumes,
+while one that is restarted at its limit carries on (:func:`local_cluster` does this).
 """
 
 from __future__ import annotations
