@@ -247,11 +247,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     for name, slog in surface_logs.items():
         files.append(slog.path)
         vehicles[name] = slog.summary()
-    if view is not None:
-        html = view.finish(root, record_html)
-        if html:
-            files.append(Path(html))
     run_errors = {}
+    if view is not None:
+        html = _derived(run_errors, "recording_error", "no Meshcat recording",
+                        lambda: view.finish(root, record_html))
+        if html and html is not _FAILED:
+            files.append(Path(html))
     if (scenario.outputs.plots if plots is None else plots):
         pngs = _derived(run_errors, "plots_error", "no plots",
                         lambda: _plots(scenario, mh, out, sensor_data))

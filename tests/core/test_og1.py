@@ -178,7 +178,7 @@ def test_a_bad_og1_input_does_not_lose_the_run(tmp_path, monkeypatch):
 
 def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     """A real write failure of the end-of-run files (here a directory where the trajectory
-    NetCDF, the OG1 file and a plot go) is a warning in the summary, not a lost summary."""
+    NetCDF, the OG1 file, a plot and the Meshcat recording go) is a warning in the summary, not a lost summary."""
     import json
 
     from augdrake.io.trajectory import read_trajectory_csv
@@ -192,8 +192,10 @@ def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     (tmp_path / "glider1").mkdir()
     (tmp_path / "glider1" / og1_name).mkdir()
     (tmp_path / "glider1_depth.png").mkdir()
+    (tmp_path / "run.html").mkdir()
 
-    res = run_scenario(scn, tmp_path, duration_s=20.0, progress=False, plots=True)
+    res = run_scenario(scn, tmp_path, duration_s=20.0, progress=False, plots=True,
+                       record_html=tmp_path / "run.html")
     v = res.summary["vehicles"]["glider1"]
     assert v["netcdf_error"].startswith(("OSError", "IsADirectoryError", "PermissionError"))
     assert "og1_error" in v
@@ -202,3 +204,4 @@ def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     assert len(read_trajectory_csv(tmp_path / "glider1_trajectory.csv")["time"]) > 2
     assert (tmp_path / "glider1_trajectory.nc") not in res.files
     assert "glider1_depth.png" in res.summary["plots_error"]
+    assert "run.html" in res.summary["recording_error"]
