@@ -262,9 +262,10 @@ def local_cluster(workers: int = 2, memory_limit="auto"):
     - Never pause a worker for memory. Every finished run leaves its Drake diagram behind
       (pydrake keeps Python-implemented LeafSystems alive: ~5 MB per 24 h run of benchmark
       (c)), and a paused worker waits for memory that never comes back: the sweep stalls
-      without an error (measured: a 450 MB worker paused after 44 of 60 short runs and stayed
-      paused). Without the pause the nanny restarts the worker at its terminate threshold and
-      the run in flight is retried (the same sweep: 60 of 60). With this machine's default
+      without an error (benchmarks/batch_memory.py: a 450 MB worker paused after 13 and, in
+      another run, 44 of 60 short runs, and stayed paused). Without the pause the nanny
+      restarts the worker at its terminate threshold and the run in flight is retried (the
+      same sweep: 60 of 60 in 24 s, three restarts). With this machine's default
       limit (half of 24 GB per worker) that is after ~2,000 runs per worker.
     - No statistical profiler: it takes the GIL every 10 ms to sample the running task for a
       dashboard this cluster does not serve (cost within this machine's drift: the 100-run
