@@ -15,7 +15,9 @@ A sweep file names a scenario and the parameters to vary::
 
 Grid mode takes lists only; random mode draws each run from lists (uniform choice), ``{min,
 max}`` (uniform; integers if both are integers) or ``{mean, sd}`` (normal). Other parameter
-names: ``start_utc`` (ISO time), ``duration_s``.
+names: ``start_utc`` (ISO time), ``duration_s``. Every run's values are checked before anything
+is submitted, vehicle fields by the same rules as a vehicle file (a normal draw below a
+field's minimum is an error naming the sweep file, line, run and value, not a run).
 
 Every run gets a folder ``OUT/runs/run-<hash of its parameters>`` holding the run's outputs and
 ``result.json`` (status ok|failed, parameters, summary or error and traceback), written on the
@@ -96,7 +98,17 @@ def load_sweep(path: str | Path) -> SweepConfig:
     path = Path(path)
     if not path.exists():
         raise InputError("no such sweep file", file=str(path))
-    sw = config.load(SweepConfig, path)
+    try:
+        sw = config.load(SweepConfig, path)
+    except InputError as e:
+        # SweepConfig.validate knows the parameter, not its line: find it in the file
+        name = (e.field or "").removeprefix("parameters.")
+        raw = config.load_yaml(path)
+        lines = getattr(raw.get("parameters") if isinstance(raw, dict) else None,
+                        "key_lines", {})
+        if name not in lines:
+            raise
+        raise InputError(e.message, file=str(path), line=lines[name], field=e.field) from None
     if not sw.scenario.is_absolute():
         sw.scenario = (path.parent / sw.scenario).resolve()
     from .scenario import load_scenario
@@ -152,14 +164,77 @@ def _get_path(obj, dotted: str):
     return obj
 
 
-def _replace_path(obj, dotted: str, value):
-    head, _, rest = dotted.partition(".")
-    if not rest:
-        old = getattr(obj, head)
-        if isinstance(old, float) or (isinstance(old, int) and isinstance(value, float)):
-            value = float(value)
-        return dataclasses.replace(obj, **{head: value})
-    return dataclasses.replace(obj, **{head: _replace_path(getattr(obj, head), rest, value)})
+def _vehicle_with(p, overrides: dict):
+    """``p`` (VehicleParams) with dotted-path ``overrides``, through the same strict loading as
+    a vehicle file: types converted and checked, ranges and cross-field rules enforced (a
+    negative drag coefficient is an error, never a run)."""
+    from .vehicles.params import VehicleParams
+    d = config.to_dict(p)
+    for dotted, value in overrides.items():
+        *head, last = dotted.split(".")
+        node = d
+        for k in head:
+            node = node[k]
+        node[last] = value
+    return config.from_dict(VehicleParams, d, path="vehicle")
+
+
+def _special(name: str, value):
+    """One run's value of a scenario-level parameter, checked (InputError) and normalized."""
+    if name == "start_utc":
+        from .scenario import start_time
+        if not isinstance(value, str):
+            raise InputError(f"expected an ISO time string, got {value!r}")
+        try:
+            start_time(value)
+        except ValueError as e:
+            raise InputError(f"not an ISO time ({e}): {value!r}") from None
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise InputError(f"expected a finite number, got {value!r}")
+    if name == "seed":
+        if value != int(value) or value < 0:
+            raise InputError(f"a seed is an integer >= 0, got {value!r}")
+        return int(value)
+    if name == "current_scale" and value < 0:
+        raise InputError(f"must be >= 0, got {value!r}")
+    if name == "duration_s" and not value > 0:
+        raise InputError(f"must be > 0, got {value!r}")
+    return float(value)
+
+
+def check_runs(sw: SweepConfig, runs: list[dict], sweep_path) -> None:
+    """Every run's parameter values, checked before anything is submitted: a bad value is an
+    InputError naming the sweep file, the parameter's line, the run and the value, not a
+    failed (or silently wrong) run on a worker."""
+    from .scenario import load_scenario
+    raw = config.load_yaml(sweep_path)
+    spec = raw.get("parameters") if isinstance(raw, dict) else None
+    lines = getattr(spec, "key_lines", {})
+    scn = load_scenario(sw.scenario)
+    bases = {repr(p): p for p in (scn.vehicle_params(v) for v in scn.vehicles)}
+    for i, params in enumerate(runs):
+        vehicle = {}
+        for name, value in params.items():
+            where = dict(file=str(sweep_path), line=lines.get(name), field=f"parameters.{name}")
+            if name.startswith("vehicle."):
+                vehicle[name[len("vehicle."):]] = (value, where)
+                continue
+            try:
+                _special(name, value)
+            except InputError as e:
+                raise InputError(f"run {i + 1} of {len(runs)}: {e.message}", **where) from None
+        if vehicle:
+            for base in bases.values():
+                try:
+                    _vehicle_with(base, {k: v for k, (v, _) in vehicle.items()})
+                except InputError as e:
+                    # the field the vehicle check names is one of this run's overrides
+                    name = (e.field or "").removeprefix("vehicle.")
+                    where = vehicle.get(name, next(iter(vehicle.values())))[1]
+                    raise InputError(f"run {i + 1} of {len(runs)}: {e.message}",
+                                     **where) from None
 
 
 def _scale_current(env, scale: float):
@@ -179,28 +254,27 @@ def apply_parameters(scn, params: dict):
     """Set one run's parameters on a freshly loaded Scenario (in place) and return it."""
     vehicle = {}
     for name, value in params.items():
+        if name.startswith("vehicle."):
+            vehicle[name[len("vehicle."):]] = value
+            continue
+        value = _special(name, value)
         if name == "seed":
-            scn.seed = int(value)
+            scn.seed = value
         elif name == "current_scale":
-            _scale_current(scn.environment, float(value))
+            _scale_current(scn.environment, value)
         elif name == "start_offset_s":
             from .scenario import start_time
-            t = start_time(scn.start_utc) + dt.timedelta(seconds=float(value))
+            t = start_time(scn.start_utc) + dt.timedelta(seconds=value)
             scn.start_utc = t.isoformat().replace("+00:00", "Z")
         elif name == "start_utc":
-            scn.start_utc = str(value)
+            scn.start_utc = value
         elif name == "duration_s":
-            scn.duration_s = float(value)
-        else:
-            vehicle[name[len("vehicle."):]] = value
+            scn.duration_s = value
     if vehicle:
         base = scn.vehicle_params
 
         def vehicle_params(entry, _base=base):
-            p = _base(entry)
-            for dotted, value in vehicle.items():
-                p = _replace_path(p, dotted, value)
-            return p
+            return _vehicle_with(_base(entry), vehicle)
         # The diagram builder asks the scenario for each vehicle's parameters.
         scn.vehicle_params = vehicle_params
     return scn
@@ -297,6 +371,7 @@ def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
     LocalCluster of ``workers`` single-threaded processes (Drake systems hold the GIL)."""
     sw = load_sweep(sweep_path)
     runs = expand(sw)
+    check_runs(sw, runs, sweep_path)
     out = Path(out_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     ids = [run_id(p, sw.duration_s) for p in runs]

@@ -138,6 +138,51 @@ def test_random_sweep_is_seeded_and_checks_its_input(tmp_path, scenario):
         load_sweep(_sweep(tmp_path, scenario, "parameters:\n  seed: {min: 1, max: 2}\n"))
 
 
+def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
+    """Every run's values are checked on the client: the error names the sweep file, the
+    parameter's line, the run and the value (a negative drag coefficient, a string current
+    scale, a fractional seed, a bad date), and no run folder is made."""
+    def err(body, out="out"):
+        sweep = _sweep(tmp_path, scenario, body)
+        with pytest.raises(InputError) as e:
+            run_batch(sweep, tmp_path / out, progress=False)
+        assert not (tmp_path / out / "runs").exists() or \
+            not list((tmp_path / out / "runs").iterdir())
+        return str(e.value)
+
+    m = err("parameters:\n  seed: [1, 2]\n  vehicle.flight_model.cd0: [0.1, -0.5]\n")
+    assert "sweep.yaml:4" in m and "parameters.vehicle.flight_model.cd0" in m
+    assert "run 2 of 4" in m and "must be > 0, got -0.5" in m
+    m = err("parameters:\n  current_scale: [1.0, abc]\n")
+    assert "sweep.yaml:3" in m and "run 2 of 2" in m and "'abc'" in m
+    assert "integer" in err("parameters:\n  seed: [1.5]\n")
+    assert "month must be in 1..12" in err("parameters:\n  start_utc: ['2021-13-40']\n")
+    # a normal draw that leaves the field's range is caught as well (cd0 > 0)
+    m = err("mode: random\nsamples: 50\nseed: 2\nparameters:\n"
+            "  vehicle.flight_model.cd0: {mean: 0.01, sd: 0.02}\n")
+    assert "sweep.yaml:6" in m and "must be > 0" in m
+    # SweepConfig's own rules point at the parameter's line too
+    m = err("mode: random\nsamples: 2\nparameters:\n  seed: [1]\n"
+            "  current_scale: {min: 0.5}\n")
+    assert "sweep.yaml:6" in m and "parameters.current_scale" in m
+
+
+def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):
+    from augdrake.batch import apply_parameters
+    from augdrake.scenario import load_scenario
+    scn = apply_parameters(load_scenario(scenario), {"vehicle.flight_model.cd0": 0.2, "seed": 7})
+    p = scn.vehicle_params(scn.vehicles[0])
+    assert p.flight_model.cd0 == 0.2 and isinstance(p.flight_model.cd0, float)
+    assert scn.seed == 7
+    base = load_scenario(scenario)
+    q = base.vehicle_params(base.vehicles[0])
+    # everything else is the vehicle file's, exactly
+    assert p == type(q)(**{**q.__dict__, "flight_model": p.flight_model})
+    bad = apply_parameters(load_scenario(scenario), {"vehicle.flight_model.cd0": "x"})
+    with pytest.raises(InputError, match="expected a number"):
+        bad.vehicle_params(bad.vehicles[0])
+
+
 def test_covariance_ellipse_matches_the_sample_covariance():
     rng = np.random.default_rng(0)
     pts = rng.multivariate_normal([10.0, -5.0], [[4.0, 1.5], [1.5, 1.0]], size=4000)
