@@ -1,0 +1,96 @@
+"""Benchmark: the physics floor under benchmarks (a) and (c).
+
+One field glider (plant, servos, thruster, current through a 4 s zero-order hold, as in the
+suite) driven by a minimal Python yo controller that ticks every 4 s like the Slocum cycle
+(dive to 900 m, climb to 5 m): everything of (a)/(c) except the sensors, navigation, Slocum
+engine, logs and bathymetry tiles. What it prints is the most a run of the suite could reach
+if all of that per-tick work cost nothing.
+
+    benchmarks/floor.py [--hours 24] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+
+from pydrake.systems.framework import BasicVector, DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
+
+from augdrake.diagrams.glider import add_glider
+from augdrake.simconfig import make_simulator, simulator_config_from_dict
+from augdrake.vehicles.params import load_vehicle
+
+CYCLE_S = 4.0
+
+
+class YoTicker(LeafSystem):
+    """Battery and pump to +-full every cycle by depth: the least a 4 s controller can do."""
+
+    def __init__(self):
+        super().__init__()
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._cmd = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in range(4)]
+        for group, name in zip(self._cmd, ("battery", "ballast", "fin", "thruster")):
+            self.DeclareStateOutputPort(name, group)
+        self._mode = self.DeclareDiscreteState(BasicVector([1.0]))   # +1 diving, -1 climbing
+        self.DeclarePeriodicDiscreteUpdateEvent(CYCLE_S, 0.0, self._tick)
+
+    def _tick(self, context, xd):
+        depth = self._state.Eval(context)[2]
+        mode = context.get_discrete_state(self._mode).GetAtIndex(0)
+        if (mode > 0 and depth > 900.0) or (mode < 0 and depth < 5.0):
+            mode = -mode
+        xd.get_mutable_vector(self._mode).SetAtIndex(0, mode)
+        xd.get_mutable_vector(self._cmd[0]).SetAtIndex(0, 0.01 * mode)
+        xd.get_mutable_vector(self._cmd[1]).SetAtIndex(0, 2.6e-4 * mode)
+        return EventStatus.Succeeded()
+
+
+def run(model: str, scheme: str, hours: float) -> dict:
+    params = dataclasses.replace(load_vehicle("field"), model=model)
+    b = DiagramBuilder()
+    water = b.AddSystem(ConstantVectorSource([0.1, 0.05, 0.0]))
+    hold = b.AddSystem(ZeroOrderHold(CYCLE_S, 3))
+    b.Connect(water.get_output_port(), hold.get_input_port())
+    g = add_glider(b, params, "glider", current=hold.get_output_port())
+    yo = b.AddSystem(YoTicker())
+    b.Connect(g.state, yo.get_input_port())
+    for port, name in ((g.battery_position_cmd_m, "battery"), (g.ballast_volume_cmd_m3, "ballast"),
+                       (g.fin_angle_cmd_rad, "fin"), (g.thruster_cmd, "thruster")):
+        b.Connect(yo.GetOutputPort(name), port)
+    sim = make_simulator(b.Build(), simulator_config_from_dict({"integration_scheme": scheme}))
+    sim.Initialize()
+    duration = hours * 3600.0
+    t0 = time.perf_counter()
+    sim.AdvanceTo(duration)
+    wall = time.perf_counter() - t0
+    ticks = duration / CYCLE_S
+    return dict(model=model, integration_scheme=scheme, simulated_s=duration,
+                wall_s=round(wall, 2), realtime_factor=round(duration / wall),
+                us_per_tick=round(1e6 * wall / ticks, 1),
+                steps_per_tick=round(sim.get_num_steps_taken() / ticks, 2),
+                evals_per_tick=round(
+                    sim.get_integrator().get_num_derivative_evaluations() / ticks, 2))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hours", type=float, default=24.0)
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    # the suite's integrators: radau3 for one 6-DOF glider, RK3 for the kinematic mode
+    results = {"a_floor": run("dynamic", "radau3", a.hours),
+               "c_floor": run("kinematic", "runge_kutta3", a.hours)}
+    if a.json:
+        print(json.dumps(results))
+        return
+    for k, r in results.items():
+        print(f"{k}: {r['realtime_factor']:>7,}x real time, {r['us_per_tick']} us per 4 s tick "
+              f"({r['steps_per_tick']} steps, {r['evals_per_tick']} derivative evaluations)")
+
+
+if __name__ == "__main__":
+    main()
