@@ -257,6 +257,9 @@ def apply_parameters(scn, params: dict):
         if name.startswith("vehicle."):
             vehicle[name[len("vehicle."):]] = value
             continue
+        if name not in SPECIAL:
+            raise InputError(f"unknown sweep parameter (known: {', '.join(SPECIAL)}, "
+                             "vehicle.<field>)", field=f"parameters.{name}")
         value = _special(name, value)
         if name == "seed":
             scn.seed = value
