@@ -441,8 +441,10 @@ def _run_on(client, sw, todo, out, results, total, skipped, show):
             done = len(results)
             frac = done / total
             el = time.perf_counter() - t0
+            ran = done - skipped
+            eta = f", ~{el / ran * (total - done):.0f} s left" if ran and done < total else ""
             print(f"\r[{'#' * int(30 * frac):<30}] {done}/{total} runs ({skipped} skipped, "
-                  f"{failed} failed) {el:6.0f} s", end="", file=sys.stderr, flush=True)
+                  f"{failed} failed) {el:6.0f} s{eta}   ", end="", file=sys.stderr, flush=True)
     if show:
         print(file=sys.stderr)
 

@@ -97,16 +97,20 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         res.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"]
 
 
-def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario, client):
+def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario, client,
+                                                             capsys):
     # 2030 is outside the 2021 tide table: that run must fail with the table's error, the
     # other runs finish, and a re-run tries only the failed one again.
     sweep = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  start_utc: "
                    "['2021-04-10T14:52:00Z', '2030-01-01T00:00:00Z', '2021-04-11T02:00:00Z']\n"
                    "  vehicle.hull_hydrodynamics.drag_scale: [1.0]\n")
     out = tmp_path / "out"
-    res = run_batch(sweep, out, client=client, progress=False)
+    res = run_batch(sweep, out, client=client, progress=True)
     st = [r["status"] for r in res.results]
     assert st == ["ok", "failed", "ok"]
+    lines = capsys.readouterr().err.split("\r")
+    assert "s left" in lines[1] and "1/3 runs" in lines[1]    # the bar's estimate, mid-way
+    assert "3/3 runs (0 skipped, 1 failed)" in lines[-1]
     bad = res.results[1]
     assert "outside the event table" in bad["error"] and "2030-01-01" in bad["error"]
     rec = json.loads((out / "runs" / bad["run_id"] / "result.json").read_text())
@@ -115,8 +119,10 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario,
     rows = (out / "runs.csv").read_text().splitlines()
     assert sum(",failed," in r for r in rows) == 1
     # The re-run goes through --scheduler (an existing cluster's address) and leaves it up.
-    res2 = run_batch(sweep, out, scheduler=client.scheduler.address, progress=False)
+    res2 = run_batch(sweep, out, scheduler=client.scheduler.address, progress=True)
     assert res2.skipped == 2 and res2.results[1]["status"] == "failed"
+    bar = capsys.readouterr().err.split("\r")[-1]
+    assert "3/3 runs (2 skipped, 1 failed)" in bar and "left" not in bar
     assert client.submit(sum, [1, 2]).result() == 3
 
 
