@@ -73,8 +73,7 @@ class SweepConfig:
     def validate(self):
         for name, spec in self.parameters.items():
             if name not in SPECIAL and not name.startswith("vehicle."):
-                raise InputError(f"unknown sweep parameter (known: {', '.join(SPECIAL)}, "
-                                 "vehicle.<field>)", field=f"parameters.{name}")
+                raise _unknown_parameter(name)
             if self.mode == "grid" and not isinstance(spec, list):
                 raise InputError("grid sweeps take a list of values", field=f"parameters.{name}")
             if isinstance(spec, list):
@@ -94,6 +93,17 @@ class SweepConfig:
             raise InputError("a random sweep needs samples >= 1", field="samples")
 
 
+def _parameter_lines(path) -> dict:
+    """Sweep parameter name -> its line in the sweep file (for errors found after loading)."""
+    raw = config.load_yaml(path)
+    return getattr(raw.get("parameters") if isinstance(raw, dict) else None, "key_lines", {})
+
+
+def _unknown_parameter(name: str) -> InputError:
+    return InputError(f"unknown sweep parameter (known: {', '.join(SPECIAL)}, vehicle.<field>)",
+                      field=f"parameters.{name}")
+
+
 def load_sweep(path: str | Path) -> SweepConfig:
     path = Path(path)
     if not path.exists():
@@ -102,10 +112,8 @@ def load_sweep(path: str | Path) -> SweepConfig:
         sw = config.load(SweepConfig, path)
     except InputError as e:
         # SweepConfig.validate knows the parameter, not its line: find it in the file
+        lines = _parameter_lines(path)
         name = (e.field or "").removeprefix("parameters.")
-        raw = config.load_yaml(path)
-        lines = getattr(raw.get("parameters") if isinstance(raw, dict) else None,
-                        "key_lines", {})
         if name not in lines:
             raise
         raise InputError(e.message, file=str(path), line=lines[name], field=e.field) from None
@@ -209,9 +217,7 @@ def check_runs(sw: SweepConfig, runs: list[dict], sweep_path) -> None:
     InputError naming the sweep file, the parameter's line, the run and the value, not a
     failed (or silently wrong) run on a worker."""
     from .scenario import load_scenario
-    raw = config.load_yaml(sweep_path)
-    spec = raw.get("parameters") if isinstance(raw, dict) else None
-    lines = getattr(spec, "key_lines", {})
+    lines = _parameter_lines(sweep_path)
     scn = load_scenario(sw.scenario)
     bases = {repr(p): p for p in (scn.vehicle_params(v) for v in scn.vehicles)}
     for i, params in enumerate(runs):
@@ -258,8 +264,7 @@ def apply_parameters(scn, params: dict):
             vehicle[name[len("vehicle."):]] = value
             continue
         if name not in SPECIAL:
-            raise InputError(f"unknown sweep parameter (known: {', '.join(SPECIAL)}, "
-                             "vehicle.<field>)", field=f"parameters.{name}")
+            raise _unknown_parameter(name)
         value = _special(name, value)
         if name == "seed":
             scn.seed = value
