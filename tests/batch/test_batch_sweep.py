@@ -174,6 +174,8 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
 
 
 def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):
+    import dataclasses
+
     from augdrake.batch import apply_parameters
     from augdrake.scenario import load_scenario
     scn = apply_parameters(load_scenario(scenario), {"vehicle.flight_model.cd0": 0.2, "seed": 7})
@@ -183,7 +185,7 @@ def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):
     base = load_scenario(scenario)
     q = base.vehicle_params(base.vehicles[0])
     # everything else is the vehicle file's, exactly
-    assert p == type(q)(**{**q.__dict__, "flight_model": p.flight_model})
+    assert p == dataclasses.replace(q, flight_model=dataclasses.replace(q.flight_model, cd0=0.2))
     bad = apply_parameters(load_scenario(scenario), {"vehicle.flight_model.cd0": "x"})
     with pytest.raises(InputError, match="expected a number"):
         bad.vehicle_params(bad.vehicles[0])

@@ -178,17 +178,19 @@ def test_a_bad_og1_input_does_not_lose_the_run(tmp_path, monkeypatch):
 
 def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     """A real write failure of the end-of-run files (here a directory where the trajectory
-    NetCDF, the OG1 file, a plot and the Meshcat recording go) is a warning in the summary, not a lost summary."""
+    NetCDF, the OG1 file, a plot and the Meshcat recording go) is a warning in the summary,
+    not a lost summary."""
     import json
 
+    from augdrake.io.og1 import og1_id
     from augdrake.io.trajectory import read_trajectory_csv
     from augdrake.run import run_scenario
-    from augdrake.scenario import MISSIONS_DIR, load_scenario
+    from augdrake.scenario import MISSIONS_DIR, load_scenario, start_time
 
     scn = load_scenario(MISSIONS_DIR / "default.yaml")
     (tmp_path / "glider1_trajectory.nc").mkdir()
-    probe = run_scenario(scn, tmp_path / "probe", duration_s=20.0, progress=False, plots=False)
-    og1_name = next(p.name for p in probe.files if p.name.startswith("unit_glider1_"))
+    # the mission starts with the run: the OG1 file is named from the scenario's start
+    og1_name = og1_id("unit_glider1", start_time(scn.start_utc).timestamp()) + ".nc"
     (tmp_path / "glider1").mkdir()
     (tmp_path / "glider1" / og1_name).mkdir()
     (tmp_path / "glider1_depth.png").mkdir()
@@ -198,7 +200,7 @@ def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
                        record_html=tmp_path / "run.html")
     v = res.summary["vehicles"]["glider1"]
     assert v["netcdf_error"].startswith(("OSError", "IsADirectoryError", "PermissionError"))
-    assert "og1_error" in v
+    assert og1_name in v["og1_error"]
     saved = json.loads((tmp_path / "summary.json").read_text())["vehicles"]["glider1"]
     assert saved["netcdf_error"] == v["netcdf_error"] and saved["og1_error"] == v["og1_error"]
     assert len(read_trajectory_csv(tmp_path / "glider1_trajectory.csv")["time"]) > 2
