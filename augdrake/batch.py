@@ -17,7 +17,9 @@ Grid mode takes lists only; random mode draws each run from lists (uniform choic
 max}`` (uniform; integers if both are integers) or ``{mean, sd}`` (normal). Other parameter
 names: ``start_utc`` (ISO time), ``duration_s``. Every run's values are checked before anything
 is submitted, vehicle fields by the same rules as a vehicle file (a normal draw below a
-field's minimum is an error naming the sweep file, line, run and value, not a run).
+field's minimum is an error naming the sweep file, line, run and value, not a run), and every
+run's start and end against the current layers' data (a start offset that carries a run past
+the end of its tide table is an error naming that parameter, not a run failing on a worker).
 
 Every run gets a folder ``OUT/runs/run-<hash of its parameters>`` holding the run's outputs and
 ``result.json`` (status ok|failed, parameters, summary or error and traceback), written on the
@@ -241,6 +243,53 @@ def check_runs(sw: SweepConfig, runs: list[dict], sweep_path) -> None:
                     where = vehicle.get(name, next(iter(vehicle.values())))[1]
                     raise InputError(f"run {i + 1} of {len(runs)}: {e.message}",
                                      **where) from None
+    _check_run_times(sw, runs, sweep_path, scn, lines)
+
+
+def _run_span(sw: SweepConfig, scn, params: dict) -> tuple[float, float]:
+    """(start as Unix time, duration s) of one run, as ``apply_parameters`` and the worker's
+    ``run_scenario(duration_s=sweep duration)`` will set them."""
+    from .scenario import start_time
+    t = start_time(params.get("start_utc", scn.start_utc))
+    t += dt.timedelta(seconds=params.get("start_offset_s", 0.0))
+    duration = sw.duration_s if sw.duration_s is not None else \
+        params.get("duration_s", scn.duration_s)
+    return t.timestamp(), float(duration)
+
+
+def _check_run_times(sw: SweepConfig, runs: list[dict], sweep_path, scn, lines: dict) -> None:
+    """Every run's whole span against the current layers' data (tide tables, prediction
+    windows, model records): a run that would leave them is an error before submission, not a
+    run that fails on its worker hours in. The layers are read once; a window predicted from
+    the start moves with each run's start."""
+    from .environment.currents import check_time_coverage, make_current_source
+    from .geo import LocalFrame
+    if scn.environment.current is None or not runs:
+        return
+    frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
+    built = _run_span(sw, scn, runs[0])[0]
+    for i, params in enumerate(runs):
+        try:
+            if i == 0:   # the first run's start: a scenario start outside the data is no error
+                field = make_current_source(scn.environment.current, frame, built)
+            if params.get("current_scale", 1.0) == 0.0:
+                continue        # every layer off: no data is asked for
+            start, duration = _run_span(sw, scn, params)
+            check_time_coverage(field, start, duration, built_epoch_unix=built)
+        except InputError as e:
+            moved = [n for n in ("start_utc", "start_offset_s", "duration_s") if n in params]
+            if e.field == "start_utc":
+                moved = [n for n in moved if n != "duration_s"]
+            if moved:
+                where = dict(file=str(sweep_path), line=lines.get(moved[0]),
+                             field=f"parameters.{moved[0]}")
+            elif sw.duration_s is not None and e.field == "duration_s":
+                raw = config.load_yaml(sweep_path)
+                where = dict(file=str(sweep_path), field="duration_s",
+                             line=getattr(raw, "key_lines", {}).get("duration_s"))
+            else:
+                where = dict(file=e.file or scn.source, line=e.line, field=e.field)
+            raise InputError(f"run {i + 1} of {len(runs)}: {e.message}", **where) from None
 
 
 def _scale_current(env, scale: float):

@@ -91,6 +91,25 @@ class MissionHandles:
             simulator.set_monitor(monitor)
 
 
+def _check_time_coverage(scenario: Scenario, current_system, duration_s: float) -> None:
+    """InputError naming the scenario's ``start_utc`` or ``duration_s`` line when the run would
+    ask a current layer for a time outside its data: before the run, not hours into it."""
+    from augdrake.environment.currents import check_time_coverage
+    from augdrake.environment.tidal import parse_utc
+    from augdrake.errors import InputError
+    from augdrake.systems.ocean import OceanCurrent
+    if not isinstance(current_system, OceanCurrent):     # a constant current
+        return
+    try:
+        check_time_coverage(current_system.source, parse_utc(scenario.start_utc), duration_s)
+    except InputError as e:
+        line = None
+        if scenario.source:
+            from augdrake.config import load_yaml
+            line = getattr(load_yaml(scenario.source), "key_lines", {}).get(e.field)
+        raise InputError(e.message, file=scenario.source, line=line, field=e.field) from None
+
+
 def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoController:
     ctrl = builder.AddNamedSystem(f"{glider.name}/controller", YoController(
         dive_to_m=yo.dive_to_m, climb_to_m=yo.climb_to_m,
@@ -127,10 +146,12 @@ def _seeded(cfg, seed: int):
 
 
 def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
-                          sensor_logs: bool = True):
+                          sensor_logs: bool = True, duration_s: float | None = None):
     """Returns (diagram, MissionHandles). ``log_dir``: where Slocum controllers write their
     dba/behavior logs and (with ``sensor_logs``) the range sensors their ping logs
-    (``augdrake.io.sensor_logs``) as they run, one sub-folder per vehicle."""
+    (``augdrake.io.sensor_logs``) as they run, one sub-folder per vehicle. ``duration_s``: the
+    run that will follow; its whole span is checked against the current layers' data (tide
+    tables, prediction windows, model records) before any log file is opened."""
     from augdrake.systems.range_sensors import Altimeter, Dvl, Multibeam
 
     builder = DiagramBuilder()
@@ -158,6 +179,9 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         venv = add_vehicle_environment(builder, env, frame, epoch, name, glider.position_ned,
                                        stream=i, reference_density=params.reference_density_kg_m3)
         builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
+        if i == 0 and duration_s is not None:
+            # Every vehicle's field comes from the same layers (only random streams differ).
+            _check_time_coverage(scenario, venv.current_system, duration_s)
         builder.Connect(venv.water_density_kg_m3, glider.water_density_kg_m3)
         h = VehicleHandles(entry, glider, starts[name], environment=venv)
 

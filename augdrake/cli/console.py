@@ -46,10 +46,10 @@ def run(args) -> int:
     scn = load_scenario(args.scenario)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    diagram, mh = build_mission_diagram(scn, log_dir=out)
+    duration = args.duration if args.duration is not None else scn.duration_s
+    diagram, mh = build_mission_diagram(scn, log_dir=out, duration_s=duration)
     sim = make_simulator(diagram, simulator_config_from_dict(scn.simulator))
     mh.install(sim)
-    duration = args.duration if args.duration is not None else scn.duration_s
     con = Console(sim, mh, args.vehicle, emit=lambda s: print(s, flush=True),
                   end_time=duration)
     ep = None

@@ -19,7 +19,8 @@ def run_check(args) -> int:
     from augdrake.diagrams.mission import build_mission_diagram
 
     scn = load_scenario(args.scenario)
-    diagram, mh = build_mission_diagram(scn)  # DEM coverage, mission waypoints, wiring
+    # DEM coverage, mission waypoints, current data over the whole run, wiring
+    diagram, mh = build_mission_diagram(scn, duration_s=scn.duration_s)
     # the settings a run will use (scheme chosen for the plants, RK3 stability cap)
     params = [h.glider.params for h in mh.vehicles.values()]
     sim = scenario_simulator_config(scn, [p.model for p in params], params)

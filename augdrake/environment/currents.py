@@ -226,6 +226,10 @@ class TidalCurrent:
     def speed_major(self, t):
         return self.signal.speed_major(self.epoch + t)
 
+    def time_span_unix(self):
+        span = getattr(self.signal, "time_span_unix", None)
+        return span() if span is not None else None
+
     def velocity_ned(self, t, n, e, d):
         u = self.signal.speed_major(self.epoch + t)
         if self.ratio is not None:
@@ -482,7 +486,9 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
         sig = tidal.EventTide(ev, shape=lc.shape, extrapolate=lc.extrapolate, source=str(lc.file))
         if lc.extrapolate == "error":
             sig.speed_major(epoch)  # fail at build time if the start is outside the table
-        return TidalCurrent(sig, lc.flood_toward_deg, lc.ebb_toward_deg, epoch, _ratio(lc.ratio))
+        tide = TidalCurrent(sig, lc.flood_toward_deg, lc.ebb_toward_deg, epoch, _ratio(lc.ratio))
+        tide.span_hint = "or give the layer extrapolate: zero (no tide outside the table)"
+        return tide
     if t == "tide_harmonic":
         sig, fl0, eb0 = _station(lc.file, lc.station, lc.nodal, lc.shape, epoch,
                                  lc.horizon_days)
@@ -493,7 +499,12 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
                              "flood_toward_deg", field="flood_toward_deg")
         if eb is None:
             eb = fl + 180.0
-        return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio))
+        tide = TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio))
+        # The events are predicted from the epoch on: a run built at another start has its
+        # own window, horizon_days long (batch checks use this).
+        tide.span_follows_epoch = True
+        tide.span_hint = "or raise the layer's horizon_days"
+        return tide
     if t == "gridded":
         from .gridded import GriddedCurrent, _open
         probe = _open(lc.file)
@@ -537,6 +548,51 @@ def make_current_source(cfg: CurrentConfig, frame, start_utc, *, stream: int = 0
     return CurrentField(layers)
 
 
+def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: float, *,
+                        built_epoch_unix: float | None = None) -> None:
+    """Raise InputError when a run from ``epoch_unix`` for ``duration_s`` would ask a layer for
+    a time it has no answer for (an event table, a harmonic prediction window or a model's
+    records, without extrapolation), so that a run fails before it starts instead of hours
+    into the simulation. Layers switched off (schedule gain 0) over the uncovered time pass.
+
+    ``built_epoch_unix``: the epoch ``field`` was built at, when checking a run that starts
+    elsewhere (batch sweeps); windows that are predicted from the epoch move with it."""
+    end = epoch_unix + duration_s
+    for L in field.layers:
+        get = getattr(L.source, "time_span_unix", None)
+        span = get() if get is not None else None
+        if span is None:
+            continue
+        lo, hi = span
+        if built_epoch_unix is not None and getattr(L.source, "span_follows_epoch", False):
+            lo, hi = lo + epoch_unix - built_epoch_unix, hi + epoch_unix - built_epoch_unix
+        for a, b, edge in ((epoch_unix, min(lo, end), "start_utc"),
+                           (max(hi, epoch_unix), end, "duration_s")):
+            if b > a and _queried(L.schedule, a - epoch_unix, b - epoch_unix):
+                if end < lo or epoch_unix > hi:
+                    what, edge = "lies outside", "start_utc"
+                else:
+                    what = "starts before" if edge == "start_utc" else "ends after"
+                src = getattr(getattr(L.source, "signal", L.source), "source", None) or \
+                    getattr(L.source, "path", None)
+                hint = getattr(L.source, "span_hint", None) or \
+                    "or give the layer outside: hold (the nearest record)"
+                raise InputError(
+                    f"the run {tidal.iso_utc(epoch_unix)} .. {tidal.iso_utc(end)} {what} the "
+                    f"data of current layer {L.name!r} ({tidal.iso_utc(lo)} .. "
+                    f"{tidal.iso_utc(hi)}{' in ' + str(src) if src else ''}): move start_utc, "
+                    f"shorten duration_s, {hint}", field=edge)
+
+
+def _queried(schedule: Schedule, t0: float, t1: float) -> bool:
+    """Whether a layer's gain is non-zero anywhere on [t0, t1] (piecewise linear between its
+    breakpoints, so its value at the breakpoints inside and at both ends decides)."""
+    if not schedule.steps:
+        return True
+    pts = [t0, t1] + [t for s in schedule.steps for t in (s[0], s[0] + s[2]) if t0 < t < t1]
+    return any(schedule.gain(t) != 0.0 for t in pts)
+
+
 __all__ = ["CurrentConfig", "LayerConfig", "RatioConfig", "ScheduleStep", "load_current_config",
            "resolve_paths", "make_current_source", "CurrentField", "Layer", "Schedule",
-           "UniformCurrent", "TidalCurrent", "GaussMarkovCurrent"]
+           "UniformCurrent", "TidalCurrent", "GaussMarkovCurrent", "check_time_coverage"]

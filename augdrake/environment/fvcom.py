@@ -126,6 +126,13 @@ class FvcomCurrent:
         o = np.argsort(d[ok])
         return d[ok][o].tolist(), a[ok][o].tolist(), b[ok][o].tolist()
 
+    def time_span_unix(self):
+        """(first, last) record time, None when any time has an answer (one record, or
+        ``outside: hold``)."""
+        if self.outside == "hold" or len(self.times) < 2:
+            return None
+        return float(self.times[0]), float(self.times[-1])
+
     def velocity_ned(self, t, n, e, d):
         ts = self.times
         ua = self.epoch + t

@@ -358,6 +358,13 @@ class GriddedCurrent:
         raise InputError(f"position {float(lat):.4f}N {float(lon):.4f}E (north {n:.0f} m, east "
                          f"{e:.0f} m) is outside the model grid", file=self.path)
 
+    def time_span_unix(self):
+        """(first, last) record time, None when any time has an answer (one record, or
+        ``outside: hold``)."""
+        if self.outside == "hold" or len(self.times) < 2:
+            return None
+        return float(self.times[0]), float(self.times[-1])
+
     # ---------------------------------------------------------------- query
     def _records(self, t):
         ts = self.times

@@ -534,6 +534,10 @@ class EventTide:
         elif shape != "cosine":
             raise InputError(f"unknown shape {shape!r} (cosine or pchip)", file=source)
 
+    def time_span_unix(self):
+        """(first, last) Unix time the table answers for, None when it extrapolates (zero)."""
+        return None if self.extrapolate == "zero" else (self.t_first, self.t_last)
+
     def speed_major(self, unix_s: float) -> float:
         t = self.t
         if not (self.t_first <= unix_s <= self.t_last):

@@ -97,12 +97,33 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         res.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"]
 
 
-def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario, client,
-                                                             capsys):
-    # 2030 is outside the 2021 tide table: that run must fail with the table's error, the
-    # other runs finish, and a re-run tries only the failed one again.
-    sweep = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  start_utc: "
-                   "['2021-04-10T14:52:00Z', '2030-01-01T00:00:00Z', '2021-04-11T02:00:00Z']\n"
+def _small_model_grid(tmp_path):
+    """A one-record HYCOM-style model, 0.5 m/s east, ~500 m across the start: a run that drifts
+    out of it fails mid-way (nothing before the run can know where the glider will go)."""
+    import xarray as xr
+    lat = np.linspace(41.533, 41.537, 5)
+    lon = np.linspace(-70.688, -70.682, 7)
+    ue = np.full((1, 3, 5, 7), 0.5)
+    xr.Dataset({"water_u": (("time", "depth", "lat", "lon"), ue),
+                "water_v": (("time", "depth", "lat", "lon"), np.zeros_like(ue))},
+               coords={"lat": ("lat", lat, {"units": "degrees_north"}),
+                       "lon": ("lon", lon, {"units": "degrees_east"}),
+                       "depth": ("depth", [0.0, 20.0, 50.0], {"positive": "down"}),
+                       "time": ("time", [0.0], {"units": "hours since 2021-01-01"})}
+               ).to_netcdf(tmp_path / "model.nc")
+    p = tmp_path / "grid_scn.yaml"
+    p.write_text(SCENARIO.replace(
+        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
+        f"- {{type: gridded, file: {tmp_path / 'model.nc'}}}"))
+    return p
+
+
+def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, capsys):
+    # Three times the model's current carries the glider ~360 m east in the 240 s run, out of
+    # the ~250 m the grid reaches: that run fails with the model's error, the others finish,
+    # and a re-run tries only the failed one again.
+    sweep = _sweep(tmp_path, _small_model_grid(tmp_path), "mode: grid\nparameters:\n  "
+                   "current_scale: [0.5, 3.0, 0.0]\n"
                    "  vehicle.hull_hydrodynamics.drag_scale: [1.0]\n")
     out = tmp_path / "out"
     res = run_batch(sweep, out, client=client, progress=True)
@@ -112,10 +133,10 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, scenario,
     assert "s left" in lines[1] and "1/3 runs" in lines[1]    # the bar's estimate, mid-way
     assert "3/3 runs (0 skipped, 1 failed)" in lines[-1]
     bad = res.results[1]
-    assert "outside the event table" in bad["error"] and "2030-01-01" in bad["error"]
+    assert "outside the model grid" in bad["error"] and "model.nc" in bad["error"]
     rec = json.loads((out / "runs" / bad["run_id"] / "result.json").read_text())
     assert rec["status"] == "failed" and rec["error"]
-    assert rec["params"]["start_utc"] == "2030-01-01T00:00:00Z"
+    assert rec["params"]["current_scale"] == 3.0
     rows = (out / "runs.csv").read_text().splitlines()
     assert sum(",failed," in r for r in rows) == 1
     # The re-run goes through --scheduler (an existing cluster's address) and leaves it up.
@@ -171,6 +192,22 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     m = err("mode: random\nsamples: 2\nparameters:\n  seed: [1]\n"
             "  current_scale: {min: 0.5}\n")
     assert "sweep.yaml:6" in m and "parameters.current_scale" in m
+    # A start outside the tide table (2020-2022), or one that runs past its end, is no run.
+    m = err("mode: grid\nparameters:\n  start_utc: ['2021-04-10T14:52:00Z', "
+            "'2030-01-01T00:00:00Z']\n")
+    assert "sweep.yaml:4: parameters.start_utc: run 2 of 2: the run 2030-01-01T00:00:00Z" in m
+    assert "lies outside the data of current layer" in m and TIDE.name in m
+    m = err("mode: grid\nduration_s: 7200\nparameters:\n  start_utc: "
+            "['2022-12-31T23:00:00Z']\n")
+    assert "sweep.yaml:5: parameters.start_utc: run 1 of 1" in m and "ends after" in m
+    m = err("mode: grid\nduration_s: 7200\nparameters:\n  seed: [1]\n"
+            "  start_offset_s: [0.0, 56000000.0]\n")
+    assert "sweep.yaml:6: parameters.start_offset_s: run 2 of 2: the run 2023-01-18" in m
+    # A start at the very end is fine when the sweep switches the current off for that run.
+    late = expand(load_sweep(_sweep(tmp_path, scenario, "mode: grid\nparameters:\n  "
+                                    "current_scale: [0.0]\n  start_utc: ['2022-12-31T23:50:00Z']\n")))
+    from augdrake.batch import check_runs
+    check_runs(load_sweep(tmp_path / "sweep.yaml"), late, tmp_path / "sweep.yaml")
 
 
 def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):

@@ -197,6 +197,14 @@ def test_land_outside_and_time_errors(tmp_path):
         g.velocity_ned(9000.0, cn, ce, 5.0)
     held = GriddedCurrent(path, FRAME, EPOCH, outside="hold")
     assert held.velocity_ned(9000.0, cn, ce, 5.0) == held.velocity_ned(7200.0, cn, ce, 5.0)
+    # The records' span, for the check before a run (none when holding the nearest record).
+    assert g.time_span_unix() == (EPOCH, EPOCH + 7200.0) and held.time_span_unix() is None
+    from augdrake.environment.currents import CurrentField, Layer, Schedule, check_time_coverage
+    f = CurrentField([Layer("roms", g, Schedule())])
+    check_time_coverage(f, EPOCH, 7200.0)
+    with pytest.raises(InputError, match="ends after .* outside: hold") as ex:
+        check_time_coverage(f, EPOCH, 9000.0)
+    assert str(path) in ex.value.message
 
 
 @pytest.fixture(scope="module")

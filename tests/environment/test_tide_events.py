@@ -154,3 +154,41 @@ def test_normalised_event_table(tmp_path):
     ev = T.read_event_table(p)
     assert [e.kind for e in ev] == ["slack", "flood", "slack"]
     assert ev[1].v == 0.5 and ev[2].t - ev[0].t == 6 * 3600 + 600
+
+
+def _field(table, **layer):
+    from augdrake.environment.currents import CurrentConfig, LayerConfig, make_current_source
+    from augdrake.geo import LocalFrame
+    cfg = CurrentConfig(layers=[LayerConfig(type="tide_events", file=table, name="act",
+                                            flood_toward_deg=255.0, ebb_toward_deg=69.0,
+                                            **layer)])
+    return make_current_source(cfg, LocalFrame(41.5, -70.7), "2021-04-10T00:00:00Z")
+
+
+def test_a_run_outside_the_table_is_an_error_before_it_starts(table):
+    from augdrake.environment.currents import check_time_coverage
+    f = _field(table)
+    last = T.parse_utc("2022-12-31T23:56:00Z")          # the table's last event
+    check_time_coverage(f, last - 86400.0, 86400.0)      # ends on it: covered
+    with pytest.raises(InputError, match="ends after the data of current layer 'act'") as e:
+        check_time_coverage(f, last - 86400.0, 86401.0)
+    assert e.value.field == "duration_s"
+    assert "2020-01-01T03:29:00Z .. 2022-12-31T23:56:00Z" in e.value.message
+    assert str(table) in e.value.message and "extrapolate: zero" in e.value.message
+    first = T.parse_utc("2020-01-01T03:29:00Z")
+    with pytest.raises(InputError, match="starts before") as e:
+        check_time_coverage(f, first - 60.0, 3600.0)
+    assert e.value.field == "start_utc"
+    with pytest.raises(InputError, match="lies outside") as e:
+        check_time_coverage(f, T.parse_utc("2030-01-01T00:00:00Z"), 60.0)
+    assert e.value.field == "start_utc"
+    # The layer switched off (from 1 h before the table ends, scenario time) is never asked.
+    epoch = last - 86400.0
+    f.set_gain("act", 82800.0, 0.0)
+    check_time_coverage(f, epoch, 2 * 86400.0)
+    f.set_gain("act", 86400.0 + 600.0, 1.0)              # back on after the end: asked again
+    with pytest.raises(InputError, match="ends after"):
+        check_time_coverage(f, epoch, 2 * 86400.0)
+    # A table that extrapolates with zero answers for any time.
+    check_time_coverage(_field(table, extrapolate="zero"), T.parse_utc("2030-01-01T00:00:00Z"),
+                        86400.0)

@@ -228,3 +228,21 @@ def test_predict_station_json_rows(stations_file):
     assert max(r["speed_major_m_s"] for r in sub) / T.KNOT == pytest.approx(1.2 * 2.20, abs=0.02)
     with pytest.raises(InputError, match="no station 'X'"):
         T.predict_station(stations_file, "X", START, 1, 6)
+
+
+def test_a_run_longer_than_the_prediction_horizon_is_an_error_before_it_starts(stations_file):
+    from augdrake.environment.currents import (CurrentConfig, LayerConfig, check_time_coverage,
+                                               make_current_source)
+    from augdrake.geo import LocalFrame
+    cfg = CurrentConfig(layers=[LayerConfig(type="tide_harmonic", file=stations_file,
+                                            station="ACT1826_1", horizon_days=3)])
+    epoch = T.parse_utc(START)
+    f = make_current_source(cfg, LocalFrame(41.48, -70.61), START)
+    check_time_coverage(f, epoch, 2.5 * 86400.0)
+    with pytest.raises(InputError, match="ends after .* horizon_days") as e:
+        check_time_coverage(f, epoch, 5 * 86400.0)
+    assert e.value.field == "duration_s"
+    # A batch run starting elsewhere predicts its own window from its own start.
+    check_time_coverage(f, epoch + 30 * 86400.0, 2.5 * 86400.0, built_epoch_unix=epoch)
+    with pytest.raises(InputError, match="ends after"):
+        check_time_coverage(f, epoch + 30 * 86400.0, 5 * 86400.0, built_epoch_unix=epoch)

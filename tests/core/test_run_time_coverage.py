@@ -1,0 +1,55 @@
+"""A run that would outlast a current layer's data stops before it starts (not hours in), with
+one line naming the scenario's line; a run inside the data runs."""
+
+import subprocess
+import sys
+
+from augdrake.run import run_scenario
+from augdrake.scenario import MISSIONS_DIR, load_scenario
+
+TIDE = MISSIONS_DIR / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"   # ends 2022-12-31
+
+SCENARIO = f"""name: near_the_end_of_the_table
+origin: {{lat_deg: 41.535, lon_deg: -70.685}}
+start_utc: "2022-12-31T23:00:00Z"
+duration_s: 7200
+vehicles:
+  - name: glider1
+    vehicle: verification
+    model: kinematic
+    start: {{north_m: 0.0, east_m: 0.0, depth_m: 0.5, heading_deg: 255.0}}
+    mission:
+      yo:
+        dive_to_m: 18.0
+        climb_to_m: 3.0
+        dive: {{battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}}
+        climb: {{battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}}
+environment:
+  current:
+    layers:
+      - {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}
+simulator: {{integration_scheme: runge_kutta3}}
+outputs: {{sample_period_s: 10.0, plots: false, netcdf: false}}
+"""
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "augdrake.cli.main", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path):
+    scn = tmp_path / "scn.yaml"
+    scn.write_text(SCENARIO)
+    out = tmp_path / "out"
+    for r in (_cli("simulate", scn, "--out", out), _cli("scenario", "check", scn)):
+        assert r.returncode == 2 and "Traceback" not in r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1
+        assert f"{scn}:4: duration_s: the run 2022-12-31T23:00:00Z .. 2023-01-01T01:00:00Z " \
+               "ends after the data of current layer" in lines[0]
+        assert "2022-12-31T23:56:00Z" in lines[0] and TIDE.name in lines[0]
+    assert not any(p.is_file() for p in out.rglob("*"))     # no log was opened
+    # 50 min: inside the table, it runs to the end.
+    r = run_scenario(load_scenario(scn), out, duration_s=3000.0, progress=False, plots=False)
+    assert r.summary["error"] is None and r.summary["simulated_s"] == 3000.0
