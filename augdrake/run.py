@@ -94,7 +94,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     out.mkdir(parents=True, exist_ok=True)
     duration = float(duration_s if duration_s is not None else scenario.duration_s)
     diagram, mh = build_mission_diagram(scenario, log_dir=out,
-                                        sensor_logs=scenario.outputs.sensor_logs)
+                                        sensor_logs=scenario.outputs.sensor_logs,
+                                        duration_s=duration)
     frame = mh.frame
     handles = mh.vehicles
     sim_cfg = scenario_simulator_config(
@@ -237,8 +238,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                         dba, platform_name=name, attrs=dict(scenario=scenario.name)))
                     if og1 is not _FAILED:
                         files.append(og1)
-        if h.log_dir is not None:
-            files.extend(sorted(h.log_dir.glob("*")))
+        if h.log_dir is not None:     # the dba, behavior and ping logs (the OG1 file is listed)
+            files.extend(p for p in sorted(h.log_dir.glob("*"))
+                         if p.is_file() and p not in files)
         else:
             files.extend(log.path for log in h.sensor_logs.values())
         sensor_data[name] = {kind: read_trajectory_csv(log.path)

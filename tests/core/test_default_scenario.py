@@ -127,6 +127,9 @@ def test_fleet_with_asv_and_usbl(tmp_path):
     res = run_scenario(scn, tmp_path, duration_s=900.0, progress=False, plots=False,
                        record_html=tmp_path / "fleet.html")
     assert set(res.summary["vehicles"]) == {"glider1", "glider2", "glider3", "asv1"}
+    # every output once (the OG1 files sit in the log folders beside the dba)
+    assert len(set(res.files)) == len(res.files) and all(p.is_file() for p in res.files)
+    assert sum(p.name.startswith("unit_") for p in res.files) == 3
     asv = read_trajectory_csv(tmp_path / "asv1_trajectory.csv")
     g1 = read_trajectory_csv(tmp_path / "glider1_trajectory.csv")
     late = asv["time"] > 600

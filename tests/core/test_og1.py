@@ -205,5 +205,6 @@ def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     assert saved["netcdf_error"] == v["netcdf_error"] and saved["og1_error"] == v["og1_error"]
     assert len(read_trajectory_csv(tmp_path / "glider1_trajectory.csv")["time"]) > 2
     assert (tmp_path / "glider1_trajectory.nc") not in res.files
+    assert not any(p.name == og1_name for p in res.files)    # the directory in its place
     assert "glider1_depth.png" in res.summary["plots_error"]
     assert "run.html" in res.summary["recording_error"]
