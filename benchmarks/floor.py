@@ -6,7 +6,12 @@ suite) driven by a minimal Python yo controller that ticks every 4 s like the Sl
 engine, logs and bathymetry tiles. What it prints is the most a run of the suite could reach
 if all of that per-tick work cost nothing.
 
-    benchmarks/floor.py [--hours 24] [--json]
+    benchmarks/floor.py [--hours 24] [--json] [--idle N]
+
+``--idle N`` adds N Python systems that do nothing (an input port and one output of their
+discrete state, no events) to the kinematic floor and prints what each costs per tick: Drake
+calls every subsystem's CalcTimeDerivatives at each derivative evaluation, and for a Python
+system that call goes through pydrake's trampoline even when it has no continuous state.
 """
 
 from __future__ import annotations
@@ -49,7 +54,16 @@ class YoTicker(LeafSystem):
         return EventStatus.Succeeded()
 
 
-def run(model: str, scheme: str, hours: float) -> dict:
+class Idle(LeafSystem):
+    """A Python system with ports and state but nothing to compute between events."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareVectorInputPort("state", 12)
+        self.DeclareStateOutputPort("y", self.DeclareDiscreteState(1))
+
+
+def run(model: str, scheme: str, hours: float, idle: int = 0) -> dict:
     params = dataclasses.replace(load_vehicle("field"), model=model)
     b = DiagramBuilder()
     water = b.AddSystem(ConstantVectorSource([0.1, 0.05, 0.0]))
@@ -61,6 +75,8 @@ def run(model: str, scheme: str, hours: float) -> dict:
     for port, name in ((g.battery_position_cmd_m, "battery"), (g.ballast_volume_cmd_m3, "ballast"),
                        (g.fin_angle_cmd_rad, "fin"), (g.thruster_cmd, "thruster")):
         b.Connect(yo.GetOutputPort(name), port)
+    for _ in range(idle):
+        b.Connect(g.state, b.AddSystem(Idle()).get_input_port())
     sim = make_simulator(b.Build(), simulator_config_from_dict({"integration_scheme": scheme}))
     sim.Initialize()
     duration = hours * 3600.0
@@ -80,16 +96,24 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hours", type=float, default=24.0)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--idle", type=int, default=0, metavar="N",
+                    help="also time the kinematic floor with N idle Python systems")
     a = ap.parse_args(argv)
     # the suite's integrators: radau3 for one 6-DOF glider, RK3 for the kinematic mode
     results = {"a_floor": run("dynamic", "radau3", a.hours),
                "c_floor": run("kinematic", "runge_kutta3", a.hours)}
+    if a.idle:
+        r = results[f"c_floor_{a.idle}_idle"] = run("kinematic", "runge_kutta3", a.hours, a.idle)
+        r["us_per_idle_system_per_tick"] = round(
+            (r["us_per_tick"] - results["c_floor"]["us_per_tick"]) / a.idle, 2)
     if a.json:
         print(json.dumps(results))
         return
     for k, r in results.items():
         print(f"{k}: {r['realtime_factor']:>7,}x real time, {r['us_per_tick']} us per 4 s tick "
-              f"({r['steps_per_tick']} steps, {r['evals_per_tick']} derivative evaluations)")
+              f"({r['steps_per_tick']} steps, {r['evals_per_tick']} derivative evaluations)"
+              + (f"; {r['us_per_idle_system_per_tick']} us per idle Python system"
+                 if "us_per_idle_system_per_tick" in r else ""))
 
 
 if __name__ == "__main__":
