@@ -262,12 +262,14 @@ def _check_run_times(sw: SweepConfig, runs: list[dict], sweep_path, scn, lines: 
     windows, model records): a run that would leave them is an error before submission, not a
     run that fails on its worker hours in. The layers are read once; a window predicted from
     the start moves with each run's start."""
-    from .environment.currents import check_time_coverage, make_current_source
+    from .environment.currents import (check_position_coverage, check_time_coverage,
+                                       make_current_source)
     from .geo import LocalFrame
     if scn.environment.current is None or not runs:
         return
     frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
     built = _run_span(sw, scn, runs[0])[0]
+    points = None
     for i, params in enumerate(runs):
         try:
             if i == 0:   # the first run's start: a scenario start outside the data is no error
@@ -276,7 +278,16 @@ def _check_run_times(sw: SweepConfig, runs: list[dict], sweep_path, scn, lines: 
                 continue        # every layer off: no data is asked for
             start, duration = _run_span(sw, scn, params)
             check_time_coverage(field, start, duration, built_epoch_unix=built)
+            if points is None and any(hasattr(L.source, "covers") for L in field.layers):
+                # starts and waypoints are every run's: checked once
+                from .diagrams.mission import labelled_mission_points
+                points = labelled_mission_points(
+                    scn, frame, {v.name: v.start.north_east(frame) for v in scn.vehicles})
+                check_position_coverage(field, points, duration)
         except InputError as e:
+            if e.field not in ("start_utc", "duration_s"):     # the scenario's, not the sweep's
+                raise InputError(e.message, file=e.file or scn.source, line=e.line,
+                                 field=e.field) from None
             moved = [n for n in ("start_utc", "start_offset_s", "duration_s") if n in params]
             if e.field == "start_utc":
                 moved = [n for n in moved if n != "duration_s"]

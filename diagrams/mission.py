@@ -91,22 +91,29 @@ class MissionHandles:
             simulator.set_monitor(monitor)
 
 
-def _check_time_coverage(scenario: Scenario, current_system, duration_s: float) -> None:
-    """InputError naming the scenario's ``start_utc`` or ``duration_s`` line when the run would
-    ask a current layer for a time outside its data: before the run, not hours into it."""
-    from augdrake.environment.currents import check_time_coverage
+def _check_current_coverage(scenario: Scenario, frame: LocalFrame, starts: dict,
+                            current_system, duration_s: float) -> None:
+    """InputError naming the scenario's line when the run would ask a current layer for a time
+    outside its data (``start_utc``, ``duration_s``) or a model for a mission point outside its
+    grid: before the run, not hours into it."""
+    from augdrake.environment.currents import check_position_coverage, check_time_coverage
     from augdrake.environment.tidal import parse_utc
     from augdrake.errors import InputError
     from augdrake.systems.ocean import OceanCurrent
     if not isinstance(current_system, OceanCurrent):     # a constant current
         return
+    field = current_system.source
     try:
-        check_time_coverage(current_system.source, parse_utc(scenario.start_utc), duration_s)
+        check_time_coverage(field, parse_utc(scenario.start_utc), duration_s)
+        if any(hasattr(L.source, "covers") for L in field.layers):
+            check_position_coverage(field, labelled_mission_points(scenario, frame, starts),
+                                    duration_s)
     except InputError as e:
         line = None
         if scenario.source:
             from augdrake.config import load_yaml
-            line = getattr(load_yaml(scenario.source), "key_lines", {}).get(e.field)
+            line = getattr(load_yaml(scenario.source), "key_lines", {}).get(
+                (e.field or "").split(".")[0])
         raise InputError(e.message, file=scenario.source, line=line, field=e.field) from None
 
 
@@ -123,9 +130,14 @@ def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoCon
     return ctrl
 
 
-def _mission_points(scenario: Scenario, frame: LocalFrame, starts) -> list:
+def _mission_points(scenario: Scenario, frame: LocalFrame, starts: dict) -> list:
     """Start positions and every lat/lon waypoint: the DEM must cover them."""
-    pts = list(starts)
+    return [(n, e) for _, n, e in labelled_mission_points(scenario, frame, starts)]
+
+
+def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict) -> list:
+    """(what, north, east) of every start position and lat/lon waypoint."""
+    pts = [(f"the start of {name}", float(n), float(e)) for name, (n, e) in starts.items()]
     for v in scenario.vehicles:
         if v.mission.slocum is None:
             continue
@@ -133,7 +145,9 @@ def _mission_points(scenario: Scenario, frame: LocalFrame, starts) -> list:
             for w in b.waypoints:
                 if w.units == 2:
                     n, e = frame.to_ne(w.lat_deg, w.lon_deg)
-                    pts.append((float(n), float(e)))
+                    pts.append((f"{v.name}'s waypoint {w.lat_deg:.5f}, {w.lon_deg:.5f} of "
+                                f"{b.instance} in {v.mission.slocum.file.name}",
+                                float(n), float(e)))
     return pts
 
 
@@ -168,7 +182,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                   for s in (v.sensors.altimeter, v.sensors.dvl, v.sensors.multibeam) if s]
         bathy = add_bathymetry(builder, scene_graph, env.bathymetry, frame,
                                vehicles=tuple(starts), max_sensor_range_m=max(ranges, default=0.0),
-                               mission_points_ne=_mission_points(scenario, frame, starts.values()))
+                               mission_points_ne=_mission_points(scenario, frame, starts))
 
     handles = {}
     for i, entry in enumerate(scenario.vehicles):
@@ -181,7 +195,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
         if i == 0 and duration_s is not None:
             # Every vehicle's field comes from the same layers (only random streams differ).
-            _check_time_coverage(scenario, venv.current_system, duration_s)
+            _check_current_coverage(scenario, frame, starts, venv.current_system, duration_s)
         builder.Connect(venv.water_density_kg_m3, glider.water_density_kg_m3)
         h = VehicleHandles(entry, glider, starts[name], environment=venv)
 

@@ -584,6 +584,24 @@ def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: floa
                     f"shorten duration_s, {hint}", field=edge)
 
 
+def check_position_coverage(field: CurrentField, points, duration_s: float) -> None:
+    """Raise InputError when a mission point (start, waypoint: ``(label, north, east)``) lies
+    where a layer without an answer there (a model grid or mesh without ``outside: hold``)
+    would be asked during a run of ``duration_s``: found before the run, like a DEM that does
+    not cover the mission, instead of when the glider gets there."""
+    for L in field.layers:
+        covers = getattr(L.source, "covers", None)
+        if covers is None or not _queried(L.schedule, 0.0, duration_s):
+            continue
+        for label, n, e in points:
+            if not covers(n, e):
+                raise InputError(
+                    f"{label} (north {n:.0f} m, east {e:.0f} m) lies outside the model of "
+                    f"current layer {L.name!r} ({getattr(L.source, 'path', '')}): a run stops "
+                    "there with an error; use a model that covers the mission, or give the "
+                    "layer outside: hold (the nearest cell)", field="environment.current")
+
+
 def _queried(schedule: Schedule, t0: float, t1: float) -> bool:
     """Whether a layer's gain is non-zero anywhere on [t0, t1] (piecewise linear between its
     breakpoints, so its value at the breakpoints inside and at both ends decides)."""
@@ -595,4 +613,5 @@ def _queried(schedule: Schedule, t0: float, t1: float) -> bool:
 
 __all__ = ["CurrentConfig", "LayerConfig", "RatioConfig", "ScheduleStep", "load_current_config",
            "resolve_paths", "make_current_source", "CurrentField", "Layer", "Schedule",
-           "UniformCurrent", "TidalCurrent", "GaussMarkovCurrent", "check_time_coverage"]
+           "UniformCurrent", "TidalCurrent", "GaussMarkovCurrent", "check_time_coverage",
+           "check_position_coverage"]

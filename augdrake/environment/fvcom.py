@@ -126,6 +126,14 @@ class FvcomCurrent:
         o = np.argsort(d[ok])
         return d[ok][o].tolist(), a[ok][o].tolist(), b[ok][o].tolist()
 
+    def covers(self, n, e) -> bool:
+        """Whether a query at (n, e) has an answer (inside the mesh, or ``outside: hold``)."""
+        try:
+            self._element(n, e)
+        except InputError:
+            return False
+        return True
+
     def time_span_unix(self):
         """(first, last) record time, None when any time has an answer (one record, or
         ``outside: hold``)."""

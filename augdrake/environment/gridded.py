@@ -17,7 +17,8 @@ Access design (§6.3):
   ``depth = zeta - z``. Above the top level the top value is held, below the deepest valid
   level the deepest value. All-land stencils give zero current and a counted warning, never NaN.
   Outside the grid or the time span: InputError (``outside: error``, default) or the nearest
-  cell / record (``outside: hold``).
+  cell / record (``outside: hold``). A scenario's run is checked against both before it starts
+  (``time_span_unix``, ``covers``: start positions and waypoints).
 * Horizontal velocities come out as geographic east/north at the query point and are used as
   local N/E (meridian convergence of the aeqd frame is < 0.1 deg within 150 km of the origin).
   Vertical velocity is not read (glider-scale effects are below the model's w resolution).
@@ -357,6 +358,14 @@ class GriddedCurrent:
         lat, lon = self.frame.to_latlon(n, e)
         raise InputError(f"position {float(lat):.4f}N {float(lon):.4f}E (north {n:.0f} m, east "
                          f"{e:.0f} m) is outside the model grid", file=self.path)
+
+    def covers(self, n, e) -> bool:
+        """Whether a query at (n, e) has an answer (inside the grid, or ``outside: hold``)."""
+        try:
+            self.locate(n, e)
+        except InputError:
+            return False
+        return True
 
     def time_span_unix(self):
         """(first, last) record time, None when any time has an answer (one record, or

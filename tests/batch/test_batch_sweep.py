@@ -97,33 +97,24 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         res.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"]
 
 
-def _small_model_grid(tmp_path):
-    """A one-record HYCOM-style model, 0.5 m/s east, ~500 m across the start: a run that drifts
-    out of it fails mid-way (nothing before the run can know where the glider will go)."""
-    import xarray as xr
-    lat = np.linspace(41.533, 41.537, 5)
-    lon = np.linspace(-70.688, -70.682, 7)
-    ue = np.full((1, 3, 5, 7), 0.5)
-    xr.Dataset({"water_u": (("time", "depth", "lat", "lon"), ue),
-                "water_v": (("time", "depth", "lat", "lon"), np.zeros_like(ue))},
-               coords={"lat": ("lat", lat, {"units": "degrees_north"}),
-                       "lon": ("lon", lon, {"units": "degrees_east"}),
-                       "depth": ("depth", [0.0, 20.0, 50.0], {"positive": "down"}),
-                       "time": ("time", [0.0], {"units": "hours since 2021-01-01"})}
-               ).to_netcdf(tmp_path / "model.nc")
+def _small_model_grid(tmp_path, model_grid):
+    """The test scenario in a one-record model, 0.5 m/s east, ~500 m across the start: a run
+    that drifts out of it fails mid-way (nothing before the run can know where it will go)."""
+    path = model_grid(41.533, 41.537, -70.688, -70.682)
     p = tmp_path / "grid_scn.yaml"
     p.write_text(SCENARIO.replace(
         f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
-        f"- {{type: gridded, file: {tmp_path / 'model.nc'}}}"))
+        f"- {{type: gridded, file: {path}}}"))
     return p
 
 
-def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, capsys):
+def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, capsys,
+                                                             model_grid):
     # Three times the model's current carries the glider ~360 m east in the 240 s run, out of
     # the ~250 m the grid reaches: that run fails with the model's error, the others finish,
     # and a re-run tries only the failed one again.
-    sweep = _sweep(tmp_path, _small_model_grid(tmp_path), "mode: grid\nparameters:\n  "
-                   "current_scale: [0.5, 3.0, 0.0]\n"
+    sweep = _sweep(tmp_path, _small_model_grid(tmp_path, model_grid),
+                   "mode: grid\nparameters:\n  current_scale: [0.5, 3.0, 0.0]\n"
                    "  vehicle.hull_hydrodynamics.drag_scale: [1.0]\n")
     out = tmp_path / "out"
     res = run_batch(sweep, out, client=client, progress=True)

@@ -53,3 +53,36 @@ def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path):
     # 50 min: inside the table, it runs to the end.
     r = run_scenario(load_scenario(scn), out, duration_s=3000.0, progress=False, plots=False)
     assert r.summary["error"] is None and r.summary["simulated_s"] == 3000.0
+
+
+def test_a_model_grid_that_misses_a_waypoint_is_an_error_before_the_run(tmp_path, model_grid):
+    """The default mission (waypoints ~1.2 km out) in an ocean model reaching ~250 m around
+    the start: refused before the run, naming the first waypoint outside and the model; with
+    ``outside: hold`` (the nearest cell beyond the grid) it builds."""
+    import pytest
+
+    from augdrake.diagrams.mission import build_mission_diagram
+    from augdrake.errors import InputError
+    text = (MISSIONS_DIR / "default.yaml").read_text().replace(
+        "file: buzzards_bay/", f"file: {MISSIONS_DIR}/buzzards_bay/")
+    i, j = text.index("      - type: tide_events"), text.index("  bathymetry:")
+    scn_file = tmp_path / "scn.yaml"
+
+    def scenario_in(model, extra=""):
+        scn_file.write_text(text[:i] + f"      - {{type: gridded, file: {model}{extra}}}\n"
+                            + text[j:])
+        return load_scenario(scn_file)
+
+    near = model_grid(41.543, 41.547, -70.693, -70.687)
+    with pytest.raises(InputError) as e:
+        build_mission_diagram(scenario_in(near), duration_s=3600.0)
+    msg = str(e.value)
+    assert msg.startswith(f"{scn_file}:") and "environment.current: glider1's waypoint" in msg
+    assert "of goto_list_" in msg and "bb_yo.mi" in msg and "model.nc" in msg
+    assert "outside: hold" in msg
+    build_mission_diagram(scenario_in(near, ", outside: hold"), duration_s=3600.0)
+    # The start itself outside the model: named as such, by `scenario check` too.
+    scenario_in(model_grid(41.60, 41.61, -70.60, -70.59, name="far.nc"))
+    r = _cli("scenario", "check", scn_file)
+    assert r.returncode == 2
+    assert "the start of glider1 (north 0 m, east 0 m) lies outside" in r.stderr

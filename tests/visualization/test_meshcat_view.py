@@ -212,7 +212,7 @@ def test_view_of_a_built_scenario(meshcat, tmp_path):
     (tg,) = view.targets
     assert tg.name == "glider1" and tg.kind == "glider"
     # Its waypoints are the mission's lat/lon waypoints (the start position is the other point).
-    pts = _mission_points(scn, mh.frame, [(0.0, 0.0)])[1:]
+    pts = _mission_points(scn, mh.frame, {"glider1": (0.0, 0.0)})[1:]
     np.testing.assert_allclose(tg.waypoints_ne, pts)
     msgs = decode(path.read_text())
     assert objects(msgs, "/augdrake/seafloor/") and view.dem is mh.bathymetry.dem
