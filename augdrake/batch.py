@@ -286,8 +286,10 @@ def _check_run_times(sw: SweepConfig, runs: list[dict], sweep_path, scn, lines: 
                 check_position_coverage(field, points, duration)
         except InputError as e:
             if e.field not in ("start_utc", "duration_s"):     # the scenario's, not the sweep's
-                raise InputError(e.message, file=e.file or scn.source, line=e.line,
-                                 field=e.field) from None
+                if e.file is not None:
+                    raise
+                from .diagrams.mission import in_scenario
+                raise in_scenario(scn, e) from None
             moved = [n for n in ("start_utc", "start_offset_s", "duration_s") if n in params]
             if e.field == "start_utc":
                 moved = [n for n in moved if n != "duration_s"]

@@ -109,12 +109,19 @@ def _check_current_coverage(scenario: Scenario, frame: LocalFrame, starts: dict,
             check_position_coverage(field, labelled_mission_points(scenario, frame, starts),
                                     duration_s)
     except InputError as e:
-        line = None
-        if scenario.source:
-            from augdrake.config import load_yaml
-            line = getattr(load_yaml(scenario.source), "key_lines", {}).get(
-                (e.field or "").split(".")[0])
-        raise InputError(e.message, file=scenario.source, line=line, field=e.field) from None
+        raise in_scenario(scenario, e) from None
+
+
+def in_scenario(scenario: Scenario, e):
+    """``e`` (an InputError about a scenario field) located in the scenario file: its file and
+    the line of the field's top-level key."""
+    from augdrake.errors import InputError
+    line = None
+    if scenario.source:
+        from augdrake.config import load_yaml
+        line = getattr(load_yaml(scenario.source), "key_lines", {}).get(
+            (e.field or "").split(".")[0])
+    return InputError(e.message, file=scenario.source, line=line, field=e.field)
 
 
 def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoController:

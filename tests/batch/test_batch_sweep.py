@@ -201,6 +201,19 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     check_runs(load_sweep(tmp_path / "sweep.yaml"), late, tmp_path / "sweep.yaml")
 
 
+def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path, model_grid):
+    far = model_grid(41.60, 41.61, -70.60, -70.59)
+    scn = tmp_path / "far.yaml"
+    scn.write_text(SCENARIO.replace(
+        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
+        f"- {{type: gridded, file: {far}}}"))
+    sweep = _sweep(tmp_path, scn, "mode: grid\nparameters:\n  current_scale: [0.0, 1.0]\n")
+    with pytest.raises(InputError) as e:
+        run_batch(sweep, tmp_path / "out", progress=False)
+    assert str(e.value).startswith(f"{scn}:17: environment.current: the start of glider1")
+    assert not (tmp_path / "out" / "runs").exists()
+
+
 def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):
     import dataclasses
 
