@@ -217,8 +217,12 @@ class TidalCurrent:
     """Major-axis speed u(t) -> NED vector with separate flood and ebb directions (spec §4.1),
     scaled by a depth ratio. ``signal.speed_major`` takes Unix seconds."""
 
-    def __init__(self, signal, flood_deg: float, ebb_deg: float, epoch_unix: float, ratio=None):
+    def __init__(self, signal, flood_deg: float, ebb_deg: float, epoch_unix: float, ratio=None,
+                 *, span_hint: str = "", span_follows_epoch: bool = False):
         self.signal, self.epoch = signal, float(epoch_unix)
+        # For the check before a run (check_time_coverage): what to tell a user whose run
+        # leaves the signal's span, and whether that span was predicted from the epoch.
+        self.span_hint, self.span_follows_epoch = span_hint, span_follows_epoch
         self.cf, self.sf = math.cos(flood_deg * _D2R), math.sin(flood_deg * _D2R)
         self.ce, self.se = math.cos(ebb_deg * _D2R), math.sin(ebb_deg * _D2R)
         self.ratio = ratio
@@ -486,9 +490,9 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
         sig = tidal.EventTide(ev, shape=lc.shape, extrapolate=lc.extrapolate, source=str(lc.file))
         if lc.extrapolate == "error":
             sig.speed_major(epoch)  # fail at build time if the start is outside the table
-        tide = TidalCurrent(sig, lc.flood_toward_deg, lc.ebb_toward_deg, epoch, _ratio(lc.ratio))
-        tide.span_hint = "or give the layer extrapolate: zero (no tide outside the table)"
-        return tide
+        return TidalCurrent(sig, lc.flood_toward_deg, lc.ebb_toward_deg, epoch, _ratio(lc.ratio),
+                            span_hint="or give the layer extrapolate: zero (no tide outside "
+                                      "the table)")
     if t == "tide_harmonic":
         sig, fl0, eb0 = _station(lc.file, lc.station, lc.nodal, lc.shape, epoch,
                                  lc.horizon_days)
@@ -499,12 +503,10 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
                              "flood_toward_deg", field="flood_toward_deg")
         if eb is None:
             eb = fl + 180.0
-        tide = TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio))
         # The events are predicted from the epoch on: a run built at another start has its
         # own window, horizon_days long (batch checks use this).
-        tide.span_follows_epoch = True
-        tide.span_hint = "or raise the layer's horizon_days"
-        return tide
+        return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio),
+                            span_hint="or raise the layer's horizon_days", span_follows_epoch=True)
     if t == "gridded":
         from .gridded import GriddedCurrent, _open
         probe = _open(lc.file)
@@ -575,13 +577,13 @@ def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: floa
                     what = "starts before" if edge == "start_utc" else "ends after"
                 src = getattr(getattr(L.source, "signal", L.source), "source", None) or \
                     getattr(L.source, "path", None)
-                hint = getattr(L.source, "span_hint", None) or \
-                    "or give the layer outside: hold (the nearest record)"
+                hint = getattr(L.source, "span_hint", "")
                 raise InputError(
                     f"the run {tidal.iso_utc(epoch_unix)} .. {tidal.iso_utc(end)} {what} the "
                     f"data of current layer {L.name!r} ({tidal.iso_utc(lo)} .. "
-                    f"{tidal.iso_utc(hi)}{' in ' + str(src) if src else ''}): move start_utc, "
-                    f"shorten duration_s, {hint}", field=edge)
+                    f"{tidal.iso_utc(hi)}{' in ' + str(src) if src else ''}): move start_utc"
+                    f"{', shorten duration_s, ' + hint if hint else ' or shorten duration_s'}",
+                    field=edge)
 
 
 def check_position_coverage(field: CurrentField, points, duration_s: float) -> None:

@@ -134,6 +134,8 @@ class FvcomCurrent:
             return False
         return True
 
+    span_hint = "or give the layer outside: hold (the nearest record)"
+
     def time_span_unix(self):
         """(first, last) record time, None when any time has an answer (one record, or
         ``outside: hold``)."""
