@@ -85,6 +85,11 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         assert (d / "glider1_trajectory.csv").exists()
     csv = (out / "runs.csv").read_text().splitlines()
     assert len(csv) == 4 and "param.current_scale" in csv[0]
+    import pandas as pd
+    table, pq = pd.read_csv(out / "runs.csv"), pd.read_parquet(out / "runs.parquet")
+    assert list(pq.columns) == list(table.columns) and len(pq) == 3
+    np.testing.assert_array_equal(pq["final_east_m"], table["final_east_m"])
+    assert list(pq["status"]) == ["ok"] * 3
     assert (out / "spread.png").exists()
 
     # Re-run: everything finished is skipped, one deleted run is redone (same result).
