@@ -25,8 +25,8 @@ Every run gets a folder ``OUT/runs/run-<hash of its parameters>`` holding the ru
 ``result.json`` (status ok|failed, parameters, summary or error and traceback), written on the
 worker as the run finishes. Re-running the same sweep skips runs whose result.json says ok
 (failed runs are tried again). A failed run never stops the others. At the end: ``OUT/runs.csv``
-(one row per run and vehicle; also ``runs.parquet`` with pyarrow: ``pip install 'augdrake[parquet]'``) and
-``OUT/spread.png`` (final positions with 1- and 2-sigma ellipses).
+(one row per run and vehicle; also ``runs.parquet`` with pyarrow, ``pip install
+'augdrake[parquet]'``) and ``OUT/spread.png`` (final positions with 1- and 2-sigma ellipses).
 
 On a cluster of your own (``--scheduler``), start the workers with one thread each and with
 ``distributed.worker.memory.pause: false`` (e.g. ``DASK_DISTRIBUTED__WORKER__MEMORY__PAUSE=False
