@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import EventStatus
 
+from .errors import InputError
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
 from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
@@ -170,12 +171,21 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         vname = opts.pop("vehicle", None) or next(
             (n for n, h in handles.items() if h.kind == "slocum"), None)
         if vname not in handles:
-            from .errors import InputError
             raise InputError(f"no Slocum vehicle {vname!r} for the backseat", field="backseat")
         endpoint = attach_backseat(sim, mh, vname, opts.pop("transport", "pty"), **opts)
         print(f"backseat link for {vname}: {endpoint.address}", file=sys.stderr, flush=True)
     wall0 = time.perf_counter()
     error = None
+
+    def close_logs():
+        for w in list(writers.values()) + list(surface_logs.values()):
+            w.close()
+        for h in handles.values():
+            if h.kind == "slocum":
+                h.controller.close_log()
+            for log in h.sensor_logs.values():
+                log.close()
+
     with stop:
         try:
             sim.Initialize()
@@ -184,6 +194,13 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             stop.requested = True
         except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
             error = str(e).splitlines()[0]
+        except InputError as e:
+            # Data the run has left (a current model's grid, a profile's deepest row): a stop
+            # with the file named, and what was flown kept, like any other early end.
+            error = e.one_line()
+        except BaseException:
+            close_logs()        # an unexpected failure still leaves every row written so far
+            raise
         finally:
             if endpoint is not None:
                 endpoint.close()
@@ -195,13 +212,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     prog.update(t_end, force=True)
     if prog.enabled:
         print(file=sys.stderr)
-    for w in list(writers.values()) + list(surface_logs.values()):
-        w.close()
-    for h in handles.values():
-        if h.kind == "slocum":
-            h.controller.close_log()
-        for log in h.sensor_logs.values():
-            log.close()
+    close_logs()
 
     files = []
     vehicles = {}
@@ -284,7 +295,6 @@ def _derived(record: dict, key: str, what: str, make):
     """Make a derived output (NetCDF, OG1, plots) after the run. Its logs are already on disk
     and the summary is still to be written, so a failure here (a bad dba, a full disk, a path
     that is a directory) is a warning and ``record[key]``, never a lost run."""
-    from .errors import InputError
     try:
         return make()
     except InputError as e:

@@ -1,6 +1,7 @@
 """A run that would outlast a current layer's data stops before it starts (not hours in), with
 one line naming the scenario's line; a run inside the data runs."""
 
+import json
 import subprocess
 import sys
 
@@ -86,3 +87,27 @@ def test_a_model_grid_that_misses_a_waypoint_is_an_error_before_the_run(tmp_path
     r = _cli("scenario", "check", scn_file)
     assert r.returncode == 2
     assert "the start of glider1 (north 0 m, east 0 m) lies outside" in r.stderr
+
+
+def test_a_run_that_drifts_out_of_the_model_stops_early_and_keeps_what_it_flew(tmp_path,
+                                                                              model_grid):
+    """1.5 m/s east carries the glider out of a model reaching ~250 m east in under 4 min:
+    nothing before the run can know that, so the run stops there, like any early end: the
+    trajectory so far and the summary are written, the error names the model and position,
+    and the CLI says so with exit status 1."""
+    from augdrake.io.trajectory import read_trajectory_csv
+    path = model_grid(41.533, 41.537, -70.688, -70.682, east_mps=1.5)
+    scn = tmp_path / "scn.yaml"
+    scn.write_text(SCENARIO.replace('start_utc: "2022-12-31T23:00:00Z"',
+                                    'start_utc: "2021-04-10T14:52:00Z"').replace(
+        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
+        f"- {{type: gridded, file: {path}}}"))
+    out = tmp_path / "out"
+    r = _cli("simulate", scn, "--out", out)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "run stopped early: " + str(path) in r.stdout and "outside the model grid" in r.stdout
+    s = json.loads((out / "summary.json").read_text())
+    assert str(path) in s["error"] and "east 25" in s["error"]
+    assert 100.0 < s["simulated_s"] < 240.0
+    d = read_trajectory_csv(out / "glider1_trajectory.csv")
+    assert d["time"][-1] >= s["simulated_s"] - 10.0 and d["east"][-1] > 200.0
