@@ -34,6 +34,8 @@ from typing import Callable
 
 import numpy as np
 
+from .errors import InputError
+
 KEYS = ("^C", "^R", "^E", "^P", "^F")
 
 HELP = """commands:
@@ -144,6 +146,7 @@ class Console:
         self._lock = threading.Lock()
         self._orig_current = None
         self._runner = None
+        self.error: str | None = None       # why the last run stopped early, if it did
 
     # ---------------------------------------------------------------- engine access
     def _ctx(self):
@@ -247,6 +250,11 @@ class Console:
                 if not self.engine().running:
                     self.emit(f"mission ended: status {self.engine().result}")
                     break
+        except (RuntimeError, InputError) as e:
+            # The simulation cannot go on (the plant's Euler singularity, a current model
+            # left behind): said on the console, which stays up for reports and logs.
+            self.error = e.one_line() if isinstance(e, InputError) else str(e).splitlines()[0]
+            self.emit(f"run stopped at t = {self.time:.0f} s: {self.error}")
         finally:
             self._running.clear()
             self._drain()

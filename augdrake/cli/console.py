@@ -96,5 +96,7 @@ def run(args) -> int:
         for h in mh.vehicles.values():
             if h.kind == "slocum":
                 h.controller.close_log()
+            for log in h.sensor_logs.values():     # their buffered last rows too
+                log.close()
     print(con.status(), flush=True)
-    return 0
+    return 1 if con.error else 0

@@ -111,3 +111,34 @@ def test_a_run_that_drifts_out_of_the_model_stops_early_and_keeps_what_it_flew(t
     assert 100.0 < s["simulated_s"] < 240.0
     d = read_trajectory_csv(out / "glider1_trajectory.csv")
     assert d["time"][-1] >= s["simulated_s"] - 10.0 and d["east"][-1] > 200.0
+
+
+def test_the_console_says_why_a_run_stopped_and_stays_up(tmp_path, model_grid):
+    """The default Slocum mission (kinematic) in a model covering its start and waypoints,
+    with 3 m/s westward water: the glider is carried out of the model's west edge (~2.5 km)
+    after ~14 min. The console's run ends there with the model's error on the console,
+    instead of a traceback from its simulation thread, and the console still answers."""
+    from augdrake.console import Console
+    from augdrake.diagrams.mission import build_mission_diagram
+    from augdrake.simconfig import make_simulator, simulator_config_from_dict
+    path = model_grid(41.525, 41.565, -70.72, -70.66, east_mps=-3.0)
+    text = (MISSIONS_DIR / "default.yaml").read_text().replace(
+        "file: buzzards_bay/", f"file: {MISSIONS_DIR}/buzzards_bay/").replace(
+        "    vehicle: field\n", "    vehicle: field\n    model: kinematic\n")
+    i, j = text.index("      - type: tide_events"), text.index("  bathymetry:")
+    scn_file = tmp_path / "scn.yaml"
+    scn_file.write_text(text[:i] + f"      - {{type: gridded, file: {path}}}\n" + text[j:])
+    scn = load_scenario(scn_file)
+    diagram, mh = build_mission_diagram(scn, log_dir=tmp_path / "out", duration_s=1800.0)
+    sim = make_simulator(diagram, simulator_config_from_dict(scn.simulator))
+    mh.install(sim)
+    con = Console(sim, mh, end_time=1800.0)
+    sim.Initialize()
+    t = con.run()
+    assert 600.0 < t < 1200.0
+    assert "outside the model grid" in con.error and str(path) in con.error
+    assert con.lines[-1] == f"run stopped at t = {t:.0f} s: {con.error}"
+    assert con.execute("get m_depth").startswith("sensor: m_depth = ")
+    mh.vehicles["glider1"].controller.close_log()
+    dba = (tmp_path / "out" / "glider1" / "bb_yo.dba").read_text().splitlines()
+    assert len(dba) > 100
