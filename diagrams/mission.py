@@ -91,11 +91,11 @@ class MissionHandles:
             simulator.set_monitor(monitor)
 
 
-def _check_current_coverage(scenario: Scenario, frame: LocalFrame, starts: dict,
-                            current_system, duration_s: float) -> None:
+def _check_current_coverage(scenario: Scenario, points, current_system,
+                            duration_s: float) -> None:
     """InputError naming the scenario's line when the run would ask a current layer for a time
-    outside its data (``start_utc``, ``duration_s``) or a model for a mission point outside its
-    grid: before the run, not hours into it."""
+    outside its data (``start_utc``, ``duration_s``) or a model for a mission point
+    (:func:`labelled_mission_points`) outside its grid: before the run, not hours into it."""
     from augdrake.environment.currents import check_position_coverage, check_time_coverage
     from augdrake.environment.tidal import parse_utc
     from augdrake.errors import InputError
@@ -106,8 +106,7 @@ def _check_current_coverage(scenario: Scenario, frame: LocalFrame, starts: dict,
     try:
         check_time_coverage(field, parse_utc(scenario.start_utc), duration_s)
         if any(hasattr(L.source, "covers") for L in field.layers):
-            check_position_coverage(field, labelled_mission_points(scenario, frame, starts),
-                                    duration_s)
+            check_position_coverage(field, points, duration_s)
     except InputError as e:
         raise in_scenario(scenario, e) from None
 
@@ -137,13 +136,9 @@ def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoCon
     return ctrl
 
 
-def _mission_points(scenario: Scenario, frame: LocalFrame, starts: dict) -> list:
-    """Start positions and every lat/lon waypoint: the DEM must cover them."""
-    return [(n, e) for _, n, e in labelled_mission_points(scenario, frame, starts)]
-
-
 def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict) -> list:
-    """(what, north, east) of every start position and lat/lon waypoint."""
+    """(what, north, east) of every start position and lat/lon waypoint: what the seafloor and
+    a current model must cover."""
     pts = [(f"the start of {name}", float(n), float(e)) for name, (n, e) in starts.items()]
     for v in scenario.vehicles:
         if v.mission.slocum is None:
@@ -181,6 +176,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
     env = scenario.environment
     starts = {v.name: v.start.north_east(frame) for v in scenario.vehicles}
 
+    points = labelled_mission_points(scenario, frame, starts)
     scene_graph = bathy = None
     if env.bathymetry is not None:
         from augdrake.systems.bathymetry import add_bathymetry
@@ -189,7 +185,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                   for s in (v.sensors.altimeter, v.sensors.dvl, v.sensors.multibeam) if s]
         bathy = add_bathymetry(builder, scene_graph, env.bathymetry, frame,
                                vehicles=tuple(starts), max_sensor_range_m=max(ranges, default=0.0),
-                               mission_points_ne=_mission_points(scenario, frame, starts))
+                               mission_points_ne=[(n, e) for _, n, e in points])
 
     handles = {}
     for i, entry in enumerate(scenario.vehicles):
@@ -202,7 +198,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
         if i == 0 and duration_s is not None:
             # Every vehicle's field comes from the same layers (only random streams differ).
-            _check_current_coverage(scenario, frame, starts, venv.current_system, duration_s)
+            _check_current_coverage(scenario, points, venv.current_system, duration_s)
         builder.Connect(venv.water_density_kg_m3, glider.water_density_kg_m3)
         h = VehicleHandles(entry, glider, starts[name], environment=venv)
 

@@ -35,3 +35,42 @@ def model_grid(tmp_path):
                    ).to_netcdf(path)
         return path
     return write
+
+
+TIDE_TABLE = REPO / "missions" / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"  # 2020-22
+TIDE_LAYER = (f"{{type: tide_events, file: {TIDE_TABLE}, flood_toward_deg: 255.0, "
+              "ebb_toward_deg: 69.0}")
+
+_YO = """name: {name}
+origin: {{lat_deg: 41.535, lon_deg: -70.685}}
+start_utc: "{start_utc}"
+duration_s: {duration_s}
+vehicles:
+  - name: glider1
+    vehicle: verification
+    model: kinematic
+    start: {{north_m: 0.0, east_m: 0.0, depth_m: 0.5, heading_deg: 255.0}}
+    mission:
+      yo:
+        dive_to_m: 18.0
+        climb_to_m: 3.0
+        dive: {{battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}}
+        climb: {{battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}}
+environment:
+  current:
+    layers:
+      - {layer}
+simulator: {{integration_scheme: runge_kutta3}}
+outputs: {{sample_period_s: 10.0, plots: false, netcdf: false}}
+"""
+
+
+@pytest.fixture
+def yo_scenario():
+    """``yo_scenario(layer=TIDE_LAYER, start_utc=..., duration_s=240)``: the text of a small
+    scenario (a kinematic open-loop yo, 18-3 m, off Woods Hole) in one current layer, by
+    default the ACT1951 tide table (2020-2022). ``environment`` is on line 16."""
+    def text(layer=TIDE_LAYER, start_utc="2021-04-10T14:52:00Z", duration_s=240,
+             name="yo_test"):
+        return _YO.format(name=name, start_utc=start_utc, duration_s=duration_s, layer=layer)
+    return text

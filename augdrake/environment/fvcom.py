@@ -17,10 +17,10 @@ from collections import OrderedDict
 import numpy as np
 
 from ..errors import InputError
-from .gridded import _open
+from .gridded import ModelCoverage, _open
 
 
-class FvcomCurrent:
+class FvcomCurrent(ModelCoverage):
     def __init__(self, path, frame, epoch_unix: float, *, time_origin_utc=None,
                  outside: str = "error", cache_mb: float = 256.0, block: int = 4096):
         self.path, self.frame, self.epoch = str(path), frame, float(epoch_unix)
@@ -91,6 +91,8 @@ class FvcomCurrent:
         raise InputError(f"position north {n:.0f} m east {e:.0f} m is outside the FVCOM mesh",
                          file=self.path)
 
+    _where = _element   # ModelCoverage: the mesh element of (n, e), or InputError
+
     def _column(self, rec, k):
         blk = k // self.block
         key = (rec, blk)
@@ -125,23 +127,6 @@ class FvcomCurrent:
         ok = np.isfinite(a) & np.isfinite(b)
         o = np.argsort(d[ok])
         return d[ok][o].tolist(), a[ok][o].tolist(), b[ok][o].tolist()
-
-    def covers(self, n, e) -> bool:
-        """Whether a query at (n, e) has an answer (inside the mesh, or ``outside: hold``)."""
-        try:
-            self._element(n, e)
-        except InputError:
-            return False
-        return True
-
-    span_hint = "or give the layer outside: hold (the nearest record)"
-
-    def time_span_unix(self):
-        """(first, last) record time, None when any time has an answer (one record, or
-        ``outside: hold``)."""
-        if self.outside == "hold" or len(self.times) < 2:
-            return None
-        return float(self.times[0]), float(self.times[-1])
 
     def velocity_ned(self, t, n, e, d):
         ts = self.times

@@ -56,7 +56,29 @@ def _open(path):
             from None
 
 
-class GriddedCurrent:
+class ModelCoverage:
+    """What a run may ask an ocean model (``outside``, record ``times`` and ``_where(n, e)``,
+    which raises InputError off the model), for the checks before a run."""
+
+    span_hint = "or give the layer outside: hold (the nearest record)"
+
+    def covers(self, n, e) -> bool:
+        """Whether a query at (n, e) has an answer (on the model, or ``outside: hold``)."""
+        try:
+            self._where(n, e)
+        except InputError:
+            return False
+        return True
+
+    def time_span_unix(self):
+        """(first, last) record time, None when any time has an answer (one record, or
+        ``outside: hold``)."""
+        if self.outside == "hold" or len(self.times) < 2:
+            return None
+        return float(self.times[0]), float(self.times[-1])
+
+
+class GriddedCurrent(ModelCoverage):
     """``velocity_ned(t, n, e, d)`` from a gridded ocean model (see module docstring)."""
 
     def __init__(self, path, frame, epoch_unix: float, *, grid_file=None, time_origin_utc=None,
@@ -359,22 +381,7 @@ class GriddedCurrent:
         raise InputError(f"position {float(lat):.4f}N {float(lon):.4f}E (north {n:.0f} m, east "
                          f"{e:.0f} m) is outside the model grid", file=self.path)
 
-    def covers(self, n, e) -> bool:
-        """Whether a query at (n, e) has an answer (inside the grid, or ``outside: hold``)."""
-        try:
-            self.locate(n, e)
-        except InputError:
-            return False
-        return True
-
-    span_hint = "or give the layer outside: hold (the nearest record)"
-
-    def time_span_unix(self):
-        """(first, last) record time, None when any time has an answer (one record, or
-        ``outside: hold``)."""
-        if self.outside == "hold" or len(self.times) < 2:
-            return None
-        return float(self.times[0]), float(self.times[-1])
+    _where = locate     # ModelCoverage: the grid cell of (n, e), or InputError
 
     # ---------------------------------------------------------------- query
     def _records(self, t):

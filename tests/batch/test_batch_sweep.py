@@ -13,37 +13,14 @@ from augdrake.batch import covariance_ellipse, expand, load_sweep, local_cluster
 from augdrake.errors import InputError
 from augdrake.scenario import MISSIONS_DIR
 
-TIDE = MISSIONS_DIR / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"
+TIDE_NAME = "ACT1951_1_Annual_2021.csv"     # the yo_scenario fixture's tide table
 
-SCENARIO = f"""
-name: batch_test
-origin: {{lat_deg: 41.535, lon_deg: -70.685}}
-start_utc: "2021-04-10T14:52:00Z"
-duration_s: 240
-vehicles:
-  - name: glider1
-    vehicle: verification
-    model: kinematic
-    start: {{north_m: 0.0, east_m: 0.0, depth_m: 0.5, heading_deg: 255.0}}
-    mission:
-      yo:
-        dive_to_m: 18.0
-        climb_to_m: 3.0
-        dive: {{battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}}
-        climb: {{battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}}
-environment:
-  current:
-    layers:
-      - {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}
-simulator: {{integration_scheme: runge_kutta3}}
-outputs: {{sample_period_s: 10.0, plots: false, netcdf: false}}
-"""
 
 
 @pytest.fixture
-def scenario(tmp_path):
+def scenario(tmp_path, yo_scenario):
     p = tmp_path / "scn.yaml"
-    p.write_text(SCENARIO)
+    p.write_text(yo_scenario(name="batch_test"))
     return p
 
 
@@ -102,23 +79,21 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         res.results[1]["summary"]["vehicles"]["glider1"]["final_east_m"]
 
 
-def _small_model_grid(tmp_path, model_grid):
+def _small_model_grid(tmp_path, model_grid, yo_scenario):
     """The test scenario in a one-record model, 0.5 m/s east, ~500 m across the start: a run
     that drifts out of it fails mid-way (nothing before the run can know where it will go)."""
-    path = model_grid(41.533, 41.537, -70.688, -70.682)
     p = tmp_path / "grid_scn.yaml"
-    p.write_text(SCENARIO.replace(
-        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
-        f"- {{type: gridded, file: {path}}}"))
+    model = model_grid(41.533, 41.537, -70.688, -70.682)
+    p.write_text(yo_scenario(f"{{type: gridded, file: {model}}}"))
     return p
 
 
 def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, capsys,
-                                                             model_grid):
+                                                             model_grid, yo_scenario):
     # Three times the model's current carries the glider ~360 m east in the 240 s run, out of
     # the ~250 m the grid reaches: that run fails with the model's error, the others finish,
     # and a re-run tries only the failed one again.
-    sweep = _sweep(tmp_path, _small_model_grid(tmp_path, model_grid),
+    sweep = _sweep(tmp_path, _small_model_grid(tmp_path, model_grid, yo_scenario),
                    "mode: grid\nparameters:\n  current_scale: [0.5, 3.0, 0.0]\n"
                    "  vehicle.hull_hydrodynamics.drag_scale: [1.0]\n")
     out = tmp_path / "out"
@@ -192,7 +167,7 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     m = err("mode: grid\nparameters:\n  start_utc: ['2021-04-10T14:52:00Z', "
             "'2030-01-01T00:00:00Z']\n")
     assert "sweep.yaml:4: parameters.start_utc: run 2 of 2: the run 2030-01-01T00:00:00Z" in m
-    assert "lies outside the data of current layer" in m and TIDE.name in m
+    assert "lies outside the data of current layer" in m and TIDE_NAME in m
     m = err("mode: grid\nduration_s: 7200\nparameters:\n  start_utc: "
             "['2022-12-31T23:00:00Z']\n")
     assert "sweep.yaml:5: parameters.start_utc: run 1 of 1" in m and "ends after" in m
@@ -206,16 +181,15 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     check_runs(load_sweep(tmp_path / "sweep.yaml"), late, tmp_path / "sweep.yaml")
 
 
-def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path, model_grid):
-    far = model_grid(41.60, 41.61, -70.60, -70.59)
+def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path, model_grid,
+                                                                       yo_scenario):
     scn = tmp_path / "far.yaml"
-    scn.write_text(SCENARIO.replace(
-        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
-        f"- {{type: gridded, file: {far}}}"))
+    far = model_grid(41.60, 41.61, -70.60, -70.59)
+    scn.write_text(yo_scenario(f"{{type: gridded, file: {far}}}"))
     sweep = _sweep(tmp_path, scn, "mode: grid\nparameters:\n  current_scale: [0.0, 1.0]\n")
     with pytest.raises(InputError) as e:
         run_batch(sweep, tmp_path / "out", progress=False)
-    assert str(e.value).startswith(f"{scn}:17: environment.current: the start of glider1")
+    assert str(e.value).startswith(f"{scn}:16: environment.current: the start of glider1")
     assert not (tmp_path / "out" / "runs").exists()
 
 

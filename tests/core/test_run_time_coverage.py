@@ -8,30 +8,7 @@ import sys
 from augdrake.run import run_scenario
 from augdrake.scenario import MISSIONS_DIR, load_scenario
 
-TIDE = MISSIONS_DIR / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"   # ends 2022-12-31
-
-SCENARIO = f"""name: near_the_end_of_the_table
-origin: {{lat_deg: 41.535, lon_deg: -70.685}}
-start_utc: "2022-12-31T23:00:00Z"
-duration_s: 7200
-vehicles:
-  - name: glider1
-    vehicle: verification
-    model: kinematic
-    start: {{north_m: 0.0, east_m: 0.0, depth_m: 0.5, heading_deg: 255.0}}
-    mission:
-      yo:
-        dive_to_m: 18.0
-        climb_to_m: 3.0
-        dive: {{battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}}
-        climb: {{battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}}
-environment:
-  current:
-    layers:
-      - {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}
-simulator: {{integration_scheme: runge_kutta3}}
-outputs: {{sample_period_s: 10.0, plots: false, netcdf: false}}
-"""
+TIDE_NAME = "ACT1951_1_Annual_2021.csv"     # the yo_scenario fixture's table, 2020-2022
 
 
 def _cli(*args):
@@ -39,9 +16,9 @@ def _cli(*args):
                           capture_output=True, text=True)
 
 
-def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path):
+def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path, yo_scenario):
     scn = tmp_path / "scn.yaml"
-    scn.write_text(SCENARIO)
+    scn.write_text(yo_scenario(start_utc="2022-12-31T23:00:00Z", duration_s=7200))
     out = tmp_path / "out"
     for r in (_cli("simulate", scn, "--out", out), _cli("scenario", "check", scn)):
         assert r.returncode == 2 and "Traceback" not in r.stderr
@@ -49,7 +26,7 @@ def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path):
         assert len(lines) == 1
         assert f"{scn}:4: duration_s: the run 2022-12-31T23:00:00Z .. 2023-01-01T01:00:00Z " \
                "ends after the data of current layer" in lines[0]
-        assert "2022-12-31T23:56:00Z" in lines[0] and TIDE.name in lines[0]
+        assert "2022-12-31T23:56:00Z" in lines[0] and TIDE_NAME in lines[0]
     assert not any(p.is_file() for p in out.rglob("*"))     # no log was opened
     # 50 min: inside the table, it runs to the end.
     r = run_scenario(load_scenario(scn), out, duration_s=3000.0, progress=False, plots=False)
@@ -89,8 +66,8 @@ def test_a_model_grid_that_misses_a_waypoint_is_an_error_before_the_run(tmp_path
     assert "the start of glider1 (north 0 m, east 0 m) lies outside" in r.stderr
 
 
-def test_a_run_that_drifts_out_of_the_model_stops_early_and_keeps_what_it_flew(tmp_path,
-                                                                              model_grid):
+def test_a_run_that_drifts_out_of_the_model_stops_early_and_keeps_what_it_flew(
+        tmp_path, model_grid, yo_scenario):
     """1.5 m/s east carries the glider out of a model reaching ~250 m east in under 4 min:
     nothing before the run can know that, so the run stops there, like any early end: the
     trajectory so far and the summary are written, the error names the model and position,
@@ -98,10 +75,7 @@ def test_a_run_that_drifts_out_of_the_model_stops_early_and_keeps_what_it_flew(t
     from augdrake.io.trajectory import read_trajectory_csv
     path = model_grid(41.533, 41.537, -70.688, -70.682, east_mps=1.5)
     scn = tmp_path / "scn.yaml"
-    scn.write_text(SCENARIO.replace('start_utc: "2022-12-31T23:00:00Z"',
-                                    'start_utc: "2021-04-10T14:52:00Z"').replace(
-        f"- {{type: tide_events, file: {TIDE}, flood_toward_deg: 255.0, ebb_toward_deg: 69.0}}",
-        f"- {{type: gridded, file: {path}}}"))
+    scn.write_text(yo_scenario(f"{{type: gridded, file: {path}}}"))
     out = tmp_path / "out"
     r = _cli("simulate", scn, "--out", out)
     assert r.returncode == 1 and "Traceback" not in r.stderr

@@ -60,6 +60,12 @@ def test_element_constant_linear_in_depth_and_time(tmp_path):
         f.velocity_ned(0.0, 5000.0, 0.0, 1.0)
     with pytest.raises(InputError, match="outside the model records"):
         f.velocity_ned(7200.0, 0.0, 0.0, 1.0)
+    # What the checks before a run ask: the mesh's extent and the records' span.
+    cn, ce = n[nv[:, 0]].mean(), e[nv[:, 0]].mean()
+    assert f.covers(cn, ce) and not f.covers(5000.0, 0.0)
+    assert f.time_span_unix() == (EPOCH, EPOCH + 3600.0)
+    held = FvcomCurrent(tmp_path / "fv.nc", FRAME, EPOCH, outside="hold")
+    assert held.covers(5000.0, 0.0) and held.time_span_unix() is None
 
 
 def test_fvcom_detected_as_gridded_layer(tmp_path):

@@ -198,7 +198,7 @@ def test_tiles_follow_the_vehicles(meshcat):
 
 
 def test_view_of_a_built_scenario(meshcat, tmp_path):
-    from augdrake.diagrams.mission import _mission_points, build_mission_diagram
+    from augdrake.diagrams.mission import build_mission_diagram, labelled_mission_points
     from augdrake.scenario import load_scenario
 
     scn = load_scenario()   # the built-in default: a Slocum mission over the Woods Hole DEM
@@ -212,7 +212,8 @@ def test_view_of_a_built_scenario(meshcat, tmp_path):
     (tg,) = view.targets
     assert tg.name == "glider1" and tg.kind == "glider"
     # Its waypoints are the mission's lat/lon waypoints (the start position is the other point).
-    pts = _mission_points(scn, mh.frame, {"glider1": (0.0, 0.0)})[1:]
+    pts = [(n, e) for _, n, e in labelled_mission_points(scn, mh.frame,
+                                                         {"glider1": (0.0, 0.0)})[1:]]
     np.testing.assert_allclose(tg.waypoints_ne, pts)
     msgs = decode(path.read_text())
     assert objects(msgs, "/augdrake/seafloor/") and view.dem is mh.bathymetry.dem
