@@ -260,49 +260,59 @@ def _run_span(sw: SweepConfig, scn, params: dict) -> tuple[float, float]:
 def _check_run_times(sw: SweepConfig, runs: list[dict], sweep_path, scn, lines: dict) -> None:
     """Every run's whole span against the current layers' data (tide tables, prediction
     windows, model records): a run that would leave them is an error before submission, not a
-    run that fails on its worker hours in. The layers are read once; a window predicted from
-    the start moves with each run's start."""
+    run that fails on its worker hours in. The layers are read once, at the first run's start
+    (a scenario start outside the data is no error when no run starts there); a window
+    predicted from the start moves with each run's start."""
     from .environment.currents import (check_position_coverage, check_time_coverage,
                                        make_current_source)
     from .geo import LocalFrame
     if scn.environment.current is None or not runs:
         return
+
+    def located(i, e, edge):
+        """``e`` as the error of run ``i``, at the sweep line that moved its start or end."""
+        params = runs[i]
+        moved = [n for n in ("start_utc", "start_offset_s", "duration_s") if n in params]
+        if edge == "start_utc":
+            moved = [n for n in moved if n != "duration_s"]
+        if moved:
+            where = dict(file=str(sweep_path), line=lines.get(moved[0]),
+                         field=f"parameters.{moved[0]}")
+        elif sw.duration_s is not None and edge == "duration_s":
+            raw = config.load_yaml(sweep_path)
+            where = dict(file=str(sweep_path), field="duration_s",
+                         line=getattr(raw, "key_lines", {}).get("duration_s"))
+        else:
+            where = dict(file=e.file or scn.source, line=e.line, field=e.field)
+        return InputError(f"run {i + 1} of {len(runs)}: {e.message}", **where)
+
     frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
     built = _run_span(sw, scn, runs[0])[0]
+    try:
+        field = make_current_source(scn.environment.current, frame, built)
+    except InputError as e:          # e.g. the first run starts outside a tide table
+        if e.file is None:           # a layer's own setting: the scenario's line
+            from .diagrams.mission import in_scenario
+            raise in_scenario(scn, e) from None
+        raise located(0, e, "start_utc") from None
     points = None
     for i, params in enumerate(runs):
+        if params.get("current_scale", 1.0) == 0.0:
+            continue        # every layer off: no data is asked for
+        start, duration = _run_span(sw, scn, params)
         try:
-            if i == 0:   # the first run's start: a scenario start outside the data is no error
-                field = make_current_source(scn.environment.current, frame, built)
-            if params.get("current_scale", 1.0) == 0.0:
-                continue        # every layer off: no data is asked for
-            start, duration = _run_span(sw, scn, params)
             check_time_coverage(field, start, duration, built_epoch_unix=built)
-            if points is None and any(hasattr(L.source, "covers") for L in field.layers):
-                # starts and waypoints are every run's: checked once
-                from .diagrams.mission import labelled_mission_points
-                points = labelled_mission_points(
-                    scn, frame, {v.name: v.start.north_east(frame) for v in scn.vehicles})
-                check_position_coverage(field, points, duration)
         except InputError as e:
-            if e.field not in ("start_utc", "duration_s"):     # the scenario's, not the sweep's
-                if e.file is not None:
-                    raise
-                from .diagrams.mission import in_scenario
+            raise located(i, e, e.field) from None
+        if points is None and any(hasattr(L.source, "covers") for L in field.layers):
+            # starts and waypoints are every run's: checked once, as the scenario's own
+            from .diagrams.mission import in_scenario, labelled_mission_points
+            points = labelled_mission_points(
+                scn, frame, {v.name: v.start.north_east(frame) for v in scn.vehicles})
+            try:
+                check_position_coverage(field, points, duration)
+            except InputError as e:
                 raise in_scenario(scn, e) from None
-            moved = [n for n in ("start_utc", "start_offset_s", "duration_s") if n in params]
-            if e.field == "start_utc":
-                moved = [n for n in moved if n != "duration_s"]
-            if moved:
-                where = dict(file=str(sweep_path), line=lines.get(moved[0]),
-                             field=f"parameters.{moved[0]}")
-            elif sw.duration_s is not None and e.field == "duration_s":
-                raw = config.load_yaml(sweep_path)
-                where = dict(file=str(sweep_path), field="duration_s",
-                             line=getattr(raw, "key_lines", {}).get("duration_s"))
-            else:
-                where = dict(file=e.file or scn.source, line=e.line, field=e.field)
-            raise InputError(f"run {i + 1} of {len(runs)}: {e.message}", **where) from None
 
 
 def _scale_current(env, scale: float):

@@ -174,6 +174,10 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     m = err("mode: grid\nduration_s: 7200\nparameters:\n  seed: [1]\n"
             "  start_offset_s: [0.0, 56000000.0]\n")
     assert "sweep.yaml:6: parameters.start_offset_s: run 2 of 2: the run 2023-01-18" in m
+    # The first run outside the table too (the layers are read at its start).
+    m = err("mode: grid\nparameters:\n  start_utc: ['2030-01-01T00:00:00Z']\n")
+    assert "sweep.yaml:4: parameters.start_utc: run 1 of 1: time 2030-01-01T00:00:00Z " \
+           "outside the event table" in m
     # A start at the very end is fine when the sweep switches the current off for that run.
     late = expand(load_sweep(_sweep(tmp_path, scenario, "mode: grid\nparameters:\n  "
                                     "current_scale: [0.0]\n  start_utc: ['2022-12-31T23:50:00Z']\n")))
