@@ -113,13 +113,15 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
 
 def in_scenario(scenario: Scenario, e):
     """``e`` (an InputError about a scenario field) located in the scenario file: its file and
-    the line of the field's top-level key."""
+    the line of the field's top-level key (``environment`` for the sections under it, which
+    their own loaders name from below: ``current.layers[0]...``)."""
     from augdrake.errors import InputError
     line = None
     if scenario.source:
         from augdrake.config import load_yaml
-        line = getattr(load_yaml(scenario.source), "key_lines", {}).get(
-            (e.field or "").split(".")[0])
+        lines = getattr(load_yaml(scenario.source), "key_lines", {})
+        head = (e.field or "").split(".")[0]
+        line = lines.get("environment" if head in ("current", "water", "bathymetry") else head)
     return InputError(e.message, file=scenario.source, line=line, field=e.field)
 
 

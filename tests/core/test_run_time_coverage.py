@@ -116,3 +116,15 @@ def test_the_console_says_why_a_run_stopped_and_stays_up(tmp_path, model_grid):
     mh.vehicles["glider1"].controller.close_log()
     dba = (tmp_path / "out" / "glider1" / "bb_yo.dba").read_text().splitlines()
     assert len(dba) > 100
+
+
+def test_errors_about_a_current_layer_point_at_the_environment_section(tmp_path, yo_scenario):
+    from augdrake.diagrams.mission import in_scenario
+    from augdrake.errors import InputError
+    p = tmp_path / "scn.yaml"
+    p.write_text(yo_scenario())
+    scn = load_scenario(p)
+    e = in_scenario(scn, InputError("no flood direction", field="current.layers[0].station"))
+    assert (e.file, e.line) == (scn.source, 16)       # `environment:` (fixture's layout)
+    e = in_scenario(scn, InputError("bad", field="duration_s"))
+    assert e.line == 4 and str(e) == f"{scn.source}:4: duration_s: bad"
