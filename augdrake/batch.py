@@ -474,7 +474,11 @@ def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
         if client is None:
             from dask.distributed import Client
             if scheduler:
-                client = own = Client(scheduler)
+                try:
+                    client = own = Client(scheduler)
+                except (OSError, ValueError) as e:   # unreachable, refused, a bad address
+                    raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} "
+                                     f"({str(e).splitlines()[0]})", field="--scheduler") from None
             else:
                 client = own = Client(local_cluster(workers))
         try:

@@ -197,6 +197,19 @@ def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path
     assert not (tmp_path / "out" / "runs").exists()
 
 
+def test_an_unreachable_scheduler_is_one_clear_error(tmp_path, scenario):
+    import dask
+    import distributed  # noqa: F401  (its config defaults, before overriding one of them)
+    sweep = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  seed: [1]\n")
+    with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
+        with pytest.raises(InputError) as e:
+            run_batch(sweep, tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert str(e.value).startswith("--scheduler: cannot reach the Dask scheduler at "
+                                   "'tcp://127.0.0.1:9' (")
+    with pytest.raises(InputError, match="cannot reach the Dask scheduler at 'no-such-proto://x'"):
+        run_batch(sweep, tmp_path / "out", scheduler="no-such-proto://x", progress=False)
+
+
 def test_vehicle_overrides_go_through_the_vehicle_file_rules(scenario):
     import dataclasses
 
