@@ -91,9 +91,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
     program talks to while the mission runs."""
     from augdrake.diagrams.mission import build_mission_diagram
 
+    duration = float(duration_s if duration_s is not None else scenario.duration_s)
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise InputError(f"the run's duration must be a finite number of seconds > 0, got "
+                         f"{duration:g}", field="duration_s")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    duration = float(duration_s if duration_s is not None else scenario.duration_s)
     diagram, mh = build_mission_diagram(scenario, log_dir=out,
                                         sensor_logs=scenario.outputs.sensor_logs,
                                         duration_s=duration)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..batch import run_batch
+from ._args import positive_int
 
 
 def register(sub):
@@ -10,7 +11,7 @@ def register(sub):
     p.add_argument("sweep", help="sweep YAML (see augdrake.batch)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, default=2, metavar="N",
+    p.add_argument("--workers", type=positive_int, default=2, metavar="N",
                    help="LocalCluster worker processes (default 2)")
     p.add_argument("--out", default="augdrake-batch", metavar="DIR",
                    help="output folder (default ./augdrake-batch); re-runs skip finished runs")

@@ -10,6 +10,7 @@ from .. import config
 from ..errors import InputError
 from ..vehicles.flight_params import PitchSensor
 from ..vehicles.params import load_vehicle
+from ._args import positive_float
 
 
 def _pair(text, name):
@@ -35,9 +36,9 @@ def add_data_options(p):
     p.add_argument("--depth-window", default="10,auto", metavar="ZMIN,ZMAX",
                    help="calibration/validation window in m (default 10 m to 5 m above the "
                         "deepest point)")
-    p.add_argument("--rho0", type=float, default=None,
+    p.add_argument("--rho0", type=positive_float, default=None,
                    help="constant density for depth rate = -dP/dt/(rho0 g) (default: in situ)")
-    p.add_argument("--density", type=float, default=None,
+    p.add_argument("--density", type=positive_float, default=None,
                    help="constant water density if the file has no rho_insitu column")
 
 

@@ -7,15 +7,17 @@ import sys
 import threading
 from pathlib import Path
 
+from ._args import nonnegative_float, positive_float
+
 
 def register(sub):
     p = sub.add_parser("console", help="fly a scenario with a GliderDOS-like console "
                        "(and an extctl backseat link)")
     p.add_argument("scenario", nargs="?", help="scenario YAML (default: built-in default)")
     p.add_argument("--vehicle", help="the Slocum vehicle to talk to (default: the first)")
-    p.add_argument("--rate", type=float, default=10.0, metavar="X",
+    p.add_argument("--rate", type=nonnegative_float, default=10.0, metavar="X",
                    help="real-time factor (default 10; 0 = as fast as possible)")
-    p.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
+    p.add_argument("--duration", type=positive_float, metavar="S", help="override the duration (s)")
     p.add_argument("--out", default="augdrake-out", metavar="DIR",
                    help="mission logs go here (default ./augdrake-out)")
     p.add_argument("--backseat", metavar="pty|tcp[:PORT]",
@@ -24,7 +26,7 @@ def register(sub):
                    "the device (e.g. /tmp/glider1-extctl)")
     p.add_argument("--lockstep", action="store_true",
                    help="wait for the backseat's answer every cycle (deterministic)")
-    p.add_argument("--timeout", type=float, default=2.0, metavar="S",
+    p.add_argument("--timeout", type=positive_float, default=2.0, metavar="S",
                    help="lockstep: longest wait for an answer (default 2 s)")
     p.add_argument("--extctl-ini", metavar="FILE", help="index map (default: the flight "
                    "card's science/config/extctl.ini)")

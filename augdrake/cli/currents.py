@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from ._args import nonnegative_float, positive_float
+
 
 def register(sub):
     p = sub.add_parser("currents", help="tidal-current predictions and current plots")
@@ -12,16 +14,16 @@ def register(sub):
     pr.add_argument("stations", help="stations YAML (XTide-derived harmonic constants)")
     pr.add_argument("station", help="station id, e.g. ACT1616_1")
     pr.add_argument("--start", required=True, metavar="UTC", help="ISO 8601 start time (UTC)")
-    pr.add_argument("--hours", type=float, default=25.0)
-    pr.add_argument("--step-min", type=float, default=6.0)
+    pr.add_argument("--hours", type=positive_float, default=25.0)
+    pr.add_argument("--step-min", type=positive_float, default=6.0)
     pr.add_argument("--nodal", choices=["auto", "file", "computed"], default="auto")
     pr.add_argument("--json", action="store_true", help="print the rows as JSON")
     pr.set_defaults(func=run_predict)
     pl = cs.add_parser("plot", help="plot the current a scenario's vehicle would feel")
     pl.add_argument("scenario", nargs="?", help="scenario YAML (default: built-in)")
     pl.add_argument("--out", required=True, metavar="PNG")
-    pl.add_argument("--days", type=float, default=1.0)
-    pl.add_argument("--depth", type=float, default=0.0, metavar="M")
+    pl.add_argument("--days", type=positive_float, default=1.0)
+    pl.add_argument("--depth", type=nonnegative_float, default=0.0, metavar="M")
     pl.add_argument("--at", metavar="LAT,LON", help="position (default: the mission origin)")
     pl.set_defaults(func=run_plot)
 

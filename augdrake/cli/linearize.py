@@ -11,6 +11,7 @@ from ..errors import InputError
 from ..linearize import INPUT_NAMES, NEUTRAL_EXPLANATION, REDUCED_NAMES, trim_and_linearize
 from ..physics.trim import TrimError
 from ..vehicles.params import load_vehicle
+from ._args import positive_float
 
 DEFAULT_BALLAST_M3 = 1.576e-4  # the verification cases' dive ballast
 DEFAULT_PITCH_DEG = -26.0
@@ -27,7 +28,7 @@ def register(sub):
     p.add_argument("--ballast", type=float, default=DEFAULT_BALLAST_M3, metavar="M3",
                    help=f"ballast V_b in m^3 (+ heavier; default {DEFAULT_BALLAST_M3})")
     p.add_argument("--thrust", type=float, default=0.0, metavar="N", help="thrust in N")
-    p.add_argument("--density", type=float, metavar="KG_M3", help="water density")
+    p.add_argument("--density", type=positive_float, metavar="KG_M3", help="water density")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 

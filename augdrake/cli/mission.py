@@ -9,6 +9,7 @@ from pathlib import Path
 from ..geo import utm_band_letter, utm_to_latlon
 from ..slocum import defaults as D
 from ..slocum.mission import parse_mission
+from ._args import nonnegative_int, positive_float
 
 
 def register(subparsers) -> None:
@@ -37,11 +38,12 @@ def register(subparsers) -> None:
     r.add_argument("--vehicle", default="field", help="vehicle name or YAML file")
     r.add_argument("--model", choices=("dynamic", "kinematic"),
                    help="plant mode (default: the vehicle file's)")
-    r.add_argument("--hours", type=float, default=24.0, help="stop after this (default 24)")
+    r.add_argument("--hours", type=positive_float, default=24.0,
+                   help="stop after this (default 24)")
     r.add_argument("--mafiles", help="directory of .ma files")
     r.add_argument("--masterdata", help="firmware defaults file (.mi grammar)")
     r.add_argument("--out", default="augdrake-out", help="log directory")
-    r.add_argument("--seed", type=int, default=1, help="sensor noise seed")
+    r.add_argument("--seed", type=nonnegative_int, default=1, help="sensor noise seed")
     r.set_defaults(func=run_mission)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 

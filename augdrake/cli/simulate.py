@@ -6,15 +6,16 @@ import json
 
 from ..run import run_scenario
 from ..scenario import load_scenario
+from ._args import nonnegative_float, nonnegative_int, positive_float
 
 
 def register(sub):
     p = sub.add_parser("simulate", help="run a scenario (default: the built-in one)")
     p.add_argument("scenario", nargs="?", help="scenario YAML (default: built-in default)")
-    p.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
+    p.add_argument("--duration", type=positive_float, metavar="S", help="override the duration (s)")
     p.add_argument("--out", default="augdrake-out", metavar="DIR",
                    help="output folder (default ./augdrake-out)")
-    p.add_argument("--seed", type=int, metavar="N", help="override the scenario seed")
+    p.add_argument("--seed", type=nonnegative_int, metavar="N", help="override the scenario seed")
     p.add_argument("--meshcat", action="store_true",
                    help="live 3-D view in Meshcat (localhost; URL printed at the start)")
     p.add_argument("--record-html", metavar="FILE", help="write the run as a Meshcat HTML file")
@@ -24,10 +25,10 @@ def register(sub):
                    help="which Slocum vehicle gets the link (default: the first)")
     p.add_argument("--lockstep", action="store_true",
                    help="wait for the backseat's answer every cycle (deterministic at any speed)")
-    p.add_argument("--backseat-timeout", type=float, default=2.0, metavar="S",
+    p.add_argument("--backseat-timeout", type=positive_float, default=2.0, metavar="S",
                    help="lockstep wait per cycle (default 2 s)")
     p.add_argument("--backseat-link", metavar="PATH", help="symlink to the pty device")
-    p.add_argument("--realtime", type=float, metavar="X",
+    p.add_argument("--realtime", type=nonnegative_float, metavar="X",
                    help="pace the run at X times real time (default: as fast as possible)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--json-summary", action="store_true", help="print the summary as JSON")
