@@ -2,7 +2,8 @@
 
 Subcommands are discovered: every module in ``augdrake.cli`` that defines
 ``register(subparsers)`` adds its own parser and sets ``func`` (called with the parsed args,
-returning an exit status). Bad input (``InputError``) prints one line and exits with status 2.
+returning an exit status). Bad input (``InputError``) prints one line and exits with status 2,
+as does a path that cannot be read or written (an ``OSError`` naming a file).
 """
 
 from __future__ import annotations
@@ -40,6 +41,12 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except InputError as e:
         print(f"augdrake {args.command}: error: {e.one_line()}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        if not getattr(e, "filename", None):
+            raise
+        # a folder that cannot be made, a file that cannot be written: the user's path
+        print(f"augdrake {args.command}: error: {e.filename}: {e.strerror}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"augdrake {args.command}: interrupted", file=sys.stderr)

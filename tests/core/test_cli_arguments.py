@@ -40,3 +40,11 @@ def test_run_scenario_refuses_a_non_positive_duration(tmp_path):
                                          "number of seconds > 0, got -5"):
         run_scenario(load_scenario(), tmp_path / "out", duration_s=-5.0)
     assert not (tmp_path / "out").exists()
+
+
+def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["simulate", "--duration", "60", "--out", str(blocker / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"augdrake simulate: error: {blocker / 'out'}: Not a directory"]
