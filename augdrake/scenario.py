@@ -257,8 +257,17 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
         if section is not None and getattr(section, "file", None) is not None:
             section.file = scn.path(section.file)
     # Catch vehicle-file and mission-file problems before building anything.
-    for v in scn.vehicles:
-        scn.vehicle_params(v)
+    for i, v in enumerate(scn.vehicles):
+        try:
+            scn.vehicle_params(v)
+        except InputError as e:
+            if e.file is None or Path(e.file).exists():
+                raise                   # a problem inside the vehicle file names that file
+            # no such file: the scenario line that named it
+            entry = data["vehicles"][i] if isinstance(data, dict) else None
+            raise InputError(f"{e.message}: {e.file}", file=str(path),
+                             line=getattr(entry, "key_lines", {}).get("vehicle"),
+                             field=f"vehicles[{i}].vehicle") from None
         sl = v.mission.slocum
         if sl is not None:
             sl.file = scn.path(sl.file)

@@ -17,6 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from augdrake.diagrams.glider import GliderPorts, add_glider
 from augdrake.diagrams.world import add_vehicle_environment
+from augdrake.errors import InputError
 from augdrake.geo import LocalFrame
 from augdrake.scenario import Scenario, VehicleEntry, load_slocum_mission, start_time
 from augdrake.systems.yo_controller import YoCommands, YoController
@@ -98,7 +99,6 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
     (:func:`labelled_mission_points`) outside its grid: before the run, not hours into it."""
     from augdrake.environment.currents import check_position_coverage, check_time_coverage
     from augdrake.environment.tidal import parse_utc
-    from augdrake.errors import InputError
     from augdrake.systems.ocean import OceanCurrent
     if not isinstance(current_system, OceanCurrent):     # a constant current
         return
@@ -115,7 +115,6 @@ def in_scenario(scenario: Scenario, e):
     """``e`` (an InputError about a scenario field) located in the scenario file: its file and
     the line of the field's top-level key (``environment`` for the sections under it, which
     their own loaders name from below: ``current.layers[0]...``)."""
-    from augdrake.errors import InputError
     line = None
     if scenario.source:
         from augdrake.config import load_yaml
@@ -185,9 +184,15 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         scene_graph = builder.AddSystem(SceneGraph())
         ranges = [s.max_range_m for v in scenario.vehicles
                   for s in (v.sensors.altimeter, v.sensors.dvl, v.sensors.multibeam) if s]
-        bathy = add_bathymetry(builder, scene_graph, env.bathymetry, frame,
-                               vehicles=tuple(starts), max_sensor_range_m=max(ranges, default=0.0),
-                               mission_points_ne=[(n, e) for _, n, e in points])
+        try:
+            bathy = add_bathymetry(builder, scene_graph, env.bathymetry, frame,
+                                   vehicles=tuple(starts),
+                                   max_sensor_range_m=max(ranges, default=0.0),
+                                   mission_points_ne=[(n, e) for _, n, e in points])
+        except InputError as e:
+            if e.file is not None:       # the DEM file's own problem names the DEM file
+                raise
+            raise in_scenario(scenario, e) from None    # e.g. it does not cover the mission
 
     handles = {}
     for i, entry in enumerate(scenario.vehicles):

@@ -70,6 +70,19 @@ def test_dem_not_covering_the_mission_fails_before_run(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "cover" in r.stderr.lower() or "outside" in r.stderr.lower()
+    environment = 1 + DEFAULT_SCENARIO.read_text().splitlines().index("environment:")
+    assert f"{p}:{environment}: bathymetry.file: DEM " in r.stderr   # the scenario's line
+
+
+def test_an_unknown_vehicle_names_the_scenario_line(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text(DEFAULT_SCENARIO.read_text().replace("vehicle: field", "vehicle: fieldd"))
+    with pytest.raises(InputError) as e:
+        load_scenario(p)
+    line = 1 + DEFAULT_SCENARIO.read_text().splitlines().index("    vehicle: field")
+    assert (e.value.file, e.value.line, e.value.field) == (str(p), line, "vehicles[0].vehicle")
+    assert e.value.message.startswith("no such vehicle file (shipped vehicles: ")
+    assert e.value.message.endswith(str(tmp_path / "fieldd"))
 
 
 def test_scenario_check_cli():
