@@ -410,6 +410,18 @@ class TideEvent:
     line: int
 
 
+def _gmt_minutes(ts: str) -> float:
+    """Unix time of 'YYYY-MM-DD HH:MM' (GMT). The zero-padded form NOAA writes is read by
+    slicing (strptime was 60 % of building a scenario with a three-year table: 0.10 of
+    0.17 s), anything else by strptime, which accepts the same strings; ValueError if bad."""
+    if len(ts) == 16 and ts[4] == ts[7] == "-" and ts[10] == " " and ts[13] == ":" and \
+            (ts[:4] + ts[5:7] + ts[8:10] + ts[11:13] + ts[14:]).isascii() and \
+            (ts[:4] + ts[5:7] + ts[8:10] + ts[11:13] + ts[14:]).isdigit():
+        return datetime(int(ts[:4]), int(ts[5:7]), int(ts[8:10]), int(ts[11:13]), int(ts[14:]),
+                        tzinfo=timezone.utc).timestamp()
+    return datetime.strptime(ts, "%Y-%m-%d %H:%M").replace(tzinfo=timezone.utc).timestamp()
+
+
 def read_event_table(path: str | Path) -> list[TideEvent]:
     """NOAA CO-OPS annual max/slack table or augdrake's normalised event table (spec §4.2-4.3).
 
@@ -453,7 +465,7 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
             if "T" in ts or ts.endswith("Z"):
                 t = parse_utc(ts if (ts.endswith("Z") or "+" in ts[10:]) else ts + "Z")
             else:
-                t = datetime.strptime(ts, "%Y-%m-%d %H:%M").replace(tzinfo=timezone.utc).timestamp()
+                t = _gmt_minutes(ts)
         except (ValueError, InputError):
             raise InputError(f"bad time {ts!r} (expected YYYY-MM-DD HH:MM in GMT)", file=f,
                              line=ln) from None

@@ -36,6 +36,21 @@ def test_parser_reads_the_real_table(events):
     assert doubles.count(("flood", "flood")) == 15 and doubles.count(("ebb", "ebb")) == 13
 
 
+def test_event_times_are_the_ones_strptime_reads(events, table):
+    """The sliced 'YYYY-MM-DD HH:MM' parse equals strptime's on every row of the real table,
+    on unpadded times (which only strptime reads) and rejects what strptime rejects."""
+    from datetime import datetime, timezone
+
+    def ref(ts):
+        return datetime.strptime(ts, "%Y-%m-%d %H:%M").replace(tzinfo=timezone.utc).timestamp()
+    rows = [ln.split(",")[0].strip() for ln in table.read_text().splitlines()[1:] if ln.strip()]
+    assert [e.t for e in events] == [ref(ts) for ts in rows]
+    assert T._gmt_minutes("2020-1-1 3:29") == ref("2020-1-1 3:29")
+    for bad in ("2021-13-01 00:00", "2021-02-30 10:00", "2021-01-01 24:00", "2021-01-01 1x:00"):
+        with pytest.raises(ValueError):
+            T._gmt_minutes(bad)
+
+
 @pytest.mark.parametrize("shape", ["cosine", "pchip"])
 def test_passes_through_every_event(events, table, shape):
     tide = T.EventTide(events, shape=shape, source=str(table))
