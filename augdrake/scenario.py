@@ -246,9 +246,9 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
     path = Path(path) if path else DEFAULT_SCENARIO
     if not path.exists():
         raise InputError("no such scenario file", file=str(path))
-    scn = config.load(Scenario, path)
-    scn.source = str(path.resolve())
     data = config.load_yaml(path)
+    scn = config.from_dict(Scenario, data, file=str(path))
+    scn.source = str(path.resolve())
     lines = getattr(data, "key_lines", {})
     env = scn.environment
     if env.current is not None:
