@@ -153,7 +153,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             show(t)
         if stop.requested:
             # End the run between steps, so nothing unwinds through Drake mid-step.
-            return EventStatus.ReachedTermination(None, "interrupted by the user")
+            return EventStatus.ReachedTermination(diagram, "interrupted by the user")
         return succeeded
 
     view = None

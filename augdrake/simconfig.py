@@ -30,8 +30,13 @@ from pydrake.systems.analysis import GetIntegrationSchemes
 from .errors import InputError
 
 DEFAULTS = dict(integration_scheme="radau3", max_step_size=10.0, accuracy=1e-2,
-                use_error_control=True, target_realtime_rate=0.0,
-                publish_every_time_step=False)
+                use_error_control=True, target_realtime_rate=0.0)
+# The settings a scenario may give: the installed Drake's SimulatorConfig fields (Drake 1.58
+# dropped publish_every_time_step, which 1.51 still has).
+SETTINGS = frozenset(n for n in ("integration_scheme", "max_step_size", "accuracy",
+                                 "use_error_control", "target_realtime_rate",
+                                 "publish_every_time_step", "start_time")
+                     if hasattr(SimulatorConfig(), n))
 
 
 def default_simulator_config() -> SimulatorConfig:
@@ -48,12 +53,10 @@ def simulator_config_from_dict(data: dict[str, Any] | None, *, file: str | None 
     if not isinstance(data, dict):
         raise InputError("expected a mapping of SimulatorConfig fields", file=file, line=line,
                          field=field)
-    known = {"integration_scheme", "max_step_size", "accuracy", "use_error_control",
-             "target_realtime_rate", "publish_every_time_step", "start_time"}
     lines = getattr(data, "key_lines", {})
     for k in data:
-        if k not in known:
-            raise InputError(f"unknown simulator setting (known: {', '.join(sorted(known))})",
+        if k not in SETTINGS:
+            raise InputError(f"unknown simulator setting (known: {', '.join(sorted(SETTINGS))})",
                              file=file, line=lines.get(k, line), field=f"{field}.{k}")
     scheme = data.get("integration_scheme")
     if scheme is not None and scheme not in GetIntegrationSchemes():

@@ -251,16 +251,16 @@ class BathymetryTiles(LeafSystem):
         self.apply(root, force=True)
         self._next_t = root.get_time() + self.period
 
-        # Called after every step: keep the no-op path to a time comparison (severity as an int,
-        # no enum look-ups or comparisons, no new EventStatus).
+        # Called after every step: keep the no-op path to a time comparison (no new
+        # EventStatus). Severities compare as enums: Drake 1.58's are not ints.
         succeeded = EventStatus.Succeeded()
-        stop = {int(EventStatus.Severity.kReachedTermination), int(EventStatus.Severity.kFailed)}
+        stop = (EventStatus.Severity.kReachedTermination, EventStatus.Severity.kFailed)
         period, apply = self.period, self.apply
 
         def monitor(ctx):
             if chain is not None:
                 st = chain(ctx)
-                if st is not None and int(st.severity()) in stop:
+                if st is not None and st.severity() in stop:
                     return st
             t = ctx.get_time()
             if t >= self._next_t:
