@@ -412,11 +412,11 @@ class TideEvent:
 
 def _gmt_minutes(ts: str) -> float:
     """Unix time of 'YYYY-MM-DD HH:MM' (GMT). The zero-padded form NOAA writes is read by
-    slicing (strptime was 60 % of building a scenario with a three-year table: 0.10 of
-    0.17 s), anything else by strptime, which accepts the same strings; ValueError if bad."""
+    slicing (strptime was 0.10 of the 0.17 s to read a three-year table), anything else by
+    strptime, which accepts the same strings; ValueError if bad."""
+    digits = ts[:4] + ts[5:7] + ts[8:10] + ts[11:13] + ts[14:]
     if len(ts) == 16 and ts[4] == ts[7] == "-" and ts[10] == " " and ts[13] == ":" and \
-            (ts[:4] + ts[5:7] + ts[8:10] + ts[11:13] + ts[14:]).isascii() and \
-            (ts[:4] + ts[5:7] + ts[8:10] + ts[11:13] + ts[14:]).isdigit():
+            digits.isascii() and digits.isdigit():
         return datetime(int(ts[:4]), int(ts[5:7]), int(ts[8:10]), int(ts[11:13]), int(ts[14:]),
                         tzinfo=timezone.utc).timestamp()
     return datetime.strptime(ts, "%Y-%m-%d %H:%M").replace(tzinfo=timezone.utc).timestamp()
