@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from augdrake.batch import covariance_ellipse, expand, load_sweep, local_cluster, run_batch
+from augdrake.batch import (check_runs, covariance_ellipse, expand, load_sweep, local_cluster,
+                            run_batch)
 from augdrake.errors import InputError
 from augdrake.scenario import MISSIONS_DIR
 
@@ -179,10 +180,9 @@ def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     assert "sweep.yaml:4: parameters.start_utc: run 1 of 1: time 2030-01-01T00:00:00Z " \
            "outside the event table" in m
     # A start at the very end is fine when the sweep switches the current off for that run.
-    late = expand(load_sweep(_sweep(tmp_path, scenario, "mode: grid\nparameters:\n  "
-                                    "current_scale: [0.0]\n  start_utc: ['2022-12-31T23:50:00Z']\n")))
-    from augdrake.batch import check_runs
-    check_runs(load_sweep(tmp_path / "sweep.yaml"), late, tmp_path / "sweep.yaml")
+    late = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  current_scale: [0.0]\n"
+                  "  start_utc: ['2022-12-31T23:50:00Z']\n")
+    check_runs(load_sweep(late), expand(load_sweep(late)), late)
 
 
 def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path, model_grid,
