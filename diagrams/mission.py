@@ -177,7 +177,10 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
     env = scenario.environment
     starts = {v.name: v.start.north_east(frame) for v in scenario.vehicles}
 
-    points = labelled_mission_points(scenario, frame, starts)
+    # Starts and waypoints, for what must cover them: the seafloor and a current model's grid.
+    gridded = env.current is not None and any(lc.type == "gridded" for lc in env.current.layers)
+    points = labelled_mission_points(scenario, frame, starts) \
+        if env.bathymetry is not None or gridded else []
     scene_graph = bathy = None
     if env.bathymetry is not None:
         from augdrake.systems.bathymetry import add_bathymetry
