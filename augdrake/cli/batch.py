@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from ..batch import run_batch
+from pathlib import Path
+
+from ..batch import check_runs, expand, finished, load_sweep, run_batch, run_id
 from ._args import positive_int
 
 
@@ -15,10 +17,37 @@ def register(sub):
                    help="LocalCluster worker processes (default 2)")
     p.add_argument("--out", default="augdrake-batch", metavar="DIR",
                    help="output folder (default ./augdrake-batch); re-runs skip finished runs")
+    p.add_argument("--check", action="store_true",
+                   help="check every run of the sweep (values, current data over each run's "
+                        "span) and say what would run, without running or writing anything")
     p.set_defaults(func=run)
 
 
+def check(args) -> int:
+    from ..scenario import load_scenario
+    sw = load_sweep(args.sweep)
+    runs = expand(sw)
+    check_runs(sw, runs, args.sweep)         # InputError (exit status 2) on any bad run
+    scn = load_scenario(sw.scenario)
+    hours = (sw.duration_s or scn.duration_s) / 3600.0
+    print(f"sweep {args.sweep}: OK: {len(runs)} runs ({sw.mode}) of scenario '{scn.name}' "
+          f"({sw.scenario}), {hours:g} h each"
+          + (" unless a run sets duration_s" if "duration_s" in sw.parameters else ""))
+    for name in sw.parameters:
+        values = [r[name] for r in runs]
+        if all(isinstance(v, (int, float)) for v in values):
+            print(f"  {name}: {min(values):g} .. {max(values):g} ({len(set(values))} values)")
+        else:
+            print(f"  {name}: {len(set(map(str, values)))} values, e.g. {values[0]!r}")
+    runs_dir = Path(args.out) / "runs"
+    done = sum(finished(runs_dir / run_id(r, sw.duration_s)) is not None for r in runs)
+    print(f"  {done} of {len(runs)} finished in {args.out} already; {len(runs) - done} to run")
+    return 0
+
+
 def run(args) -> int:
+    if args.check:
+        return check(args)
     res = run_batch(args.sweep, args.out, scheduler=args.scheduler, workers=args.workers)
     ok = sum(r.get("status") == "ok" for r in res.results)
     failed = [r for r in res.results if r.get("status") != "ok"]

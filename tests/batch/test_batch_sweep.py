@@ -42,7 +42,7 @@ def _sweep(tmp_path, scenario, body: str) -> Path:
 
 
 def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
-        tmp_path, scenario, client):
+        tmp_path, scenario, client, capsys):
     sweep = _sweep(tmp_path, scenario,
                    "mode: grid\nparameters:\n  current_scale: [0.0, 1.0, 2.0]\n")
     out = tmp_path / "out"
@@ -63,6 +63,14 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
         assert (d / "glider1_trajectory.csv").exists()
     csv = (out / "runs.csv").read_text().splitlines()
     assert len(csv) == 4 and "param.current_scale" in csv[0]
+    # --check says what a re-run would do, without running or writing anything
+    from augdrake.cli.main import main
+    assert main(["batch", str(sweep), "--check", "--out", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"sweep {sweep}: OK: 3 runs (grid) of scenario 'batch_test' " \
+                       f"({scenario}), 0.0666667 h each"
+    assert lines[1] == "  current_scale: 0 .. 2 (3 values)"
+    assert lines[2] == f"  3 of 3 finished in {out} already; 0 to run"
     import pandas as pd
     table, pq = pd.read_csv(out / "runs.csv"), pd.read_parquet(out / "runs.parquet")
     assert list(pq.columns) == list(table.columns) and len(pq) == 3
@@ -195,6 +203,16 @@ def test_a_model_that_misses_the_start_is_an_error_before_anything_runs(tmp_path
         run_batch(sweep, tmp_path / "out", progress=False)
     assert str(e.value).startswith(f"{scn}:16: environment.current: the start of glider1")
     assert not (tmp_path / "out" / "runs").exists()
+
+
+def test_check_refuses_a_bad_sweep_and_writes_nothing(tmp_path, scenario, capsys):
+    from augdrake.cli.main import main
+    sweep = _sweep(tmp_path, scenario, "mode: grid\nparameters:\n  start_utc: "
+                   "['2030-01-01T00:00:00Z']\n")
+    assert main(["batch", str(sweep), "--check", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "sweep.yaml:4: parameters.start_utc: run 1 of 1:" in err
+    assert not (tmp_path / "out").exists()
 
 
 def test_an_unreachable_scheduler_is_one_clear_error(tmp_path, scenario):
