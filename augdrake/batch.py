@@ -214,10 +214,10 @@ def _special(name: str, value):
     return float(value)
 
 
-def check_runs(sw: SweepConfig, runs: list[dict], sweep_path) -> None:
+def check_runs(sw: SweepConfig, runs: list[dict], sweep_path):
     """Every run's parameter values, checked before anything is submitted: a bad value is an
     InputError naming the sweep file, the parameter's line, the run and the value, not a
-    failed (or silently wrong) run on a worker."""
+    failed (or silently wrong) run on a worker. Returns the sweep's Scenario (as loaded)."""
     from .scenario import load_scenario
     lines = _parameter_lines(sweep_path)
     scn = load_scenario(sw.scenario)
@@ -244,6 +244,7 @@ def check_runs(sw: SweepConfig, runs: list[dict], sweep_path) -> None:
                     raise InputError(f"run {i + 1} of {len(runs)}: {e.message}",
                                      **where) from None
     _check_run_times(sw, runs, sweep_path, scn, lines)
+    return scn
 
 
 def _run_span(sw: SweepConfig, scn, params: dict) -> tuple[float, float]:

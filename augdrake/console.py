@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, stop_reason
 
 KEYS = ("^C", "^R", "^E", "^P", "^F")
 
@@ -253,7 +253,7 @@ class Console:
         except (RuntimeError, InputError) as e:
             # The simulation cannot go on (the plant's Euler singularity, a current model
             # left behind): said on the console, which stays up for reports and logs.
-            self.error = e.one_line() if isinstance(e, InputError) else str(e).splitlines()[0]
+            self.error = stop_reason(e)
             self.emit(f"run stopped at t = {self.time:.0f} s: {self.error}")
         finally:
             self._running.clear()

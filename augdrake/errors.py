@@ -30,6 +30,12 @@ class InputError(ValueError):
         return f"{where}{what}{self.message}"
 
 
+def stop_reason(e: Exception) -> str:
+    """One line saying why a simulation could not go on: an InputError with its file, line and
+    field (data the run has left), else the first line of a Drake/plant RuntimeError."""
+    return e.one_line() if isinstance(e, InputError) else str(e).splitlines()[0]
+
+
 def read_input_text(path) -> str:
     """A user's text file (BOM tolerated); an unreadable file is an InputError naming it."""
     from pathlib import Path

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import EventStatus
 
-from .errors import InputError
+from .errors import InputError, stop_reason
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
 from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
@@ -195,12 +195,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             sim.AdvanceTo(duration)
         except KeyboardInterrupt:
             stop.requested = True
-        except RuntimeError as e:  # e.g. the plant's Euler singularity: keep what we have
-            error = str(e).splitlines()[0]
-        except InputError as e:
-            # Data the run has left (a current model's grid, a profile's deepest row): a stop
-            # with the file named, and what was flown kept, like any other early end.
-            error = e.one_line()
+        except (RuntimeError, InputError) as e:
+            # The plant's Euler singularity, data the run has left (a current model's grid, a
+            # profile's deepest row): a stop with its reason, and what was flown kept.
+            error = stop_reason(e)
         except BaseException:
             close_logs()        # an unexpected failure still leaves every row written so far
             raise

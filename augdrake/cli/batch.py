@@ -24,11 +24,9 @@ def register(sub):
 
 
 def check(args) -> int:
-    from ..scenario import load_scenario
     sw = load_sweep(args.sweep)
     runs = expand(sw)
-    check_runs(sw, runs, args.sweep)         # InputError (exit status 2) on any bad run
-    scn = load_scenario(sw.scenario)
+    scn = check_runs(sw, runs, args.sweep)   # InputError (exit status 2) on any bad run
     hours = (sw.duration_s or scn.duration_s) / 3600.0
     print(f"sweep {args.sweep}: OK: {len(runs)} runs ({sw.mode}) of scenario '{scn.name}' "
           f"({sw.scenario}), {hours:g} h each"
