@@ -260,7 +260,10 @@ def _worker_settings(dask_worker):
     import dask
     return (dask.config.get("distributed.worker.profile.enabled"),
             dask.config.get("distributed.worker.memory.pause"),
-            tuple(sorted(k for k in dask_worker.periodic_callbacks if k.startswith("profile"))))
+            tuple(sorted(k for k in dask_worker.periodic_callbacks if k.startswith("profile"))),
+            dask_worker.periodic_callbacks["monitor"].callback_time,    # ms
+            dask.config.get("distributed.admin.tick.interval"),
+            dask.config.get("distributed.worker.memory.monitor-interval"))
 
 
 def test_default_cluster_workers_never_pause_and_do_not_profile_even_after_a_restart(client):
@@ -272,6 +275,8 @@ def test_default_cluster_workers_never_pause_and_do_not_profile_even_after_a_res
         got = client.run(_worker_settings)
         assert len(got) == 2
         return set(got.values())
-    assert settings() == {(False, False, ())}
+    # and the event loop woken less often (each wake-up takes the GIL from the simulation)
+    expected = {(False, False, (), 5000, "1s", "1s")}
+    assert settings() == expected
     client.restart_workers(list(client.scheduler_info()["workers"]))
-    assert settings() == {(False, False, ())}
+    assert settings() == expected
