@@ -108,6 +108,13 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
         if any(hasattr(L.source, "covers") for L in field.layers):
             check_position_coverage(field, points, duration_s)
     except InputError as e:
+        if e.field == "duration_s" and duration_s != scenario.duration_s:
+            # The run's length came from elsewhere (simulate/console --duration): the
+            # scenario's duration_s line is not what to change.
+            raise InputError(
+                e.message.replace("shorten duration_s", "shorten the run") + f" (this run: "
+                f"{duration_s:g} s, not the scenario's duration_s of {scenario.duration_s:g} s)",
+                file=scenario.source, field="duration") from None
         raise in_scenario(scenario, e) from None
 
 

@@ -28,6 +28,18 @@ def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path, yo_scenar
                "ends after the data of current layer" in lines[0]
         assert "2022-12-31T23:56:00Z" in lines[0] and TIDE_NAME in lines[0]
     assert not any(p.is_file() for p in out.rglob("*"))     # no log was opened
+    # A --duration that reaches past the table: the scenario's duration_s line is not at fault.
+    scn2 = tmp_path / "scn2.yaml"
+    scn2.write_text(yo_scenario(start_utc="2022-12-31T22:00:00Z", duration_s=3000))
+    for cmd in ("simulate", "console"):
+        r = _cli(cmd, scn2, "--duration", 10800, "--out", out)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        line, = r.stderr.strip().splitlines()
+        assert f"{scn2}: duration: the run 2022-12-31T22:00:00Z .. 2023-01-01T01:00:00Z ends " \
+               "after the data of current layer" in line
+        assert "shorten the run" in line and line.endswith(
+            "(this run: 10800 s, not the scenario's duration_s of 3000 s)")
+    assert _cli("scenario", "check", scn2).returncode == 0
     # 50 min: inside the table, it runs to the end.
     r = run_scenario(load_scenario(scn), out, duration_s=3000.0, progress=False, plots=False)
     assert r.summary["error"] is None and r.summary["simulated_s"] == 3000.0
