@@ -35,7 +35,8 @@ dask worker ADDRESS --nthreads 1``): every finished run leaves ~5 MB behind in i
 while one that is restarted at its limit carries on (:func:`local_cluster` does this). Runs are
 also ~7 % faster with the event loop woken less often: ``DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL=1s
 DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL=5s
-DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL=1s`` (:data:`WORKER_SETTINGS`).
+DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL=1s`` (:data:`CLUSTER_SETTINGS`), for the
+scheduler too.
 """
 
 from __future__ import annotations
@@ -412,12 +413,13 @@ def finished(run_dir: Path) -> dict | None:
 
 # ---- the batch (client side)
 
-# Dask settings of the default cluster's workers (see local_cluster), as nested config keys
-# under "distributed".
-WORKER_SETTINGS = {
-    "worker": {"profile": {"enabled": False},
-               "memory": {"pause": False, "monitor-interval": "1s"}},
-    "admin": {"tick": {"interval": "1s"}, "system-monitor": {"interval": "5s"}},
+# Dask settings of the default cluster (see local_cluster).
+CLUSTER_SETTINGS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.pause": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
 }
 
 
@@ -437,21 +439,28 @@ def local_cluster(workers: int = 2, memory_limit="auto"):
     - No statistical profiler: it takes the GIL every 10 ms to sample the running task for a
       dashboard this cluster does not serve (cost within this machine's drift: the 100-run
       (c) batch 17 min 25 s with it, 16 min 51 s without).
-    - Fewer wake-ups of the worker's event loop: its health tick (every 20 ms by default), the
-      memory monitor (100 ms) and the system monitor (500 ms) each take the GIL from the
-      simulation, which hands it back and forth at every Drake callback. At 1 s, 1 s and 5 s
-      (a blocked loop is still reported after 3 s; the nanny still restarts a worker at its
-      memory limit, within a second) 24 h of (c) runs 7 % faster in a worker (four runs on two
-      workers: 15.5-16.3 s each against 16.4-17.9 s).
+    - Fewer wake-ups of the event loops: a worker's health tick (every 20 ms by default), memory
+      monitor (100 ms) and system monitor (500 ms) each take the GIL from the simulation,
+      which hands it back and forth at every Drake callback, and the scheduler's (in this
+      process) take CPU time from the two workers of a 2-core machine. At 1 s, 1 s and 5 s (a
+      blocked loop is still reported after 3 s; the nanny still restarts a worker at its
+      memory limit, within a second) four 24 h runs of (c) on two workers take 33.6-33.9 s
+      (15.9-16.6 s each) against 35.4-37.2 s (16.4-17.9 s each) with Dask's defaults.
+
+    The settings apply to the scheduler made here and to every worker, restarted ones too.
     """
+    import copy
     import logging
 
     import dask
     from dask.distributed import LocalCluster
-    config = dask.config.merge(dask.config.config, {"distributed": WORKER_SETTINGS})
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        dashboard_address=None, silence_logs=logging.ERROR,
-                        memory_limit=memory_limit, config=config)
+    # The scheduler reads them from this process's config while it is made; each nanny gets
+    # them as its own config, which a restarted worker inherits (dask.config.set alone
+    # would not reach a restarted worker).
+    with dask.config.set(CLUSTER_SETTINGS):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR,
+                            memory_limit=memory_limit, config=copy.deepcopy(dask.config.config))
 
 
 @dataclass

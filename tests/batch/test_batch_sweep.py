@@ -266,7 +266,8 @@ def _worker_settings(dask_worker):
             dask.config.get("distributed.worker.memory.monitor-interval"))
 
 
-def test_default_cluster_workers_never_pause_and_do_not_profile_even_after_a_restart(client):
+def test_default_cluster_never_pauses_does_not_profile_and_wakes_rarely_even_after_a_restart(
+        client):
     # Finished runs leak their Drake diagrams (upstream pydrake), so a worker paused for memory
     # would wait forever and stall the sweep; the 10 ms stack sampler serves no dashboard.
     # A nanny restarts a worker that reaches its memory limit: the restarted one must keep
@@ -278,5 +279,10 @@ def test_default_cluster_workers_never_pause_and_do_not_profile_even_after_a_res
     # and the event loop woken less often (each wake-up takes the GIL from the simulation)
     expected = {(False, False, (), 5000, "1s", "1s")}
     assert settings() == expected
+    sched = client.cluster.scheduler        # in this process: it takes CPU from the workers
+    assert (sched.periodic_callbacks["tick"].callback_time,
+            sched.periodic_callbacks["monitor"].callback_time) == (1000, 5000)
+    import dask
+    assert dask.config.get("distributed.admin.tick.interval") == "20ms"   # ours left alone
     client.restart_workers(list(client.scheduler_info()["workers"]))
     assert settings() == expected
