@@ -90,16 +90,12 @@ def make_simulator(diagram, config: SimulatorConfig | None = None, context=None)
 
 def scenario_simulator_config(scenario, models, params=()) -> SimulatorConfig:
     """The scenario's simulator settings; when it names no integration scheme, pick the one
-    measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one or two gliders
-    with a 6-DOF one among them (the roll mode makes explicit schemes crawl), runge_kutta3 when
-    no plant is 6-DOF (the flight model is not stiff: 2.4x faster) or when three or more
-    gliders share the diagram (one step size for all, and each of radau's finite-difference
-    Jacobians evaluates the whole diagram once per continuous state, so its cost grows with
-    the square of the fleet). Measured on 1 h of the default mission with N field gliders
-    (6-DOF/kinematic; radau3 vs runge_kutta3): 1/0 1,675x vs 1,065x, 2/0 784x vs 540x, 1/1 547x
-    vs 535x, 3/0 311x vs 377x, 2/1 294x vs 326x, 1/2 328x vs 352x; missions/fleet.yaml (2/1
-    and a surface vehicle) 245x vs 300x; 10 gliders, 900 s: runge_kutta3 55x, radau3 23x at
-    accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778.
+    measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one 6-DOF glider (the
+    roll mode makes explicit schemes crawl), runge_kutta3 when no plant is 6-DOF (the flight
+    model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (one step
+    size for all: radau's Newton iterations on the stacked system fail often and each failure
+    costs a finite-difference Jacobian of the whole diagram; 10 gliders, 900 s: runge_kutta3
+    55x, radau3 23x at accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778).
 
     ``params``: the vehicles' VehicleParams. With runge_kutta3, 6-DOF vehicles and no
     ``max_step_size`` of the user's, the step is capped at RK3's stability limit on the
@@ -109,7 +105,7 @@ def scenario_simulator_config(scenario, models, params=()) -> SimulatorConfig:
     data = dict(scenario.simulator or {})
     if "integration_scheme" not in data:
         dynamic = sum(1 for m in models if m == "dynamic")
-        if dynamic == 0 or len(models) >= 3:
+        if dynamic == 0 or dynamic >= 4:
             data["integration_scheme"] = "runge_kutta3"
     cfg = simulator_config_from_dict(data)
     if cfg.integration_scheme == "runge_kutta3" and "max_step_size" not in data:

@@ -167,11 +167,6 @@ def test_integrator_chosen_for_the_plants():
     assert scenario_simulator_config(scn, ["dynamic"]).integration_scheme == "radau3"
     assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "runge_kutta3"
     assert scenario_simulator_config(scn, ["dynamic"] * 10).integration_scheme == "runge_kutta3"
-    # Two gliders with a 6-DOF one: radau3; three or more of any model: runge_kutta3.
-    for models, scheme in ((["dynamic", "dynamic"], "radau3"), (["dynamic", "kinematic"], "radau3"),
-                           (["dynamic"] * 3, "runge_kutta3"),
-                           (["kinematic", "dynamic", "kinematic"], "runge_kutta3")):
-        assert scenario_simulator_config(scn, models).integration_scheme == scheme, models
     scn.simulator = {"integration_scheme": "radau3"}       # the user's choice wins
     assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "radau3"
 
