@@ -45,3 +45,9 @@ environment:
   bathymetry: {}
 outputs:
   sample_period_s: 4.0
+# Four vehicles in one diagram: radau3 (the default for up to three 6-DOF gliders) pays for
+# its finite-difference Jacobian once per continuous state of the whole diagram (52 here), and
+# the shallow yo's inflections every minute keep asking for new ones. Measured over 1 h of this
+# scenario: radau3 245x, runge_kutta3 300x. (In deep water, with long steady glides, three
+# 6-DOF gliders go the other way: radau3 1,012x, runge_kutta3 535x over 2 h.)
+simulator: {integration_scheme: runge_kutta3}
