@@ -425,8 +425,8 @@ CLUSTER_SETTINGS = {
 
 def local_cluster(workers: int = 2, memory_limit="auto"):
     """The default cluster: ``workers`` single-threaded worker processes (Drake systems hold
-    the GIL, so threads would only take turns), no dashboard. Two settings differ from
-    Dask's defaults, and are handed to each nanny so a restarted worker keeps them:
+    the GIL, so threads would only take turns), no dashboard, and :data:`CLUSTER_SETTINGS`
+    instead of Dask's defaults:
 
     - Never pause a worker for memory. Every finished run leaves its Drake diagram behind
       (pydrake keeps Python-implemented LeafSystems alive: ~5 MB per 24 h run of benchmark

@@ -103,18 +103,19 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
     if not isinstance(current_system, OceanCurrent):     # a constant current
         return
     field = current_system.source
+    # A run length from elsewhere (simulate/console --duration) is not the scenario's
+    # duration_s line to change.
+    own = duration_s == scenario.duration_s
     try:
-        check_time_coverage(field, parse_utc(scenario.start_utc), duration_s)
+        check_time_coverage(field, parse_utc(scenario.start_utc), duration_s,
+                            duration_field="duration_s" if own else "duration")
         if any(hasattr(L.source, "covers") for L in field.layers):
             check_position_coverage(field, points, duration_s)
     except InputError as e:
-        if e.field == "duration_s" and duration_s != scenario.duration_s:
-            # The run's length came from elsewhere (simulate/console --duration): the
-            # scenario's duration_s line is not what to change.
-            raise InputError(
-                e.message.replace("shorten duration_s", "shorten the run") + f" (this run: "
-                f"{duration_s:g} s, not the scenario's duration_s of {scenario.duration_s:g} s)",
-                file=scenario.source, field="duration") from None
+        if e.field == "duration":
+            raise InputError(f"{e.message} (this run: {duration_s:g} s, not the scenario's "
+                             f"duration_s of {scenario.duration_s:g} s)",
+                             file=scenario.source, field="duration") from None
         raise in_scenario(scenario, e) from None
 
 

@@ -551,14 +551,17 @@ def make_current_source(cfg: CurrentConfig, frame, start_utc, *, stream: int = 0
 
 
 def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: float, *,
-                        built_epoch_unix: float | None = None) -> None:
+                        built_epoch_unix: float | None = None,
+                        duration_field: str = "duration_s") -> None:
     """Raise InputError when a run from ``epoch_unix`` for ``duration_s`` would ask a layer for
     a time it has no answer for (an event table, a harmonic prediction window or a model's
     records, without extrapolation), so that a run fails before it starts instead of hours
     into the simulation. Layers switched off (schedule gain 0) over the uncovered time pass.
 
     ``built_epoch_unix``: the epoch ``field`` was built at, when checking a run that starts
-    elsewhere (batch sweeps); windows that are predicted from the epoch move with it."""
+    elsewhere (batch sweeps); windows that are predicted from the epoch move with it.
+    ``duration_field``: what the error calls the run's length (its field, and what to
+    shorten) when the run ends after the data."""
     end = epoch_unix + duration_s
     for L in field.layers:
         get = getattr(L.source, "time_span_unix", None)
@@ -569,7 +572,7 @@ def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: floa
         if built_epoch_unix is not None and getattr(L.source, "span_follows_epoch", False):
             lo, hi = lo + epoch_unix - built_epoch_unix, hi + epoch_unix - built_epoch_unix
         for a, b, edge in ((epoch_unix, min(lo, end), "start_utc"),
-                           (max(hi, epoch_unix), end, "duration_s")):
+                           (max(hi, epoch_unix), end, duration_field)):
             if b > a and _queried(L.schedule, a - epoch_unix, b - epoch_unix):
                 if end < lo or epoch_unix > hi:
                     what, edge = "lies outside", "start_utc"
@@ -578,12 +581,13 @@ def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: floa
                 src = getattr(getattr(L.source, "signal", L.source), "source", None) or \
                     getattr(L.source, "path", None)
                 hint = getattr(L.source, "span_hint", "")
+                fix = (f", shorten {duration_field}, {hint}" if hint
+                       else f" or shorten {duration_field}")
                 raise InputError(
                     f"the run {tidal.iso_utc(epoch_unix)} .. {tidal.iso_utc(end)} {what} the "
                     f"data of current layer {L.name!r} ({tidal.iso_utc(lo)} .. "
                     f"{tidal.iso_utc(hi)}{' in ' + str(src) if src else ''}): move start_utc"
-                    f"{', shorten duration_s, ' + hint if hint else ' or shorten duration_s'}",
-                    field=edge)
+                    f"{fix}", field=edge)
 
 
 def check_position_coverage(field: CurrentField, points, duration_s: float) -> None:

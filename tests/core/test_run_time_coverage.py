@@ -37,7 +37,7 @@ def test_simulate_and_check_refuse_a_run_past_the_tide_table(tmp_path, yo_scenar
         line, = r.stderr.strip().splitlines()
         assert f"{scn2}: duration: the run 2022-12-31T22:00:00Z .. 2023-01-01T01:00:00Z ends " \
                "after the data of current layer" in line
-        assert "shorten the run" in line and line.endswith(
+        assert "shorten duration," in line and line.endswith(
             "(this run: 10800 s, not the scenario's duration_s of 3000 s)")
     assert _cli("scenario", "check", scn2).returncode == 0
     # 50 min: inside the table, it runs to the end.
