@@ -112,10 +112,9 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
         if any(hasattr(L.source, "covers") for L in field.layers):
             check_position_coverage(field, points, duration_s)
     except InputError as e:
-        if e.field == "duration":
-            raise InputError(f"{e.message} (this run: {duration_s:g} s, not the scenario's "
-                             f"duration_s of {scenario.duration_s:g} s)",
-                             file=scenario.source, field="duration") from None
+        if e.field == "duration":       # no scenario line of its own: in_scenario gives none
+            e = InputError(f"{e.message} (this run: {duration_s:g} s, not the scenario's "
+                           f"duration_s of {scenario.duration_s:g} s)", field="duration")
         raise in_scenario(scenario, e) from None
 
 
