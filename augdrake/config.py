@@ -33,8 +33,46 @@ class _Sequence(list):
     item_lines: list
 
 
+# Deeper than any config of ours; a 20,000-deep nested list would otherwise end in Python's
+# recursion limit instead of an error at its line.
+MAX_NESTING = 64
+
+
 class _LineLoader(yaml.SafeLoader):
-    pass
+    """SafeLoader that keeps lines, bounds nesting and reports every bad node at its line."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_NESTING:
+                mark = self.peek_event().start_mark
+                raise InputError(f"nested deeper than {MAX_NESTING} levels", file=self.name,
+                                 line=mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep=deep)
+        except InputError:
+            raise
+        except (ValueError, TypeError, OverflowError, IndexError) as e:
+            # e.g. ``!!int 1.5`` or an empty ``!!int``: the tag's constructor refuses the text.
+            tag = node.tag.rsplit(":", 1)[-1]
+            raise InputError(f"cannot read {node.value!r} as {tag}", file=self.name,
+                             line=node.start_mark.line + 1) from None
+
+
+# YAML 1.2 numbers: PyYAML implements YAML 1.1, where ``1.0e6`` and ``1e-3`` (no dot, or no
+# sign in the exponent) are strings; every other YAML reader today, and our users, read them as
+# numbers.
+_LineLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    __import__("re").compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
 
 
 def _construct_mapping(loader, node):
@@ -44,6 +82,11 @@ def _construct_mapping(loader, node):
     out.key_lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
+        try:
+            hash(key)
+        except TypeError:
+            raise InputError("a key must be a plain value, not a list or mapping",
+                             file=loader.name, line=key_node.start_mark.line + 1) from None
         if key in out:
             raise InputError(f"duplicate key '{key}'", file=loader.name,
                              line=key_node.start_mark.line + 1, field=str(key))
@@ -71,17 +114,24 @@ def load_yaml(path: str | Path) -> Any:
 
 
 def loads_yaml(text: str, name: str = "<string>") -> Any:
-    loader = _LineLoader(text)
-    loader.name = name
+    loader = None
     try:
+        loader = _LineLoader(text)
+        loader.name = name
         return loader.get_single_data()
     except InputError:
         raise
     except yaml.MarkedYAMLError as e:
         line = e.problem_mark.line + 1 if e.problem_mark else None
         raise InputError(f"YAML syntax error: {e.problem}", file=name, line=line) from None
+    except yaml.reader.ReaderError as e:
+        # A control character (even in a comment): YAML forbids it anywhere in the stream.
+        line = text.count("\n", 0, e.position) + 1
+        raise InputError(f"YAML forbids the control character U+{e.character:04X}", file=name,
+                         line=line) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def check(*, min: float | None = None, max: float | None = None, gt: float | None = None,

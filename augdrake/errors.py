@@ -37,9 +37,19 @@ def stop_reason(e: Exception) -> str:
 
 
 def read_input_text(path) -> str:
-    """A user's text file (BOM tolerated); an unreadable file is an InputError naming it."""
+    """A user's text file (BOM tolerated); an unreadable or non-UTF-8 file is an InputError
+    naming it, and for a bad byte the line and column it stands on."""
     from pathlib import Path
     try:
-        return Path(path).read_text(encoding="utf-8-sig")
+        data = Path(path).read_bytes()
     except OSError as e:
         raise InputError(f"cannot read file ({e.strerror})", file=str(path)) from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]   # decode's error offsets must count from the text, not the BOM
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise InputError(f"not UTF-8 text: byte 0x{data[e.start]:02x} at column {col} "
+                         "(save the file as UTF-8)", file=str(path), line=line) from None

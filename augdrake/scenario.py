@@ -8,6 +8,7 @@ the glider defaults of ``augdrake.simconfig``.
 from __future__ import annotations
 
 import datetime as dt
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
@@ -120,6 +121,18 @@ class SensorsConfig:
     multibeam: Optional[MultibeamConfig] = None
 
 
+# A vehicle's name becomes a folder and file names under --out (``<name>/bb_yo.dba``), a
+# Drake system name prefix and a dba header field: letters, digits, '_', '-', '.', starting
+# with a letter or digit, so no name (``..``, ``a/b``, a NUL byte) can leave the output folder.
+_VEHICLE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def check_vehicle_name(name: str) -> None:
+    if not _VEHICLE_NAME.fullmatch(name):
+        raise InputError(f"{name!r} is not a vehicle name: 1-64 letters, digits, '_', '-' or "
+                         "'.', starting with a letter or digit", field="name")
+
+
 @dataclass
 class VehicleEntry:
     name: str
@@ -132,8 +145,7 @@ class VehicleEntry:
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
 
     def validate(self):
-        if "/" in self.name or not self.name:
-            raise InputError("vehicle names are non-empty and contain no '/'", field="name")
+        check_vehicle_name(self.name)
 
 
 @dataclass
@@ -145,6 +157,9 @@ class SurfaceVehicleEntry:
     # Gliders this ASV tracks with its USBL (each gets ``<glider>/usbl``).
     usbl_to: list[str] = field(default_factory=list)
     usbl: Optional["UsblConfig"] = None
+
+    def validate(self):
+        check_vehicle_name(self.name)
 
 
 @dataclass
@@ -179,7 +194,8 @@ class Scenario:
     name: str
     origin: Origin
     start_utc: str
-    duration_s: float = field(metadata=check(gt=0))
+    # At most a century: simulated time is carried as UTC datetimes and dba timestamps.
+    duration_s: float = field(metadata=check(gt=0, max=100 * 365.25 * 86400))
     vehicles: list[VehicleEntry]
     description: str = ""
     surface_vehicles: list[SurfaceVehicleEntry] = field(default_factory=list)

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from ..config import check
-from ..errors import InputError
+from ..errors import InputError, read_input_text
 
 # Sentinel magnitudes that real DEMs use for NoData (+-3.4e38, -9999, -32768, 32767 ...): nothing
 # on Earth is 12 km above or below the sea surface.
@@ -422,10 +422,7 @@ def read_xyz(path: str | Path, *, z_positive: str | None = None, geographic: boo
     """Read an XYZ ASCII grid (``x y z`` or ``lon lat z`` per line, whitespace or comma, on a
     complete regular lattice in any row order). Scattered soundings must be gridded offline."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise InputError(f"cannot read DEM ({e.strerror})", file=str(path)) from None
+    text = read_input_text(path)
     rows = []
     for ln, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
