@@ -226,8 +226,19 @@ class GriddedCurrent(ModelCoverage):
         if "since" in units:
             import cftime
             cal = tv.attrs.get("calendar", "standard")
-            dates = cftime.num2date(vals, units, calendar=cal, only_use_cftime_datetimes=True)
-            ref = cftime.datetime(1970, 1, 1, calendar=cal)
+            bad = ~np.isfinite(vals)
+            if bad.any():
+                # A file cut short (or a record never written) holds fill values here.
+                raise InputError(f"time record {int(np.argmax(bad))} of {vals.size} has no value "
+                                 "(a truncated or unfinished file?)", file=self.path,
+                                 field=tv.name)
+            try:
+                dates = cftime.num2date(vals, units, calendar=cal,
+                                        only_use_cftime_datetimes=True)
+                ref = cftime.datetime(1970, 1, 1, calendar=cal)
+            except (ValueError, TypeError, OverflowError) as e:
+                raise InputError(f"cannot decode time units {units!r} with calendar {cal!r} "
+                                 f"({e})", file=self.path, field=f"{tv.name}:units") from None
             self.times = np.array([(d - ref).total_seconds() for d in np.atleast_1d(dates)])
         else:
             if time_origin_utc is None:

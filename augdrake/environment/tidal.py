@@ -337,6 +337,12 @@ class HarmonicStation:
         return np.array([self.speed_major(float(t)) for t in np.asarray(unix_s, float)])
 
 
+def _finite_number(value, file, line, field) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"expected a finite number, got {value!r}", file=file, line=line,
+                         field=field)
+
+
 def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict[str, HarmonicStation]:
     """Read harmonic_current_stations.yaml-style files strictly (unknown constituents,
     inconsistent speeds, bad units -> InputError with file and line)."""
@@ -368,6 +374,9 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict
                 raise InputError("constituent row must be [name, amplitude, kappa_prime, "
                                  "greenwich_phase, speed]", file=f, line=ln, field=where)
             name, amp, _kp, g, speed = row
+            for value, what in ((amp, "amplitude"), (_kp, "kappa_prime"),
+                                (g, "greenwich_phase"), (speed, "speed")):
+                _finite_number(value, f, ln, f"{where}.{name}.{what}")
             known_file = tables is not None and name in tables.get("constituents", {})
             if nodal == "computed" and name not in KNOWN_CONSTITUENTS:
                 raise InputError(f"unknown constituent {name!r} (known: "
@@ -379,6 +388,11 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict
                 raise InputError(f"constituent {name} speed {speed} deg/h disagrees with "
                                  f"{constituent_speed(name):.7f}", file=f, line=ln, field=where)
             cons.append(Constituent(name, float(amp), float(g), float(speed)))
+        for key in ("mean_current", "latitude", "longitude", "flood_direction_deg_true",
+                    "ebb_direction_deg_true", "depth_m"):
+            if st.get(key) is not None:
+                _finite_number(st[key], f, st.key_lines.get(key, line)
+                               if hasattr(st, "key_lines") else line, f"{where}.{key}")
         out[sid] = HarmonicStation(
             id=sid, name=st.get("name", sid), constituents=cons,
             mean=float(st.get("mean_current", 0.0) or 0.0), units=units,

@@ -298,3 +298,21 @@ def test_regular_lat_lon_grid_hycom_style(tmp_path):
         # linear in lat/lon index space, exactly reproduced up to the aeqd cell curvature
         assert ve_ == pytest.approx(0.1 + 2.0 * (la - 41.5) - 0.002 * d, abs=2e-4)
         assert vn_ == pytest.approx(-0.05 + 3.0 * (lo + 360 - 289.3) + 0.001 * d, abs=2e-4)
+
+
+@pytest.mark.parametrize("units,values,match", [
+    ("furlongs since 1970-01-01", [0.0, 7200.0], r"ocean_time:units: cannot decode time units "
+                                                 r"'furlongs since 1970-01-01'"),
+    ("seconds since 2020-05-01", [0.0, np.nan], r"ocean_time: time record 1 of 2 has no value"),
+])
+def test_undecodable_or_missing_time_records_are_named(tmp_path, units, values, match):
+    path = tmp_path / "roms.nc"
+    write_roms(path)
+    with xr.open_dataset(path, decode_times=False) as ds:
+        ds = ds.load()
+    ds["ocean_time"] = ("ocean_time", np.array(values), {"units": units})
+    bad = tmp_path / "bad.nc"
+    ds.to_netcdf(bad)
+    with pytest.raises(InputError, match=match) as e:
+        GriddedCurrent(bad, FRAME, EPOCH)
+    assert e.value.file == str(bad)

@@ -246,3 +246,19 @@ def test_a_run_longer_than_the_prediction_horizon_is_an_error_before_it_starts(s
     check_time_coverage(f, epoch + 30 * 86400.0, 2.5 * 86400.0, built_epoch_unix=epoch)
     with pytest.raises(InputError, match="ends after"):
         check_time_coverage(f, epoch + 30 * 86400.0, 5 * 86400.0, built_epoch_unix=epoch)
+
+
+@pytest.mark.parametrize("row,field", [
+    ('["M2", abc, 177.40, 322.32, 28.9841042]', "M2.amplitude"),
+    ('["M2", 1.8180, 177.40, .nan, 28.9841042]', "M2.greenwich_phase"),
+    ('["M2", 1.8180, 177.40, "322", 28.9841042]', "M2.greenwich_phase"),
+])
+def test_non_numeric_constituent_values_are_named(tmp_path, stations_file, row, field):
+    bad = tmp_path / "bad.yaml"
+    lines = stations_file.read_text().splitlines(keepends=True)
+    ln = next(i for i, s in enumerate(lines) if '["M2", 1.8180, 177.40, 322.32' in s)
+    lines[ln] = lines[ln].replace('["M2", 1.8180, 177.40, 322.32, 28.9841042]', row)
+    bad.write_text("".join(lines))
+    with pytest.raises(InputError, match="expected a finite number") as e:
+        T.load_harmonic_stations(bad)
+    assert e.value.line == ln + 1 and e.value.field.endswith(field)
