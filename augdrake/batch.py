@@ -61,13 +61,16 @@ from .config import check
 from .errors import InputError
 
 SPECIAL = ("seed", "current_scale", "start_offset_s", "start_utc", "duration_s")
+MAX_RUNS = 100_000
 
 
 @dataclass
 class SweepConfig:
     scenario: Path
     mode: Literal["grid", "random"] = "grid"
-    samples: int = field(default=0, metadata=check(min=0))
+    # A run costs seconds to hours and a row in memory before it starts: a sweep larger than
+    # this is a typo (``1000000000``), and expanding it would take gigabytes.
+    samples: int = field(default=0, metadata=check(min=0, max=MAX_RUNS))
     seed: int = field(default=0, metadata=check(min=0))
     duration_s: Optional[float] = field(default=None, metadata=check(gt=0))
     parameters: dict[str, Any] = field(default_factory=dict)
@@ -90,13 +93,27 @@ class SweepConfig:
                 if keys not in ({"min", "max"}, {"mean", "sd"}):
                     raise InputError("give a list, {min, max} or {mean, sd}",
                                      field=f"parameters.{name}")
+                for k in sorted(keys):
+                    v = spec[k]
+                    if isinstance(v, bool) or not isinstance(v, (int, float)) or \
+                            not math.isfinite(v):
+                        raise InputError(f"{k} must be a finite number, got {v!r}",
+                                         field=f"parameters.{name}")
                 if keys == {"min", "max"} and not spec["min"] <= spec["max"]:
                     raise InputError("min must not exceed max", field=f"parameters.{name}")
+                if keys == {"mean", "sd"} and spec["sd"] < 0:
+                    raise InputError(f"sd must be >= 0, got {spec['sd']}",
+                                     field=f"parameters.{name}")
             else:
                 raise InputError("give a list, {min, max} or {mean, sd}",
                                  field=f"parameters.{name}")
         if self.mode == "random" and self.samples < 1:
             raise InputError("a random sweep needs samples >= 1", field="samples")
+        if self.mode == "grid":
+            n = math.prod(len(v) for v in self.parameters.values())
+            if n > MAX_RUNS:
+                raise InputError(f"the grid has {n} runs, more than {MAX_RUNS}",
+                                 field="parameters")
 
 
 def _parameter_lines(path) -> dict:
@@ -120,11 +137,19 @@ def load_sweep(path: str | Path) -> SweepConfig:
         # SweepConfig.validate knows the parameter, not its line: find it in the file
         lines = _parameter_lines(path)
         name = (e.field or "").removeprefix("parameters.")
-        if name not in lines:
+        if e.field == "parameters":      # the sweep as a whole (its size)
+            line = getattr(config.load_yaml(path), "key_lines", {}).get("parameters")
+        elif name in lines:
+            line = lines[name]
+        else:
             raise
-        raise InputError(e.message, file=str(path), line=lines[name], field=e.field) from None
+        raise InputError(e.message, file=str(path), line=line, field=e.field) from None
     if not sw.scenario.is_absolute():
         sw.scenario = (path.parent / sw.scenario).resolve()
+    if not sw.scenario.is_file():
+        raw = config.load_yaml(path)
+        raise InputError(f"no such scenario file {sw.scenario}", file=str(path),
+                         line=getattr(raw, "key_lines", {}).get("scenario"), field="scenario")
     from .scenario import load_scenario
     scn = load_scenario(sw.scenario)       # scenario problems surface now, not in 100 workers
     for name in sw.parameters:

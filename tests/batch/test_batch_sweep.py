@@ -145,6 +145,33 @@ def test_random_sweep_is_seeded_and_checks_its_input(tmp_path, scenario):
         load_sweep(_sweep(tmp_path, scenario, "parameters:\n  seed: {min: 1, max: 2}\n"))
 
 
+@pytest.mark.parametrize("body,line,match", [
+    ("mode: random\nsamples: 5\nparameters:\n  current_scale: {mean: 1.0, sd: -1}\n", 5,
+     r"parameters.current_scale: sd must be >= 0, got -1"),
+    ("mode: random\nsamples: 5\nparameters:\n  current_scale: {min: abc, max: 2}\n", 5,
+     r"parameters.current_scale: min must be a finite number, got 'abc'"),
+    ("mode: random\nsamples: 1000000000\nparameters:\n  seed: [1, 2]\n", 3,
+     r"samples: must be <= 100000"),
+    ("parameters:\n  seed: [%s]\n  current_scale: [%s]\n" % (
+        ", ".join(map(str, range(1000))), ", ".join(map(str, range(101)))), 2,
+     r"parameters: the grid has 101000 runs, more than 100000"),
+])
+def test_impossible_sweeps_are_one_located_error(tmp_path, scenario, body, line, match):
+    # _sweep puts the scenario on line 1
+    p = _sweep(tmp_path, scenario, body)
+    with pytest.raises(InputError, match=match) as e:
+        load_sweep(p)
+    assert e.value.file == str(p) and e.value.line == line
+
+
+def test_a_missing_scenario_names_the_sweep_line(tmp_path, scenario):
+    p = tmp_path / "sweep.yaml"
+    p.write_text("mode: grid\nscenario: nowhere.yaml\nparameters:\n  seed: [1]\n")
+    with pytest.raises(InputError, match="no such scenario file") as e:
+        load_sweep(p)
+    assert (e.value.file, e.value.line, e.value.field) == (str(p), 2, "scenario")
+
+
 def test_bad_run_values_are_errors_before_anything_runs(tmp_path, scenario):
     """Every run's values are checked on the client: the error names the sweep file, the
     parameter's line, the run and the value (a negative drag coefficient, a string current
