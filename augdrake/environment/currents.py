@@ -234,6 +234,10 @@ class TidalCurrent:
         span = getattr(self.signal, "time_span_unix", None)
         return span() if span is not None else None
 
+    def gaps_unix(self):
+        gaps = getattr(self.signal, "gaps_unix", None)
+        return gaps() if gaps is not None else []
+
     def velocity_ned(self, t, n, e, d):
         u = self.signal.speed_major(self.epoch + t)
         if self.ratio is not None:
@@ -588,6 +592,19 @@ def check_time_coverage(field: CurrentField, epoch_unix: float, duration_s: floa
                     f"data of current layer {L.name!r} ({tidal.iso_utc(lo)} .. "
                     f"{tidal.iso_utc(hi)}{' in ' + str(src) if src else ''}): move start_utc"
                     f"{fix}", field=edge)
+        get_gaps = getattr(L.source, "gaps_unix", None)
+        shift = (epoch_unix - built_epoch_unix if built_epoch_unix is not None and
+                 getattr(L.source, "span_follows_epoch", False) else 0.0)
+        for a, b in (get_gaps() if get_gaps is not None else []):
+            a, b = a + shift, b + shift
+            if max(a, epoch_unix) < min(b, end) and \
+                    _queried(L.schedule, max(a, epoch_unix) - epoch_unix, min(b, end) - epoch_unix):
+                src = getattr(getattr(L.source, "signal", L.source), "source", None)
+                raise InputError(
+                    f"the run {tidal.iso_utc(epoch_unix)} .. {tidal.iso_utc(end)} crosses a "
+                    f"{(b - a) / 86400:.1f}-day gap in the data of current layer {L.name!r} "
+                    f"({tidal.iso_utc(a)} .. {tidal.iso_utc(b)}{' in ' + str(src) if src else ''}"
+                    f"): move start_utc or shorten {duration_field}", field="start_utc")
 
 
 def check_position_coverage(field: CurrentField, points, duration_s: float) -> None:

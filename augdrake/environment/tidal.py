@@ -416,6 +416,15 @@ _SPEED_FIELDS = {"speed (cm/sec)": 0.01, "speed (knots)": KNOT, "velocity_major_
                  "velocity_major (cm/sec)": 0.01, "velocity_major (knots)": KNOT}
 
 
+# The fastest tidal currents known (Saltstraumen, Moskstraumen) reach ~10 m/s; a faster event
+# is a unit slip (cm/s read as m/s) or a corrupt row, and would make the run crawl.
+MAX_TIDAL_SPEED_MPS = 12.0
+# A CO-OPS table lists a slack or a maximum every 3 h or so (ACT1951 2020-22: at most 6.75 h
+# apart); between events farther apart than this the table has a hole, not a tide to
+# interpolate.
+MAX_EVENT_GAP_S = 24 * 3600.0
+
+
 @dataclass
 class TideEvent:
     t: float       # unix s
@@ -494,6 +503,10 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
                 raw = float(sp)
             except ValueError:
                 raise InputError(f"bad speed {sp!r} for a {kind} event", file=f, line=ln) from None
+            if not math.isfinite(raw) or abs(raw) * scale > MAX_TIDAL_SPEED_MPS:
+                raise InputError(f"speed {sp} {header[isp][len('speed '):] or ''} is not a tidal "
+                                 f"current (at most {MAX_TIDAL_SPEED_MPS:g} m/s; check the "
+                                 "column's units)", file=f, line=ln, field=header[isp])
             if raw != 0 and (raw > 0) != (kind == "flood"):
                 disagree.append(ln)
             v = abs(raw) * scale * (1.0 if kind == "flood" else -1.0)
@@ -538,6 +551,8 @@ class EventTide:
         self.t = knots_t
         self.v = knots_v
         self.kinds = kinds
+        self.gaps = [(a.t, b.t, b.line) for a, b in zip(events, events[1:])
+                     if b.t - a.t > MAX_EVENT_GAP_S]
         self.t_first, self.t_last = knots_t[0], knots_t[-1]
         # per-interval type: 0 rise sin, 1 fall cos, 2 raised cosine, 3 zero
         seg = []
@@ -564,6 +579,10 @@ class EventTide:
         """(first, last) Unix time the table answers for, None when it extrapolates (zero)."""
         return None if self.extrapolate == "zero" else (self.t_first, self.t_last)
 
+    def gaps_unix(self) -> list[tuple[float, float]]:
+        """Spans inside the table with no events (holes it would otherwise interpolate across)."""
+        return [(a, b) for a, b, _ in self.gaps]
+
     def speed_major(self, unix_s: float) -> float:
         t = self.t
         if not (self.t_first <= unix_s <= self.t_last):
@@ -572,6 +591,11 @@ class EventTide:
             raise InputError(f"time {iso_utc(unix_s)} outside the event table "
                              f"({iso_utc(self.t_first)} .. {iso_utc(self.t_last)})",
                              file=self.source)
+        for a, b, line in self.gaps:        # none in a sound table
+            if a < unix_s < b:
+                raise InputError(f"time {iso_utc(unix_s)} falls in a {(b - a) / 86400:.1f}-day "
+                                 f"gap of the event table ({iso_utc(a)} .. {iso_utc(b)})",
+                                 file=self.source, line=line)
         k = bisect_right(t, unix_s) - 1
         if k >= len(self.seg):
             return self.v[-1]

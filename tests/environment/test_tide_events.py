@@ -207,3 +207,46 @@ def test_a_run_outside_the_table_is_an_error_before_it_starts(table):
     # A table that extrapolates with zero answers for any time.
     check_time_coverage(_field(table, extrapolate="zero"), T.parse_utc("2030-01-01T00:00:00Z"),
                         86400.0)
+
+
+def _cut(table, tmp_path, days: float, at_line: int = 2000):
+    """The real table without the events of ``days`` days after line ``at_line``."""
+    rows = table.read_text().splitlines(keepends=True)
+    t0 = T.read_event_table(table)[at_line - 2].t
+    keep = rows[:at_line]
+    keep += [r for r in rows[at_line:]
+             if T._gmt_minutes(r.split(",")[0].strip()) > t0 + days * 86400.0]
+    out = tmp_path / "gap.csv"
+    out.write_text("".join(keep))
+    return out, t0
+
+
+def test_a_gap_in_the_table_is_never_interpolated_across(table, tmp_path):
+    from augdrake.environment.currents import check_time_coverage
+    cut, t0 = _cut(table, tmp_path, 20.0)
+    ev = T.read_event_table(cut)
+    tide = T.EventTide(ev, source=str(cut))
+    assert [round((b - a) / 86400.0) for a, b in tide.gaps_unix()] == [20]
+    (a, b), = tide.gaps_unix()
+    with pytest.raises(InputError, match=r"falls in a 20\.\d-day gap of the event table") as e:
+        tide.speed_major(a + 86400.0)
+    assert e.value.file == str(cut) and e.value.line == 2001   # the first event after the hole
+    assert tide.speed_major(a - 3600.0) == pytest.approx(T.EventTide(
+        T.read_event_table(table)).speed_major(a - 3600.0))     # before it: the real tide
+    f = _field(cut)
+    check_time_coverage(f, a - 86400.0, 86400.0 - 1.0)          # ends before the hole
+    with pytest.raises(InputError, match=r"crosses a 20\.\d-day gap in the data of current "
+                                         r"layer 'act'") as e:
+        check_time_coverage(f, a - 86400.0, 2 * 86400.0)
+    assert e.value.field == "start_utc"
+
+
+@pytest.mark.parametrize("speed,unit", [("-inf", "cm/sec"), ("nan", "cm/sec"),
+                                        ("1e9", "cm/sec"), ("43", "knots")])
+def test_impossible_event_speeds_are_errors_at_their_line(tmp_path, speed, unit):
+    p = tmp_path / "bad.csv"
+    p.write_text(f"Date_Time (GMT), Event, Speed ({unit})\n2021-04-10 14:27, ebb, -0.29\n"
+                 f"2021-04-10 15:56, slack, -\n2021-04-10 18:40, flood, {speed}\n")
+    with pytest.raises(InputError, match="is not a tidal current") as e:
+        T.read_event_table(p)
+    assert (e.value.file, e.value.line) == (str(p), 4)
