@@ -41,12 +41,14 @@ class Origin:
 @dataclass
 class StartPose:
     """Where a vehicle starts: local north/east (m) or lat/lon (deg), not both."""
-    north_m: Optional[float] = None
-    east_m: Optional[float] = None
+    # Bounds keep garbage (1e300) out of the geodesy and the integrator: a local frame is
+    # meant for a few hundred km, the deepest sea is 11 km, and a heading is an angle.
+    north_m: Optional[float] = field(default=None, metadata=check(min=-1e7, max=1e7))
+    east_m: Optional[float] = field(default=None, metadata=check(min=-1e7, max=1e7))
     lat_deg: Optional[float] = field(default=None, metadata=check(min=-89.9, max=89.9))
     lon_deg: Optional[float] = field(default=None, metadata=check(min=-180.0, max=360.0))
-    depth_m: float = field(default=0.0, metadata=check(min=0.0))
-    heading_deg: float = 0.0
+    depth_m: float = field(default=0.0, metadata=check(min=0.0, max=11000.0))
+    heading_deg: float = field(default=0.0, metadata=check(min=-360.0, max=360.0))
 
     def validate(self):
         local = self.north_m is not None or self.east_m is not None

@@ -43,6 +43,8 @@ CASES = [
     ("- name: glider1", "- name: \"glider\\0one\"", b"- name:", "is not a vehicle name"),
     ("- name: glider1", "- name: ..", b"- name:", "'..' is not a vehicle name"),
     ("- name: glider1", "- name: ../escape", b"- name:", "is not a vehicle name"),
+    ("heading_deg: 0.0}", "heading_deg: 1.0e300}", b"heading_deg", "start.heading_deg: must be <= 360"),
+    ("east_m: 0.0,", "east_m: -1e40,", b"east_m", "start.east_m: must be >= -10000000"),
 ]
 
 
