@@ -1,4 +1,4 @@
-"""Reader for glider flight-model input CSVs (../shared/data/flight/*_ctd.csv layout).
+"""Reader for glider flight-model input CSVs (the layout of dbdreader-decoded *_ctd.csv files).
 
 One row per sample, a header of column names. A column name may carry its unit in brackets,
 ``m_battpos [in]`` or ``sci_water_pressure (dbar)``; without one the Slocum unit is assumed.
@@ -48,6 +48,22 @@ _UNITS = {
     "kg/m3": {"kg/m3": 1.0, "kg m-3": 1.0, "kg/m^3": 1.0},
     "m/s": {"m/s": 1.0, "cm/s": 0.01},
 }
+# What a glider can record, in SI (after unit conversion): a value outside is a unit slip or
+# a corrupt cell, and fitting a model to it gives nonsense with no error. Angles beyond these
+# in a radians column are nearly always degrees.
+_PLAUSIBLE = {
+    "pressure": (-2e5, 1.2e8, "gauge pressure of 0-12,000 m"),
+    "pitch": (-math.pi / 2, math.pi / 2, "+-90 deg; degrees in a radians column? label it [deg]"),
+    "roll": (-math.pi, math.pi, "+-180 deg; degrees in a radians column? label it [deg]"),
+    "fin": (-math.pi / 2, math.pi / 2, "+-90 deg; degrees in a radians column? label it [deg]"),
+    "heading": (-2 * math.pi, 2 * math.pi, "+-360 deg; degrees in a radians column? label it "
+                                           "[deg]"),
+    "battery": (-1.0, 1.0, "+-1 m of travel"),
+    "pumped": (-0.01, 0.01, "+-10 L of pumped volume"),
+    "depth": (-20.0, 12000.0, "0-12,000 m"),
+    "density": (900.0, 1100.0, "900-1100 kg/m^3 of sea water"),
+    "speed_dvl": (-20.0, 20.0, "+-20 m/s"),
+}
 _HEADER = re.compile(r"^\s*([^\[\(]+?)\s*(?:[\[\(]\s*([^\]\)]*?)\s*[\]\)])?\s*$")
 
 
@@ -95,7 +111,13 @@ def read_flight_csv(path: str | Path, *, default_density: float | None = None) -
         raise InputError("empty file (expected a header line of column names)", file=f, line=1)
     header = [_parse_header(h, f) for h in rows[0]]
     names = [h[0] for h in header]
-    body = [r for r in rows[1:] if r and any(c.strip() for c in r)]
+    body_lines = [ln for ln, r in enumerate(rows[1:], start=2) if r and any(c.strip() for c in r)]
+    body = [rows[ln - 1] for ln in body_lines]
+    for ln, r in zip(body_lines, body):
+        if len(r) != len(header):
+            # A cut-short row would otherwise read as sensors without a value and be filled in.
+            raise InputError(f"row has {len(r)} cells, the header {len(header)}", file=f,
+                             line=ln)
     if len(body) < 10:
         raise InputError(f"only {len(body)} data rows; a flight record needs many", file=f)
 
@@ -115,12 +137,20 @@ def read_flight_csv(path: str | Path, *, default_density: float | None = None) -
                              file=f, line=1, field=col)
         vals = np.empty(len(body))
         for i, r in enumerate(body):
-            cell = r[j].strip() if j < len(r) else ""
+            cell = r[j].strip()
             try:
                 vals[i] = float(cell) if cell else np.nan
             except ValueError:
-                raise InputError(f"not a number: {cell!r}", file=f, line=rows.index(r) + 1,
+                raise InputError(f"not a number: {cell!r}", file=f, line=body_lines[i],
                                  field=col) from None
+        si = vals * table[unit]
+        lo, hi, what = _PLAUSIBLE.get(q, (-np.inf, np.inf, ""))
+        with np.errstate(invalid="ignore"):
+            wild = np.flatnonzero(np.isinf(si) | (si < lo) | (si > hi))
+        if wild.size:
+            i = int(wild[0])
+            raise InputError(f"{body[i][j].strip()} [{unit}] is not a plausible {q} ({what})",
+                             file=f, line=body_lines[i], field=col)
         if not np.isfinite(vals).any():
             if q in REQUIRED or q == "density":
                 raise InputError("column has no finite value (all NaN)", file=f, line=2,
@@ -128,17 +158,18 @@ def read_flight_csv(path: str | Path, *, default_density: float | None = None) -
             notes.append(f"{col}: all NaN, ignored")
             continue
         found[q] = col
-        out[q] = vals * table[unit]
+        out[q] = si
 
     t = out["time"]
     bad_t = np.flatnonzero(~np.isfinite(t))
     if bad_t.size:
-        raise InputError("time is NaN", file=f, line=int(bad_t[0]) + 2, field=found["time"])
+        raise InputError("time is NaN", file=f, line=body_lines[int(bad_t[0])],
+                         field=found["time"])
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
         i = int(back[0]) + 1
         raise InputError(f"time goes backwards or repeats ({t[i]:.3f} after {t[i - 1]:.3f})",
-                         file=f, line=i + 2, field=found["time"])
+                         file=f, line=body_lines[i], field=found["time"])
 
     n = len(t)
 

@@ -72,3 +72,33 @@ def test_optional_columns_may_be_missing(tmp_path):
     assert np.all(d.battery == 0) and np.all(d.density == 1025.0)
     with pytest.raises(Exception, match="density"):
         read_flight_csv(_write(tmp_path, header=hdr, rows=rows, name="b2.csv"))
+
+
+def _rows(pitch="-0.4", pressure=None, cut=None):
+    t = 1.0e9 + np.arange(200.0)
+    rows = [f"{ti:.1f},{0.1 + 0.01 * i:.3f},{pitch},0.3,-230,0.0,1025.0" for i, ti in enumerate(t)]
+    if pressure is not None:
+        rows[50] = rows[50].replace(f",{0.1 + 0.5:.3f},", f",{pressure},")
+    if cut is not None:
+        rows[cut] = ",".join(rows[cut].split(",")[:4])
+    return rows
+
+
+@pytest.mark.parametrize("rows,line,fragment", [
+    (_rows(pressure="1e300"), 52, "sci_water_pressure: 1e300 [bar] is not a plausible pressure"),
+    (_rows(pitch="-23.5"), 2, "m_pitch: -23.5 [rad] is not a plausible pitch (+-90 deg; degrees "
+                              "in a radians column? label it [deg])"),
+    (_rows(cut=120), 122, "row has 4 cells, the header 7"),
+])
+def test_implausible_values_and_short_rows_name_the_row(tmp_path, capsys, rows, line, fragment):
+    p = _write(tmp_path, rows=rows)
+    code, err = _run(capsys, p, tmp_path)
+    assert code == 2 and len(err.splitlines()) == 1
+    assert f"error: {p}:{line}:" in err and fragment in err, err
+
+
+def test_pitch_in_degrees_reads_when_labelled(tmp_path):
+    from augdrake.io.flightdata import read_flight_csv
+    p = _write(tmp_path, header=HEADER.replace("m_pitch", "m_pitch [deg]"),
+               rows=_rows(pitch="-23.5"))
+    assert read_flight_csv(p).pitch[0] == pytest.approx(np.radians(-23.5))
