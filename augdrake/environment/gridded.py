@@ -78,6 +78,14 @@ class ModelCoverage:
         return float(self.times[0]), float(self.times[-1])
 
 
+def _staggered(dim: str, rho_dim: str, staggered_names, size: int, n_rho: int) -> bool:
+    if dim in staggered_names:
+        return True
+    if dim == rho_dim:
+        return False
+    return size == n_rho - 1
+
+
 class GriddedCurrent(ModelCoverage):
     """``velocity_ned(t, n, e, d)`` from a gridded ocean model (see module docstring)."""
 
@@ -159,9 +167,17 @@ class GriddedCurrent(ModelCoverage):
         self._tree = cKDTree(np.column_stack([self.gn.ravel(), self.ge.ravel()]))
         m = self._var("mask_rho", "mask", "land_binary_mask", required=False)
         self.mask = (m.values > 0.5) if m is not None and m.ndim == 2 else np.ones_like(lat2, bool)
-        # staggering: C-grid u/v have one point fewer along xi / eta
-        self.u_stag = self.u.sizes[self.u.dims[-1]] == self.nx - 1
-        self.v_stag = self.v.sizes[self.v.dims[-2]] == self.ny - 1
+        # C-grid staggering, from the dimension names ROMS/CROCO write (xi_u, eta_v: one point
+        # fewer than xi_rho, eta_rho); only a file without them is judged by the array sizes.
+        self.u_stag = _staggered(self.u.dims[-1], self._xdim, ("xi_u", "xi_psi"),
+                                 self.u.sizes[self.u.dims[-1]], self.nx)
+        self.v_stag = _staggered(self.v.dims[-2], self._ydim, ("eta_v", "eta_psi"),
+                                 self.v.sizes[self.v.dims[-2]], self.ny)
+        # Velocity masks of the u and v points: a packed file's land points decode to its
+        # scale/offset (not zero, not NaN), and beside the coast they would be averaged into
+        # the water's current.
+        self.mask_u = self._velocity_mask(("mask_u",), self.u)
+        self.mask_v = self._velocity_mask(("mask_v",), self.v)
         if self.grid_relative:
             a = self._var("angle", required=False)
             if a is not None and a.ndim == 2 and a.shape == lat2.shape:
@@ -174,6 +190,16 @@ class GriddedCurrent(ModelCoverage):
                 dlon = np.gradient(lon2, axis=1) * np.cos(np.radians(lat2))
                 ang = np.arctan2(dlat, dlon)
             self.cosa, self.sina = np.cos(ang), np.sin(ang)
+
+    def _velocity_mask(self, names, var):
+        m = self._var(*names, required=False)
+        if m is None or m.ndim != 2:
+            return None
+        if m.shape != tuple(var.sizes[d] for d in var.dims[-2:]):
+            raise InputError(f"{m.name} has shape {m.shape}, its velocity "
+                             f"{tuple(var.sizes[d] for d in var.dims[-2:])}", file=self.path,
+                             field=m.name)
+        return m.values > 0.5
 
     def _setup_vertical(self):
         zdim = self.u.dims[1] if self.u.ndim == 4 else None
@@ -254,14 +280,17 @@ class GriddedCurrent(ModelCoverage):
             raise InputError("time records not increasing", file=self.path)
 
     # ---------------------------------------------------------------- data tiles
-    def _read(self, var, rec, y0, y1, x0, x1):
+    def _read(self, var, rec, y0, y1, x0, x1, mask=None):
         sel = {}
         if self.tdim is not None:
             sel[var.dims[0]] = rec
         sel[var.dims[-2]] = slice(y0, y1)
         sel[var.dims[-1]] = slice(x0, x1)
         a = var.isel(sel).values.astype(float)
-        return a if a.ndim == 3 else a[None]
+        a = a if a.ndim == 3 else a[None]
+        if mask is not None:
+            a = np.where(mask[y0:y1, x0:x1], a, np.nan)
+        return a
 
     def _tile(self, rec, tj, ti):
         key = (rec, tj, ti)
@@ -274,21 +303,21 @@ class GriddedCurrent(ModelCoverage):
         i0, i1 = ti * C, min((ti + 1) * C, self.nx)
         if self.u_stag:  # u[.., i] sits between rho i and i+1: need u indices i0-1 .. i1-1
             a0, a1 = max(i0 - 1, 0), min(i1, self.nx - 1)
-            raw = self._read(self.u, rec, j0, j1, a0, a1)
+            raw = self._read(self.u, rec, j0, j1, a0, a1, self.mask_u)
             pad = np.full(raw.shape[:2] + (i1 - i0 + 1,), np.nan)
             pad[:, :, a0 - (i0 - 1): a0 - (i0 - 1) + raw.shape[2]] = raw
             u = np.nanmean(np.stack([pad[:, :, :-1], pad[:, :, 1:]]), axis=0) \
                 if pad.size else pad
         else:
-            u = self._read(self.u, rec, j0, j1, i0, i1)
+            u = self._read(self.u, rec, j0, j1, i0, i1, self.mask_u)
         if self.v_stag:
             b0, b1 = max(j0 - 1, 0), min(j1, self.ny - 1)
-            raw = self._read(self.v, rec, b0, b1, i0, i1)
+            raw = self._read(self.v, rec, b0, b1, i0, i1, self.mask_v)
             pad = np.full((raw.shape[0], j1 - j0 + 1, raw.shape[2]), np.nan)
             pad[:, b0 - (j0 - 1): b0 - (j0 - 1) + raw.shape[1], :] = raw
             v = np.nanmean(np.stack([pad[:, :-1, :], pad[:, 1:, :]]), axis=0)
         else:
-            v = self._read(self.v, rec, j0, j1, i0, i1)
+            v = self._read(self.v, rec, j0, j1, i0, i1, self.mask_v)
         if self.grid_relative:
             ca, sa = self.cosa[j0:j1, i0:i1], self.sina[j0:j1, i0:i1]
             ue, vn = u * ca - v * sa, u * sa + v * ca

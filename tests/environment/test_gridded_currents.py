@@ -316,3 +316,43 @@ def test_undecodable_or_missing_time_records_are_named(tmp_path, units, values, 
     with pytest.raises(InputError, match=match) as e:
         GriddedCurrent(bad, FRAME, EPOCH)
     assert e.value.file == str(bad)
+
+
+def test_land_velocity_points_are_masked_by_mask_u_and_mask_v(tmp_path):
+    """A packed ROMS file decodes its land u/v points to the packing offset (here 0.34 m/s):
+    mask_u/mask_v keep them out of the coastal cells, as NaN land points would be."""
+    path = tmp_path / "land.nc"
+    land = (slice(0, 3), slice(0, 3))
+    write_roms(path, mask_land=land)
+    with xr.open_dataset(path, decode_times=False) as ds:
+        ds = ds.load()
+    m = ds["mask_rho"].values
+    mask_u, mask_v = m[:, :-1] * m[:, 1:], m[:-1, :] * m[1:, :]     # ROMS' own definition
+    u, v = ds["u"].values.copy(), ds["v"].values.copy()
+    u[:, :, mask_u == 0], v[:, :, mask_v == 0] = np.nan, np.nan
+    clean = ds.assign(u=(ds["u"].dims, u), v=(ds["v"].dims, v))
+    clean.to_netcdf(tmp_path / "nan.nc")
+    u[:, :, mask_u == 0], v[:, :, mask_v == 0] = 0.34, 0.34
+    packed = ds.assign(u=(ds["u"].dims, u), v=(ds["v"].dims, v))
+    packed.to_netcdf(tmp_path / "nomask.nc")
+    packed.assign(mask_u=(("eta_u", "xi_u"), mask_u),
+                  mask_v=(("eta_v", "xi_v"), mask_v)).to_netcdf(tmp_path / "masked.nc")
+    n, e = _grid()
+    cn, ce = 0.5 * (n[2, 2] + n[3, 3]), 0.5 * (e[2, 2] + e[3, 3])   # a cell with a land corner
+    want = GriddedCurrent(tmp_path / "nan.nc", FRAME, EPOCH).velocity_ned(0.0, cn, ce, 50.0)
+    got = GriddedCurrent(tmp_path / "masked.nc", FRAME, EPOCH).velocity_ned(0.0, cn, ce, 50.0)
+    old = GriddedCurrent(tmp_path / "nomask.nc", FRAME, EPOCH).velocity_ned(0.0, cn, ce, 50.0)
+    assert got == pytest.approx(want, abs=1e-12)
+    assert max(abs(a - b) for a, b in zip(old, want)) > 0.05     # what the masks prevent
+
+
+def test_staggering_comes_from_the_dimension_names(tmp_path):
+    """A C-grid is recognised by its xi_u/eta_v dimensions, an A-grid file whose velocity
+    shares the rho dimensions is not taken for one by its sizes."""
+    path = tmp_path / "roms.nc"
+    write_roms(path)
+    g = GriddedCurrent(path, FRAME, EPOCH)
+    assert g.u_stag and g.v_stag
+    from augdrake.environment.gridded import _staggered
+    assert not _staggered("xi_rho", "xi_rho", ("xi_u",), NX - 1, NX)   # sizes alone would say yes
+    assert _staggered("x_u", "x", ("xi_u",), NX - 1, NX)               # no names: the sizes
