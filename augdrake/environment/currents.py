@@ -455,18 +455,12 @@ def _ratio(rc: RatioConfig | None):
 def _station(path, station_id, nodal, shape, epoch, horizon_days):
     """A reference station (harmonic prediction) or a subordinate one (NOAA event offsets on
     its reference station's predicted events) -> (signal, flood_deg, ebb_deg)."""
-    stations = tidal.load_harmonic_stations(path, nodal="file" if nodal == "file" else "computed")
-    if station_id in stations:
-        st = stations[station_id]
-        st.nodal = nodal
-        return st, st.flood_deg, st.ebb_deg
-    subs = tidal.load_subordinate_stations(path)
-    if station_id not in subs:
-        raise InputError(f"no station {station_id!r} in {path} (have "
-                         f"{', '.join(list(stations) + list(subs))})", field="station")
-    sub = subs[station_id]
-    ref = stations[sub.reference]
-    ref.nodal = nodal
+    try:
+        ref, sub = tidal.load_station(path, station_id, nodal)
+    except tidal.UnknownStation as e:
+        raise InputError(f"{e.message} in {path}", field="station") from None
+    if sub is None:
+        return ref, ref.flood_deg, ref.ebb_deg
     t0, t1 = epoch - 86400.0, epoch + horizon_days * 86400.0
     sig = tidal.EventTide(sub.events(ref, t0, t1), shape=shape,
                           source=f"{path} ({station_id} from {sub.reference}, "

@@ -291,8 +291,14 @@ class HarmonicStation:
                                      file=self.source, field="astronomical_arguments")
                 j = years.index(year)
                 v0u, f = tab["v0u_deg"][j], tab["f"][j]
-            else:
+            elif c.name in KNOWN_CONSTITUENTS:
                 v0u, f = yearly_v0u_f(c.name, year)
+            else:
+                years = self.file_tables["years"] if self.file_tables else []
+                span = f"{years[0]}..{years[-1]}" if years else "no year"
+                raise InputError(f"constituent {c.name} has no computed astronomy, and the "
+                                 f"file's astronomical_arguments cover {span}, not {year}",
+                                 file=self.source, field="astronomical_arguments")
             amp[k] = f * c.amplitude
             # V0+u holds at t0 of the year; omega * (t - t0) is added at evaluation
             phase[k] = (v0u - c.phase_gmt_deg) * _D2R - self._omega[k] * t0
@@ -343,9 +349,34 @@ def _finite_number(value, file, line, field) -> None:
                          field=field)
 
 
-def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict[str, HarmonicStation]:
+def _check_tables(tables, f) -> None:
+    """astronomical_arguments: a years list and, per constituent, one V0+u and one f per year."""
+    line = getattr(tables, "line", None)
+    years = tables.get("years") if isinstance(tables, dict) else None
+    cons = tables.get("constituents") if isinstance(tables, dict) else None
+    if not isinstance(years, list) or not years or not isinstance(cons, dict):
+        raise InputError("needs years: [...] and constituents: {name: {v0u_deg, f}}", file=f,
+                         line=line, field="astronomical_arguments")
+    for name, tab in cons.items():
+        where = f"astronomical_arguments.constituents.{name}"
+        ln = getattr(cons, "key_lines", {}).get(name, line)
+        for key in ("v0u_deg", "f"):
+            vals = tab.get(key) if isinstance(tab, dict) else None
+            if not isinstance(vals, list) or len(vals) != len(years):
+                raise InputError(f"{key} must list one value per year ({len(years)})", file=f,
+                                 line=ln, field=f"{where}.{key}")
+            for v in vals:
+                _finite_number(v, f, ln, f"{where}.{key}")
+
+
+def load_harmonic_stations(path: str | Path, *, nodal: str = "computed",
+                           only=None) -> dict[str, HarmonicStation]:
     """Read harmonic_current_stations.yaml-style files strictly (unknown constituents,
-    inconsistent speeds, bad units -> InputError with file and line)."""
+    inconsistent speeds, bad units -> InputError with file and line).
+
+    ``nodal='auto'`` accepts a constituent the astronomy knows or the file's own
+    astronomical_arguments tables cover. ``only``: the station ids wanted; the others are not
+    validated, so one bad station does not block the rest of the file."""
     path = Path(path)
     data = load_yaml(path)
     f = str(path)
@@ -354,10 +385,14 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict
     tables = data.get("astronomical_arguments")
     if nodal == "file" and tables is None:
         raise InputError("nodal: file needs an astronomical_arguments section", file=f)
+    if tables is not None:
+        _check_tables(tables, f)
     out = {}
     for k, st in enumerate(data["reference_stations"]):
         line = getattr(st, "line", None)
         where = f"reference_stations[{k}]"
+        if only is not None and isinstance(st, dict) and st.get("id") not in only:
+            continue
         try:
             sid = st["id"]
             units = st["units"]
@@ -378,6 +413,10 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed") -> dict
                                 (g, "greenwich_phase"), (speed, "speed")):
                 _finite_number(value, f, ln, f"{where}.{name}.{what}")
             known_file = tables is not None and name in tables.get("constituents", {})
+            if nodal == "auto" and name not in KNOWN_CONSTITUENTS and not known_file:
+                raise InputError(f"unknown constituent {name!r}: neither the astronomy (known: "
+                                 f"{', '.join(KNOWN_CONSTITUENTS)}) nor the file's "
+                                 "astronomical_arguments have it", file=f, line=ln, field=where)
             if nodal == "computed" and name not in KNOWN_CONSTITUENTS:
                 raise InputError(f"unknown constituent {name!r} (known: "
                                  f"{', '.join(KNOWN_CONSTITUENTS)})", file=f, line=ln, field=where)
@@ -777,6 +816,31 @@ def predict_series(station, start, hours: float, step_min: float) -> list[dict]:
     return out
 
 
+class UnknownStation(InputError):
+    """A station id the stations file does not have (the caller's field is at fault)."""
+
+
+def load_station(path, station_id: str, nodal: str):
+    """(reference station, None) for a reference id, (its reference station, subordinate
+    station) for a subordinate id; only the stations asked for are validated."""
+    subs = load_subordinate_stations(path)
+    sub = subs.get(station_id)
+    ref_id = sub.reference if sub is not None else station_id
+    refs = load_harmonic_stations(path, nodal=nodal, only={ref_id})
+    if ref_id not in refs:
+        if sub is not None:
+            raise InputError(f"subordinate station {station_id!r} names reference station "
+                             f"{ref_id!r}, which the file does not have", file=str(path))
+        data = load_yaml(path)
+        have = [st.get("id") for st in data.get("reference_stations", []) or []
+                if isinstance(st, dict)] + list(subs)
+        raise UnknownStation(f"no station {station_id!r} (have {', '.join(map(str, have))})",
+                             file=str(path))
+    ref = refs[ref_id]
+    ref.nodal = nodal
+    return ref, sub
+
+
 class _SubordinatePrediction:
     def __init__(self, sub, tide):
         self.id, self.name, self.tide = sub.id, sub.name, tide
@@ -789,18 +853,9 @@ class _SubordinatePrediction:
 def predict_station(path, station_id: str, start, hours: float, step_min: float,
                     *, nodal: str = "auto") -> list[dict]:
     """``predict_series`` for a reference or subordinate station of a stations file."""
-    refs = load_harmonic_stations(path, nodal="file" if nodal == "file" else "computed")
-    if station_id in refs:
-        st = refs[station_id]
-        st.nodal = nodal
-        return predict_series(st, start, hours, step_min)
-    subs = load_subordinate_stations(path)
-    if station_id not in subs:
-        raise InputError(f"no station {station_id!r} (have {', '.join(list(refs) + list(subs))})",
-                         file=str(path))
-    sub = subs[station_id]
-    ref = refs[sub.reference]
-    ref.nodal = nodal
+    ref, sub = load_station(path, station_id, nodal)
+    if sub is None:
+        return predict_series(ref, start, hours, step_min)
     t0 = parse_utc(start)
     tide = EventTide(sub.events(ref, t0 - 86400.0, t0 + hours * 3600.0 + 86400.0),
                      source=str(path))
@@ -809,6 +864,6 @@ def predict_station(path, station_id: str, start, hours: float, step_min: float,
 
 __all__ = ["KNOT", "parse_utc", "iso_utc", "astronomical_arguments", "nodal_fu", "equilibrium_V",
            "yearly_v0u_f", "constituent_speed", "KNOWN_CONSTITUENTS", "HarmonicStation",
-           "Constituent", "load_harmonic_stations", "read_event_table", "EventTide", "TideEvent",
+           "Constituent", "load_harmonic_stations", "load_station", "read_event_table", "EventTide", "TideEvent",
            "find_slacks", "predict_series", "predict_station", "harmonic_events", "SubordinateStation",
            "load_subordinate_stations"]

@@ -262,3 +262,57 @@ def test_non_numeric_constituent_values_are_named(tmp_path, stations_file, row, 
     with pytest.raises(InputError, match="expected a finite number") as e:
         T.load_harmonic_stations(bad)
     assert e.value.line == ln + 1 and e.value.field.endswith(field)
+
+
+def _with_r2(stations_file, tmp_path):
+    """The stations file with an R2 term at Pollock Rip and R2's yearly tables (T2's numbers
+    stand in: the mechanism is under test, not R2's astronomy, which augdrake does not have)."""
+    text = stations_file.read_text()
+    text = text.replace('      - ["LDA2", 0.0130, 190.80, 338.08, 29.4556253]\n',
+                        '      - ["LDA2", 0.0130, 190.80, 338.08, 29.4556253]\n'
+                        '      - ["R2", 0.0100, 10.0, 20.0, 30.0410667]\n', 1)
+    t2 = text[text.index("    T2:\n"):]
+    t2 = "".join(t2.splitlines(keepends=True)[:4])
+    text = text.replace("  constituents:\n    J1:\n", "  constituents:\n" +
+                        t2.replace("    T2:", "    R2:").replace("29.9589333", "30.0410667") +
+                        "    J1:\n", 1)
+    p = tmp_path / "r2.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_auto_takes_constituents_the_file_tables_cover(stations_file, tmp_path):
+    p = _with_r2(stations_file, tmp_path)
+    with pytest.raises(InputError, match="unknown constituent 'R2'"):
+        T.load_harmonic_stations(p, nodal="computed")
+    st = T.load_harmonic_stations(p, nodal="auto")["ACT1616_1"]
+    base = T.load_harmonic_stations(stations_file, nodal="auto")["ACT1616_1"]
+    t = T.parse_utc("2021-04-10T12:00:00Z")
+    # R2 at 0.01 kn amplitude: the prediction moves by at most that, and does move.
+    assert 0.0 < abs(st.speed_major(t) - base.speed_major(t)) <= 0.0101 * T.KNOT
+    with pytest.raises(InputError, match=r"constituent R2 has no computed astronomy, and the "
+                                         r"file's astronomical_arguments cover 2014\.\.2030, "
+                                         r"not 2040"):
+        st.speed_major(T.parse_utc("2040-03-01T00:00:00Z"))
+
+
+def test_one_bad_station_does_not_block_the_others(stations_file, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(stations_file.read_text().replace('["LDA2", 0.0130', '["XX9", 0.0130', 1))
+    with pytest.raises(InputError, match="unknown constituent 'XX9'"):
+        T.predict_station(bad, "ACT1616_1", START, 1.0, 60.0)       # the bad one
+    got = T.predict_station(bad, "ACT3401_1", START, 1.0, 60.0)     # another: unaffected
+    assert got == T.predict_station(stations_file, "ACT3401_1", START, 1.0, 60.0)
+    with pytest.raises(InputError, match="no station 'NOPE'"):
+        T.predict_station(bad, "NOPE", START, 1.0, 60.0)
+
+
+def test_a_short_yearly_table_is_named(stations_file, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    lines = stations_file.read_text().splitlines(keepends=True)
+    k = next(i for i, s in enumerate(lines) if s.startswith("    LDA2:"))
+    lines[k + 3] = "      f: [1.0, 1.0]\n"
+    bad.write_text("".join(lines))
+    with pytest.raises(InputError, match=r"f must list one value per year \(17\)") as e:
+        T.load_harmonic_stations(bad, nodal="auto")
+    assert e.value.field == "astronomical_arguments.constituents.LDA2.f" and e.value.line == k + 1
