@@ -501,8 +501,10 @@ def _make_layer(lc: LayerConfig, frame, epoch: float, stream: int):
                              "flood_toward_deg", field="flood_toward_deg")
         if eb is None:
             eb = fl + 180.0
-        # The events are predicted from the epoch on: a run built at another start has its
-        # own window, horizon_days long (batch checks use this).
+        if isinstance(sig, tidal.HarmonicStation):    # years of its tables, if it needs them
+            return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio), span_hint=sig.span_hint)
+        # A subordinate station's events are predicted from the epoch on: a run built at
+        # another start has its own window, horizon_days long (batch checks use this).
         return TidalCurrent(sig, fl, eb, epoch, _ratio(lc.ratio),
                             span_hint="or raise the layer's horizon_days", span_follows_epoch=True)
     if t == "gridded":

@@ -269,6 +269,26 @@ class HarmonicStation:
         self._y0 = self._y1 = 0.0
         self._years: dict = {}
 
+    def _table_only(self) -> list[str]:
+        return [c.name for c in self.constituents if c.name not in KNOWN_CONSTITUENTS]
+
+    def time_span_unix(self):
+        """The years this station answers for: any with computed astronomy; with nodal: file,
+        or auto and a constituent only the file's tables have, the tables' years."""
+        if not self.file_tables or not (self.nodal == "file" or
+                                        (self.nodal == "auto" and self._table_only())):
+            return None
+        years = self.file_tables["years"]
+        return _year_start(years[0]), _year_start(years[-1] + 1)
+
+    @property
+    def span_hint(self) -> str:
+        only = self._table_only()
+        if only:
+            return (f"or extend the file's astronomical_arguments ({', '.join(only)} have no "
+                    "computed astronomy)")
+        return "or give the layer nodal: computed"
+
     def _coeffs(self, year: int):
         """(f*A, phase at t=0) per constituent for one calendar year, cached."""
         got = self._years.get(year)

@@ -316,3 +316,24 @@ def test_a_short_yearly_table_is_named(stations_file, tmp_path):
     with pytest.raises(InputError, match=r"f must list one value per year \(17\)") as e:
         T.load_harmonic_stations(bad, nodal="auto")
     assert e.value.field == "astronomical_arguments.constituents.LDA2.f" and e.value.line == k + 1
+
+
+def test_a_run_past_the_nodal_file_tables_is_refused_before_it_starts(stations_file):
+    """nodal: file answers for the tables' years only (2014-2030): scenario check must say so,
+    not the run 600 s after it starts."""
+    from augdrake.environment.currents import (CurrentConfig, LayerConfig, check_time_coverage,
+                                               make_current_source)
+    from augdrake.geo import LocalFrame
+
+    def field(nodal):
+        cfg = CurrentConfig(layers=[LayerConfig(type="tide_harmonic", file=stations_file,
+                                                station="ACT1616_1", nodal=nodal, name="pr")])
+        return make_current_source(cfg, LocalFrame(41.5, -70.6), "2030-12-31T12:00:00Z")
+    t0 = T.parse_utc("2030-12-31T12:00:00Z")
+    check_time_coverage(field("file"), t0, 12 * 3600.0)          # ends at the tables' end
+    with pytest.raises(InputError, match=r"ends after the data of current layer 'pr' "
+                                         r"\(2014-01-01T00:00:00Z \.\. 2031-01-01T00:00:00Z") as e:
+        check_time_coverage(field("file"), t0, 86400.0)
+    assert "nodal: computed" in e.value.message
+    check_time_coverage(field("auto"), t0, 86400.0)     # the astronomy goes on past the tables
+    check_time_coverage(field("computed"), t0, 86400.0)
