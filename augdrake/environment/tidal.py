@@ -334,8 +334,10 @@ class HarmonicStation:
     def harmonic_sum(self, unix_s: float) -> float:
         """Z-free constituent sum S(t) in station units.
 
-        f and V0+u change at each new year; as XTide does, the two years' sums are blended
-        linearly over +-1 h around 1 January 00:00 so the current has no step there."""
+        f and V0+u change at each new year; the two years' sums are blended over +-1 h around
+        1 January 00:00 with a C2 smoothstep weight (XTide blends with such a polynomial), so
+        the current and its first two derivatives are continuous there (a linear blend leaves
+        kinks in the slope)."""
         if not (self._y0 <= unix_s < self._y1):
             self._year = _year_of(unix_s)
             self._y0, self._y1 = _year_start(self._year), _year_start(self._year + 1)
@@ -345,7 +347,9 @@ class HarmonicStation:
             near_start = unix_s - self._y0 < 3600.0
             edge = self._y0 if near_start else self._y1
             other = self._year - 1 if near_start else self._year + 1
-            w = 0.5 + abs(unix_s - edge) / 7200.0  # weight of this year's sum
+            x = (unix_s - edge) / 3600.0           # -1 .. 1 across the new year
+            w_new = 0.5 + x * (15.0 - x * x * (10.0 - 3.0 * x * x)) / 16.0
+            w = w_new if near_start else 1.0 - w_new  # weight of this year's sum
             try:
                 s = w * s + (1.0 - w) * self._sum(other, unix_s)
             except InputError:

@@ -337,3 +337,15 @@ def test_a_run_past_the_nodal_file_tables_is_refused_before_it_starts(stations_f
     assert "nodal: computed" in e.value.message
     check_time_coverage(field("auto"), t0, 86400.0)     # the astronomy goes on past the tables
     check_time_coverage(field("computed"), t0, 86400.0)
+
+
+def test_new_year_blend_is_smooth(stations_file):
+    """The blend's weight has zero slope where it starts and ends: the second difference of the
+    current stays at the tide's own curvature across the whole +-1 h window's edges."""
+    st = T.load_harmonic_stations(stations_file, nodal="file")["ACT1616_1"]
+    ny = T.parse_utc("2022-01-01T00:00:00Z")
+    ts = ny + np.arange(-5400.0, 5400.0, 60.0)
+    u = np.array([st.speed_major(float(t)) for t in ts])
+    d2 = np.abs(np.diff(u, 2))
+    far = np.abs(ts[1:-1] - ny) > 3700.0               # outside the blend: the tide alone
+    assert d2.max() < 1.5 * d2[far].max() + 1e-6
