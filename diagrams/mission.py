@@ -125,9 +125,13 @@ def in_scenario(scenario: Scenario, e):
     line = None
     if scenario.source:
         from augdrake.config import load_yaml
-        lines = getattr(load_yaml(scenario.source), "key_lines", {})
-        head = (e.field or "").split(".")[0]
+        data = load_yaml(scenario.source)
+        lines = getattr(data, "key_lines", {})
+        head, _, key = (e.field or "").partition(".")
         line = lines.get("environment" if head in ("current", "water", "bathymetry") else head)
+        if head == "bathymetry":        # a flat section: the line of the key itself
+            section = (data.get("environment") or {}).get("bathymetry")
+            line = getattr(section, "key_lines", {}).get(key, line)
     return InputError(e.message, file=scenario.source, line=line, field=e.field)
 
 

@@ -12,8 +12,9 @@ Conventions (environment.md section 7):
   other sentinel ever survives a reader, so no mesh vertex or query can carry -9999 or 3e38;
 * files name their sign (``positive`` attribute, variable name) or the config says ``z_positive``.
 
-Readers: NetCDF (CF/COARDS/GMT, 1-D lat/lon or projected x/y; NetCDF3 through scipy, NetCDF4
-through the netCDF4 package), GeoTIFF (rasterio, optional extra ``augdrake[geotiff]``), XYZ ASCII
+Readers: NetCDF (CF/COARDS/GMT and ocean-model grids such as GETM's ``latc``/``lonc``: lat/lon or
+projected x/y, found by name or by their CF attributes or named in the config, 1-D or 2-D on a
+regular lattice; NetCDF3 through scipy, NetCDF4 through the netCDF4 package), GeoTIFF (rasterio, optional extra ``augdrake[geotiff]``), XYZ ASCII
 grids and NumPy ``.npz``/``.npy`` grids.
 """
 
@@ -39,6 +40,16 @@ _SENTINELS = (-9999.0, -32768.0, 32767.0, -99999.0)
 
 MAX_RADIUS_M = 150_000.0
 MAX_NODES = 60_000_000          # ~0.5 GB of float64: beyond that the user must choose
+# The default local grid is never finer than the source by more than this factor. Resampling
+# only interpolates, it adds no relief: the local grid needs a few nodes per source cell so its
+# own bilinear surface (and the triangle mesh the sensors see) follows the source's bilinear
+# surface where the two lattices do not line up (the kinks at source cell edges are smeared
+# over one local cell, an error of about slope change x local spacing / 4: 1/16 of a source
+# cell's relief at 4 nodes per cell). Finer than that costs memory and time quadratically for
+# nothing: a 1 km ocean-model grid refined to the 10 m default of fine DEMs was 8074 x 6610
+# nodes, 83 s and 4.9 GB for `scenario check`; at source / 4 it is 250 m.
+MAX_DEFAULT_REFINEMENT = 4.0
+FINEST_DEFAULT_M = 10.0         # finer sources (survey grids) are used at their own spacing
 DEFAULT_DEM_RESOURCE = "woods_hole_buzzbay_9m.nc"
 # Origin of the default scenario: the centre of the shipped Woods Hole grid.
 DEFAULT_ORIGIN = (41.53, -70.675)
@@ -56,10 +67,17 @@ class DemConfig:
     file: Path | None = None
     format: Literal["auto", "netcdf", "geotiff", "xyz", "npz"] = "auto"
     variable: str | None = None          # NetCDF variable; default: first of the usual names
+    # NetCDF coordinate variables: longitude and latitude (or, with crs, projected x and y), e.g.
+    # GETM's lonc / latc. None = found by name (lon/longitude, lat/latitude, x/y) or by CF
+    # attributes (standard_name, units degrees_east/north, axis). 1-D, or 2-D on a regular grid.
+    x_variable: str | None = None
+    y_variable: str | None = None
     z_positive: Literal["up", "down"] | None = None   # None = from the file (attribute / name)
     crs: str | None = None               # CRS of projected x/y grids (e.g. "EPSG:32619")
     datum_offset_m: float = 0.0          # added to depth (chart datum -> sea-surface datum)
-    resolution_m: float | None = field(default=None, metadata=check(gt=0.0))  # None = source, <=10 m
+    # Local grid spacing; None = the source's, refined to 10 m for coarser sources but never by
+    # more than MAX_DEFAULT_REFINEMENT (a 1 km grid -> 250 m), and at most tile_m / 4.
+    resolution_m: float | None = field(default=None, metadata=check(gt=0.0))
     fill_max_cells: int = field(default=4, metadata=check(min=0))
     # Tiles (tiles.py)
     tile_m: float = field(default=1500.0, metadata=check(gt=0.0))
@@ -80,6 +98,9 @@ class DemConfig:
     window_margin_m: float = field(default=25_000.0, metadata=check(gt=0.0))
 
     def validate(self):
+        if (self.x_variable is None) != (self.y_variable is None):
+            raise InputError("name both coordinate variables, x_variable and y_variable",
+                             field="x_variable" if self.x_variable is None else "y_variable")
         if self.overlap_m * 2 >= self.tile_m:
             raise InputError("overlap_m must be less than half of tile_m", field="overlap_m")
         if self.resolution_m is not None and self.resolution_m > self.tile_m / 4:
@@ -173,6 +194,10 @@ def _sign_from(name: str, attrs: dict, z_positive: str | None, path: str) -> flo
         pos = pos.decode()
     if isinstance(pos, str) and pos.strip().lower() in ("up", "down"):
         return 1.0 if pos.strip().lower() == "down" else -1.0
+    if attrs.get("standard_name") in _CF_DEPTH:
+        return 1.0
+    if attrs.get("standard_name") in _CF_HEIGHT:
+        return -1.0
     lname = name.lower()
     if lname in ("depth", "bathymetry_depth", "h"):
         return 1.0
@@ -185,6 +210,15 @@ def _sign_from(name: str, attrs: dict, z_positive: str | None, path: str) -> flo
 _ZNAMES = ("elevation", "z", "Band1", "depth", "topo", "bathymetry", "height", "elev", "h")
 _LAT = ("lat", "latitude", "y_lat")
 _LON = ("lon", "longitude", "x_lon")
+# CF conventions section 4.1 (latitude/longitude coordinates: units, standard_name, axis) and
+# 4.4 / appendix A (projection_x/y_coordinate); the unit spellings are the ones CF lists.
+_CF_LAT_UNITS = ("degrees_north", "degree_north", "degree_n", "degrees_n", "degreen", "degreesn")
+_CF_LON_UNITS = ("degrees_east", "degree_east", "degree_e", "degrees_e", "degreee", "degreese")
+# CF standard names of the seafloor that carry their sign (standard name table).
+_CF_DEPTH = ("sea_floor_depth", "sea_floor_depth_below_sea_surface", "sea_floor_depth_below_geoid",
+             "sea_floor_depth_below_mean_sea_level", "sea_floor_depth_below_reference_ellipsoid")
+_CF_HEIGHT = ("altitude", "surface_altitude", "height_above_mean_sea_level",
+              "height_above_reference_ellipsoid", "height_above_geoid", "bedrock_altitude")
 
 
 def _attr(v, key):
@@ -192,6 +226,95 @@ def _attr(v, key):
     if a is None:  # netCDF4 variable
         return getattr(v, key, None) if key in v.ncattrs() else None
     return a.get(key)
+
+
+def _text_attr(v, key) -> str:
+    a = _attr(v, key)
+    if isinstance(a, bytes):
+        a = a.decode(errors="replace")
+    return a.strip().lower() if isinstance(a, str) else ""
+
+
+def _cf_role(v) -> str | None:
+    """'lat', 'lon', 'x' or 'y' from a variable's CF attributes (None: not a coordinate)."""
+    if len(getattr(v, "shape", ())) not in (1, 2):
+        return None
+    sn, units, axis = _text_attr(v, "standard_name"), _text_attr(v, "units"), \
+        _text_attr(v, "axis")
+    if sn in ("latitude", "grid_latitude") or units in _CF_LAT_UNITS:
+        return "lat"
+    if sn in ("longitude", "grid_longitude") or units in _CF_LON_UNITS:
+        return "lon"
+    if sn == "projection_y_coordinate" or (axis == "y" and units in ("m", "metre", "meter")):
+        return "y"
+    if sn == "projection_x_coordinate" or (axis == "x" and units in ("m", "metre", "meter")):
+        return "x"
+    return None
+
+
+def _coordinate_names(variables, cfg_x, cfg_y, crs, path, z_dims=()) -> tuple[str, str, bool]:
+    """(x variable, y variable, geographic): named in the config, else by the usual names, else
+    by CF attributes, preferring coordinates on the depth variable's own dimensions ``z_dims``
+    (GETM files also carry cell-corner latx/lonx, one node larger)."""
+    if cfg_x is not None or cfg_y is not None:
+        if cfg_x is None or cfg_y is None:
+            raise InputError("name both coordinate variables, x_variable and y_variable",
+                             field="bathymetry.x_variable")
+        for key, name in (("x_variable", cfg_x), ("y_variable", cfg_y)):
+            if name not in variables:
+                # no file: the caller locates it at the scenario line that named it
+                raise InputError(f"'{name}' is not a variable of {Path(path).name} (it has "
+                                 f"{', '.join(sorted(variables))})", field=f"bathymetry.{key}")
+        roles = {_cf_role(variables[cfg_x]), _cf_role(variables[cfg_y])}
+        geographic = crs is None and not roles & {"x", "y"}
+        if crs is None and not geographic:
+            raise InputError("projected x/y coordinates (metres): set bathymetry.crs",
+                             file=str(path), field="crs")
+        return cfg_x, cfg_y, geographic
+    names = {k.lower(): k for k in variables}
+    lat = next((names[n] for n in _LAT if n in names), None)
+    lon = next((names[n] for n in _LON if n in names), None)
+    if lat is None or lon is None:
+        roles = {}
+        def off_z(k):
+            return not set(getattr(variables[k], "dimensions", ())) <= set(z_dims)
+        for k in sorted(variables, key=off_z):
+            roles.setdefault(_cf_role(variables[k]), k)
+        lat, lon = lat or roles.get("lat"), lon or roles.get("lon")
+        if lat is None or lon is None:
+            y, x = names.get("y") or roles.get("y"), names.get("x") or roles.get("x")
+            if x is None or y is None:
+                raise InputError("no lat/lon or x/y coordinate variables (by name or CF "
+                                 "standard_name/units/axis): name them with bathymetry."
+                                 "x_variable and y_variable", file=str(path))
+            if crs is None:
+                raise InputError("projected x/y grid: set bathymetry.crs (e.g. EPSG:32619)",
+                                 file=str(path), field="crs")
+            return x, y, False
+    return lon, lat, True
+
+
+def _axis(v, along: int, name: str, path) -> tuple[np.ndarray, str | None]:
+    """A coordinate variable as 1-D values and the dimension they run along. 2-D coordinates
+    (ocean-model files store lon/lat on every node) must be constant across one axis, i.e. a
+    regular grid (a curvilinear grid would need scattered interpolation); ``along`` is the axis
+    tried first (1 for x, which usually runs along columns, 0 for y)."""
+    c = np.array(v[:], dtype=np.float64)
+    dims = tuple(getattr(v, "dimensions", ()))
+    if c.ndim == 1:
+        return c, (dims[0] if dims else None)
+    if c.ndim != 2:
+        raise InputError(f"coordinate '{name}' must be 1-D or 2-D, has shape {c.shape}",
+                         file=str(path))
+    for ax in (along, 1 - along):
+        line = c[0, :] if ax == 1 else c[:, 0]
+        step = np.abs(np.diff(line))
+        spread = np.ptp(c, axis=1 - ax)      # variation across the other axis
+        if step.size and step.min() > 0 and spread.max() <= 1e-3 * step.min():
+            return line, (dims[ax] if len(dims) == 2 else None)
+    raise InputError(f"2-D coordinate '{name}' varies along both grid axes (a curvilinear "
+                     "grid): regrid the DEM onto a regular lon/lat or x/y grid first",
+                     file=str(path))
 
 
 @dataclass(frozen=True)
@@ -255,7 +378,8 @@ def mission_window(frame, points_ne, margin_m: float, geographic: bool,
 
 
 def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: str | None = None,
-                crs: str | None = None, window=None) -> SourceGrid:
+                crs: str | None = None, window=None, x_variable: str | None = None,
+                y_variable: str | None = None) -> SourceGrid:
     """Read a gridded DEM from NetCDF (classic through scipy, NetCDF4/HDF5 through netCDF4).
 
     ``window``: a function (geographic, crs) -> :class:`Window`; only those nodes of the
@@ -290,37 +414,27 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
         raise InputError("not a NetCDF file (bad magic number)", file=str(path))
     try:
         names = {k.lower(): k for k in variables}
-        lat = next((names[n] for n in _LAT if n in names), None)
-        lon = next((names[n] for n in _LON if n in names), None)
-        geographic = lat is not None and lon is not None
-        if not geographic:
-            lat, lon = names.get("y"), names.get("x")
-            if lat is None or lon is None:
-                raise InputError("no lat/lon or x/y coordinate variables", file=str(path))
-            if crs is None:
-                raise InputError("projected x/y grid: set bathymetry.crs (e.g. EPSG:32619)",
-                                 file=str(path), field="crs")
         if variable is None:
             variable = next((names[n.lower()] for n in _ZNAMES if n.lower() in names), None)
             if variable is None:
                 raise InputError(f"no elevation/depth variable among {sorted(variables)}: set "
                                  "bathymetry.variable", file=str(path), field="variable")
         elif variable not in variables:
-            raise InputError(f"variable '{variable}' not in file ({sorted(variables)})",
-                             file=str(path), field="variable")
+            raise InputError(f"'{variable}' is not a variable of {path.name} (it has "
+                             f"{', '.join(sorted(variables))})", field="bathymetry.variable")
         v = variables[variable]
+        lon, lat, geographic = _coordinate_names(variables, x_variable, y_variable, crs, path,
+                                                 tuple(getattr(v, "dimensions", ())))
         if len(v.shape) != 2:
             raise InputError(f"variable '{variable}' must be 2-D, has shape {v.shape}",
                              file=str(path), field="variable")
-        x = np.array(variables[lon][:], dtype=np.float64)
-        y = np.array(variables[lat][:], dtype=np.float64)
         dims = tuple(getattr(v, "dimensions", ()))
-        x_first = bool(dims) and dims[0] == getattr(variables[lon], "dimensions", (None,))[0]
+        x, x_dim = _axis(variables[lon], 1, lon, path)
+        y, _ = _axis(variables[lat], 0, lat, path)
+        x_first = bool(dims) and x_dim is not None and dims[0] == x_dim
         if window is None:
             z = np.array(v[:], dtype=np.float64)
         else:
-            if x.ndim != 1 or y.ndim != 1:
-                raise InputError("DEM coordinates must be 1-D", file=str(path))
             rows, cols = window(geographic, crs).indices(x, y, path)
             z = np.array(v[cols, rows] if x_first else v[rows, cols], dtype=np.float64)
             x, y = x[cols], y[rows]
@@ -339,8 +453,11 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
             z = z + float(np.asarray(offset).ravel()[0])
         if raw_bad is not None:
             z[raw_bad] = np.nan
-        attrs = {"positive": _attr(v, "positive")}
+        attrs = {"positive": _attr(v, "positive"), "standard_name": _text_attr(v, "standard_name")}
         sign = _sign_from(variable, attrs, z_positive, str(path))
+    except InputError as e:
+        # the frames of a helper that raised hold the file's variables: drop them before closing
+        raise e.with_traceback(None) from None
     finally:
         v = variables = None       # no array may still map the file when it closes
         ds.close()
@@ -513,7 +630,7 @@ def read_source(cfg: DemConfig, window=None) -> SourceGrid:
                              file=str(path), field="format")
     if fmt == "netcdf":
         return read_netcdf(path, variable=cfg.variable, z_positive=cfg.z_positive, crs=cfg.crs,
-                           window=window)
+                           window=window, x_variable=cfg.x_variable, y_variable=cfg.y_variable)
     if fmt == "geotiff":
         return read_geotiff(path, z_positive=cfg.z_positive, window=window)
     if fmt == "xyz":
@@ -645,7 +762,15 @@ class LocalDem:
         return self.depth_at(p[..., 0], p[..., 1]) - p[..., 2]
 
 
-def _resample(src: SourceGrid, frame, res: float | None) -> LocalDem:
+def default_resolution(src_res_m: float, tile_m: float = 1500.0) -> float:
+    """The local grid spacing when the config gives none: the source's own spacing, refined to
+    FINEST_DEFAULT_M for coarser sources but never by more than MAX_DEFAULT_REFINEMENT (why:
+    at the constant), and at most a quarter tile so every tile has cells to mesh."""
+    return min(max(min(src_res_m, FINEST_DEFAULT_M), src_res_m / MAX_DEFAULT_REFINEMENT),
+               tile_m / 4)
+
+
+def _resample(src: SourceGrid, frame, res: float | None, tile_m: float = 1500.0) -> LocalDem:
     """Resample a source grid onto a regular local-frame grid (bilinear; a nan-aware box filter
     first when downsampling so each target node is a cell average)."""
     from pyproj import Transformer
@@ -660,7 +785,7 @@ def _resample(src: SourceGrid, frame, res: float | None) -> LocalDem:
         dx, dy = src.x[1] - src.x[0], src.y[1] - src.y[0]
     src_res = float(min(abs(dx), abs(dy)))
     if res is None:
-        res = min(src_res, 10.0)
+        res = default_resolution(src_res, tile_m)
     # Boundary of the source in the local frame -> bounding box of the local grid.
     X, Y = src.x, src.y
     bx = np.concatenate([X, np.full(len(Y), X[-1]), X[::-1], np.full(len(Y), X[0])])
@@ -731,7 +856,7 @@ def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
                                   crs)
     src = read_source(cfg, window)
     src.depth = fill_small_holes(src.depth, cfg.fill_max_cells)
-    dem = _resample(src, frame, cfg.resolution_m)
+    dem = _resample(src, frame, cfg.resolution_m, cfg.tile_m)
     if cfg.datum_offset_m:
         dem = LocalDem(dem.north0, dem.east0, dem.res, dem.depth + cfg.datum_offset_m,
                        dem.source, dem.checksum)
