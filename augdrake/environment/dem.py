@@ -306,11 +306,14 @@ def _axis(v, along: int, name: str, path) -> tuple[np.ndarray, str | None]:
     if c.ndim != 2:
         raise InputError(f"coordinate '{name}' must be 1-D or 2-D, has shape {c.shape}",
                          file=str(path))
+    # float32 coordinates (common in model output) round at ~1e-7 of their magnitude
+    dtype = np.dtype(getattr(v, "dtype", np.float64))
+    rounding = 8 * np.finfo(dtype if dtype.kind == "f" else np.float64).eps * np.abs(c).max()
     for ax in (along, 1 - along):
         line = c[0, :] if ax == 1 else c[:, 0]
         step = np.abs(np.diff(line))
         spread = np.ptp(c, axis=1 - ax)      # variation across the other axis
-        if step.size and step.min() > 0 and spread.max() <= 1e-3 * step.min():
+        if step.size and step.min() > 0 and spread.max() <= max(1e-3 * step.min(), rounding):
             return line, (dims[ax] if len(dims) == 2 else None)
     raise InputError(f"2-D coordinate '{name}' varies along both grid axes (a curvilinear "
                      "grid): regrid the DEM onto a regular lon/lat or x/y grid first",

@@ -184,3 +184,17 @@ def test_a_wrongly_named_coordinate_is_one_line_at_its_scenario_line(tmp_path):
     assert lines[0].endswith(f"{p.resolve()}:{line_no}: bathymetry.x_variable: 'lon_c' is not a "
                              "variable of topo.nc (it has bathymetry, grid_type, latc, latx, "
                              "lonc, lonx)")
+
+
+def test_one_coordinate_named_without_the_other_is_a_scenario_error(tmp_path):
+    from augdrake.scenario import load_scenario
+    write_getm_topo(tmp_path / "topo.nc", cf=False)
+    p = tmp_path / "getm.yaml"
+    p.write_text(SCENARIO.replace("    y_variable: latc\n", "").replace("{x}", "lonc"))
+    with pytest.raises(InputError) as e:
+        load_scenario(p)
+    # the section's line (its first key), as for every cross-field check of a section
+    assert e.value.file == str(p)
+    assert e.value.line == SCENARIO.splitlines().index("    file: topo.nc") + 1
+    assert e.value.field == "environment.bathymetry.y_variable"
+    assert "name both coordinate variables" in e.value.message
