@@ -110,7 +110,8 @@ def main(argv: list[str]) -> None:
     paths = [Path(a) for a in argv] or sorted(Path(__file__).resolve().parent.glob("*.ipynb"))
     for p in paths:
         execute(p)
-        size = sum(len(json.dumps(c.get("outputs", []))) for c in json.loads(p.read_text())["cells"])
+        cells = json.loads(p.read_text())["cells"]
+        size = sum(len(json.dumps(c.get("outputs", []))) for c in cells)
         print(f"{p.name}: outputs {size / 1e3:.0f} kB")
 
 

@@ -14,8 +14,8 @@ Conventions (environment.md section 7):
 
 Readers: NetCDF (CF/COARDS/GMT and ocean-model grids such as GETM's ``latc``/``lonc``: lat/lon or
 projected x/y, found by name or by their CF attributes or named in the config, 1-D or 2-D on a
-regular lattice; NetCDF3 through scipy, NetCDF4 through the netCDF4 package), GeoTIFF (rasterio, optional extra ``augdrake[geotiff]``), XYZ ASCII
-grids and NumPy ``.npz``/``.npy`` grids.
+regular lattice; NetCDF3 through scipy, NetCDF4 through the netCDF4 package), GeoTIFF (rasterio,
+optional extra ``augdrake[geotiff]``), XYZ ASCII grids and NumPy ``.npz``/``.npy`` grids.
 """
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ _LON = ("lon", "longitude", "x_lon")
 _CF_LAT_UNITS = ("degrees_north", "degree_north", "degree_n", "degrees_n", "degreen", "degreesn")
 _CF_LON_UNITS = ("degrees_east", "degree_east", "degree_e", "degrees_e", "degreee", "degreese")
 # CF standard names of the seafloor that carry their sign (standard name table).
-_CF_DEPTH = ("sea_floor_depth", "sea_floor_depth_below_sea_surface", "sea_floor_depth_below_geoid",
+_CF_DEPTH = ("sea_floor_depth_below_sea_surface", "sea_floor_depth_below_geoid",
              "sea_floor_depth_below_mean_sea_level", "sea_floor_depth_below_reference_ellipsoid")
 _CF_HEIGHT = ("altitude", "surface_altitude", "height_above_mean_sea_level",
               "height_above_reference_ellipsoid", "height_above_geoid", "bedrock_altitude")
@@ -275,9 +275,10 @@ def _coordinate_names(variables, cfg_x, cfg_y, crs, path, z_dims=()) -> tuple[st
     lat = next((names[n] for n in _LAT if n in names), None)
     lon = next((names[n] for n in _LON if n in names), None)
     if lat is None or lon is None:
-        roles = {}
         def off_z(k):
             return not set(getattr(variables[k], "dimensions", ())) <= set(z_dims)
+
+        roles = {}
         for k in sorted(variables, key=off_z):
             roles.setdefault(_cf_role(variables[k]), k)
         lat, lon = lat or roles.get("lat"), lon or roles.get("lon")
