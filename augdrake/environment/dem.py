@@ -241,9 +241,10 @@ def _cf_role(v) -> str | None:
         return None
     sn, units, axis = _text_attr(v, "standard_name"), _text_attr(v, "units"), \
         _text_attr(v, "axis")
-    if sn in ("latitude", "grid_latitude") or units in _CF_LAT_UNITS:
+    degrees = units in ("degrees", "degree")      # plain degrees: the axis says which
+    if sn in ("latitude", "grid_latitude") or units in _CF_LAT_UNITS or (degrees and axis == "y"):
         return "lat"
-    if sn in ("longitude", "grid_longitude") or units in _CF_LON_UNITS:
+    if sn in ("longitude", "grid_longitude") or units in _CF_LON_UNITS or (degrees and axis == "x"):
         return "lon"
     if sn == "projection_y_coordinate" or (axis == "y" and units in ("m", "metre", "meter")):
         return "y"

@@ -112,6 +112,21 @@ def test_cell_corners_are_not_taken_for_the_node_coordinates(tmp_path):
     assert src.depth.shape == (NLAT, NLON) and src.x[0] == pytest.approx(LON0 - DLON * 40)
 
 
+@pytest.mark.parametrize("attrs", [
+    {"latc": {"standard_name": "latitude"}, "lonc": {"standard_name": "longitude"}},
+    {"latc": {"units": "degrees", "axis": "Y"}, "lonc": {"units": "degrees", "axis": "X"}},
+], ids=["standard_name", "degrees+axis"])
+def test_other_cf_attributes_identify_the_coordinates(tmp_path, attrs):
+    p = write_getm_topo(tmp_path / "topo.nc", cf=False, corners=False)
+    with netcdf_file(str(p), "a") as f:
+        for name, kv in attrs.items():
+            for k, val in kv.items():
+                setattr(f.variables[name], k, val)
+    src = read_netcdf(p, z_positive="down")
+    assert src.geographic and src.x[0] == pytest.approx(LON0 - 40 * DLON)
+    assert src.y[0] == pytest.approx(LAT0 - 33 * DLAT)
+
+
 def test_coordinates_without_attributes_are_named_in_the_config(tmp_path):
     p = write_getm_topo(tmp_path / "topo.nc", cf=False, corners=False)
     with pytest.raises(InputError, match="no lat/lon or x/y coordinate variables.*x_variable"):
