@@ -13,6 +13,8 @@ import numpy as np
 from pydrake.systems.framework import EventStatus
 
 from .errors import InputError, stop_reason
+from .physics.glider import relative_velocity
+from .progress import Progress, process_age_s
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
 from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
@@ -24,6 +26,7 @@ class RunResult:
     summary: dict
     out_dir: Path
     files: list[Path] = field(default_factory=list)
+    meshcat: object = None      # the live view's server (it closes when this is dropped)
 
 
 class _StopRequest:
@@ -53,203 +56,240 @@ class _StopRequest:
         return False
 
 
-class _Progress:
-    def __init__(self, duration, enabled, every_s=2.0):
-        self.duration, self.enabled, self.every = duration, enabled, every_s
-        self.t0 = time.perf_counter()
-        self.last = self.t0
-
-    def update(self, t_sim, force=False):
-        now = time.perf_counter()
-        if not self.enabled or (now - self.last < self.every and not force):
-            return
-        self.last = now
-        wall = now - self.t0
-        rtf = t_sim / wall if wall > 0 else float("inf")
-        eta = (self.duration - t_sim) / rtf if rtf > 0 else float("nan")
-        frac = t_sim / self.duration
-        bar = "#" * int(30 * frac)
-        print(f"\r[{bar:<30}] {t_sim / 3600:7.2f} h / {self.duration / 3600:.2f} h  "
-              f"{rtf:9.0f}x real time  ETA {eta:5.0f} s", end="", file=sys.stderr, flush=True)
+AFTER_MISSION = ("stop", "drift")
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                  duration_s: float | None = None, progress: bool | None = None,
                  plots: bool | None = None, on_sample=None, *, meshcat: bool = False,
                  record_html: Path | str | None = None,
-                 realtime: float | None = None, backseat: dict | None = None) -> RunResult:
+                 realtime: float | None = None, backseat: dict | None = None,
+                 after_mission: str | None = None) -> RunResult:
     """Build the scenario's diagram, simulate, and write outputs as the run goes.
 
     Per vehicle: ``<name>_trajectory.csv`` (flushed every few seconds), ``<name>/`` with the
     Slocum dba and behavior logs for mission vehicles, and at the end ``<name>_trajectory.nc``,
     PNG figures and ``summary.json``. Ctrl-C stops cleanly and keeps everything written.
+    ``progress``: a progress line on stderr (default: when stderr is a terminal).
     ``on_sample(t)`` is called after each logged row. ``meshcat``: live 3-D view (published
-    every 0.5 s of wall time); ``record_html``: write the run as a self-contained Meshcat HTML
-    animation; ``realtime``: pace the run at this multiple of real time. ``backseat``: keyword
-    arguments of ``augdrake.backseat.attach_backseat`` (``vehicle``, ``transport``,
-    ``lockstep``, ``timeout_s``, ``link``, ``extctl_ini``): an extctl link a real backseat
-    program talks to while the mission runs."""
-    from augdrake.diagrams.mission import build_mission_diagram
-
+    every 0.5 s of wall time; ``RunResult.meshcat`` keeps the server); ``record_html``: write
+    the run as a self-contained Meshcat HTML animation; ``realtime``: pace the run at this
+    multiple of real time. ``backseat``: keyword arguments of
+    ``augdrake.backseat.attach_backseat`` (``vehicle``, ``transport``, ``lockstep``,
+    ``timeout_s``, ``link``, ``extctl_ini``): an extctl link a real backseat program talks to
+    while the mission runs. ``after_mission``: ``stop`` (the run ends once every vehicle's
+    mission has ended) or ``drift`` (go on to the duration); default: the scenario's."""
+    t_call = time.perf_counter()
     duration = float(duration_s if duration_s is not None else scenario.duration_s)
     if not (math.isfinite(duration) and duration > 0.0):
         raise InputError(f"the run's duration must be a finite number of seconds > 0, got "
                          f"{duration:g}", field="duration_s")
+    after = after_mission or scenario.after_mission
+    if after not in AFTER_MISSION:
+        raise InputError(f"after_mission must be one of {', '.join(AFTER_MISSION)}, got "
+                         f"{after!r}", field="after_mission")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    diagram, mh = build_mission_diagram(scenario, log_dir=out,
-                                        sensor_logs=scenario.outputs.sensor_logs,
-                                        duration_s=duration)
-    frame = mh.frame
-    handles = mh.vehicles
-    sim_cfg = scenario_simulator_config(
-        scenario, [h.glider.params.model for h in handles.values()],
-        [h.glider.params for h in handles.values()])
-    sim = make_simulator(diagram, sim_cfg)
-    root = sim.get_mutable_context()
+    run = _Run(scenario, out, duration)
+    run.on_sample = on_sample
+    run.add_views(meshcat, record_html)
+    if realtime:
+        run.sim.set_target_realtime_rate(float(realtime))
+    run.attach_backseat(backseat)
+    loop = run.simulate(Progress(duration, progress), stop_at_mission_end=after == "stop",
+                        setup_s=time.perf_counter() - t_call)
+    t_outputs = time.perf_counter()
+    files, vehicles, run_errors = _outputs(run, plots, record_html)
+    loop["outputs_s"] = time.perf_counter() - t_outputs
+    summary = _summary(run, loop, vehicles, run_errors, time.perf_counter() - t_call)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    files.append(out / "summary.json")
+    return RunResult(summary, out, files,
+                     meshcat=run.view.meshcat if (meshcat and run.view is not None) else None)
 
-    writers, ctxs = {}, {}
-    for name, h in handles.items():
-        writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv", latlon=frame.to_latlon)
-        g = h.glider
-        ctxs[name] = (g.plant.GetMyContextFromRoot(root), g.servos.GetMyContextFromRoot(root),
-                      g.thruster.GetMyContextFromRoot(root))
-    surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
-                     for name, sh in mh.surface_vehicles.items()}
-    period = scenario.outputs.sample_period_s
-    next_log = [0.0]
-    prog = _Progress(duration, sys.stderr.isatty() if progress is None else progress)
 
-    def log_all(t):
-        for name, h in handles.items():
+class _Run:
+    """One scenario's diagram, simulator and logs: set up, then :meth:`simulate`."""
+
+    def __init__(self, scenario: Scenario, out: Path, duration: float):
+        from augdrake.diagrams.mission import build_mission_diagram
+        self.scenario, self.out, self.duration = scenario, out, duration
+        self.diagram, self.mh = build_mission_diagram(
+            scenario, log_dir=out, sensor_logs=scenario.outputs.sensor_logs,
+            duration_s=duration)
+        self.handles = self.mh.vehicles
+        self.sim_cfg = scenario_simulator_config(
+            scenario, [h.glider.params.model for h in self.handles.values()],
+            [h.glider.params for h in self.handles.values()])
+        self.sim = make_simulator(self.diagram, self.sim_cfg)
+        self.root = root = self.sim.get_mutable_context()
+        frame = self.mh.frame
+        self.writers, self._ctxs = {}, {}
+        for name, h in self.handles.items():
+            self.writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv",
+                                                  latlon=frame.to_latlon)
             g = h.glider
-            cp, cs, ct = ctxs[name]
+            self._ctxs[name] = (g.plant.GetMyContextFromRoot(root),
+                                g.servos.GetMyContextFromRoot(root),
+                                g.thruster.GetMyContextFromRoot(root),
+                                g.plant.GetInputPort("current_velocity_ned"))
+        self.surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
+                             for name, sh in self.mh.surface_vehicles.items()}
+        # An open-loop yo has no end; a surface vehicle follows or sails its waypoints for
+        # as long as the gliders fly, so only Slocum missions decide when a run is over.
+        self.missions = [(h.controller, h.controller.GetMyContextFromRoot(root))
+                         for h in self.handles.values() if h.kind == "slocum"]
+        self.missions_can_end = bool(self.missions) and len(self.missions) == len(self.handles)
+        self.on_sample = None
+        self.view = None
+        self.endpoint = None
+
+    def missions_ended(self) -> bool:
+        return all(not c.engine(cx).running for c, cx in self.missions)
+
+    def log_all(self, t):
+        for name, h in self.handles.items():
+            g = h.glider
+            cp, cs, ct, current = self._ctxs[name]
             x = g.state.Eval(cp)
             vned = g.velocity_ned.Eval(cp)
-            writers[name].write((   # lat/lon: filled from north/east when the writer flushes
+            # surge/sway/heave through the water (what a DVL water track or a flow model
+            # means by them); the state's nu is over ground and includes the current
+            ur, vr, wr, _ = relative_velocity(math, x, current.Eval(cp))
+            self.writers[name].write((  # lat/lon: filled from north/east when the writer flushes
                 t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(x[3]),
-                math.degrees(x[4]), math.degrees(x[5]) % 360.0, x[6], x[7], x[8], -vned[2],
+                math.degrees(x[4]), math.degrees(x[5]) % 360.0, ur, vr, wr, -vned[2],
                 g.speed_through_water_m_s.Eval(cp)[0],
                 math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
                 g.battery_position_m.Eval(cs)[0], g.ballast_volume_m3.Eval(cs)[0],
-                g.fin_angle_rad.Eval(cs)[0], g.thrust_n.Eval(ct)[0],
+                math.degrees(g.fin_angle_rad.Eval(cs)[0]), g.thrust_n.Eval(ct)[0],
                 g.electrical_power_w.Eval(ct)[0]))
-        for slog in surface_logs.values():
+        for slog in self.surface_logs.values():
             slog.write(t)
 
-    stop = _StopRequest()
+    def add_views(self, meshcat: bool, record_html):
+        if meshcat or record_html:
+            from augdrake.diagrams.visualization import add_meshcat_view, start_meshcat
+            self.view = add_meshcat_view(self.mh, start_meshcat(None if meshcat else 0),
+                                         record=record_html is not None)
+            if meshcat:
+                print(f"Meshcat: {self.view.meshcat.web_url()}", file=sys.stderr)
 
-    succeeded = EventStatus.Succeeded()     # called after every step: no new object each time
-    show = prog.update if prog.enabled else None
-
-    def monitor(context):
-        t = context.get_time()
-        if t >= next_log[0]:
-            log_all(t)
-            next_log[0] = t + period
-            if on_sample is not None:   # e.g. benchmarks/run.py: memory over simulated time
-                on_sample(t)
-        if show is not None:
-            show(t)
-        if stop.requested:
-            # End the run between steps, so nothing unwinds through Drake mid-step.
-            return EventStatus.ReachedTermination(diagram, "interrupted by the user")
-        return succeeded
-
-    view = None
-    if meshcat or record_html:
-        from augdrake.diagrams.visualization import add_meshcat_view, start_meshcat
-        view = add_meshcat_view(mh, start_meshcat(None if meshcat else 0),
-                                record=record_html is not None)
-        if meshcat:
-            print(f"Meshcat: {view.meshcat.web_url()}", file=sys.stderr)
-        monitor = view.wrap(monitor)
-    if realtime:
-        sim.set_target_realtime_rate(float(realtime))
-    mh.install(sim, monitor)
-    endpoint = None
-    if backseat:
+    def attach_backseat(self, backseat: dict | None):
+        if not backseat:
+            return
         from .backseat import attach_backseat
         opts = dict(backseat)
         vname = opts.pop("vehicle", None) or next(
-            (n for n, h in handles.items() if h.kind == "slocum"), None)
-        if vname not in handles:
+            (n for n, h in self.handles.items() if h.kind == "slocum"), None)
+        if vname not in self.handles:
             raise InputError(f"no Slocum vehicle {vname!r} for the backseat", field="backseat")
-        endpoint = attach_backseat(sim, mh, vname, opts.pop("transport", "pty"), **opts)
-        print(f"backseat link for {vname}: {endpoint.address}", file=sys.stderr, flush=True)
-    wall0 = time.perf_counter()
-    error = None
+        self.endpoint = attach_backseat(self.sim, self.mh, vname,
+                                        opts.pop("transport", "pty"), **opts)
+        print(f"backseat link for {vname}: {self.endpoint.address}", file=sys.stderr,
+              flush=True)
 
-    def close_logs():
-        for w in list(writers.values()) + list(surface_logs.values()):
+    def close_logs(self):
+        for w in list(self.writers.values()) + list(self.surface_logs.values()):
             w.close()
-        for h in handles.values():
+        for h in self.handles.values():
             if h.kind == "slocum":
                 h.controller.close_log()
             for log in h.sensor_logs.values():
                 log.close()
 
-    with stop:
-        try:
-            sim.Initialize()
-            sim.AdvanceTo(duration)
-        except KeyboardInterrupt:
-            stop.requested = True
-        except (RuntimeError, InputError) as e:
-            # The plant's Euler singularity, data the run has left (a current model's grid, a
-            # profile's deepest row): a stop with its reason, and what was flown kept.
-            error = stop_reason(e)
-        except BaseException:
-            close_logs()        # an unexpected failure still leaves every row written so far
-            raise
-        finally:
-            if endpoint is not None:
-                endpoint.close()
-    interrupted = stop.requested
-    wall = time.perf_counter() - wall0
-    t_end = root.get_time()
-    if not interrupted and error is None:
-        log_all(t_end)
-    prog.update(t_end, force=True)
-    if prog.enabled:
-        print(file=sys.stderr)
-    close_logs()
+    def _monitor(self, prog: Progress, stop: _StopRequest, stop_at_mission_end: bool,
+                 ended: list):
+        """The Simulator monitor (after every step): log rows on the sample period, show
+        progress, end the run on Ctrl-C or when every mission has ended. It only reads the
+        context, so the step sequence is the same with or without any of it."""
+        next_log = [0.0]
+        period = self.scenario.outputs.sample_period_s
+        succeeded = EventStatus.Succeeded()     # called after every step: no new object each time
+        show = prog.update if prog.enabled else None
+        check_end = self.missions_ended if stop_at_mission_end and self.missions_can_end \
+            else None
+        diagram, on_sample = self.diagram, self.on_sample
 
+        def monitor(context):
+            t = context.get_time()
+            if t >= next_log[0]:
+                self.log_all(t)
+                next_log[0] = t + period
+                if on_sample is not None:   # e.g. benchmarks/run.py: memory over simulated time
+                    on_sample(t)
+            if show is not None:
+                show(t)
+            if stop.requested:
+                # End the run between steps, so nothing unwinds through Drake mid-step.
+                return EventStatus.ReachedTermination(diagram, "interrupted by the user")
+            if check_end is not None and check_end():
+                ended.append(t)
+                return EventStatus.ReachedTermination(diagram, "every mission has ended")
+            return succeeded
+
+        return monitor if self.view is None else self.view.wrap(monitor)
+
+    def simulate(self, prog: Progress, *, stop_at_mission_end: bool, setup_s: float) -> dict:
+        """Initialize and advance to the duration (or the missions' end); the loop's numbers."""
+        stop = _StopRequest()
+        ended = []
+        self.mh.install(self.sim, self._monitor(prog, stop, stop_at_mission_end, ended))
+        error, wall0 = None, None
+        with stop:
+            try:
+                t0 = time.perf_counter()
+                self.sim.Initialize()
+                # Initialize runs the t = 0 events (the first controller cycle, tiles): set-up
+                setup_s += time.perf_counter() - t0
+                prog.t0 = wall0 = time.perf_counter()
+                self.sim.AdvanceTo(self.duration)
+            except KeyboardInterrupt:
+                stop.requested = True
+            except (RuntimeError, InputError) as e:
+                # The plant's Euler singularity, data the run has left (a current model's grid,
+                # a profile's deepest row): a stop with its reason, and what was flown kept.
+                error = stop_reason(e)
+            except BaseException:
+                self.close_logs()   # an unexpected failure still leaves every row written so far
+                raise
+            finally:
+                if self.endpoint is not None:
+                    self.endpoint.close()
+        loop_s = time.perf_counter() - wall0 if wall0 is not None else 0.0
+        t_end = self.root.get_time()
+        if not stop.requested and error is None:
+            self.log_all(t_end)
+        prog.close(t_end)
+        self.close_logs()
+        if stop.requested:
+            end = "interrupted"
+        elif error is not None:
+            end = "error"
+        elif ended:
+            end = "missions ended"
+        else:
+            end = "duration"
+        return dict(setup_s=setup_s, loop_s=loop_s, interrupted=stop.requested, error=error,
+                    end=end)
+
+
+def _outputs(run: _Run, plots: bool | None, record_html):
+    """Files after the run: NetCDF and OG1 per vehicle, the Meshcat recording, the plots;
+    returns (files, per-vehicle summaries, errors of derived files)."""
+    scenario, out, root, mh = run.scenario, run.out, run.root, run.mh
     files = []
     vehicles = {}
     sensor_data = {}        # vehicle -> kind -> the ping log read back (summary and plots)
-    for name, h in handles.items():
-        csv_path = writers[name].path
+    for name, h in run.handles.items():
+        csv_path = run.writers[name].path
         files.append(csv_path)
-        d = read_trajectory_csv(csv_path)
-        v = dict(
-            model=h.glider.params.model, mission=h.kind,
-            distance_m=float(np.sum(np.hypot(np.diff(d["north"]), np.diff(d["east"])))),
-            max_depth_m=float(np.max(d["depth"])),
-            final_north_m=float(d["north"][-1]), final_east_m=float(d["east"][-1]),
-            final_depth_m=float(d["depth"][-1]),
-            thruster_energy_wh=float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0)
-            if len(d["time"]) > 1 else 0.0,
-            mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
+        v = _track_summary(h, read_trajectory_csv(csv_path))
         v.update(_mission_summary(h, root))
         vehicles[name] = v
         if scenario.outputs.netcdf:
-            nc = out / f"{name}_trajectory.nc"
-            attrs = dict(origin_lat=scenario.origin.lat_deg, origin_lon=scenario.origin.lon_deg)
-            made = _derived(v, "netcdf_error", "no trajectory NetCDF",
-                            lambda: write_trajectory_netcdf(
-                                csv_path, nc, vehicle=name, scenario=scenario.name,
-                                start_utc=scenario.start_utc, attrs=attrs))
-            if made is not _FAILED:
-                files.append(nc)
-            if h.log_dir is not None:
-                # The OG1.0 file of what the glider recorded (its dba), for glider tools
-                from .io.og1 import dba_to_og1
-                for dba in sorted(Path(h.log_dir).glob("*.dba")):
-                    og1 = _derived(v, "og1_error", "no OG1 file", lambda: dba_to_og1(
-                        dba, platform_name=name, attrs=dict(scenario=scenario.name)))
-                    if og1 is not _FAILED:
-                        files.append(og1)
+            files.extend(_netcdf_files(scenario, name, h, csv_path, out / f"{name}_trajectory.nc",
+                                       v))
         if h.log_dir is not None:     # the dba, behavior and ping logs (the OG1 file is listed)
             files.extend(p for p in sorted(h.log_dir.glob("*"))
                          if p.is_file() and p not in files)
@@ -258,13 +298,13 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
         sensor_data[name] = {kind: read_trajectory_csv(log.path)
                              for kind, log in h.sensor_logs.items()}
         v.update(_sensor_summary(h, mh, sensor_data[name]))
-    for name, slog in surface_logs.items():
+    for name, slog in run.surface_logs.items():
         files.append(slog.path)
         vehicles[name] = slog.summary()
     run_errors = {}
-    if view is not None:
+    if run.view is not None:
         html = _derived(run_errors, "recording_error", "no Meshcat recording",
-                        lambda: view.finish(root, record_html))
+                        lambda: run.view.finish(root, record_html))
         if html and html is not _FAILED:
             files.append(Path(html))
     if (scenario.outputs.plots if plots is None else plots):
@@ -272,21 +312,67 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                         lambda: _plots(scenario, mh, out, sensor_data))
         if pngs is not _FAILED:
             files.extend(pngs)
-    if endpoint is not None:
-        st = endpoint.stats
-        vehicles_bs = {k: getattr(st, k) for k in ("cycles", "timeouts", "connects")
-                       if hasattr(st, k)}
-        vehicles.setdefault("_backseat", {}).update(vehicles_bs)
-    summary = dict(scenario=scenario.name, seed=scenario.seed,
-                   integration_scheme=sim_cfg.integration_scheme, simulated_s=t_end, wall_s=wall,
-                   realtime_factor=t_end / wall if wall > 0 else float("inf"),
-                   steps=sim.get_num_steps_taken(),
-                   derivative_evaluations=sim.get_integrator().get_num_derivative_evaluations(),
-                   interrupted=interrupted, error=error,
-                   vehicles=vehicles, **run_errors)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    files.append(out / "summary.json")
-    return RunResult(summary, out, files)
+    if run.endpoint is not None:
+        st = run.endpoint.stats
+        vehicles.setdefault("_backseat", {}).update(
+            {k: getattr(st, k) for k in ("cycles", "timeouts", "connects") if hasattr(st, k)})
+    return files, vehicles, run_errors
+
+
+def _track_summary(h, d: dict) -> dict:
+    return dict(
+        model=h.glider.params.model, mission=h.kind,
+        distance_m=float(np.sum(np.hypot(np.diff(d["north"]), np.diff(d["east"])))),
+        max_depth_m=float(np.max(d["depth"])),
+        final_north_m=float(d["north"][-1]), final_east_m=float(d["east"][-1]),
+        final_depth_m=float(d["depth"][-1]),
+        thruster_energy_wh=float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0)
+        if len(d["time"]) > 1 else 0.0,
+        mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
+
+
+def _netcdf_files(scenario, name, h, csv_path, nc, v) -> list[Path]:
+    """The trajectory NetCDF and, for a Slocum vehicle, the OG1.0 file of its dba."""
+    files = []
+    attrs = dict(origin_lat=scenario.origin.lat_deg, origin_lon=scenario.origin.lon_deg)
+    made = _derived(v, "netcdf_error", "no trajectory NetCDF",
+                    lambda: write_trajectory_netcdf(
+                        csv_path, nc, vehicle=name, scenario=scenario.name,
+                        start_utc=scenario.start_utc, attrs=attrs))
+    if made is not _FAILED:
+        files.append(nc)
+    if h.log_dir is not None:
+        # The OG1.0 file of what the glider recorded (its dba), for glider tools
+        from .io.og1 import dba_to_og1
+        for dba in sorted(Path(h.log_dir).glob("*.dba")):
+            og1 = _derived(v, "og1_error", "no OG1 file", lambda: dba_to_og1(
+                dba, platform_name=name, attrs=dict(scenario=scenario.name)))
+            if og1 is not _FAILED:
+                files.append(og1)
+    return files
+
+
+def _summary(run: _Run, loop: dict, vehicles: dict, run_errors: dict, run_s: float) -> dict:
+    """summary.json: the run's numbers. ``realtime_factor`` is the simulation loop's (simulated
+    time over ``loop_s``); ``realtime_factor_run`` counts the set-up and the outputs too,
+    ``realtime_factor_process`` everything since the process started (imports included)."""
+    t_end = run.root.get_time()
+    process_s = process_age_s()
+
+    def rtf(wall):
+        return t_end / wall if wall and wall > 0 else None
+
+    return dict(scenario=run.scenario.name, seed=run.scenario.seed,
+                integration_scheme=run.sim_cfg.integration_scheme, simulated_s=t_end,
+                duration_s=run.duration, end=loop["end"],
+                setup_s=loop["setup_s"], loop_s=loop["loop_s"], outputs_s=loop["outputs_s"],
+                run_s=run_s, process_s=process_s,
+                wall_s=loop["loop_s"], realtime_factor=rtf(loop["loop_s"]),
+                realtime_factor_run=rtf(run_s), realtime_factor_process=rtf(process_s),
+                steps=run.sim.get_num_steps_taken(),
+                derivative_evaluations=run.sim.get_integrator().get_num_derivative_evaluations(),
+                interrupted=loop["interrupted"], error=loop["error"],
+                vehicles=vehicles, **run_errors)
 
 
 _FAILED = object()
@@ -443,7 +529,7 @@ def _plots(scenario, mh, out: Path, sensor_data: dict) -> list[Path]:
                              extra={"pitch (deg)": d["pitch"],
                                     "battery (mm)": 1e3 * d["battery_position"],
                                     "ballast V_b (cc)": 1e6 * d["ballast_volume"],
-                                    "fin (deg)": np.degrees(d["fin_angle"])})
+                                    "fin (deg)": d["fin_angle"]})
         files.append(png)
         s = sensor_data.get(name, {}).get("multibeam")
         if s is not None and len(s["time"]):

@@ -188,6 +188,9 @@ class Scenario:
     outputs: OutputsConfig = field(default_factory=OutputsConfig)
     # Every random process derives its seed from this one (per vehicle, per sensor).
     seed: int = field(default=0, metadata=check(min=0))
+    # When every vehicle's mission has ended (Slocum missions; an open-loop yo never ends):
+    # stop the run there, or drift on to duration_s.
+    after_mission: Literal["stop", "drift"] = "stop"
     # Set by the loader, not by users.
     source: Optional[str] = None
 

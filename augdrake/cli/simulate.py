@@ -16,8 +16,14 @@ def register(sub):
     p.add_argument("--out", default="augdrake-out", metavar="DIR",
                    help="output folder (default ./augdrake-out)")
     p.add_argument("--seed", type=nonnegative_int, metavar="N", help="override the scenario seed")
+    p.add_argument("--after-mission", choices=("stop", "drift"),
+                   help="when every mission has ended: stop the run (default; the scenario's "
+                        "after_mission) or drift on to the duration")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress line (it is shown only on a terminal anyway)")
     p.add_argument("--meshcat", action="store_true",
-                   help="live 3-D view in Meshcat (localhost; URL printed at the start)")
+                   help="live 3-D view in Meshcat (localhost; URL printed at the start); on a "
+                        "terminal the viewer stays open after the run until Enter or Ctrl-C")
     p.add_argument("--record-html", metavar="FILE", help="write the run as a Meshcat HTML file")
     p.add_argument("--backseat", metavar="pty|tcp[:PORT]",
                    help="open an extctl link for a backseat program (pseudo-terminal or TCP)")
@@ -40,16 +46,15 @@ def run(args) -> int:
     if args.seed is not None:
         scn.seed = args.seed
     res = run_scenario(scn, args.out, duration_s=args.duration,
+                       progress=False if args.quiet else None,
                        plots=False if args.no_plots else None, meshcat=args.meshcat,
                        record_html=args.record_html, realtime=args.realtime,
-                       backseat=_backseat_options(args))
+                       backseat=_backseat_options(args), after_mission=args.after_mission)
     s = res.summary
     if args.json_summary:
         print(json.dumps(s, indent=1))
     else:
-        print(f"scenario '{s['scenario']}': {s['simulated_s'] / 3600:.2f} h simulated in "
-              f"{s['wall_s']:.2f} s wall: {s['realtime_factor']:,.0f}x real time "
-              f"({s['steps']} integrator steps){' [interrupted]' if s['interrupted'] else ''}")
+        print(timing_line(s))
         for name, v in s["vehicles"].items():
             if name == "_backseat":
                 print(f"  backseat link: {v}")
@@ -69,7 +74,43 @@ def run(args) -> int:
         if s.get("error"):
             print(f"run stopped early: {s['error']}")
         print("outputs: " + ", ".join(str(f) for f in res.files))
+    if res.meshcat is not None:
+        keep_viewer_open(res.meshcat)
     return 1 if s["interrupted"] or s.get("error") else 0
+
+
+def timing_line(s: dict) -> str:
+    """The run in one line: simulated time and why it ended, then set-up and loop time
+    apart, with the loop's and the whole process's realtime factors, each labelled."""
+    why = {"missions ended": "every mission ended", "duration": "the duration",
+           "interrupted": "interrupted", "error": "stopped by an error"}[s["end"]]
+    return (f"scenario '{s['scenario']}': {span(s['simulated_s'])} simulated "
+            f"(ended: {why}); set-up {s['setup_s']:.1f} s, simulation loop {s['loop_s']:.2f} s "
+            f"({_x(s['realtime_factor'])} real time, {s['steps']} integrator steps), whole "
+            f"process {s['process_s']:.1f} s ({_x(s['realtime_factor_process'])} real time)")
+
+
+def span(t_s: float) -> str:
+    """Simulated time: hours for a long run, seconds for one that ended early."""
+    return f"{t_s / 3600:.2f} h" if t_s >= 360.0 else f"{t_s:.1f} s"
+
+
+def _x(rtf) -> str:
+    return "?x" if rtf is None else f"{rtf:,.0f}x"
+
+
+def keep_viewer_open(meshcat) -> None:
+    """Keep the live view up after the run, for looking at the result, until Enter or
+    Ctrl-C; not when nobody is at a terminal to press them (a script must not hang)."""
+    import sys
+    if not sys.stdin.isatty():
+        return
+    print(f"Meshcat stays open at {meshcat.web_url()}: press Enter (or Ctrl-C) to close it",
+          file=sys.stderr, flush=True)
+    try:
+        sys.stdin.readline()
+    except KeyboardInterrupt:
+        pass
 
 
 def _backseat_options(args):
