@@ -23,19 +23,31 @@ COLUMNS = (
     ("roll", "degree", "platform_roll", "roll, + starboard down"),
     ("pitch", "degree", "platform_pitch", "pitch, + nose up"),
     ("heading", "degree", "platform_orientation", "true heading"),
-    ("u", "m s-1", None, "body surge velocity"),
-    ("v", "m s-1", None, "body sway velocity"),
-    ("w", "m s-1", None, "body heave velocity"),
+    # through the water (body frame, relative to the current at the vehicle), as surge,
+    # sway and heave mean in marine vehicle dynamics; over ground they would hold the current
+    ("u", "m s-1", None, "body surge velocity through the water"),
+    ("v", "m s-1", None, "body sway velocity through the water"),
+    ("w", "m s-1", None, "body heave velocity through the water"),
     ("vertical_speed", "m s-1", None, "vertical speed, + up"),
     ("speed_through_water", "m s-1", "platform_speed_wrt_sea_water", "speed through water"),
     ("angle_of_attack", "degree", None, "angle of attack"),
     ("battery_position", "m", None, "battery offset, + forward"),
     ("ballast_volume", "m3", None, "ballast water volume V_b, + heavier"),
-    ("fin_angle", "rad", None, "fin angle, + to starboard"),
+    ("fin_angle", "degree", None, "fin angle, + to starboard"),
     ("thrust", "N", None, "thruster force"),
     ("thruster_power", "W", None, "thruster electrical power"),
 )
 NAMES = tuple(c[0] for c in COLUMNS)
+
+# The CSV header names each column with its unit (``depth_m``, ``pitch_deg``), so a file opened
+# in a spreadsheet says what it holds; the reader gives the columns by quantity (``depth``).
+_SUFFIX = {"s": "s", "m": "m", "degrees_north": "deg", "degrees_east": "deg",
+           "degree": "deg", "m s-1": "m_s", "m3": "m3", "N": "N", "W": "W"}
+# the surface vehicles' track (augdrake.run._SurfaceLog) shares the quantities above
+_UNITS = {c[0]: c[1] for c in COLUMNS} | {"speed": "m s-1"}
+HEADER = {name: f"{name}_{_SUFFIX[unit]}" for name, unit in _UNITS.items()}
+_QUANTITY = {h: name for name, h in HEADER.items()}
+HEADERS = tuple(HEADER[n] for n in NAMES)
 
 
 class TrajectoryWriter:
@@ -53,7 +65,8 @@ class TrajectoryWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._f = open(self.path, "w", newline="")
-        csv.writer(self._f).writerow(columns)   # the header as csv quotes it
+        # the header as csv quotes it, with units where the quantity is one of ours
+        csv.writer(self._f).writerow([HEADER.get(c, c) for c in columns])
         self._f.flush()
         # csv.writer's excel dialect: comma separated, CRLF; numbers are never quoted.
         self._fmt = ",".join(["%.9g"] * len(columns)) + "\r\n"
@@ -98,11 +111,12 @@ class TrajectoryWriter:
 
 
 def read_trajectory_csv(path: Path) -> dict[str, np.ndarray]:
+    """Columns by name; a trajectory header's ``depth_m`` is ``depth`` here (units: COLUMNS)."""
     # loadtxt's C parser, not genfromtxt: a 30-day log (650,000 rows) took genfromtxt tens of
     # seconds and ~1 GB of Python floats; the values are the same (both parse with strtod).
     import warnings
     with open(path) as f:
-        names = f.readline().strip().split(",")
+        names = [_QUANTITY.get(h, h) for h in f.readline().strip().split(",")]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)   # header only: no rows yet
             data = np.loadtxt(f, delimiter=",", ndmin=2)

@@ -20,7 +20,7 @@ def test_dvl_water_track_pseudo_inverse_equals_least_squares():
 
 
 def test_trajectory_csv_reader_equals_genfromtxt(tmp_path):
-    from augdrake.io.trajectory import NAMES, TrajectoryWriter, read_trajectory_csv
+    from augdrake.io.trajectory import HEADERS, NAMES, TrajectoryWriter, read_trajectory_csv
     rng = np.random.default_rng(3)
     rows = rng.normal(0.0, 1e3, (500, len(NAMES))) * 10.0 ** rng.integers(-8, 4, (500, 1))
     rows[::7, 5] = np.nan
@@ -31,9 +31,10 @@ def test_trajectory_csv_reader_equals_genfromtxt(tmp_path):
     w.close()
     ref = np.genfromtxt(tmp_path / "t.csv", delimiter=",", names=True)
     got = read_trajectory_csv(tmp_path / "t.csv")
-    assert tuple(got) == ref.dtype.names == NAMES
-    for n in NAMES:
-        np.testing.assert_array_equal(got[n], ref[n])   # bit-identical, NaN where NaN
+    assert tuple(got) == NAMES and ref.dtype.names == HEADERS     # the file says the units
+    assert HEADERS[:4] == ("time_s", "north_m", "east_m", "depth_m")
+    for n, h in zip(NAMES, HEADERS):
+        np.testing.assert_array_equal(got[n], ref[h])   # bit-identical, NaN where NaN
     # Header only (a run interrupted before its first row) and a single row.
     w = TrajectoryWriter(tmp_path / "empty.csv")
     w.close()
