@@ -525,16 +525,16 @@ def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
 
 
 def _run_on(client, sw, todo, out, results, total, skipped, show):
-    from dask.distributed import as_completed
+    from .progress import Progress, runs_line
     futures = {}
     for rid, p in todo:
         f = client.submit(execute_run, str(sw.scenario), p, sw.duration_s,
                           str((out / "runs" / rid).resolve()), sw.plots, sw.netcdf,
                           sw.sensor_logs, key=f"augdrake-{rid}", pure=False)
         futures[f] = (rid, p)
-    t0 = time.perf_counter()
-    failed = 0
-    for f in as_completed(futures):
+    failed = [0]
+    prog = Progress(total, show, describe=runs_line(skipped, lambda: failed[0]), start=skipped)
+    for f in _completed(futures, lambda: prog.update(len(results))):
         rid, p = futures[f]
         try:
             r = f.result()
@@ -544,17 +544,22 @@ def _run_on(client, sw, todo, out, results, total, skipped, show):
             _write_json(out / "runs" / rid / "result.json", r) if (out / "runs" / rid).exists() \
                 else None
         results[rid] = r
-        failed += r.get("status") != "ok"
-        if show:
-            done = len(results)
-            frac = done / total
-            el = time.perf_counter() - t0
-            ran = done - skipped
-            eta = f", ~{el / ran * (total - done):.0f} s left" if ran and done < total else ""
-            print(f"\r[{'#' * int(30 * frac):<30}] {done}/{total} runs ({skipped} skipped, "
-                  f"{failed} failed) {el:6.0f} s{eta}   ", end="", file=sys.stderr, flush=True)
-    if show:
-        print(file=sys.stderr)
+        failed[0] += r.get("status") != "ok"
+        prog.update(len(results), force=True)
+    prog.close(len(results))
+
+
+def _completed(futures, tick, every_s: float = 0.5):
+    """The futures as they finish; meanwhile ``tick()`` about every ``every_s`` of wall time,
+    so the progress line's clock moves while the first runs are still going."""
+    from dask.distributed import as_completed
+    ac = as_completed(futures)
+    while not ac.is_empty():
+        ready = ac.next_batch(block=False)
+        if not ready:
+            tick()
+            time.sleep(every_s)
+        yield from ready
 
 
 # ---- aggregation

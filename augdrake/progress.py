@@ -90,11 +90,15 @@ def sim_time_line(t: float, total: float, rate: float, eta_s: float, wall_s: flo
             f"{rate:,.0f}x real time  ETA {_clock(eta_s)}")
 
 
-def runs_line(skipped: int):
+def runs_line(skipped: int, failed=lambda: 0):
+    """A batch's line: runs done of the total (``skipped``: finished by an earlier call;
+    ``failed()``: how many of the done failed), wall time so far and ETA."""
     def describe(done: float, total: float, rate: float, eta_s: float, wall_s: float) -> str:
         frac = done / total if total > 0 else 1.0
+        n_failed = failed()
         return (f"[{'#' * int(20 * frac):<20}] {int(done)}/{int(total)} runs done "
-                f"({skipped} finished before), {_clock(wall_s)} elapsed, "
+                f"({skipped} finished before{f', {n_failed} failed' if n_failed else ''}), "
+                f"{_clock(wall_s)} elapsed, "
                 f"ETA {_clock(eta_s) if done > skipped else '?'}")
     return describe
 

@@ -17,6 +17,8 @@ def register(sub):
                    help="LocalCluster worker processes (default 2)")
     p.add_argument("--out", default="augdrake-batch", metavar="DIR",
                    help="output folder (default ./augdrake-batch); re-runs skip finished runs")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress line (runs done, ETA; shown only on a terminal anyway)")
     p.add_argument("--check", action="store_true",
                    help="check every run of the sweep (values, current data over each run's "
                         "span) and say what would run, without running or writing anything")
@@ -46,7 +48,8 @@ def check(args) -> int:
 def run(args) -> int:
     if args.check:
         return check(args)
-    res = run_batch(args.sweep, args.out, scheduler=args.scheduler, workers=args.workers)
+    res = run_batch(args.sweep, args.out, scheduler=args.scheduler, workers=args.workers,
+                    progress=False if args.quiet else None)
     ok = sum(r.get("status") == "ok" for r in res.results)
     failed = [r for r in res.results if r.get("status") != "ok"]
     print(f"{len(res.results)} runs: {ok} ok ({res.skipped} already finished), "

@@ -3,6 +3,7 @@ resolved behavior stack (every argument, its value and where it came from)."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -38,8 +39,12 @@ def register(subparsers) -> None:
     r.add_argument("--vehicle", default="field", help="vehicle name or YAML file")
     r.add_argument("--model", choices=("dynamic", "kinematic"),
                    help="plant mode (default: the vehicle file's)")
-    r.add_argument("--hours", type=positive_float, default=24.0,
-                   help="stop after this (default 24)")
+    r.add_argument("--duration", type=positive_float, metavar="S",
+                   help="stop after this many seconds if the mission has not ended "
+                        "(default 86400, one day)")
+    r.add_argument("--hours", type=positive_float, help=argparse.SUPPRESS)   # deprecated
+    r.add_argument("--quiet", action="store_true",
+                   help="no progress line (it is shown only on a terminal anyway)")
     r.add_argument("--mafiles", help="directory of .ma files")
     r.add_argument("--masterdata", help="firmware defaults file (.mi grammar)")
     r.add_argument("--out", default="augdrake-out", help="log directory")
@@ -112,22 +117,38 @@ def _latlon(text: str):
     return lat, lon
 
 
+def _duration(args) -> float:
+    """--duration S, like ``simulate``; --hours H still works, with a warning."""
+    if args.hours is not None:
+        if args.duration is not None:
+            from ..errors import InputError
+            raise InputError("give --duration S (seconds) only; --hours is its deprecated "
+                             "old form", field="--hours")
+        print("augdrake mission run: warning: --hours is deprecated, use --duration "
+              f"{args.hours * 3600.0:g} (seconds, as for simulate)", file=sys.stderr)
+        return args.hours * 3600.0
+    return args.duration if args.duration is not None else 86400.0
+
+
 def run_mission(args) -> int:
     import dataclasses
     import time
 
     import numpy as np
-    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.framework import DiagramBuilder, EventStatus
 
     from ..diagrams.glider import add_glider
     from ..diagrams.slocum import add_slocum_controller
     from ..geo import LocalFrame
+    from ..progress import Progress
     from ..simconfig import make_simulator
     from ..slocum.mission import load_mission
     from ..systems.navigation import NavigationConfig, add_navigation
     from ..vehicles.params import load_vehicle
 
+    t0 = time.perf_counter()
     lat, lon = _latlon(args.start)
+    t_end = _duration(args)
     mission = load_mission(args.file, args.mafiles, masterdata=args.masterdata)
     for d in mission.warnings:
         print(d.one_line(), file=sys.stderr)
@@ -143,24 +164,36 @@ def run_mission(args) -> int:
                          speed_through_water=g.speed_through_water_m_s, name="glider")
     ctrl = add_slocum_controller(b, g, nav.glider_status, mission, origin_latlon=(lat, lon),
                                  log_dir=args.out)
-    sim = make_simulator(b.Build())
+    diagram = b.Build()
+    sim = make_simulator(diagram)
     ctx = sim.get_mutable_context()
     g.set_initial_state(ctx, np.zeros(12))
     cctx = ctrl.GetMyContextFromRoot(ctx)
-    t_end, t, wall0 = args.hours * 3600.0, 0.0, time.perf_counter()
+    prog = Progress(t_end, False if args.quiet else None)
+
+    def monitor(context):
+        # One AdvanceTo with this monitor, not chunks: the step sequence stays the one a
+        # single run takes, and the run stops at the step the mission ends.
+        prog.update(context.get_time())
+        if not ctrl.engine(cctx).running:
+            return EventStatus.ReachedTermination(diagram, "the mission has ended")
+        return EventStatus.Succeeded()
+
+    sim.set_monitor(monitor)
+    setup = time.perf_counter() - t0
+    wall0 = time.perf_counter()
+    prog.t0 = wall0
     try:
-        while t < t_end:
-            t = min(t_end, t + 600.0)
-            sim.AdvanceTo(t)
-            if not ctrl.engine(cctx).running:
-                break
+        sim.AdvanceTo(t_end)
     finally:
         ctrl.close_log()
+        prog.close(ctx.get_time())
+    t = ctx.get_time()
     eng = ctrl.engine(cctx)
     wall = time.perf_counter() - wall0
     status = eng.result if eng.result is not None else "in progress"
-    print(f"{mission.name}: {t / 3600.0:.2f} h simulated in {wall:.1f} s "
-          f"({t / max(wall, 1e-9):.0f}x real time); x_mission_status {status}; "
+    print(f"{mission.name}: {t / 3600.0:.2f} h simulated; set-up {setup:.1f} s, simulation "
+          f"loop {wall:.1f} s ({t / max(wall, 1e-9):.0f}x real time); x_mission_status {status}; "
           f"{int(eng.s['m_tot_num_inflections'])} inflections; logs in "
           f"{Path(args.out) / mission.name}.dba/.log")
     return 0 if eng.result in (None, -1) else 1

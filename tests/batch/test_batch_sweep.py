@@ -110,8 +110,11 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, c
     st = [r["status"] for r in res.results]
     assert st == ["ok", "failed", "ok"]
     lines = capsys.readouterr().err.split("\r")
-    assert "s left" in lines[1] and "1/3 runs" in lines[1]    # the bar's estimate, mid-way
-    assert "3/3 runs (0 skipped, 1 failed)" in lines[-1]
+    # ticking while the first runs go (no estimate yet), then the estimate from the runs done
+    assert all("ETA ?" in ln for ln in lines if "0/3 runs done" in ln)
+    mid = next(ln for ln in lines if "1/3 runs done" in ln)
+    assert "ETA ?" not in mid and "elapsed" in mid
+    assert "3/3 runs done (0 finished before, 1 failed)" in lines[-1]
     bad = res.results[1]
     assert "outside the model grid" in bad["error"] and "model.nc" in bad["error"]
     rec = json.loads((out / "runs" / bad["run_id"] / "result.json").read_text())
@@ -123,7 +126,7 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, c
     res2 = run_batch(sweep, out, scheduler=client.scheduler.address, progress=True)
     assert res2.skipped == 2 and res2.results[1]["status"] == "failed"
     bar = capsys.readouterr().err.split("\r")[-1]
-    assert "3/3 runs (2 skipped, 1 failed)" in bar and "left" not in bar
+    assert "3/3 runs done (2 finished before, 1 failed)" in bar and "ETA 0 s" in bar
     assert client.submit(sum, [1, 2]).result() == 3
 
 

@@ -258,10 +258,13 @@ def test_cli_check(capsys):
 
 def test_cli_mission_run_writes_logs(tmp_path, capsys):
     rc = cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
-                   "--start", "41.52,-70.68", "--hours", "0.1", "--model", "kinematic",
+                   "--start", "41.52,-70.68", "--duration", "360", "--model", "kinematic",
                    "--out", str(tmp_path)])
-    out = capsys.readouterr().out
+    cap = capsys.readouterr()
+    out = cap.out
     assert rc == 0 and "0.10 h simulated" in out and "x_mission_status in progress" in out
+    assert "set-up" in out and "simulation loop" in out
+    assert "\r" not in cap.err           # not a terminal: no progress line
     from augdrake.io.dba import read_dba
     tags, names, units, data = read_dba(tmp_path / "wh_box.dba")
     assert tags["mission_name"] == "WH_BOX.MI" and data.shape[0] == 90   # t = 0..356 s
@@ -270,6 +273,17 @@ def test_cli_mission_run_writes_logs(tmp_path, capsys):
         (tmp_path / "wh_box.log").read_text()
     assert cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
                      "--start", "north"]) == 2
+    # the old --hours: the same run, with a warning naming its replacement
+    dba = (tmp_path / "wh_box.dba").read_bytes()
+    rc = cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
+                   "--start", "41.52,-70.68", "--hours", "0.1", "--model", "kinematic",
+                   "--out", str(tmp_path / "h")])
+    cap = capsys.readouterr()
+    assert rc == 0 and "--hours is deprecated, use --duration 360" in cap.err
+    assert (tmp_path / "h" / "wh_box.dba").read_bytes() == dba
+    assert cli_main(["mission", "run", str(MISSIONS / "woods_hole/missions/wh_box.mi"),
+                     "--start", "41.52,-70.68", "--hours", "1", "--duration", "60"]) == 2
+    assert "give --duration S (seconds) only" in capsys.readouterr().err
 
 
 def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
