@@ -29,6 +29,7 @@ import math
 import queue
 import shlex
 import threading
+import time
 from collections import deque
 from typing import Callable
 
@@ -48,7 +49,8 @@ HELP = """commands:
   current add SPEED TOWARD_DEG  add a uniform current to the scenario's
   current off         back to the scenario's current
   run [SECONDS]       advance the simulation (all of it without SECONDS)
-  stop                pause the simulation           status              time, mission, depth
+  stop                pause the simulation           status              time, mission, depth,
+                                                     progress (realtime factor, ETA)
   help                this text                      quit                end the session"""
 
 
@@ -147,6 +149,8 @@ class Console:
         self._orig_current = None
         self._runner = None
         self.error: str | None = None       # why the last run stopped early, if it did
+        self._pace = None                   # (sim s, wall s) at the start of the current run
+        self.rate: float | None = None      # simulated over wall time of the last run
 
     # ---------------------------------------------------------------- engine access
     def _ctx(self):
@@ -243,10 +247,12 @@ class Console:
         self._stop.clear()
         self._runner = threading.current_thread()
         self._running.set()
+        self._pace = (t, time.perf_counter())
         try:
             while self.time < t_end - 1e-9 and not self._stop.is_set():
                 self._drain()
                 self.sim.AdvanceTo(min(self.time + chunk, t_end))
+                self._measure_rate()
                 if not self.engine().running:
                     self.emit(f"mission ended: status {self.engine().result}")
                     break
@@ -259,6 +265,25 @@ class Console:
             self._running.clear()
             self._drain()
         return self.time
+
+    def _measure_rate(self):
+        t0, w0 = self._pace
+        wall = time.perf_counter() - w0
+        if wall > 0 and self.time > t0:
+            self.rate = (self.time - t0) / wall
+
+    def progress(self) -> str:
+        """Simulated time of the run's end, the realtime factor and an ETA: on request (the
+        ``status`` command), not as a line redrawn under what the user types."""
+        from .progress import _clock
+        rate = f", {self.rate:,.1f}x real time" if self.rate else ""
+        if not self.end_time:
+            return f"{self.time:.0f} s simulated{rate}"
+        left = max(0.0, self.end_time - self.time)
+        eta = f", ETA {_clock(left / self.rate)}" if self.rate and self._running.is_set() \
+            else ""
+        return (f"{self.time:.0f} s of {self.end_time:.0f} s simulated "
+                f"({100.0 * self.time / self.end_time:.1f} %){rate}{eta}")
 
     def _drain(self):
         while True:
@@ -281,7 +306,7 @@ class Console:
                                         f"x_mission_status {s.get('x_mission_status', 0):g}")
         return (f"t = {self.time:.0f} s  {self.name}: {eng_status}, "
                 f"m_depth {s.get('m_depth', float('nan')):.2f} m, "
-                f"m_altitude {s.get('m_altitude', float('nan')):.2f} m")
+                f"m_altitude {s.get('m_altitude', float('nan')):.2f} m; {self.progress()}")
 
     # ---------------------------------------------------------------- text commands
     def execute(self, line: str, *, run_async: Callable | None = None) -> str:

@@ -50,6 +50,20 @@ def test_report_put_get(tmp_path):
     assert "console: put u_mission_param_a 6.5" in " ".join(t for _, t in rec.events)
 
 
+def test_status_reports_progress_on_request(tmp_path):
+    """The console's progress (simulated time, realtime factor) is in ``status``, asked for,
+    not a line redrawn under the user's typing."""
+    sim, mh, con, rec = console(tmp_path)
+    assert con.status().endswith("; 0 s simulated")       # nothing run yet, no end time
+    con.run(40)
+    st = con.execute("status")
+    assert st.startswith("t = 40 s  glider1: x_mission_status")
+    assert "40 s simulated, " in st and "x real time" in st
+    con.end_time = 400.0
+    assert "40 s of 400 s simulated (10.0 %), " in con.status()
+    assert "ETA" not in con.status()          # paused: nothing to estimate
+
+
 def dialog_run(tmp_path, key):
     """Ask for a surfacing at t = 0 (sci_wants_surface); at the dialog optionally type
     ``key``. Returns (dialog start, dialog end, console, recorder)."""
