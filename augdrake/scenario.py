@@ -276,7 +276,9 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
             sl.file = scn.path(sl.file)
             if not sl.file.exists():
                 raise InputError(f"mission file not found: {sl.file}", file=str(path),
-                                 field=f"vehicles.{v.name}.mission.slocum.file")
+                                 line=_key_line(data, "vehicles", i, "mission", "slocum",
+                                                "file"),
+                                 field=f"vehicles[{i}].mission.slocum.file")
             for k in ("mafiles", "autoexec"):
                 if getattr(sl, k) is not None:
                     setattr(sl, k, scn.path(getattr(sl, k)))
@@ -284,10 +286,26 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
         if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
                 env.bathymetry is None:
             raise InputError("range sensors need environment.bathymetry", file=str(path),
-                             field=f"vehicles.{v.name}.sensors")
+                             line=_key_line(data, "vehicles", i, "sensors"),
+                             field=f"vehicles[{i}].sensors")
     from .simconfig import simulator_config_from_dict
     simulator_config_from_dict(scn.simulator, file=str(path), line=lines.get("simulator"))
     return scn
+
+
+def _key_line(data, *keys) -> int | None:
+    """The line of the last key of a path through the loaded YAML (names and list indices):
+    the deepest line known when a level is missing or has no lines."""
+    line = None
+    node = data
+    for k in keys:
+        try:
+            if isinstance(k, str):
+                line = getattr(node, "key_lines", {}).get(k, line)
+            node = node[k]
+        except (KeyError, IndexError, TypeError):
+            break
+    return line
 
 
 def load_slocum_mission(cfg: SlocumMissionConfig):

@@ -20,6 +20,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="augdrake",
         description="Faster-than-real-time hybrid underwater glider simulator (Drake).")
+    parser.add_argument("--version", action="version", version=f"augdrake {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     from .. import cli as pkg
     for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
@@ -29,6 +30,17 @@ def build_parser() -> argparse.ArgumentParser:
         if hasattr(mod, "register"):
             mod.register(sub)
     return parser
+
+
+def version() -> str:
+    """The installed distribution's version (its metadata), else the source tree's."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+    try:
+        return dist_version("augdrake")
+    except PackageNotFoundError:    # run from a source tree that was never installed
+        from .. import __version__
+        return __version__
 
 
 def main(argv: list[str] | None = None) -> int:

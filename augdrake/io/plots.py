@@ -90,10 +90,13 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
             finite = np.isfinite(depth)
             if finite.sum() > 4 and np.nanmax(depth) > np.nanmin(depth):
                 ax.contour(E[j], N[i], depth, levels=8, colors="k", linewidths=0.4, alpha=0.5)
-    for name, d in tracks.items():
+    for k, (name, d) in enumerate(tracks.items()):
         ax.plot(d["east"], d["north"], lw=1.2, label=name)
-        ax.plot(d["east"][0], d["north"][0], "o", color="green", ms=6)
-        ax.plot(d["east"][-1], d["north"][-1], "s", color="red", ms=6)
+        # the start and end markers in the legend once, in words
+        ax.plot(d["east"][0], d["north"][0], "o", color="green", ms=6,
+                label="start" if k == 0 else None)
+        ax.plot(d["east"][-1], d["north"][-1], "s", color="red", ms=6,
+                label="end" if k == 0 else None)
     for name, pts in (waypoints or {}).items():
         if pts:
             ax.plot([p[1] for p in pts], [p[0] for p in pts], "k^--", ms=8, lw=0.8,
@@ -108,7 +111,7 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
     ax.set_ylabel("north (m)")
     ax.set_aspect("equal")
     ax.legend(loc="best")
-    ax.set_title(title + " (start o, end s)")
+    ax.set_title(title)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

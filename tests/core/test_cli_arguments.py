@@ -18,6 +18,8 @@ from augdrake.errors import InputError
     (["batch", "s.yaml", "--workers", "0"], "argument --workers: must be > 0, got 0"),
     (["mission", "run", "x.mi", "--start", "41,-70", "--hours", "-1"],
      "argument --hours: must be > 0, got -1"),
+    (["mission", "run", "x.mi", "--start", "41,-70", "--duration", "0"],
+     "argument --duration: must be > 0, got 0"),
     (["currents", "plot", "--depth", "-3"], "argument --depth: must be >= 0, got -3"),
     (["linearize", "--density", "0"], "argument --density: must be > 0, got 0"),
 ])
@@ -48,3 +50,11 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, capsys):
     assert main(["simulate", "--duration", "60", "--out", str(blocker / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"augdrake simulate: error: {blocker / 'out'}: Not a directory"]
+
+
+def test_version_from_the_package_metadata(capsys):
+    from importlib.metadata import version
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out == f"augdrake {version('augdrake')}\n"

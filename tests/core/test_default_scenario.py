@@ -54,9 +54,14 @@ def test_missing_mission_file_fails_before_run(tmp_path):
     p.write_text(DEFAULT_SCENARIO.read_text())
     with pytest.raises(InputError, match="yo20.ma|yo.*20"):
         load_scenario(p)
-    p.write_text(DEFAULT_SCENARIO.read_text().replace("bb_yo.mi", "nope.mi"))
-    with pytest.raises(InputError, match="mission file not found"):
+    text = DEFAULT_SCENARIO.read_text().replace("bb_yo.mi", "nope.mi")
+    p.write_text(text)
+    with pytest.raises(InputError, match="mission file not found") as e:
         load_scenario(p)
+    # the scenario's line of the file key, and the field as other errors name it
+    line = 1 + next(i for i, ln in enumerate(text.splitlines())
+                    if "file: " in ln and "nope.mi" in ln)
+    assert e.value.one_line().startswith(f"{p}:{line}: vehicles[0].mission.slocum.file: ")
 
 
 def test_dem_not_covering_the_mission_fails_before_run(tmp_path):
