@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import (Box, Capsule, Cylinder, Meshcat, MeshcatAnimation, MeshcatParams,
+from pydrake.geometry import (Box, Cylinder, Meshcat, MeshcatAnimation, MeshcatParams,
                               Rgba, Sphere)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import EventStatus, OutputPort
@@ -61,6 +61,7 @@ class ViewTarget:
     state: OutputPort
     kind: str = "glider"                 # "glider" | "asv"
     waypoints_ne: np.ndarray | None = None
+    params: object = None                # VehicleParams: the glider drawn to its dimensions
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -106,13 +107,38 @@ def view_targets(parts) -> list[ViewTarget]:
                 wps = None
                 if frame is not None and getattr(h, "kind", None) == "slocum":
                     wps = _slocum_waypoints(h, frame)
-                out.append(ViewTarget(name, h.glider.state, "glider", wps))
+                out.append(ViewTarget(name, h.glider.state, "glider", wps, h.glider.params))
             elif hasattr(h, "waypoints_ne"):    # systems.surface_vehicle.SurfaceVehiclePorts
                 wps = h.waypoints_ne if len(h.waypoints_ne) else None
                 out.append(ViewTarget(name, h.state, "asv", wps))
             else:
                 raise TypeError(f"{name}: cannot draw {type(h).__name__} (give a ViewTarget)")
     return out
+
+
+@dataclass
+class GliderShape:
+    """What is drawn of a glider (m, body frame x forward): the hull from the vehicle file,
+    wings and fin in a Slocum's proportions (a 1.5 m hull carries ~1 m of wing span)."""
+    length: float
+    radius: float
+    wing_span: float
+    wing_chord: float
+    wing_x: float
+    fin_height: float
+    fin_chord: float
+    fin_x: float
+
+
+def glider_shape(params=None) -> GliderShape:
+    L, r = 1.5, 0.105                        # a shallow Slocum when no vehicle file is given
+    fin_area, fin_x = 0.012, -0.7
+    if params is not None:
+        L, r = params.hull.length_m, params.hull.radius_m
+        fin_area, fin_x = params.fin.area_m2, params.fin.x_m
+    fin_h = math.sqrt(2.0 * fin_area)        # a fin twice as tall as its chord
+    return GliderShape(L, r, wing_span=0.67 * L, wing_chord=0.1 * L, wing_x=-0.15 * L,
+                       fin_height=fin_h, fin_chord=fin_area / fin_h, fin_x=fin_x)
 
 
 def _rgba(c, a=1.0):
@@ -165,6 +191,7 @@ class MeshcatView:
         self._tiles: set = set()
         self._colors = {}
         self._camera_set = False
+        self.camera = None                  # (eye, target) in the world frame once aimed
         if dem is not None:
             step = max(1, int(round(self.tile_m / max(tile_points, 2) / dem.res)))
             self._step = step
@@ -205,13 +232,7 @@ class MeshcatView:
                 mc.SetObject(f"{base}/mast", Cylinder(0.08 * s, 2.0 * s), _rgba((0.9, 0.9, 0.9)))
                 mc.SetTransform(f"{base}/mast", RigidTransform([-0.5 * s, 0.0, -1.4 * s]))
             else:
-                along_x = RotationMatrix.MakeYRotation(math.pi / 2)
-                mc.SetObject(f"{base}/hull", Capsule(0.11 * s, 1.3 * s), _rgba(c))
-                mc.SetTransform(f"{base}/hull", RigidTransform(along_x, [0.0, 0.0, 0.0]))
-                mc.SetObject(f"{base}/wings", Box(0.15 * s, 1.0 * s, 0.015 * s), _rgba(c))
-                mc.SetTransform(f"{base}/wings", RigidTransform([-0.15 * s, 0.0, 0.0]))
-                mc.SetObject(f"{base}/fin", Box(0.15 * s, 0.015 * s, 0.25 * s), _rgba(c))
-                mc.SetTransform(f"{base}/fin", RigidTransform([-0.7 * s, 0.0, -0.15 * s]))
+                self._draw_glider(base, glider_shape(t.params), c)
             if t.waypoints_ne is not None and len(t.waypoints_ne):
                 wp = np.asarray(t.waypoints_ne, float)
                 pts = np.column_stack([wp[:, 1], wp[:, 0], np.zeros(len(wp))])
@@ -222,6 +243,27 @@ class MeshcatView:
                 if len(pts) > 1:
                     mc.SetLine(f"{ROOT}/waypoints/{t.name}/route", pts.T.copy(), 1.0,
                                _rgba(c, 0.5))
+
+    def _draw_glider(self, base: str, g: "GliderShape", c):
+        """Hull cylinder with a rounded nose, swept-looking wings and the fin, in the body
+        frame, ``vehicle_scale`` times life size: a glider at any zoom, not a blob."""
+        mc, s = self.meshcat, self.scale
+        along_x = RotationMatrix.MakeYRotation(math.pi / 2)
+        dark = _rgba((0.12, 0.12, 0.14))
+        mc.SetObject(f"{base}/hull", Cylinder(g.radius * s, g.length * s), _rgba(c))
+        mc.SetTransform(f"{base}/hull", RigidTransform(along_x, [0.0, 0.0, 0.0]))
+        mc.SetObject(f"{base}/nose", Sphere(g.radius * s), _rgba(c))
+        mc.SetTransform(f"{base}/nose", RigidTransform([0.5 * g.length * s, 0.0, 0.0]))
+        mc.SetObject(f"{base}/tail", Sphere(0.8 * g.radius * s), dark)
+        mc.SetTransform(f"{base}/tail", RigidTransform([-0.5 * g.length * s, 0.0, 0.0]))
+        mc.SetObject(f"{base}/wings", Box(g.wing_chord * s, g.wing_span * s,
+                                          0.1 * g.radius * s), dark)
+        mc.SetTransform(f"{base}/wings", RigidTransform([g.wing_x * s, 0.0, 0.0]))
+        mc.SetObject(f"{base}/fin", Box(g.fin_chord * s, 0.1 * g.radius * s,
+                                        g.fin_height * s), dark)
+        # FRD: the fin stands above the hull (z up is negative)
+        mc.SetTransform(f"{base}/fin", RigidTransform(
+            [g.fin_x * s, 0.0, -(g.radius + 0.5 * g.fin_height) * s]))
 
     def _world(self, x) -> RigidTransform:
         X = ned_to_world(x)
@@ -367,15 +409,18 @@ class MeshcatView:
         self.publish_count += 1
 
     def _aim_camera(self, states):
-        pts = [(x[1], x[0]) for x in states]
-        for tg in self.targets:
-            if tg.waypoints_ne is not None:
-                pts.extend((e, n) for n, e in tg.waypoints_ne)
-        pts = np.array(pts, float)
-        c = pts.mean(axis=0)
-        extent = max(float(np.ptp(pts[:, 0])), float(np.ptp(pts[:, 1])), 200.0)
-        target = np.array([c[0], c[1], 0.0])
-        self.meshcat.SetCameraPose(target + np.array([-0.4, -0.9, 0.6]) * extent, target)
+        """Look at the first vehicle from behind, above and to port, about eight drawn
+        lengths away: the vehicle fills part of the view; scroll out for the tracks."""
+        x = states[0]
+        target = self._world(x).translation()
+        psi = float(x[5])
+        size = 8.0 * self.scale * glider_shape(self.targets[0].params).length
+        # behind the heading, a little to port, above: world ENU (east, north, up)
+        back = np.array([-math.sin(psi), -math.cos(psi), 0.0])
+        port = np.array([-math.cos(psi), math.sin(psi), 0.0])
+        eye = target + size * (0.8 * back + 0.35 * port + np.array([0.0, 0.0, 0.45]))
+        self.meshcat.SetCameraPose(eye, target)
+        self.camera = (eye, target)
         self._camera_set = True
 
     def monitor(self, root) -> EventStatus:

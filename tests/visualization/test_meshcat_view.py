@@ -219,6 +219,21 @@ def test_view_of_a_built_scenario(meshcat, tmp_path):
     assert objects(msgs, "/augdrake/seafloor/") and view.dem is mh.bathymetry.dem
     g, _ = trail(msgs, "glider1")
     assert g[0, :2] == pytest.approx([0.0, 0.0], abs=1e-3)
+    # Drawn to the field vehicle's dimensions (1.5 m hull of 0.105 m radius, 0.012 m^2 fin)
+    # at the view's 10x: a hull cylinder with wings and a fin, not a blob.
+    parts = {k.rsplit("/", 1)[1]: o["geometries"][0]
+             for k, o in objects(msgs, "/augdrake/vehicles/glider1/").items()}
+    assert {"hull", "nose", "wings", "fin"} <= set(parts)
+    hull = parts["hull"]
+    assert hull["type"] == "CylinderGeometry" and hull["radiusTop"] == pytest.approx(1.05)
+    assert hull["height"] == pytest.approx(15.0)
+    assert parts["wings"]["height"] == pytest.approx(0.67 * 15.0)           # the span
+    fin = parts["fin"]
+    assert fin["width"] * fin["depth"] == pytest.approx(0.012 * 100.0)      # area x 10^2
+    # The camera looks at the glider (at its start, the surface), from ~120 m (8 lengths)
+    eye, target = view.camera
+    np.testing.assert_allclose(target, [0.0, 0.0, 0.0], atol=1e-6)
+    assert 100.0 < np.linalg.norm(eye - target) < 130.0 and eye[2] > 0.0
 
 
 def test_targets_from_ports_and_surface_vehicle_handles():
