@@ -71,11 +71,18 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
                        f"({scenario}), 0.0666667 h each"
     assert lines[1] == "  current_scale: 0 .. 2 (3 values)"
     assert lines[2] == f"  3 of 3 finished in {out} already; 0 to run"
+    import importlib.util
+
     import pandas as pd
-    table, pq = pd.read_csv(out / "runs.csv"), pd.read_parquet(out / "runs.parquet")
-    assert list(pq.columns) == list(table.columns) and len(pq) == 3
-    np.testing.assert_array_equal(pq["final_east_m"], table["final_east_m"])
-    assert list(pq["status"]) == ["ok"] * 3
+    table = pd.read_csv(out / "runs.csv")
+    if importlib.util.find_spec("pyarrow") is None:
+        # the parquet extra is optional (the test extra is lean): CSV only, and no failure
+        assert not (out / "runs.parquet").exists()
+    else:       # CI (the ci extra): the Parquet table holds what the CSV does
+        pq = pd.read_parquet(out / "runs.parquet")
+        assert list(pq.columns) == list(table.columns) and len(pq) == 3
+        np.testing.assert_array_equal(pq["final_east_m"], table["final_east_m"])
+        assert list(pq["status"]) == ["ok"] * 3
     assert (out / "spread.png").exists()
 
     # Re-run: everything finished is skipped, one deleted run is redone (same result).

@@ -123,7 +123,9 @@ def test_depth_variable_sign_and_xyz_npz_readers_agree(tmp_path):
 
 
 def test_geotiff_projected_utm_plane(tmp_path):
-    rasterio = pytest.importorskip("rasterio")
+    rasterio = pytest.importorskip(
+        "rasterio", reason="GeoTIFF DEMs need the geotiff extra (pip install -e '.[geotiff]'); "
+        "CI installs the ci extra, which has it")
     from pyproj import Transformer
     from rasterio.transform import from_origin
     crs = "EPSG:32619"                                   # UTM 19N covers 70.7 W

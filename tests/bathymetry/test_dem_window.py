@@ -88,7 +88,9 @@ def test_window_values_equal_the_whole_read(tmp_path):
 
 
 def test_geotiff_window_in_utm(tmp_path):
-    rasterio = pytest.importorskip("rasterio")
+    rasterio = pytest.importorskip(
+        "rasterio", reason="GeoTIFF DEMs need the geotiff extra (pip install -e '.[geotiff]'); "
+        "CI installs the ci extra, which has it")
     from pyproj import Transformer
     from rasterio.transform import from_origin
     crs = "EPSG:32619"
