@@ -87,7 +87,7 @@ def sim_time_line(t: float, total: float, rate: float, eta_s: float, wall_s: flo
     frac = min(1.0, t / total) if total > 0 else 1.0
     bar = "#" * int(20 * frac)
     return (f"[{bar:<20}] {t / 3600:.2f} h of {total / 3600:.2f} h simulated  "
-            f"{rate:,.0f}x real time  ETA {_clock(eta_s)}")
+            f"{f'{rate:,.0f}' if rate > 0 else '?'}x real time  ETA {_clock(eta_s)}")
 
 
 def runs_line(skipped: int, failed=lambda: 0):
