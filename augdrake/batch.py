@@ -571,7 +571,7 @@ def rows(results: list) -> list[dict]:
         base = dict(run_id=r.get("run_id"), status=r.get("status"), error=r.get("error"))
         base.update({f"param.{k}": v for k, v in (r.get("params") or {}).items()})
         s = r.get("summary") or {}
-        for k in ("simulated_s", "wall_s", "realtime_factor", "steps"):
+        for k in ("simulated_s", "end", "wall_s", "realtime_factor", "steps"):
             base[k] = s.get(k)
         vehicles = s.get("vehicles") or {None: {}}
         for name, v in vehicles.items():

@@ -141,6 +141,7 @@ class _Run:
                          for h in self.handles.values() if h.kind == "slocum"]
         self.missions_can_end = bool(self.missions) and len(self.missions) == len(self.handles)
         self.on_sample = None
+        self.last_logged = None
         self.view = None
         self.endpoint = None
 
@@ -148,6 +149,7 @@ class _Run:
         return all(not c.engine(cx).running for c, cx in self.missions)
 
     def log_all(self, t):
+        self.last_logged = t
         for name, h in self.handles.items():
             g = h.glider
             cp, cs, ct, current = self._ctxs[name]
@@ -258,8 +260,8 @@ class _Run:
                     self.endpoint.close()
         loop_s = time.perf_counter() - wall0 if wall0 is not None else 0.0
         t_end = self.root.get_time()
-        if not stop.requested and error is None:
-            self.log_all(t_end)
+        if not stop.requested and error is None and self.last_logged != t_end:
+            self.log_all(t_end)     # the end state (once: the monitor may have logged it)
         prog.close(t_end)
         self.close_logs()
         if stop.requested:

@@ -91,6 +91,30 @@ def test_run_ends_with_its_missions_unless_asked_to_drift(tmp_path):
     assert again.summary["end"] == "duration" and again.summary["simulated_s"] == 300.0
 
 
+def test_surge_and_sway_are_through_the_water(tmp_path):
+    """Drifting with a 0.1 m/s current (the mission over at once): once settled (pitched up
+    40 deg at the surface) the glider moves north at the current's speed over ground and is
+    at rest in the water; u/v/w say the latter, as surge/sway/heave mean (over ground, the
+    surge would read 0.1 cos 40 deg = 0.077 m/s)."""
+    p = _idle_scenario(tmp_path, extra="after_mission: drift\n")
+    p.write_text(p.read_text().replace("netcdf: false", "netcdf: true"))
+    run_scenario(load_scenario(p), tmp_path / "o", duration_s=120.0, progress=False)
+    d = read_trajectory_csv(tmp_path / "o" / "glider1_trajectory.csv")
+    late = d["time"] >= 90.0
+    assert late.sum() >= 5 and np.all(np.abs(d["pitch"][late] - 40.0) < 2.0)
+    for k in ("u", "v", "w", "speed_through_water"):
+        np.testing.assert_allclose(d[k][late], 0.0, atol=1e-3)
+    dn = np.diff(d["north"][late]) / np.diff(d["time"][late])
+    np.testing.assert_allclose(dn[np.isfinite(dn)], 0.1, atol=1e-3)
+    from scipy.io import netcdf_file
+    with netcdf_file(tmp_path / "o" / "glider1_trajectory.nc", "r", mmap=False) as nc:
+        assert nc.variables["u"].long_name == b"body surge velocity through the water"
+        assert nc.variables["fin_angle"].units == b"degree"
+    header = (tmp_path / "o" / "glider1_trajectory.csv").read_text().splitlines()[0]
+    assert header.startswith("time_s,north_m,east_m,depth_m,latitude_deg,")
+    assert ",fin_angle_deg,thrust_N,thruster_power_W" in header
+
+
 def test_bad_after_mission_names_the_line(tmp_path):
     p = _idle_scenario(tmp_path, extra="after_mission: swim\n")
     r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "simulate", str(p)],
