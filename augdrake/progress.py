@@ -40,17 +40,20 @@ class Progress:
     """``update(done)`` from a loop, ``close()`` at the end. ``total``: the amount at which
     the job is done (simulated seconds, runs); ``describe(done, total, rate, eta_s, wall_s)`` makes
     the line (default: simulated time, realtime factor, ETA; ``wall_s`` since the start). ``enabled=None``: only on a
-    terminal."""
+    terminal. ``clock``: wall time in seconds (``time.perf_counter``; a loop that starts
+    later sets ``t0`` from it)."""
 
     def __init__(self, total: float, enabled: bool | None = None, *, stream=None,
-                 interval_s: float = 0.5, describe=None, start: float = 0.0):
+                 interval_s: float = 0.5, describe=None, start: float = 0.0,
+                 clock=time.perf_counter):
         self.stream = sys.stderr if stream is None else stream
         self.enabled = stream_wants_progress(self.stream) if enabled is None else bool(enabled)
         self.total = float(total)
         self.interval = interval_s
         self.describe = describe or sim_time_line
         self.start = float(start)
-        self.t0 = time.perf_counter()
+        self.clock = clock
+        self.t0 = clock()
         self._last = -float("inf")
         self._width = 0
         self.done = self.start
@@ -58,7 +61,7 @@ class Progress:
     def update(self, done: float, force: bool = False) -> None:
         if not self.enabled:
             return
-        now = time.perf_counter()
+        now = self.clock()
         if not force and now - self._last < self.interval:
             return
         self._last = now

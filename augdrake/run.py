@@ -244,7 +244,8 @@ class _Run:
                 self.sim.Initialize()
                 # Initialize runs the t = 0 events (the first controller cycle, tiles): set-up
                 setup_s += time.perf_counter() - t0
-                prog.t0 = wall0 = time.perf_counter()
+                wall0 = time.perf_counter()
+                prog.t0 = prog.clock()
                 self.sim.AdvanceTo(self.duration)
             except KeyboardInterrupt:
                 stop.requested = True

@@ -182,7 +182,7 @@ def run_mission(args) -> int:
     sim.set_monitor(monitor)
     setup = time.perf_counter() - t0
     wall0 = time.perf_counter()
-    prog.t0 = wall0
+    prog.t0 = prog.clock()
     try:
         sim.AdvanceTo(t_end)
     finally:

@@ -144,23 +144,30 @@ def test_summary_times_apart(tmp_path):
 def test_progress_line_format_and_terminal_rule():
     out = io.StringIO()
     assert not stream_wants_progress(out)          # not a terminal
-    p = Progress(3600.0, True, stream=out, interval_s=0.0)
-    p.t0 -= 10.0                                   # as if 10 s of wall time had gone by
+    wall = [100.0]
+    p = Progress(3600.0, True, stream=out, clock=lambda: wall[0])
+    wall[0] = 110.0                                # 10 s of wall time later
     p.update(1800.0)
+    wall[0] = 110.2
+    p.update(2000.0)                               # within 0.5 s of the last: not drawn
+    wall[0] = 120.0
     p.close(3600.0)
     first, last = out.getvalue().split("\r")[1:]
     # 1800 s simulated in 10 s of wall time: 180x, 1800 s more to go at that rate: 10 s
     assert "0.50 h of 1.00 h simulated" in first and "180x real time" in first
     assert "ETA 10 s" in first
     assert last.startswith("[####################] 1.00 h of 1.00 h") and last.endswith("\n")
+    assert "180x real time  ETA 0 s" in last
     quiet = io.StringIO()
     q = Progress(10.0, False, stream=quiet)
     q.update(5.0)
     q.close()
     assert quiet.getvalue() == ""
     runs = io.StringIO()
-    b = Progress(10, True, stream=runs, interval_s=0.0, describe=runs_line(2), start=2)
-    b.t0 -= 60.0
+    wall[0] = 0.0
+    b = Progress(10, True, stream=runs, describe=runs_line(2), start=2,
+                 clock=lambda: wall[0])
+    wall[0] = 60.0
     b.update(6)             # 4 runs in 60 s: 4 to go, 60 s
     assert "6/10 runs done (2 finished before), 1 min 00 s elapsed, ETA 1 min 00 s" in \
         runs.getvalue()
