@@ -64,8 +64,10 @@ def run_one(key: str, duration_s: float | None) -> dict:
 
     with tempfile.TemporaryDirectory(prefix=f"augdrake-bench-{key}-") as out:
         rss0 = _rss_mb()
+        # drift: the fixed span each case has always measured (days of memory included),
+        # not cut short where a mission ends
         r = run_scenario(scn, out, duration_s=duration_s, progress=False, plots=False,
-                         on_sample=on_sample)
+                         on_sample=on_sample, after_mission="drift")
         peak_sim = max((p for _, p in day_rss.values()), default=_peak_mb())
         s = r.summary
     sim_s, wall = s["simulated_s"], s["wall_s"]
