@@ -171,3 +171,23 @@ def test_progress_line_format_and_terminal_rule():
     b.update(6)             # 4 runs in 60 s: 4 to go, 60 s
     assert "6/10 runs done (2 finished before), 1 min 00 s elapsed, ETA 1 min 00 s" in \
         runs.getvalue()
+
+
+def test_track_plot_says_start_and_end_in_its_legend(tmp_path, monkeypatch):
+    """The markers are explained in words in the legend (once for all tracks), not by
+    marker codes in the title."""
+    from augdrake.io import plots
+    kept = []
+    monkeypatch.setattr(plots.plt, "close", kept.append)
+    t = np.arange(5.0)
+    tracks = {n: dict(time=t, north=t * k, east=t) for k, n in ((1.0, "glider1"),
+                                                                (2.0, "glider2"))}
+    plots.track_figure(tracks, tmp_path / "track.png", title="two")
+    (fig,) = kept
+    ax = fig.axes[0]
+    assert ax.get_title() == "two"
+    assert [x.get_text() for x in ax.get_legend().get_texts()] == \
+        ["glider1", "start", "end", "glider2"]
+    assert (tmp_path / "track.png").stat().st_size > 5_000
+    monkeypatch.undo()
+    plots.plt.close(fig)
