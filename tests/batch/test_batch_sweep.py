@@ -71,11 +71,18 @@ def test_grid_sweep_current_scale_moves_the_landing_point_and_rerun_skips(
                        f"({scenario}), 0.0666667 h each"
     assert lines[1] == "  current_scale: 0 .. 2 (3 values)"
     assert lines[2] == f"  3 of 3 finished in {out} already; 0 to run"
+    import importlib.util
+
     import pandas as pd
-    table, pq = pd.read_csv(out / "runs.csv"), pd.read_parquet(out / "runs.parquet")
-    assert list(pq.columns) == list(table.columns) and len(pq) == 3
-    np.testing.assert_array_equal(pq["final_east_m"], table["final_east_m"])
-    assert list(pq["status"]) == ["ok"] * 3
+    table = pd.read_csv(out / "runs.csv")
+    if importlib.util.find_spec("pyarrow") is None:
+        # the parquet extra is optional (the test extra is lean): CSV only, and no failure
+        assert not (out / "runs.parquet").exists()
+    else:       # CI (the ci extra): the Parquet table holds what the CSV does
+        pq = pd.read_parquet(out / "runs.parquet")
+        assert list(pq.columns) == list(table.columns) and len(pq) == 3
+        np.testing.assert_array_equal(pq["final_east_m"], table["final_east_m"])
+        assert list(pq["status"]) == ["ok"] * 3
     assert (out / "spread.png").exists()
 
     # Re-run: everything finished is skipped, one deleted run is redone (same result).
@@ -110,8 +117,11 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, c
     st = [r["status"] for r in res.results]
     assert st == ["ok", "failed", "ok"]
     lines = capsys.readouterr().err.split("\r")
-    assert "s left" in lines[1] and "1/3 runs" in lines[1]    # the bar's estimate, mid-way
-    assert "3/3 runs (0 skipped, 1 failed)" in lines[-1]
+    # ticking while the first runs go (no estimate yet), then the estimate from the runs done
+    assert all("ETA ?" in ln for ln in lines if "0/3 runs done" in ln)
+    mid = next(ln for ln in lines if "1/3 runs done" in ln)
+    assert "ETA ?" not in mid and "elapsed" in mid
+    assert "3/3 runs done (0 finished before, 1 failed)" in lines[-1]
     bad = res.results[1]
     assert "outside the model grid" in bad["error"] and "model.nc" in bad["error"]
     rec = json.loads((out / "runs" / bad["run_id"] / "result.json").read_text())
@@ -123,7 +133,7 @@ def test_failed_run_is_recorded_and_does_not_stop_the_others(tmp_path, client, c
     res2 = run_batch(sweep, out, scheduler=client.scheduler.address, progress=True)
     assert res2.skipped == 2 and res2.results[1]["status"] == "failed"
     bar = capsys.readouterr().err.split("\r")[-1]
-    assert "3/3 runs (2 skipped, 1 failed)" in bar and "left" not in bar
+    assert "3/3 runs done (2 finished before, 1 failed)" in bar and "ETA 0 s" in bar
     assert client.submit(sum, [1, 2]).result() == 3
 
 
