@@ -30,27 +30,82 @@ class RunResult:
 
 
 class _StopRequest:
-    """Ctrl-C / SIGTERM during a run: ask the simulator to stop at the end of the step."""
+    """Ctrl-C / SIGTERM during a run.
 
-    def __init__(self):
+    The first signal asks the simulator to stop at the end of the step (the monitor ends the
+    run; outputs and summary as usual). A second one raises KeyboardInterrupt in the run, and
+    if the run has not come back within ``HARD_STOP_S`` (the integrator stuck inside a step, in
+    compiled code where no Python signal handler can run), every log is flushed and closed and
+    the process exits with status 130: what was written is kept.
+
+    A Python signal handler runs only when the main thread executes bytecode, which a stuck
+    step may never do; but CPython's C-level handler writes each signal's number to the
+    wakeup fd at once, from whichever thread the signal lands on. A watcher thread reads it.
+    """
+
+    HARD_STOP_S = 3.0
+
+    def __init__(self, on_hard_stop=None):
         self.requested = False
+        self.on_hard_stop = on_hard_stop
         self._old = {}
+        self._thread = None
 
     def _handler(self, signum, frame):
-        if self.requested:  # a second Ctrl-C: stop now
-            raise KeyboardInterrupt
-        self.requested = True
+        self.requested = True      # the watcher has seen it too; this runs if bytecode does
 
     def __enter__(self):
         import signal
+        import socket
         import threading
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._old[sig] = signal.signal(sig, self._handler)
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handler)
+        self._r, self._w = socket.socketpair()
+        self._w.setblocking(False)
+        self._old_fd = signal.set_wakeup_fd(self._w.fileno(), warn_on_full_buffer=False)
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="augdrake-stop", daemon=True)
+        self._thread.start()
         return self
+
+    def _watch(self):
+        import _thread
+        seen = 0
+        while True:
+            got = self._r.recv(64)
+            if not got or self._done.is_set():
+                return
+            for _ in got:
+                seen += 1
+                self.requested = True
+                if seen == 2:
+                    _thread.interrupt_main()        # a second signal: stop now
+                    if not self._done.wait(self.HARD_STOP_S):
+                        self._hard_stop()
+
+    def _hard_stop(self):
+        import os
+        import sys
+        try:
+            if self.on_hard_stop is not None:
+                self.on_hard_stop()
+            print("augdrake: the run did not stop within "
+                  f"{self.HARD_STOP_S:g} s (stuck in a step); the logs written so far are "
+                  "kept", file=sys.stderr, flush=True)
+        finally:
+            os._exit(130)
 
     def __exit__(self, *exc):
         import signal
+        if self._thread is not None:
+            self._done.set()
+            signal.set_wakeup_fd(self._old_fd)
+            self._w.send(b"\0")                # wakes the watcher, which sees _done and ends
+            self._thread.join()
+            self._r.close()
+            self._w.close()
         for sig, old in self._old.items():
             signal.signal(sig, old)
         return False
@@ -234,7 +289,7 @@ class _Run:
 
     def simulate(self, prog: Progress, *, stop_at_mission_end: bool, setup_s: float) -> dict:
         """Initialize and advance to the duration (or the missions' end); the loop's numbers."""
-        stop = _StopRequest()
+        stop = _StopRequest(on_hard_stop=self.close_logs)
         ended = []
         self.mh.install(self.sim, self._monitor(prog, stop, stop_at_mission_end, ended))
         error, wall0 = None, None
