@@ -21,10 +21,16 @@ def register(subparsers) -> None:
                    "card's mafiles/ next to missions/)")
     c.add_argument("--autoexec", help="autoexec.mi to apply first (default: the flight card's "
                    "config/autoexec.mi if present)")
-    c.add_argument("--masterdata", help="a firmware defaults file (.mi grammar) used as the "
-                   "lowest layer instead of augdrake's own defaults table")
+    c.add_argument("--masterdata", help="the firmware's masterdata file, exactly as the vendor "
+                   "ships it: its table replaces the profile's")
+    c.add_argument("--profile", choices=D.PROFILE_NAMES, default="twr-10.5",
+                   help="firmware profile (default twr-10.5; bsd: backseat parameters and "
+                   "mode bits)")
+    c.add_argument("--strict", action="store_true",
+                   help="arguments and sensors not in the firmware's table are errors "
+                   "(default: warnings)")
     c.add_argument("--lenient", action="store_true",
-                   help="unknown b_args, disallowed codes and stray tokens are warnings")
+                   help="disallowed codes and stray tokens are warnings (default: errors)")
     c.add_argument("--changed", action="store_true",
                    help="print only arguments that differ from the defaults table")
     c.add_argument("--quiet", action="store_true", help="print only the diagnostics")
@@ -41,7 +47,9 @@ def register(subparsers) -> None:
     r.add_argument("--hours", type=positive_float, default=24.0,
                    help="stop after this (default 24)")
     r.add_argument("--mafiles", help="directory of .ma files")
-    r.add_argument("--masterdata", help="firmware defaults file (.mi grammar)")
+    r.add_argument("--masterdata", help="the firmware's masterdata file (as shipped)")
+    r.add_argument("--profile", choices=D.PROFILE_NAMES, default="twr-10.5",
+                   help="firmware profile (default twr-10.5)")
     r.add_argument("--out", default="augdrake-out", help="log directory")
     r.add_argument("--seed", type=nonnegative_int, default=1, help="sensor noise seed")
     r.set_defaults(func=run_mission)
@@ -53,51 +61,62 @@ def _fmt(v: float) -> str:
 
 
 def run_check(args) -> int:
-    m = parse_mission(args.file, args.mafiles, args.autoexec, strict=not args.lenient,
-                      masterdata=args.masterdata)
+    m = parse_mission(args.file, args.mafiles, args.autoexec, strict=args.strict,
+                      lenient=args.lenient, masterdata=args.masterdata, profile=args.profile)
     out = sys.stdout
-    if not args.quiet:
-        print(f"mission {m.path}", file=out)
-        print(f"  mafiles  {m.mafiles}", file=out)
-        if m.autoexec:
-            print(f"  autoexec {m.autoexec}" + (f" (glider {m.glider_name})"
-                                                if m.glider_name else ""), file=out)
-        if m.masterdata:
-            print(f"  masterdata {m.masterdata}", file=out)
-        if m.installed:
-            print(f"  installed {' '.join(m.installed)}", file=out)
-        if m.sensors:
-            print("sensors:", file=out)
-            for name, av in m.sensors.items():
-                print(f"  {name:34s} {_fmt(av.value):>14s}  ({av.unit or '-'})  "
-                      f"{av.where()}", file=out)
-        print("behaviors (highest priority first):", file=out)
-        for b in m.behaviors:
-            src = Path(b.file).name + f":{b.line}"
-            extra = f"  args from {Path(b.ma_file).name}" if b.ma_file else ""
-            print(f"  {b.instance}  [{src}]{extra}", file=out)
-            table = D.BEHAVIORS[b.name]
-            for name, av in b.args.items():
-                if args.changed and av.origin == "default":
-                    continue
-                ref = f"  -> {av.ref} (every cycle)" if av.ref else ""
-                print(f"      {name:30s} {_fmt(av.value):>14s}  "
-                      f"({av.unit or table[name].unit})  {av.where()}{ref}", file=out)
-            for i, w in enumerate(b.waypoints):
-                if w.units == 2:
-                    pos = f"lat {w.lat_deg:.6f} lon {w.lon_deg:.6f}  (DDMM {w.y:g} {w.x:g})"
-                elif w.units == 1:
-                    lat, lon = utm_to_latlon(w.utm_zd, w.utm_zc, w.x, w.y)
-                    pos = (f"lat {lat:.6f} lon {lon:.6f}  (UTM {w.utm_zd}"
-                           f"{utm_band_letter(w.utm_zc)} {w.x:g} E {w.y:g} N)")
-                else:
-                    pos = f"LMC x {w.x:g} m east, y {w.y:g} m north"
-                print(f"      waypoint {i}: {pos}  {Path(w.file).name}:{w.line}", file=out)
+    # problems first, in line order (parse_mission sorts them), then what the mission is
     for d in m.diagnostics:
-        print(d.one_line(), file=sys.stderr if d.level == "error" else out)
+        print(d.one_line(), file=sys.stderr if d.level == "error" else out, flush=True)
+    if not args.quiet:
+        _print_stack(m, args.changed, out)
     ne, nw = len(m.errors), len(m.warnings)
-    print(f"{ne} error(s), {nw} warning(s)", file=out)
+    kind = " (loadmission file: sensor lines only)" if m.is_loadmission else ""
+    print(f"{ne} error(s), {nw} warning(s){kind}", file=out)
     return 2 if ne else 0
+
+
+def _print_stack(m, changed: bool, out) -> None:
+    print(f"mission {m.path}  (profile {m.profile.name})", file=out)
+    print(f"  mafiles  {m.mafiles}", file=out)
+    if m.autoexec:
+        print(f"  autoexec {m.autoexec}" + (f" (glider {m.glider_name})"
+                                            if m.glider_name else ""), file=out)
+    if m.masterdata:
+        print(f"  masterdata {m.masterdata}", file=out)
+    if m.installed:
+        print(f"  installed {' '.join(m.installed)}", file=out)
+    if m.sensors:
+        print("sensors set:" if m.is_loadmission else "sensors:", file=out)
+        for name, av in m.sensors.items():
+            print(f"  {name:34s} {_fmt(av.value):>14s}  ({av.unit or '-'})  "
+                  f"{av.where()}", file=out)
+    if not m.behaviors:
+        return
+    print("behaviors (highest priority first):", file=out)
+    for b in m.behaviors:
+        src = Path(b.file).name + f":{b.line}"
+        extra = f"  args from {Path(b.ma_file).name}" if b.ma_file else ""
+        print(f"  {b.instance}  [{src}]{extra}", file=out)
+        table = m.profile.behaviors[b.name]
+        for name, av in b.args.items():
+            if changed and av.origin == "default":
+                continue
+            ref = f"  -> {av.ref} (every cycle)" if av.ref else ""
+            print(f"      {name:30s} {_fmt(av.value):>14s}  "
+                  f"({av.unit or table[name].unit})  {av.where()}{ref}", file=out)
+        for i, w in enumerate(b.waypoints):
+            print(f"      waypoint {i}: {_waypoint_text(w)}  {Path(w.file).name}:{w.line}",
+                  file=out)
+
+
+def _waypoint_text(w) -> str:
+    if w.units == 2:
+        return f"lat {w.lat_deg:.6f} lon {w.lon_deg:.6f}  (DDMM {w.y:g} {w.x:g})"
+    if w.units == 1:
+        lat, lon = utm_to_latlon(w.utm_zd, w.utm_zc, w.x, w.y)
+        return (f"lat {lat:.6f} lon {lon:.6f}  (UTM {w.utm_zd}"
+                f"{utm_band_letter(w.utm_zc)} {w.x:g} E {w.y:g} N)")
+    return f"LMC x {w.x:g} m east, y {w.y:g} m north"
 
 
 def _latlon(text: str):
@@ -128,7 +147,9 @@ def run_mission(args) -> int:
     from ..vehicles.params import load_vehicle
 
     lat, lon = _latlon(args.start)
-    mission = load_mission(args.file, args.mafiles, masterdata=args.masterdata)
+    mission = load_mission(args.file, args.mafiles, masterdata=args.masterdata,
+                           profile=args.profile)
+    mission.require_behaviors()
     for d in mission.warnings:
         print(d.one_line(), file=sys.stderr)
     params = load_vehicle(args.vehicle)
@@ -142,6 +163,7 @@ def run_mission(args) -> int:
                          thruster_power=g.electrical_power_w,
                          speed_through_water=g.speed_through_water_m_s, name="glider")
     ctrl = add_slocum_controller(b, g, nav.glider_status, mission, origin_latlon=(lat, lon),
+                                 profile=args.profile,
                                  log_dir=args.out)
     sim = make_simulator(b.Build())
     ctx = sim.get_mutable_context()

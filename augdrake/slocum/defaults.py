@@ -1,15 +1,27 @@
-"""augdrake's own masterdata-like defaults table (written for the project, baseline values of
-profile ``twr-10.5`` from the spec, section 8).
+"""augdrake's firmware tables: every behavior's b_args and every sensor with default and unit,
+per firmware profile (spec 8).
 
-Every behavior lists each b_arg with its default, its unit and, where the spec gives them,
-the allowed codes (``choices``) or a numeric range (``lo``/``hi``). Every sensor the controller
-reads or writes has a default and a unit. Names are lower case; look-ups are by name alone
-(units in mission files are documentation only).
+The table of profile ``twr-10.5`` is derived from the vendor's release-10.5 masterdata by
+``tools/derive_r105_tables.py`` (shipped as ``data/twr-10.5.json``; a test regenerates it from
+the vendor file), so it is complete: a name the firmware defines is never unknown. Over it lies
+augdrake's own knowledge that masterdata does not carry (the overlay below): allowed codes
+(``choices``, spec 10), ranges (``lo``/``hi``), which behaviors are simulated, and the arguments
+and sensors the simulator needs that release 10.5 does not define (they are marked
+``firmware=False``; a mission that sets one gets a warning naming the table).
+
+Defaults: masterdata wins over the overlay, except where ``_KEEP_SENSOR`` names a spec section
+that says otherwise, and for run-time state (``m_``/``c_``/``x_``/``cc_`` sensors), where the
+overlay value is the simulator's state before the first sample rather than a setting.
+Names are lower case; look-ups are by name alone (units in mission files are documentation).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+TABLE_DIR = Path(__file__).with_name("data")
 
 
 @dataclass(frozen=True)
@@ -20,6 +32,8 @@ class ArgDef:
     lo: float | None = None
     hi: float | None = None
     doc: str = ""
+    firmware: bool = True          # defined by the firmware's table (else an augdrake extension)
+    line: int | None = None        # masterdata line it was derived from
 
     @property
     def integral(self) -> bool:
@@ -113,7 +127,7 @@ def _inline_waypoints() -> dict[str, ArgDef]:
     return out
 
 
-BEHAVIORS: dict[str, dict[str, ArgDef]] = {
+_OVERLAY_BEHAVIORS: dict[str, dict[str, ArgDef]] = {
     "abend": {
         "overdepth": _a(10000, "m", doc="< 0 off; clipped to f_max_working_depth"),
         "overdepth_sample_time": _a(15, "sec"),
@@ -131,7 +145,7 @@ BEHAVIORS: dict[str, dict[str, ArgDef]] = {
         "max_wpt_distance": _a(-1, "m"),
         "vacuum_min": _a(4, "inHg"),
         "vacuum_max": _a(12, "inHg"),
-        "vacuum_max_sample_time": _a(120, "sec"),
+        "vacuum_sample_time": _a(120, "sec"),
         "remaining_charge_min": _a(10, "%"),
         "invalid_gps": _a(10, "nodim"),
         "leakdetect_sample_time": _a(60, "sec"),
@@ -211,7 +225,6 @@ BEHAVIORS: dict[str, dict[str, ArgDef]] = {
         "start_when": _a(0, "enum", choices=(0, 1, 2)),
         "wait_time": _a(720, "sec", lo=0),
         "max_thermal_charge_time": _a(1200, "sec"),
-        "max_charge_time": _a(1200, "sec"),
     },
     "sensors_in": {
         "c_att_time": _a(0, "sec"),
@@ -293,14 +306,26 @@ BEHAVIORS: dict[str, dict[str, ArgDef]] = {
         **_WHEN,
     },
 }
+# Behaviors the engine flies (engine.BEHAVIOR_CLASSES); every other one is parsed and logged
+# as not simulated.
+SIMULATED = ("abend", "surface", "goto_list", "goto_wpt", "yo", "dive_to", "climb_to",
+             "prepare_to_dive", "sensors_in", "set_heading", "drift_at_depth", "sample",
+             "nop_cmds", "mission_ender")
 # Parsed and logged as not simulated; never command a channel (spec 11.12).
 NOT_SIMULATED = ("pinger_on", "comatose", "compass_cal", "badd_b", "bconsci", "oob_abort")
 for _name in NOT_SIMULATED:
-    BEHAVIORS[_name] = {"start_when": _a(6 if _name == "oob_abort" else 0, "enum"),
+    _OVERLAY_BEHAVIORS[_name] = {"start_when": _a(6 if _name == "oob_abort" else 0, "enum"),
                         "when_secs": _a(120, "sec"), "end_action": _a(0, "enum")}
 
 # Behaviors whose missing args_from_file file is only a warning (science must not break flight).
 MA_OPTIONAL = ("sample",)
+# Argument files the firmware writes itself, so a card need not carry them: the under-ice
+# response creates goto_l99.ma from the last good GPS fixes (masterdata 10.5 line 594) and
+# yo99.ma with c_target_depth from x_stuck_depth (line 592); breadcr.mi reads both.
+GENERATED_MA = {"goto_l99.ma": "the glider's under-ice response writes it from the last good "
+                               "GPS fixes (masterdata line 594)",
+                "yo99.ma": "the glider's under-ice response writes it with c_target_depth "
+                           "from x_stuck_depth (masterdata line 592)"}
 
 
 @dataclass(frozen=True)
@@ -308,13 +333,15 @@ class SensorDef:
     default: float
     unit: str
     doc: str = ""
+    firmware: bool = True
+    line: int | None = None
 
 
 def _s(default, unit, doc=""):
     return SensorDef(float(default), unit, doc)
 
 
-SENSORS: dict[str, SensorDef] = {
+_OVERLAY_SENSORS: dict[str, SensorDef] = {
     # user settings
     "u_cycle_time": _s(4, "sec"),
     "u_low_power_cycle_time": _s(-1, "sec"),
@@ -463,16 +490,16 @@ SENSORS: dict[str, SensorDef] = {
     "x_surface_substate": _s(0, "enum"),
 }
 for _i in range(24):
-    SENSORS[f"u_mission_param_{chr(ord('a') + _i)}"] = _s(0, "X")
+    _OVERLAY_SENSORS[f"u_mission_param_{chr(ord('a') + _i)}"] = _s(0, "X")
 
 # Channels of the layered controller (spec 9.3).
 CHANNELS = ("heading", "pitch", "bpump", "thruster", "threng", "inflection", "depth_state",
             "mission_status")
 for _ch in CHANNELS:
-    SENSORS[f"cc_{_ch}_mode"] = _s(-1, "enum")
-    SENSORS[f"cc_{_ch}_value"] = _s(0, "X")
-    SENSORS[f"cc_final_{_ch}_mode"] = _s(-1, "enum")
-    SENSORS[f"cc_final_{_ch}_value"] = _s(0, "X")
+    _OVERLAY_SENSORS[f"cc_{_ch}_mode"] = _s(-1, "enum")
+    _OVERLAY_SENSORS[f"cc_{_ch}_value"] = _s(0, "X")
+    _OVERLAY_SENSORS[f"cc_final_{_ch}_mode"] = _s(-1, "enum")
+    _OVERLAY_SENSORS[f"cc_final_{_ch}_value"] = _s(0, "X")
 
 DEREF_BASE = 1_000_000
 DEREF_COUNT = 24
@@ -489,6 +516,130 @@ def deref_name(value: float) -> str | None:
                          f"{DEREF_BASE}..{DEREF_BASE + DEREF_COUNT - 1} (u_mission_param_a.._x) "
                          "exist")
     return f"u_mission_param_{chr(ord('a') + k)}"
+
+
+# --------------------------------------------------------------------------------------------
+# The derived firmware table under the overlay, and the profiles (spec 8.2)
+
+# Settings (u_/f_) whose masterdata default the spec overrides; every other setting takes the
+# masterdata value.
+_KEEP_SENSOR = {
+    "u_angle_of_attack": "spec 15.2: a fixed angle of attack stands in for the firmware's own "
+                         "calculation (masterdata u_calc_angle_of_attack 1; its 0 is the value "
+                         "before the first calculation)",
+    "u_ap_thruster_delta_cmd": "spec 12.5: thruster depth-rate steps of 10 % (masterdata 5)",
+    "f_thruster_max_v": "spec 12.5: mode 2 is % of 9 V (masterdata 9.7)",
+    "f_battpos_safety_max": "spec 12.2/12.6: battery travel +-0.45 in = 0.5 - 0.05 (masterdata "
+                            "0.45 - 0.068 would give +-0.382 in)",
+    "f_battpos_deadzone_width": "see f_battpos_safety_max",
+}
+# Run-time state: the overlay value is the simulator's state before the first sample (for
+# example m_gps_status 1 "no fix yet", m_vacuum 7 inHg so the vacuum check does not fire
+# before the first reading), not a firmware setting.
+_STATE_PREFIXES = ("m_", "c_", "x_", "cc_")
+
+
+def _entry_arg(e: dict) -> ArgDef:
+    ch = e.get("choices")
+    return ArgDef(float(e["default"]), e.get("unit", ""), tuple(ch) if ch else None,
+                  doc=e.get("doc", ""), line=e.get("line"))
+
+
+def _merge_arg(fw: ArgDef, own: ArgDef) -> ArgDef:
+    """Masterdata default, unit and line; the overlay's codes, range and doc."""
+    return replace(fw, choices=own.choices if own.choices is not None else fw.choices,
+                   lo=own.lo, hi=own.hi, doc=own.doc or fw.doc)
+
+
+def _merge_behaviors(table: dict) -> dict[str, dict[str, ArgDef]]:
+    out: dict[str, dict[str, ArgDef]] = {}
+    for name in list(table) + [b for b in _OVERLAY_BEHAVIORS if b not in table]:
+        fw = {k: _entry_arg(e) for k, e in table.get(name, {}).get("args", {}).items()}
+        own = _OVERLAY_BEHAVIORS.get(name, {})
+        args = {k: _merge_arg(a, own[k]) if k in own else a for k, a in fw.items()}
+        for k, a in own.items():
+            if k not in fw:
+                args[k] = replace(a, firmware=False)
+        out[name] = args
+    return out
+
+
+def _merge_sensors(table: dict, keep) -> dict[str, SensorDef]:
+    out = {k: SensorDef(float(e["default"]), e.get("unit", ""), e.get("doc", ""), True,
+                        e.get("line")) for k, e in table.items()}
+    for k, own in _OVERLAY_SENSORS.items():
+        fw = out.get(k)
+        if fw is None:
+            out[k] = replace(own, firmware=False)
+        elif k in keep or k.startswith(_STATE_PREFIXES):
+            out[k] = replace(fw, default=own.default)
+    return out
+
+
+@dataclass(frozen=True)
+class Profile:
+    """One firmware's tables and language switches (spec 8.2)."""
+    name: str
+    table: str                          # as warnings name it: "the twr-10.5 masterdata table"
+    behaviors: dict
+    sensors: dict
+    firmware_behaviors: frozenset       # behaviors the firmware table defines
+    mission_params: bool                # u_mission_param_a..x exist (values >= 1e6 refer)
+    mode_bits: bool                     # code 15 is the mission-mode bit test (spec 10.1)
+
+
+_BSD_SENSORS = tuple(f"u_mission_param_{chr(ord('a') + i)}" for i in range(24)) + (
+    "u_mission_mode", "u_mission_mode_clear")
+
+
+def build_profile(name: str, table: dict, label: str, *, keep: bool = True) -> Profile:
+    """A profile from a derived table (``twr-10.5.json`` or a user masterdata read by
+    masterdata.read_masterdata) under the overlay. ``name`` "bsd" adds the backseat sensors
+    and the mode-bit code 15 (plus 5, never, which mode-bit behaviors pair with it) to every
+    start_when/stop_when list (spec 8.2, 10.1, 18). ``keep`` False (a user's masterdata):
+    the file's settings win over the spec's choices in ``_KEEP_SENSOR``."""
+    behaviors = _merge_behaviors(table.get("behaviors", {}))
+    sensors = _merge_sensors(table.get("sensors", {}), _KEEP_SENSOR if keep else {})
+    bsd = name == "bsd"
+    if bsd:
+        for k in _BSD_SENSORS:
+            sensors[k] = replace(sensors[k], firmware=True)
+        for args in behaviors.values():
+            for k in ("start_when", "stop_when"):
+                a = args.get(k)
+                if a is not None and a.choices is not None:
+                    args[k] = replace(a, choices=tuple(sorted(set(a.choices) | {5, 15})))
+    return Profile(name, label, behaviors, sensors,
+                   frozenset(table.get("behaviors", {})), mission_params=bsd, mode_bits=bsd)
+
+
+def load_table(name: str = "twr-10.5") -> dict:
+    """The shipped derived table (written by tools/derive_r105_tables.py)."""
+    return json.loads((TABLE_DIR / f"{name}.json").read_text())
+
+
+_R105 = load_table("twr-10.5")
+PROFILES: dict[str, Profile] = {
+    "twr-10.5": build_profile("twr-10.5", _R105, "the twr-10.5 masterdata table"),
+    "bsd": build_profile("bsd", _R105, "the bsd table (twr-10.5 masterdata with the backseat "
+                                       "parameters and mode bits)"),
+}
+PROFILE_NAMES = tuple(PROFILES)
+
+
+def get_profile(name: str) -> Profile:
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"unknown firmware profile '{name}' (one of "
+                         f"{', '.join(PROFILE_NAMES)})") from None
+
+
+BEHAVIORS: dict[str, dict[str, ArgDef]] = PROFILES["twr-10.5"].behaviors
+SENSORS: dict[str, SensorDef] = PROFILES["twr-10.5"].sensors
+# The sensors the simulator models: its controller state starts from these (the other ~2,400
+# masterdata sensors are known to the parser and created when a mission sets one).
+ENGINE_SENSORS: dict[str, SensorDef] = {k: SENSORS[k] for k in _OVERLAY_SENSORS}
 
 
 def ma_filename(behavior: str, n: int) -> str:

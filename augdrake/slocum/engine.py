@@ -909,17 +909,19 @@ class SlocumEngine:
     _SHARED = ("mission", "frame")
 
     def __init__(self, mission: Mission, *, origin_latlon: tuple[float, float] | None = None,
-                 profile: str = "twr-10.5", epoch: float = DEFAULT_EPOCH,
+                 profile: str | None = None, epoch: float = DEFAULT_EPOCH,
                  comms_delay_s: float = 60.0, stack_idle: str = "any",
                  initial_wpt_rule: str = "closest", lmc_rotation: str = "magnetic",
                  device_check: bool = True, thruster_installed: bool = True):
-        """``profile``: firmware profile (spec 8.2). Open-question switches (spec 20):
+        """``profile``: firmware profile (spec 8.2; default: the one the mission was parsed
+        with). Open-question switches (spec 20):
         ``stack_idle`` "any" (project rule) or "all" (literal reading of code 1);
         ``initial_wpt_rule`` "closest" or "midpoint" (waypoint after the closest leg
         midpoint) for initial_wpt -2; ``lmc_rotation`` "magnetic" (LMC y = magnetic north) or
         "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion.
         ``thruster_installed``: the vehicle has a thruster (every augdrake vehicle model carries
         one; False disables the surface thruster burst)."""
+        profile = profile or mission.profile.name
         for name, v, ok in (("profile", profile, ("twr-10.5", "bsd")),
                             ("stack_idle", stack_idle, ("any", "all")),
                             ("initial_wpt_rule", initial_wpt_rule, ("closest", "midpoint")),
@@ -939,9 +941,7 @@ class SlocumEngine:
         self.comms_delay_s = comms_delay_s
         self.origin_latlon = origin_latlon
         self.frame: LocalFrame | None = None
-        s = {k: v.default for k, v in D.SENSORS.items()}
-        for k, av in mission.sensors.items():
-            s[k] = av.value
+        s = mission.initial_sensors()   # the modelled sensors, at the profile's defaults
         if profile == "bsd":
             s.setdefault("u_mission_mode", 0.0)
         self.s = s

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import InputError
 from ..geo import check_utm, utm_band_latitudes, utm_band_letter, utm_to_latlon
 from . import defaults as D
+from .masterdata import read_masterdata
 
 INVALID_LATLON = 69696969.0
 
@@ -52,14 +53,8 @@ class ArgValue:
     origin: str                 # "default" | "masterdata" | "autoexec" | "mi" | "ma"
     file: str | None = None
     line: int | None = None
-
-    @property
-    def ref(self) -> str | None:
-        """u_mission_param_* name if the value is an indirect reference (spec 7)."""
-        try:
-            return D.deref_name(self.value)
-        except ValueError:
-            return None
+    # u_mission_param_* the value refers to (spec 7), decided by the parser under the profile
+    ref: str | None = None
 
     def where(self) -> str:
         if self.origin == "default":
@@ -98,6 +93,7 @@ class BehaviorSpec:
     args: dict[str, ArgValue] = field(default_factory=dict)
     ma_file: str | None = None
     waypoints: list[Waypoint] = field(default_factory=list)
+    generated_ma: str | None = None         # a firmware-written .ma not on the card yet
 
     @property
     def instance(self) -> str:
@@ -118,7 +114,7 @@ class Mission:
     autoexec: str | None = None
     mafiles: str | None = None
     masterdata: str | None = None
-    md_behaviors: dict = field(default_factory=dict, repr=False)
+    profile: D.Profile = field(default_factory=lambda: D.PROFILES["twr-10.5"], repr=False)
 
     @property
     def name(self) -> str:
@@ -138,12 +134,43 @@ class Mission:
             more = f" (and {len(self.errors) - 1} more errors)" if len(self.errors) > 1 else ""
             raise InputError(d.message + more, file=d.file, line=d.line, field=d.field)
 
+    @property
+    def is_loadmission(self) -> bool:
+        """A "loadmission" file: sensor lines only, no behaviors (sci_on.mi, loadsim.mi ...).
+        GliderDOS applies it with ``loadmission``; it has nothing to fly."""
+        return not self.behaviors and not self.errors
+
+    def require_behaviors(self) -> None:
+        """For flying: a loadmission file is valid but has no behavior stack, and a mission
+        that reads a firmware-written .ma (breadcr.mi) needs that file first."""
+        if not self.behaviors:
+            raise InputError(f"{Path(self.path).name} sets {len(self.sensors)} sensor(s) and has "
+                             "no behaviors (a loadmission file): nothing to fly; apply it with "
+                             "the console's 'loadmission' or put its sensor lines in the "
+                             "mission", file=self.path)
+        for b in self.behaviors:
+            if b.generated_ma:
+                raise InputError(f"{b.instance} reads {b.generated_ma}, which the glider "
+                                 f"writes itself ({D.GENERATED_MA[b.generated_ma]}); put one "
+                                 f"in {self.mafiles} to fly this mission", file=self.path,
+                                 line=b.line, field="args_from_file")
+
     def sensor(self, name: str) -> float:
-        """Initial value of a sensor after all file layers (defaults table otherwise)."""
+        """Initial value of a sensor after all file layers (the profile's table otherwise)."""
         name = name.lower()
         if name in self.sensors:
             return self.sensors[name].value
-        return D.SENSORS[name].default
+        return self.profile.sensors[name].default
+
+    def initial_sensors(self) -> dict[str, float]:
+        """The controller's sensor state at load: every sensor the simulator models, at the
+        profile's default (a --masterdata file's, if given), under the mission's layers."""
+        table = self.profile.sensors
+        s = {k: table[k].default if k in table else v.default
+             for k, v in D.ENGINE_SENSORS.items()}
+        for k, av in self.sensors.items():
+            s[k] = av.value
+        return s
 
     @property
     def deep_pump(self) -> bool:
@@ -183,8 +210,11 @@ def check_ddmm(v: float, kind: str) -> str | None:
 class _Ctx:
     """Diagnostics sink for one parse."""
 
-    def __init__(self, strict: bool):
-        self.strict = strict
+    def __init__(self, strict: bool = False, lenient: bool = False,
+                 profile: D.Profile | None = None):
+        self.strict = strict        # names not in the firmware's table are errors
+        self.lenient = lenient      # disallowed codes and stray tokens are only warnings
+        self.profile = profile or D.PROFILES["twr-10.5"]
         self.diags: list[Diagnostic] = []
 
     def error(self, msg, file=None, line=None, field=None):
@@ -196,8 +226,15 @@ class _Ctx:
     def info(self, msg, file=None, line=None, field=None):
         self.diags.append(Diagnostic("info", msg, file, line, field))
 
-    def strict_error(self, msg, file=None, line=None, field=None):
-        (self.error if self.strict else self.warn)(msg, file, line, field)
+    def value_error(self, msg, file=None, line=None, field=None):
+        """A wrong value or token: an error, a warning only when lenient."""
+        (self.warn if self.lenient else self.error)(msg, file, line, field)
+
+    def not_in_table(self, what, file=None, line=None, field=None):
+        """A name the selected firmware's table does not define: a warning, an error only
+        when strict (issue 21: the glider may know names a table lacks)."""
+        (self.error if self.strict else self.warn)(
+            f"{what} is not in {self.profile.table}", file, line, field)
 
 
 def _read_lines(path: Path, ctx: _Ctx) -> list[tuple[int, str, str]]:
@@ -260,7 +297,7 @@ def _name_value(tokens: list[str], file, line, ctx, what: str):
         ctx.error(f"value '{tokens[1]}' is not a number", file, line, name)
         return None
     if len(tokens) > 2:
-        ctx.strict_error(f"unexpected text after the value: '{' '.join(tokens[2:])}'",
+        ctx.value_error(f"unexpected text after the value: '{' '.join(tokens[2:])}'",
                          file, line, name)
     return name, unit, value
 
@@ -294,7 +331,7 @@ def parse_ma(path: Path, behavior: str, ctx: _Ctx) -> _MaContent:
                 return out
             header_seen = True
             if m.group(1).lower() != behavior:
-                ctx.strict_error(f"file is for behavior '{m.group(1)}' but is included by "
+                ctx.value_error(f"file is for behavior '{m.group(1)}' but is included by "
                                  f"'{behavior}'", f, ln, "behavior_name")
             continue
         tag = re.match(r"^<\s*(start|end)\s*:\s*(b_arg|waypoints)\s*>$", low)
@@ -408,7 +445,7 @@ def _parse_mi_lines(path: Path, ctx: _Ctx, *, allow_config: bool):
                 continue
             name = tokens[1].lower()
             if len(tokens) > 2:
-                ctx.strict_error(f"unexpected text after the behavior name: "
+                ctx.value_error(f"unexpected text after the behavior name: "
                                  f"'{' '.join(tokens[2:])}'", f, ln, name)
             behaviors.append(_RawBehavior(name, len(behaviors) + 1, ln))
         elif kw == "b_arg:":
@@ -442,22 +479,43 @@ def _parse_mi_lines(path: Path, ctx: _Ctx, *, allow_config: bool):
     return behaviors, sensors, glider_name, installed
 
 
-def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str) -> ArgValue:
+def _reference(ctx: _Ctx, mission: "Mission", name: str, av: ArgValue) -> str | None:
+    """The u_mission_param_* a value >= 1,000,000 refers to, or None for a plain number
+    (spec 7, 8.2). References exist in a profile that has the parameters (bsd) or, in one
+    that does not (twr-10.5), when the mission defines the parameter itself; otherwise the
+    value is a number (release 10.5 stock missions write when_secs 8640000, max_wpt_distance
+    5e9)."""
+    f, ln = av.file, av.line
+    try:
+        ref = D.deref_name(av.value)
+    except ValueError as e:
+        if not ctx.profile.mission_params:
+            return None
+        hint = ""
+        if name.startswith(("wpt_x", "wpt_y")):
+            # a UTM northing north of ~9 N is >= 1e6 too: the language cannot say it
+            hint = ("; a UTM coordinate this large cannot be written as a literal (values "
+                    ">= 1,000,000 are references): set it in a u_mission_param "
+                    "(sensor: u_mission_param_a(X) ...) and give its reference, e.g. "
+                    "1000000, to goto_wpt")
+        ctx.error(str(e) + hint, f, ln, name)
+        return None
+    if ctx.profile.mission_params or ref in mission.sensors:
+        return ref
+    ctx.info(f"{av.value:g} would refer to {ref}, but profile {ctx.profile.name} has no "
+             f"u_mission_param sensors and the mission does not set {ref}: read as the number "
+             f"{av.value:g} (use profile bsd, or set the sensor)", f, ln, name)
+    return None
+
+
+def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str,
+                 mission: "Mission") -> ArgValue:
     """Range/code checks of one b_arg; returns the (possibly rounded) value."""
     f, ln = av.file, av.line
-    if av.value >= D.DEREF_BASE:
-        try:
-            D.deref_name(av.value)
-        except ValueError as e:
-            hint = ""
-            if name.startswith(("wpt_x", "wpt_y")):
-                # a UTM northing north of ~9 N is >= 1e6 too: the language cannot say it
-                hint = ("; a UTM coordinate this large cannot be written as a literal (values "
-                        ">= 1,000,000 are references): set it in a u_mission_param "
-                        "(sensor: u_mission_param_a(X) ...) and give its reference, e.g. "
-                        "1000000, to goto_wpt")
-            ctx.error(str(e) + hint, f, ln, name)
-        return av          # resolved every cycle; range checks do not apply
+    if av.value >= D.DEREF_BASE and av.origin != "default":
+        ref = _reference(ctx, mission, name, av)
+        if ref is not None:
+            return replace(av, ref=ref)      # resolved every cycle; range checks do not apply
     v = av.value
     if adef.integral and v != round(v):
         ctx.warn(f"value {v:g} should be a whole number ({adef.unit}); using "
@@ -465,8 +523,9 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str) ->
         v = float(int(round(v)))
         av = ArgValue(v, av.unit, av.origin, f, ln)
     if adef.choices is not None and int(v) not in adef.choices:
-        ctx.strict_error(f"{int(v)} is not an allowed code for {behavior} (allowed: "
-                         f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
+        ctx.value_error(f"{int(v)} is not an allowed code for {behavior} in profile "
+                        f"{ctx.profile.name} (allowed: "
+                        f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
     if adef.lo is not None and v < adef.lo:
         ctx.error(f"{v:g} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
     if adef.hi is not None and v > adef.hi:
@@ -486,39 +545,50 @@ def _default_autoexec(mi: Path) -> Path | None:
 
 
 def _load_masterdata(path: Path, ctx: _Ctx, mission: Mission) -> None:
-    """A user-supplied masterdata-format file (.mi grammar: ``behavior:`` blocks listing
-    default b_args, ``sensor:`` lines): the lowest layer, replacing augdrake's defaults so a
-    mission runs with a particular firmware's values (spec 8.1)."""
-    if not path.is_file():
-        ctx.error("masterdata file not found", str(path))
+    """A firmware's own masterdata file, read exactly as the vendor ships it
+    (masterdata.read_masterdata): its table replaces the profile's (same overlay, same
+    language switches), so a mission is checked and flown against that firmware (spec 8.1)."""
+    try:
+        md = read_masterdata(path)
+    except OSError as e:
+        ctx.error(f"masterdata file cannot be read ({e.strerror or e})", str(path))
         return
-    behaviors, sensors, _g, _i = _parse_mi_lines(path, ctx, allow_config=True)
-    for name, av in sensors.items():
-        mission.sensors[name] = ArgValue(av.value, av.unit, "masterdata", av.file, av.line)
-    for rb in behaviors:
-        if rb.name not in D.BEHAVIORS:
-            ctx.info(f"masterdata behavior '{rb.name}' is not simulated (ignored)", str(path),
-                     rb.line)
-            continue
-        block = mission.md_behaviors.setdefault(rb.name, {})
-        for name, av in rb.args.items():
-            block[name] = ArgValue(av.value, av.unit, "masterdata", av.file, av.line)
+    for ln, msg in md.problems:
+        ctx.info(msg, str(path), ln)
+    if not md.sensors and not md.behaviors:
+        ctx.error("no sensor: or behavior: definitions: not a masterdata file", str(path))
+        return
+    base = ctx.profile
+    ctx.profile = D.build_profile(base.name, md.as_dict(),
+                                  f"the masterdata table {path.name}", keep=False)
+    for name, ln in md.behavior_lines.items():
+        if name not in D.SIMULATED:
+            ctx.info(f"masterdata behavior '{name}' is not simulated (parsed, never "
+                     "commands)", str(path), ln)
+    mission.profile = ctx.profile
     mission.masterdata = str(path)
 
 
-def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
-                  masterdata=None) -> Mission:
+def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
+                  lenient: bool = False, masterdata=None, profile: str = "twr-10.5") -> Mission:
     """Parse and lint a mission; every problem becomes a Diagnostic (nothing raised for bad
-    content; a missing .mi file is an InputError). ``masterdata``: optional firmware
-    defaults file, the lowest layer under augdrake's own table."""
+    content; a missing .mi file is an InputError), errors and warnings in line order.
+    ``profile``: firmware profile (spec 8.2) whose table names are checked against;
+    ``masterdata``: a vendor masterdata file that replaces the profile's table. ``strict``:
+    names not in the table are errors (else warnings); ``lenient``: disallowed codes and
+    stray tokens are warnings (else errors)."""
     path = Path(path)
     if not path.is_file():
         raise InputError("mission file not found", file=str(path))
-    ctx = _Ctx(strict)
+    try:
+        prof = D.get_profile(profile)
+    except ValueError as e:
+        raise InputError(str(e), field="profile") from None
+    ctx = _Ctx(strict, lenient, prof)
     mafiles = Path(mafiles) if mafiles else _default_mafiles(path)
     if autoexec is None:
         autoexec = _default_autoexec(path)
-    mission = Mission(str(path), mafiles=str(mafiles))
+    mission = Mission(str(path), mafiles=str(mafiles), profile=prof)
     if masterdata is not None:
         _load_masterdata(Path(masterdata), ctx, mission)
 
@@ -542,32 +612,46 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
         if spec is not None:
             mission.behaviors.append(spec)
 
+    table = ctx.profile.sensors
     for name, av in mission.sensors.items():
-        if name not in D.SENSORS and not name.startswith(("sci_", "u_", "s_", "xs_")):
-            ctx.warn("unknown sensor (created as a user sensor)", av.file, av.line, name)
-        elif name not in D.SENSORS:
-            ctx.info("sensor not in augdrake's defaults table (created)", av.file, av.line,
-                     name)
+        sd = table.get(name)
+        if sd is None:
+            ctx.not_in_table("sensor", av.file, av.line, name)
+        elif not sd.firmware:
+            ctx.not_in_table("sensor (augdrake models it)", av.file, av.line, name)
 
-    if raw_behaviors and not any(b.name == "abend" for b in raw_behaviors):
+    if not raw_behaviors:
+        # a loadmission file (GliderDOS 'loadmission'): sensor lines only
+        ctx.info(f"loadmission file: no behaviors; sets {len(mission.sensors)} sensor(s)",
+                 str(path))
+    elif not any(b.name == "abend" for b in raw_behaviors):
         ctx.warn("mission has no abend behavior: it will abort at start with "
                  "MS_ABORT_NO_ABEND_BEHAVIOR (31)", str(path))
-    elif raw_behaviors and raw_behaviors[0].name != "abend":
+    elif raw_behaviors[0].name != "abend":
         ctx.warn("abend is not the first behavior (it should have the highest priority)",
                  str(path), raw_behaviors[0].line)
-    if not raw_behaviors:
-        ctx.error("mission has no behaviors", str(path))
     _altimeter_checks(ctx, mission)
-    mission.diagnostics = ctx.diags
+    mission.diagnostics = _in_line_order(ctx.diags)
     return mission
+
+
+def _in_line_order(diags: list[Diagnostic]) -> list[Diagnostic]:
+    """Files in the order they were first reported, lines in order within each file (a
+    problem of a whole file after its line problems); stable otherwise."""
+    rank: dict = {}
+    for d in diags:
+        rank.setdefault(d.file, len(rank))
+    return sorted(diags, key=lambda d: (rank[d.file], d.line is None, d.line or 0))
 
 
 _ALTITUDE_ARGS = ("d_target_altitude", "c_target_altitude", "target_altitude")
 
 
 def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
-    """An altitude target needs pings: c_alt_time < 0 (sensors_in's default) keeps the altimeter
-    off on the glider, and here too (spec 11.8), so the check would never fire."""
+    """An altitude target needs pings: c_alt_time < 0 (sensors_in's default) keeps augdrake's
+    altimeter off (spec 11.8), so the check would never fire. A note, not a warning: the
+    release-10.5 stock missions all leave c_alt_time -1 and the real glider still pings by its
+    own rule near the bottom (issue 21 section 2), so the mission is not at fault."""
     settings = [b.args["c_alt_time"] for b in mission.behaviors
                 if b.name == "sensors_in" and "c_alt_time" in b.args]
     if "c_alt_time" in mission.sensors:
@@ -579,7 +663,7 @@ def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
             av = b.args.get(arg)
             if av is not None and av.value > 0:
                 given = av.file is not None
-                ctx.warn(f"the {b.name} altitude target ({av.value:g} m"
+                ctx.info(f"the {b.name} altitude target ({av.value:g} m"
                          f"{'' if given else ', its default'}) needs altimeter pings, but "
                          "c_alt_time is off (< 0) in this mission, so it never fires (set "
                          "b_arg: c_alt_time(sec) 0 in sensors_in)",
@@ -589,27 +673,21 @@ def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
 def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
                       mission: Mission) -> BehaviorSpec | None:
     f = str(mi)
-    table = D.BEHAVIORS.get(rb.name)
+    table = ctx.profile.behaviors.get(rb.name)
     if table is None:
-        known = ", ".join(sorted(D.BEHAVIORS))
+        known = ", ".join(sorted(ctx.profile.behaviors))
         ctx.error(f"unknown behavior '{rb.name}' (known: {known})", f, rb.line, rb.name)
         return None
+    if rb.name not in ctx.profile.firmware_behaviors:
+        ctx.not_in_table(f"behavior {rb.name}", f, rb.line, rb.name)
     spec = BehaviorSpec(rb.name, rb.index, f, rb.line)
-    # defaults (augdrake's table, then a user masterdata file), then .mi
-    args = {k: ArgValue(a.default, a.unit, "default") for k, a in table.items()}
-    md = mission.md_behaviors.get(rb.name)
-    if md:
-        table = dict(table)
-        for name, av in md.items():
-            if name not in table:   # firmware arguments we do not model: accepted, no effect
-                table[name] = D.ArgDef(av.value, av.unit or "X")
-            args[name] = av
+    # defaults (the profile's table: masterdata under augdrake's overlay), then .mi
+    md = mission.masterdata
+    args = {k: ArgValue(a.default, a.unit, "masterdata", md, a.line) if md and a.line
+            else ArgValue(a.default, a.unit, "default") for k, a in table.items()}
     for name, av in rb.args.items():
-        if name not in table:
-            ctx.strict_error(f"behavior {rb.name} has no argument '{name}'", av.file, av.line,
-                             name)
-            continue
-        args[name] = av
+        if _arg_known(ctx, rb.name, table, name, av):
+            args[name] = av
     # args_from_file
     afv = rb.args.get("args_from_file")
     if afv is not None and "args_from_file" in table and afv.value >= 0:
@@ -622,7 +700,11 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
             p = _find_case_insensitive(mafiles, fname)
             if p is None:
                 msg = (f"{rb.name} needs argument file {fname}, not found in {mafiles}")
-                if rb.name in D.MA_OPTIONAL:
+                if fname in D.GENERATED_MA:
+                    spec.generated_ma = fname
+                    ctx.warn(f"{msg}: {D.GENERATED_MA[fname]}, so the mission flies only "
+                             "after that", afv.file, afv.line, "args_from_file")
+                elif rb.name in D.MA_OPTIONAL:
                     ctx.warn(msg, afv.file, afv.line, "args_from_file")
                 else:
                     ctx.error(msg, afv.file, afv.line, "args_from_file")
@@ -630,9 +712,7 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
                 spec.ma_file = str(p)
                 ma = parse_ma(p, rb.name, ctx)
                 for name, av in ma.args.items():
-                    if name not in table:
-                        ctx.strict_error(f"behavior {rb.name} has no argument '{name}'",
-                                         av.file, av.line, name)
+                    if not _arg_known(ctx, rb.name, table, name, av):
                         continue
                     if name == "args_from_file":
                         ctx.warn("args_from_file inside a .ma file is ignored", av.file,
@@ -653,9 +733,9 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
     elif afv is not None and "args_from_file" not in table:
         pass  # already reported as unknown argument
     for name in list(args):
-        args[name] = _check_value(ctx, name, args[name], table[name], rb.name)
+        args[name] = _check_value(ctx, name, args[name], table[name], rb.name, mission)
     spec.args = args
-    if rb.name == "goto_list":
+    if rb.name == "goto_list" and spec.generated_ma is None:
         _goto_list_checks(ctx, spec, rb, f)
     elif rb.name == "set_heading":
         hv = args["heading_value"]
@@ -679,9 +759,23 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
     for prefix in ("", "d_", "c_"):
         ub = args.get(prefix + "use_bpump")
         if ub is not None and ub.value == 0 and ub.origin != "default":
-            ctx.warn("autoballast (use_bpump 0) is not implemented; flying it as absolute "
+            # augdrake's limitation, not the mission's fault: a note, not a warning
+            ctx.info("autoballast (use_bpump 0) is not implemented; flying it as absolute "
                      "(mode 2) with the bpump_value", ub.file, ub.line, prefix + "use_bpump")
     return spec
+
+
+def _arg_known(ctx: _Ctx, behavior: str, table: dict, name: str, av: ArgValue) -> bool:
+    """Whether a given b_arg is used. Not in the firmware's table: a warning (error when
+    strict); an argument augdrake alone defines is still used, an unknown one ignored."""
+    adef = table.get(name)
+    if adef is None:
+        ctx.not_in_table(f"{behavior} argument {name} (ignored)", av.file, av.line, name)
+        return False
+    if not adef.firmware:
+        ctx.not_in_table(f"{behavior} argument {name} (augdrake uses it)", av.file, av.line,
+                         name)
+    return True
 
 
 def _check_utm_zone(ctx, args, f, rb) -> bool:
@@ -790,9 +884,10 @@ def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
                   "closest)", av.file or f, av.line or rb.line, "initial_wpt")
 
 
-def load_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
-                 masterdata=None) -> Mission:
+def load_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
+                 masterdata=None, profile: str = "twr-10.5") -> Mission:
     """Parse a mission for flying: raise the first error as an InputError."""
-    m = parse_mission(path, mafiles, autoexec, strict=strict, masterdata=masterdata)
+    m = parse_mission(path, mafiles, autoexec, strict=strict, masterdata=masterdata,
+                      profile=profile)
     m.raise_errors()
     return m

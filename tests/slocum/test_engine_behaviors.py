@@ -20,7 +20,7 @@ WH = REPO / "missions" / "woods_hole"
 LAT0, LON0 = 41.52, -70.68
 
 
-def card(tmp_path, text, ma=None):
+def card(tmp_path, text, ma=None, profile="twr-10.5"):
     for d in ("mafiles", "config"):
         shutil.copytree(WH / d, tmp_path / d)
     for name, body in (ma or {}).items():
@@ -28,7 +28,7 @@ def card(tmp_path, text, ma=None):
     (tmp_path / "missions").mkdir()
     p = tmp_path / "missions" / "b.mi"
     p.write_text(text)
-    return load_mission(p)
+    return load_mission(p, profile=profile)
 
 
 def test_drift_at_depth_hovers_in_band_then_completes(tmp_path):
@@ -90,7 +90,7 @@ def test_thruster_power_servo_and_inflection_holdoff():
     assert changes
 
 
-def _bsd_mission(tmp_path):
+def _bsd_mission(tmp_path, profile):
     return card(tmp_path, """behavior: abend
 behavior: set_heading                  # BSD heading while mode bit 1 is set
     b_arg: use_heading(enum) 1
@@ -108,11 +108,11 @@ behavior: yo
 behavior: prepare_to_dive
     b_arg: wait_time(s) 0
 behavior: sensors_in
-""")
+""", profile=profile)
 
 
 def test_code_15_is_a_mission_mode_test_in_profile_bsd(tmp_path):
-    m = _bsd_mission(tmp_path)
+    m = _bsd_mission(tmp_path, "bsd")
     eng = SlocumEngine(m, profile="bsd")
     s = CrudePlant(LAT0, LON0).sensors()
     eng.step(0.0, s)
@@ -127,7 +127,7 @@ def test_code_15_is_a_mission_mode_test_in_profile_bsd(tmp_path):
 
 
 def test_code_15_is_a_waypoint_distance_test_in_profile_twr(tmp_path):
-    m = _bsd_mission(tmp_path)
+    m = _bsd_mission(tmp_path, "twr-10.5")
     eng = SlocumEngine(m)
     s = CrudePlant(LAT0, LON0).sensors()
     eng.put("u_mission_mode", 2)

@@ -25,14 +25,14 @@ WH = REPO / "missions" / "woods_hole"
 LAT0, LON0 = 41.52, -70.68
 
 
-def wh_card(tmp_path, mi_text):
+def wh_card(tmp_path, mi_text, profile="twr-10.5"):
     """A flight card with the Woods Hole mafiles/config and our own .mi."""
     for d in ("mafiles", "config"):
         shutil.copytree(WH / d, tmp_path / d)
     (tmp_path / "missions").mkdir()
     p = tmp_path / "missions" / "t.mi"
     p.write_text(mi_text)
-    return load_mission(p)
+    return load_mission(p, profile=profile)
 
 
 @pytest.fixture(scope="module")
@@ -338,7 +338,7 @@ behavior: prepare_to_dive
 
 # ------------------------------------------------------------------ autopilots, aiming, BSD
 
-def _heading_run(tmp_path, heading_value, t_end=1200, magvar=0.0):
+def _heading_run(tmp_path, heading_value, t_end=1200, magvar=0.0, profile="twr-10.5"):
     m = wh_card(tmp_path, f"""behavior: abend
 behavior: set_heading
     b_arg: use_heading(enum) 1
@@ -348,7 +348,7 @@ behavior: yo
 behavior: prepare_to_dive
     b_arg: wait_time(s) 0
 behavior: sensors_in
-""")
+""", profile)
     eng = SlocumEngine(m)
     plant = CrudePlant(LAT0, LON0, magvar=magvar, heading=0.0)
     return eng, plant, *fly(eng, plant, t_end, record=["m_heading", "c_fin", "m_hdg_error"])
@@ -366,7 +366,8 @@ def test_heading_autopilot_90deg_step_converges(tmp_path):
 
 
 def test_mission_param_dereference_retargets_every_cycle(tmp_path):
-    eng, plant, events, rows = _heading_run(tmp_path, 1000000, t_end=8)
+    # references need the u_mission_param sensors: profile bsd (spec 7, 8.2)
+    eng, plant, events, rows = _heading_run(tmp_path, 1000000, t_end=8, profile="bsd")
     s = plant.sensors()
     eng.put("u_mission_param_a", 2.0)
     eng.step(12.0, s)

@@ -187,21 +187,49 @@ behavior: yo
 behavior: dive_to
     b_arg: target_depth(m) 1000024
 """
-    m = parse_mission(card(tmp_path, mi))
+    p = card(tmp_path, mi)
+    m = parse_mission(p, profile="bsd")
     sh, yo = m.behaviors[1], m.behaviors[2]
     assert sh.args["heading_value"].ref == "u_mission_param_a"
     assert yo.args["d_target_depth"].ref == "u_mission_param_x"
     assert yo.args["c_target_depth"].ref is None
     assert [(d.field, d.line) for d in m.errors] == [("target_depth", 10)]
     assert "u_mission_param_a.._x" in m.errors[0].message
+    # release 10.5 has no u_mission_param sensors: the same values are plain numbers
+    m = parse_mission(p)
+    assert not m.errors
+    sh, yo, dt = m.behaviors[1], m.behaviors[2], m.behaviors[3]
+    assert sh.args["heading_value"].ref is None and sh.args["heading_value"].value == 1e6
+    assert dt.args["target_depth"].ref is None and dt.args["target_depth"].value == 1000024
+    assert [d.field for d in m.diagnostics if "would refer to" in d.message] == [
+        "heading_value", "d_target_depth"]
+
+
+def test_deref_in_twr_when_the_mission_sets_the_parameter(tmp_path):
+    """Spec 8.2: in twr-10.5 the dereference still works for a parameter the user defines."""
+    mi = "sensor: u_mission_param_c(X) 25\n" + BASE + \
+        "behavior: yo\n    b_arg: d_target_depth(m) 1000002\n    b_arg: c_target_depth(m) 1000003\n"
+    m = parse_mission(card(tmp_path, mi))
+    yo = m.behaviors[1].args
+    assert yo["d_target_depth"].ref == "u_mission_param_c" and yo["c_target_depth"].ref is None
+    # the sensor itself is not a 10.5 one: said so, by the table's name
+    assert [d.message for d in m.warnings if d.field == "u_mission_param_c"] == [
+        "sensor (augdrake models it) is not in the twr-10.5 masterdata table"]
+    (tmp_path / "b").mkdir()
+    assert not [d for d in parse_mission(card(tmp_path / "b", mi), profile="bsd").warnings
+                if d.field == "u_mission_param_c"]
 
 
 def test_strict_vs_lenient(tmp_path):
     mi = BASE + "behavior: yo\n    b_arg: d_targt_depth(m) 30 extra\n"
     p = card(tmp_path, mi)
-    strict = parse_mission(p)
-    assert len(strict.errors) == 2
-    lenient = parse_mission(p, strict=False)
+    # an argument the table lacks is a warning naming the table; stray text stays an error
+    m = parse_mission(p)
+    assert [(d.level, d.field) for d in m.diagnostics if d.line == 4] == [
+        ("error", "d_targt_depth"), ("warning", "d_targt_depth")]
+    assert "not in the twr-10.5 masterdata table" in m.warnings[0].message
+    assert len(parse_mission(p, strict=True).errors) == 2
+    lenient = parse_mission(p, lenient=True)
     assert not lenient.errors and len(lenient.warnings) >= 2
 
 
@@ -234,12 +262,14 @@ def test_shipped_missions_are_clean():
 
 def test_broken_mission_reports_every_bad_line():
     m = parse_mission(MISSIONS / "broken/missions/broken.mi")
-    got = sorted((Path(d.file).name, d.line) for d in m.errors)
-    assert got == [("broken.mi", 4), ("broken.mi", 6), ("broken.mi", 10), ("broken.mi", 11),
-                   ("broken.mi", 12), ("broken.mi", 14), ("goto_l31.ma", 8)]
-    # and the yo's default 5 m altitude target with the altimeter off (sensors_in's default)
-    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3),
-                                                                  ("broken.mi", 9)]
+    got = [(Path(d.file).name, d.line) for d in m.errors]      # in line order
+    assert got == [("broken.mi", 6), ("broken.mi", 10), ("broken.mi", 11), ("broken.mi", 12),
+                   ("broken.mi", 14), ("goto_l31.ma", 8)]
+    # the misspelt argument is not in the firmware's table: a warning (an error with strict)
+    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("broken.mi", 4),
+                                                                  ("goto_l31.ma", 3)]
+    assert [d.line for d in parse_mission(MISSIONS / "broken/missions/broken.mi",
+                                          strict=True).errors][0] == 4
 
 
 def test_cli_check(capsys):
@@ -253,7 +283,7 @@ def test_cli_check(capsys):
     rc = cli_main(["mission", "check", str(MISSIONS / "broken/missions/broken.mi"), "--quiet"])
     cap = capsys.readouterr()
     assert rc == 2 and "broken.mi:12: error: hover_forever: unknown behavior" in cap.err
-    assert "7 error(s), 2 warning(s)" in cap.out
+    assert "6 error(s), 2 warning(s)" in cap.out
 
 
 def test_cli_mission_run_writes_logs(tmp_path, capsys):
@@ -289,12 +319,14 @@ def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
     yo = m.behaviors[1].args
     assert yo["d_target_depth"].value == 20 and yo["d_target_depth"].origin == "masterdata"
     assert yo["d_target_depth"].where() == "masterdata.mi:5"
+    assert yo["c_target_depth"].origin == "mi"
     assert yo["d_new_firmware_arg"].value == 8 and yo["d_new_firmware_arg"].origin == "mi"
     assert yo["c_target_depth"].value == 4
     assert m.sensor("f_max_working_depth") == 200
     assert any("thermal_engine_thing" in d.message for d in m.diagnostics)
-    # without it, the unknown firmware argument is an error in strict mode
-    assert [d.field for d in parse_mission(p).errors] == ["d_new_firmware_arg"]
+    # without it, the unknown firmware argument is a warning, an error in strict mode
+    assert [d.field for d in parse_mission(p).warnings] == ["d_new_firmware_arg"]
+    assert [d.field for d in parse_mission(p, strict=True).errors] == ["d_new_firmware_arg"]
     rc = cli_main(["mission", "check", str(p), "--masterdata", str(md), "--changed"])
     out = capsys.readouterr().out
     assert rc == 0 and "masterdata.mi:5" in out and f"masterdata {md}" in out
@@ -303,12 +335,15 @@ def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
 @pytest.mark.parametrize("sensors_in, warned", [("", True), ("    b_arg: c_alt_time(sec) -1\n", True),
                                                 ("    b_arg: c_alt_time(sec) 0\n", False),
                                                 ("    b_arg: c_alt_time(sec) 30\n", False)])
-def test_altitude_target_without_altimeter_pings_is_warned(tmp_path, sensors_in, warned):
+def test_altitude_target_without_altimeter_pings_is_noted(tmp_path, sensors_in, warned):
+    """augdrake's limitation until the firmware's altimeter rule (issue 21 section 2), not the
+    mission's fault: a note (info), not a warning."""
     mi = BASE + ("behavior: yo\n    b_arg: d_target_depth(m) 20\n"
                  "    b_arg: d_target_altitude(m) 4\n"
                  "behavior: sensors_in\n" + sensors_in)
     m = parse_mission(card(tmp_path, mi))
-    w = [d for d in m.warnings if d.field == "d_target_altitude"]
+    assert not [d for d in m.warnings if d.field == "d_target_altitude"]
+    w = [d for d in msgs(m, "info") if d.field == "d_target_altitude"]
     assert bool(w) == warned
     if warned:
         assert w[0].line == 5 and "c_alt_time" in w[0].message
@@ -316,4 +351,4 @@ def test_altitude_target_without_altimeter_pings_is_warned(tmp_path, sensors_in,
     (tmp_path / "off").mkdir()
     m = parse_mission(card(tmp_path / "off", mi.replace("d_target_altitude(m) 4",
                                                         "d_target_altitude(m) -1")))
-    assert not [d for d in m.warnings if d.field == "d_target_altitude"]
+    assert not [d for d in m.diagnostics if d.field == "d_target_altitude"]

@@ -121,9 +121,13 @@ def test_mission_check_prints_the_zone_and_flags_bad_utm(tmp_path, capsys):
     e, n = TO_UTM19N.transform(-70.68, 41.52)
     big = card(tmp_path / "big", utm_args().replace("wpt_y_0(m) ", "wpt_y_0(m) 4")
                .replace("utm_zc(byte) 13", "utm_zc(byte) 19"))
-    m = parse_mission(big)
+    m = parse_mission(big, profile="bsd")
     assert any(d.field == "wpt_y_0" and "u_mission_param" in d.message and
                "goto_wpt" in d.message for d in m.errors)
+    # release 10.5 has no u_mission_param sensors: there the northing is a plain number
+    m = parse_mission(big)
+    assert not [d for d in m.errors if d.field == "wpt_y_0"]
+    assert m.behaviors[2].waypoints[0].y > 4e6
 
 
 def test_goto_wpt_in_utm_through_mission_params(tmp_path):
