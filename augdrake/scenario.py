@@ -87,11 +87,14 @@ class YoMissionConfig:
 @dataclass
 class SlocumMissionConfig:
     """A real Slocum mission: the .mi file (relative to the scenario) and its .ma folder
-    (default: the flight card's ``mafiles/`` beside ``missions/``)."""
+    (default: the flight card's ``mafiles/`` beside ``missions/``). ``profile``: firmware
+    profile (twr-10.5, bsd; slocum spec 8.2); ``masterdata``: the vendor's masterdata file,
+    as shipped, whose table replaces the profile's."""
     file: Path
     mafiles: Optional[Path] = None
     autoexec: Optional[Path] = None
     profile: str = "twr-10.5"
+    masterdata: Optional[Path] = None
 
 
 @dataclass
@@ -274,9 +277,14 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
             if not sl.file.exists():
                 raise InputError(f"mission file not found: {sl.file}", file=str(path),
                                  field=f"vehicles.{v.name}.mission.slocum.file")
-            for k in ("mafiles", "autoexec"):
+            for k in ("mafiles", "autoexec", "masterdata"):
                 if getattr(sl, k) is not None:
                     setattr(sl, k, scn.path(getattr(sl, k)))
+            from .slocum.defaults import PROFILE_NAMES
+            if sl.profile not in PROFILE_NAMES:
+                raise InputError(f"unknown firmware profile '{sl.profile}' (one of "
+                                 f"{', '.join(PROFILE_NAMES)})", file=str(path),
+                                 field=f"vehicles.{v.name}.mission.slocum.profile")
             load_slocum_mission(sl)
         if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
                 env.bathymetry is None:
@@ -288,6 +296,10 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
 
 
 def load_slocum_mission(cfg: SlocumMissionConfig):
-    """Parse (and lint) the mission now: errors name the .mi/.ma file and line."""
+    """Parse (and lint) the mission now, under the scenario's firmware profile: errors name
+    the .mi/.ma file and line. A loadmission file (no behaviors) has nothing to fly."""
     from .slocum.mission import load_mission
-    return load_mission(cfg.file, cfg.mafiles, cfg.autoexec)
+    m = load_mission(cfg.file, cfg.mafiles, cfg.autoexec, profile=cfg.profile,
+                     masterdata=cfg.masterdata)
+    m.require_behaviors()
+    return m
