@@ -546,8 +546,9 @@ def _entry_arg(e: dict) -> ArgDef:
 
 
 def _merge_arg(fw: ArgDef, own: ArgDef) -> ArgDef:
-    """Masterdata default, unit and line; the overlay's codes, range and doc."""
-    return replace(fw, choices=own.choices if own.choices is not None else fw.choices,
+    """Masterdata default, unit, line and (where the file lists them) codes; the overlay's
+    codes where it does not, range and doc."""
+    return replace(fw, choices=fw.choices if fw.choices is not None else own.choices,
                    lo=own.lo, hi=own.hi, doc=own.doc or fw.doc)
 
 
@@ -605,6 +606,9 @@ def build_profile(name: str, table: dict, label: str, *, keep: bool = True) -> P
         for k in _BSD_SENSORS:
             sensors[k] = replace(sensors[k], firmware=True)
         for args in behaviors.values():
+            # a mode-bit behavior takes its mask in when_secs (spec 18), whatever the family
+            if "start_when" in args and "when_secs" in args:
+                args["when_secs"] = replace(args["when_secs"], firmware=True)
             for k in ("start_when", "stop_when"):
                 a = args.get(k)
                 if a is not None and a.choices is not None:

@@ -502,9 +502,9 @@ def _reference(ctx: _Ctx, mission: "Mission", name: str, av: ArgValue) -> str | 
         return None
     if ctx.profile.mission_params or ref in mission.sensors:
         return ref
-    ctx.info(f"{av.value:g} would refer to {ref}, but profile {ctx.profile.name} has no "
+    ctx.info(f"{av.value:.10g} would refer to {ref}, but profile {ctx.profile.name} has no "
              f"u_mission_param sensors and the mission does not set {ref}: read as the number "
-             f"{av.value:g} (use profile bsd, or set the sensor)", f, ln, name)
+             f"{av.value:.10g} (use profile bsd, or set the sensor)", f, ln, name)
     return None
 
 
