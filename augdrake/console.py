@@ -8,6 +8,9 @@ text commands (``augdrake console`` reads them from a terminal while the simulat
     con.put("u_mission_param_a", 6.0)        # applied next cycle     (put u_mission_param_a 6)
     con.key("^R")                            # resume at the dialog   (^R)
     con.set_current(0.3, 90.0)               # uniform 0.3 m/s toward east (current 0.3 90)
+    con.loadmission("sci_on.mi")             # a sensor-only file's settings (loadmission ...)
+    con.start_missions("stock.mi")           # after a mission ended      (run stock.mi,
+                                             #                  sequence a.mi b.mi)
 
 ``put`` and keystrokes go through the controller's cycle hook, so they reach the mission at
 step 3 of the next control cycle, exactly like a pilot typing on the glider; the engine keeps
@@ -30,6 +33,7 @@ import queue
 import shlex
 import threading
 from collections import deque
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -48,6 +52,9 @@ HELP = """commands:
   current add SPEED TOWARD_DEG  add a uniform current to the scenario's
   current off         back to the scenario's current
   run [SECONDS]       advance the simulation (all of it without SECONDS)
+  run FILE.mi         start a mission once the last one ended, and advance
+  sequence FILE.mi... run missions one after the other
+  loadmission FILE.mi apply a file's sensor lines (sci_on.mi, setpitch.mi ...)
   stop                pause the simulation           status              time, mission, depth
   help                this text                      quit                end the session"""
 
@@ -147,6 +154,8 @@ class Console:
         self._orig_current = None
         self._runner = None
         self.error: str | None = None       # why the last run stopped early, if it did
+        self._sequence: deque = deque()     # missions still to start (``sequence``)
+        self._loaded: dict[str, float] = {}  # sensors set by ``loadmission``
 
     # ---------------------------------------------------------------- engine access
     def _ctx(self):
@@ -249,7 +258,8 @@ class Console:
                 self.sim.AdvanceTo(min(self.time + chunk, t_end))
                 if not self.engine().running:
                     self.emit(f"mission ended: status {self.engine().result}")
-                    break
+                    if not self._start_next_in_sequence():
+                        break
         except (RuntimeError, InputError) as e:
             # The simulation cannot go on (the plant's Euler singularity, a current model
             # left behind): said on the console, which stays up for reports and logs.
@@ -282,6 +292,74 @@ class Console:
         return (f"t = {self.time:.0f} s  {self.name}: {eng_status}, "
                 f"m_depth {s.get('m_depth', float('nan')):.2f} m, "
                 f"m_altitude {s.get('m_altitude', float('nan')):.2f} m")
+
+    # ---------------------------------------------------------------- missions (GliderDOS)
+    def _mission_path(self, name: str) -> Path:
+        """A mission file as GliderDOS finds it: as given, else in the running card's
+        missions/ folder, case-insensitively (spec 2)."""
+        from .slocum.mission import _find_case_insensitive
+        p = Path(name)
+        if p.is_file():
+            return p
+        folder = Path(self.engine().mission.path).parent
+        found = _find_case_insensitive(folder, name)
+        if found is None:
+            raise ValueError(f"no mission file {name} (looked in {folder})")
+        return found
+
+    def _parse(self, name: str):
+        """Parse a mission file under the running mission's profile and masterdata; the first
+        error is raised as one line."""
+        from .slocum.mission import load_mission
+        cur = self.engine().mission
+        return load_mission(self._mission_path(name), profile=cur.profile.name,
+                            masterdata=cur.masterdata)
+
+    def loadmission(self, name: str) -> str:
+        """GliderDOS ``loadmission FILE``: apply the file's sensor lines (a sensor-only file
+        such as sci_on.mi or setpitch.mi; a mission's behaviors are not started). The values
+        hold for the running mission from its next cycle and for every mission started
+        here later, under that mission's own sensor lines (spec 4.2)."""
+        m = self._parse(name)
+        values = {k: av.value for k, av in m.sensors.items()}
+        self._loaded.update(values)
+        running = self.engine().running
+        if running:
+            for k, v in values.items():
+                self.put(k, v)
+        return (f"loadmission {Path(m.path).name}: {len(values)} sensor(s)"
+                + (" (next cycle)" if running else " (for the next mission)")
+                + ("" if m.is_loadmission else
+                   f"; its {len(m.behaviors)} behaviors are not started (use run)"))
+
+    def start_missions(self, *names: str) -> str:
+        """GliderDOS ``run FILE`` (one name) or ``sequence FILE...``: once the running
+        mission has ended, start the first; each next one starts when the last ends."""
+        if not names:
+            raise ValueError("give a mission file")
+        if self.engine().running:
+            raise ValueError("a mission is running: end it first (^C at a dialog, or abort)")
+        missions = [self._parse(n) for n in names]      # every file checked before any runs
+        for m in missions:
+            m.require_behaviors()                       # an InputError is a ValueError
+        self._sequence = deque(missions)
+        self._start_next_in_sequence()
+        return "started " + " then ".join(Path(m.path).name for m in missions)
+
+    def _start_next_in_sequence(self) -> bool:
+        if not self._sequence:
+            return False
+        m = self._sequence.popleft()
+
+        def start():
+            ctx = self.ctrl.GetMyMutableContextFromRoot(self.sim.get_mutable_context())
+            eng = self.ctrl.start_mission(ctx, m)
+            for k, v in self._loaded.items():
+                if k not in m.sensors:      # the mission's own sensor lines win
+                    eng.s[k] = v
+            self.emit(f"mission {Path(m.path).name} started")
+        self._do(start)
+        return True
 
     # ---------------------------------------------------------------- text commands
     def execute(self, line: str, *, run_async: Callable | None = None) -> str:
@@ -330,6 +408,18 @@ class Console:
                 if len(nums) == 2:
                     self.set_current(float(nums[0]), float(nums[1]), add=add)
                     return ""
+            if cmd in ("run", "sequence") and args and args[0].lower().endswith(".mi"):
+                if cmd == "run" and len(args) > 1:
+                    return "? run takes one mission (sequence runs several)"
+                reply = self.start_missions(*args)
+                if self.end_time is None:
+                    return reply
+                if run_async is not None:
+                    run_async(None)
+                    return reply + "; running"
+                return f"{reply}; t = {self.run(None):.0f} s"
+            if cmd == "loadmission" and len(args) == 1:
+                return self.loadmission(args[0])
             if cmd == "run" and len(args) <= 1:
                 dur = float(args[0]) if args else None
                 if run_async is not None:

@@ -13,7 +13,7 @@ COMMAND_PORTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_c
 
 
 def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_status: OutputPort,
-                          mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
+                          mission: Mission, *, origin_latlon=None, profile: str | None = None,
                           log_dir=None, **engine_options) -> SlocumController:
     """Add ``<glider>/slocum_controller`` reading ``glider_status`` and driving the glider's
     four actuator command inputs. The thruster command is produced in the vehicle thruster's

@@ -41,12 +41,13 @@ class SlocumController(LeafSystem):
     (a side channel of this system instance; use it with one Context at a time).
     """
 
-    def __init__(self, mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
+    def __init__(self, mission: Mission, *, origin_latlon=None, profile: str | None = None,
                  epoch: float = DEFAULT_EPOCH, thruster_command: str = "voltage",
                  thruster_command_max: float = 20.0, log_dir=None, **engine_options):
         super().__init__()
-        engine = SlocumEngine(mission, origin_latlon=origin_latlon, profile=profile,
-                              epoch=epoch, **engine_options)
+        self._engine_args = dict(origin_latlon=origin_latlon, profile=profile, epoch=epoch,
+                                 **engine_options)
+        engine = SlocumEngine(mission, **self._engine_args)
         self._thr = (thruster_command, float(thruster_command_max))
         self.cycle_time = float(engine.s["u_cycle_time"])
         self._status = self.DeclareVectorInputPort("glider_status", STATUS_SIZE)
@@ -104,6 +105,20 @@ class SlocumController(LeafSystem):
             m[1] = 1.0 if eng.running else 0.0
             xd.get_mutable_value(self._alt_time)[0] = eng.s["c_alt_time"]
         return EventStatus.Succeeded()
+
+    def start_mission(self, context, mission: Mission) -> SlocumEngine:
+        """GliderDOS ``run`` / ``sequence`` after the previous mission ended: a new engine for
+        ``mission`` in this Context (same profile, LMC origin, epoch and switches; spec 16),
+        with its own logs. ``context``: this system's mutable Context."""
+        args = dict(self._engine_args, profile=mission.profile.name)
+        eng = SlocumEngine(mission, **args)
+        if float(eng.s["u_cycle_time"]) != self.cycle_time:
+            raise ValueError(f"{mission.name}: u_cycle_time {eng.s['u_cycle_time']:g} s differs "
+                             f"from the running controller's {self.cycle_time:g} s")
+        context.get_mutable_abstract_state(self._engine).set_value(eng)
+        context.get_mutable_discrete_state(self._mission).SetFromVector([0.0, 1.0])
+        self.close_log()
+        return eng
 
     def close_log(self) -> None:
         if self._log is not None:
