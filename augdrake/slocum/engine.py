@@ -1049,7 +1049,8 @@ class SlocumEngine:
             self._own()
         m = self.mission
         try:
-            new = load_mission(m.path, m.mafiles, m.autoexec, masterdata=m.masterdata)
+            new = load_mission(m.path, m.mafiles, m.autoexec, masterdata=m.masterdata,
+                               profile=m.profile.name)
         except InputError as e:
             self.event(f"^F re-read refused: {e.one_line()}")
             return False

@@ -289,6 +289,14 @@ def test_scenario_profile_reaches_the_parser(tmp_path):
     scn.write_text(text.replace("PROFILE", "twr-10.5"))
     with pytest.raises(InputError, match="not an allowed code for surface in profile twr"):
         load_scenario(scn)
+    # masterdata: relative to the scenario, read as shipped, passed to the parser
+    (tmp_path / "md").write_text(CLONE)
+    scn.write_text(text.replace("PROFILE", "bsd") + "        masterdata: md\n")
+    from augdrake.scenario import load_slocum_mission
+    m = load_slocum_mission(load_scenario(scn).vehicles[0].mission.slocum)
+    assert m.masterdata == str(tmp_path / "md") and m.profile.name == "bsd"
+    assert m.behaviors[4].args["d_target_depth"].ref == "u_mission_param_b"
+    assert m.profile.behaviors["yo"]["d_invented_arg"].firmware
     scn.write_text(text.replace("PROFILE", "bsdx"))
     with pytest.raises(InputError, match="unknown firmware profile") as e:
         load_scenario(scn)
@@ -370,3 +378,16 @@ def test_stock_flying_missions_load_for_flight(shared_data):
 def test_table_file_is_json_with_sorted_entries():
     d = json.loads((REPO / "augdrake" / "slocum" / "data" / "twr-10.5.json").read_text())
     assert d["masterdata_sn"] == 3621 and len(d["sensors"]) == 2678
+
+
+def test_reread_keeps_the_profile(tmp_path):
+    """^F re-reads the mission under the profile it was loaded with: references stay
+    references in bsd."""
+    from augdrake.slocum.engine import SlocumEngine
+    p = card(tmp_path, BSD_EXAMPLE + "behavior: sensors_in\n")
+    eng = SlocumEngine(load_mission(p, profile="bsd"))
+    assert eng.profile == "bsd" and eng.behaviors[2].k.refs == {
+        "heading_value": "u_mission_param_a"}
+    assert eng.reread()
+    assert eng.mission.profile.name == "bsd"
+    assert eng.behaviors[2].k.refs == {"heading_value": "u_mission_param_a"}
