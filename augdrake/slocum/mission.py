@@ -12,6 +12,7 @@ lines < ``.ma`` sensor lines. Every resolved value remembers where it came from.
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from dataclasses import dataclass, field, replace
@@ -165,9 +166,8 @@ class Mission:
     def initial_sensors(self) -> dict[str, float]:
         """The controller's sensor state at load: every sensor the simulator models, at the
         profile's default (a --masterdata file's, if given), under the mission's layers."""
-        table = self.profile.sensors
-        s = {k: table[k].default if k in table else v.default
-             for k, v in D.ENGINE_SENSORS.items()}
+        table = self.profile.sensors            # every profile carries the modelled ones
+        s = {k: table[k].default for k in D.ENGINE_SENSORS}
         for k, av in self.sensors.items():
             s[k] = av.value
         return s
@@ -230,11 +230,11 @@ class _Ctx:
         """A wrong value or token: an error, a warning only when lenient."""
         (self.warn if self.lenient else self.error)(msg, file, line, field)
 
-    def not_in_table(self, what, file=None, line=None, field=None):
+    def not_in_table(self, what, file=None, line=None, field=None, then=""):
         """A name the selected firmware's table does not define: a warning, an error only
         when strict (issue 21: the glider may know names a table lacks)."""
         (self.error if self.strict else self.warn)(
-            f"{what} is not in {self.profile.table}", file, line, field)
+            f"{what} is not in {self.profile.table}{then}", file, line, field)
 
 
 def _read_lines(path: Path, ctx: _Ctx) -> list[tuple[int, str, str]]:
@@ -616,9 +616,10 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
     for name, av in mission.sensors.items():
         sd = table.get(name)
         if sd is None:
-            ctx.not_in_table("sensor", av.file, av.line, name)
+            ctx.not_in_table("sensor", av.file, av.line, name,
+                             "; created as a user sensor" + _did_you_mean(name, table))
         elif not sd.firmware:
-            ctx.not_in_table("sensor (augdrake models it)", av.file, av.line, name)
+            ctx.not_in_table("sensor", av.file, av.line, name, " (augdrake models it)")
 
     if not raw_behaviors:
         # a loadmission file (GliderDOS 'loadmission'): sensor lines only
@@ -770,12 +771,18 @@ def _arg_known(ctx: _Ctx, behavior: str, table: dict, name: str, av: ArgValue) -
     strict); an argument augdrake alone defines is still used, an unknown one ignored."""
     adef = table.get(name)
     if adef is None:
-        ctx.not_in_table(f"{behavior} argument {name} (ignored)", av.file, av.line, name)
+        ctx.not_in_table(f"{behavior} argument", av.file, av.line, name,
+                         ": ignored" + _did_you_mean(name, table))
         return False
     if not adef.firmware:
-        ctx.not_in_table(f"{behavior} argument {name} (augdrake uses it)", av.file, av.line,
-                         name)
+        ctx.not_in_table(f"{behavior} argument", av.file, av.line, name,
+                         " (augdrake uses it)")
     return True
+
+
+def _did_you_mean(name: str, table) -> str:
+    close = difflib.get_close_matches(name, list(table), n=1, cutoff=0.85)
+    return f" (did you mean {close[0]}?)" if close else ""
 
 
 def _check_utm_zone(ctx, args, f, rb) -> bool:

@@ -214,7 +214,7 @@ def test_deref_in_twr_when_the_mission_sets_the_parameter(tmp_path):
     assert yo["d_target_depth"].ref == "u_mission_param_c" and yo["c_target_depth"].ref is None
     # the sensor itself is not a 10.5 one: said so, by the table's name
     assert [d.message for d in m.warnings if d.field == "u_mission_param_c"] == [
-        "sensor (augdrake models it) is not in the twr-10.5 masterdata table"]
+        "sensor is not in the twr-10.5 masterdata table (augdrake models it)"]
     (tmp_path / "b").mkdir()
     assert not [d for d in parse_mission(card(tmp_path / "b", mi), profile="bsd").warnings
                 if d.field == "u_mission_param_c"]
@@ -268,6 +268,8 @@ def test_broken_mission_reports_every_bad_line():
     # the misspelt argument is not in the firmware's table: a warning (an error with strict)
     assert [(Path(d.file).name, d.line) for d in m.warnings] == [("broken.mi", 4),
                                                                   ("goto_l31.ma", 3)]
+    assert m.warnings[0].message == ("abend argument is not in the twr-10.5 masterdata table: "
+                                     "ignored (did you mean overtime?)")
     assert [d.line for d in parse_mission(MISSIONS / "broken/missions/broken.mi",
                                           strict=True).errors][0] == 4
 
