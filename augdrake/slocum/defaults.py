@@ -108,8 +108,8 @@ def _to(sign: int) -> dict[str, ArgDef]:
         "stop_when_stalled_for": _a(240, "sec"),
         "stop_when_air_pump": _a(0, "bool"),
         "initial_inflection": _a(1, "bool"),
-        "speed_min": _a(-100, "m/s"),
-        "speed_max": _a(100, "m/s"),
+        "speed_min": _a(100 * sign, "m/s"),
+        "speed_max": _a(-100 * sign, "m/s"),
         "use_thruster": _a(0, "enum", choices=(0, 1, 2, 3, 4, 5)),
         "thruster_value": _a(0, "X"),
     }
@@ -127,6 +127,9 @@ def _inline_waypoints() -> dict[str, ArgDef]:
     return out
 
 
+# The overlay. For an argument the firmware's table defines, its default and unit come from
+# the table (the values below agree with release 10.5 and document it); the overlay adds the
+# codes, ranges and docs, and whole arguments augdrake needs that the table lacks.
 _OVERLAY_BEHAVIORS: dict[str, dict[str, ArgDef]] = {
     "abend": {
         "overdepth": _a(10000, "m", doc="< 0 off; clipped to f_max_working_depth"),
@@ -150,7 +153,7 @@ _OVERLAY_BEHAVIORS: dict[str, dict[str, ArgDef]] = {
         "invalid_gps": _a(10, "nodim"),
         "leakdetect_sample_time": _a(60, "sec"),
         "chk_sensor_reasonableness": _a(1, "bool"),
-        "reqd_free_heap": _a(150000, "byte"),
+        "reqd_free_heap": _a(50000, "bytes"),
         "max_allowable_busy_cpu_cycles": _a(75, "cycles"),
         "use_thruster_for_ascent": _a(0, "bool"),
         "check_emergency_battery_active": _a(0, "bool"),
@@ -224,15 +227,15 @@ _OVERLAY_BEHAVIORS: dict[str, dict[str, ArgDef]] = {
         "args_from_file": _a(-1, "enum", lo=-1, hi=99),
         "start_when": _a(0, "enum", choices=(0, 1, 2)),
         "wait_time": _a(720, "sec", lo=0),
-        "max_thermal_charge_time": _a(1200, "sec"),
+        "max_thermal_charge_time": _a(120, "sec"),
     },
     "sensors_in": {
-        "c_att_time": _a(0, "sec"),
-        "c_pressure_time": _a(0, "sec"),
+        "c_att_time": _a(-1, "sec"),
+        "c_pressure_time": _a(-1, "sec"),
         "c_alt_time": _a(-1, "sec"),
-        "u_battery_time": _a(0, "sec"),
-        "u_vacuum_time": _a(0, "sec"),
-        "c_leakdetect_time": _a(0, "sec"),
+        "u_battery_time": _a(-1, "sec"),
+        "u_vacuum_time": _a(-1, "sec"),
+        "c_leakdetect_time": _a(-1, "sec"),
         "c_gps_on": _a(0, "bool"),
         "c_science_all_on": _a(-1, "sec"),
         "c_profile_on": _a(-1, "sec"),
@@ -311,7 +314,8 @@ _OVERLAY_BEHAVIORS: dict[str, dict[str, ArgDef]] = {
 SIMULATED = ("abend", "surface", "goto_list", "goto_wpt", "yo", "dive_to", "climb_to",
              "prepare_to_dive", "sensors_in", "set_heading", "drift_at_depth", "sample",
              "nop_cmds", "mission_ender")
-# Parsed and logged as not simulated; never command a channel (spec 11.12).
+# Parsed and logged as not simulated; never command a channel (spec 11.12). Their three
+# activation arguments are defaults only where the firmware table lacks them (pinger_on).
 NOT_SIMULATED = ("pinger_on", "comatose", "compass_cal", "badd_b", "bconsci", "oob_abort")
 for _name in NOT_SIMULATED:
     _OVERLAY_BEHAVIORS[_name] = {"start_when": _a(6 if _name == "oob_abort" else 0, "enum"),
