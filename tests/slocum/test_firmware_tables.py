@@ -391,3 +391,9 @@ def test_reread_keeps_the_profile(tmp_path):
     assert eng.reread()
     assert eng.mission.profile.name == "bsd"
     assert eng.behaviors[2].k.refs == {"heading_value": "u_mission_param_a"}
+
+
+def test_simulated_list_is_the_engines():
+    from augdrake.slocum.engine import BEHAVIOR_CLASSES
+    assert set(D.SIMULATED) == set(BEHAVIOR_CLASSES)
+    assert not set(D.NOT_SIMULATED) & set(D.SIMULATED)
