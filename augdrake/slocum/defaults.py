@@ -593,8 +593,11 @@ class Profile:
     mode_bits: bool                     # code 15 is the mission-mode bit test (spec 10.1)
 
 
+# bsd (newer firmware) adds the backseat parameters and mode bits (spec 8.2) and the extctl
+# proglet's start sensor c_extctl_on, switched by sensors_in (spec 2, 17.3); release 10.5
+# defines none of them.
 _BSD_SENSORS = tuple(f"u_mission_param_{chr(ord('a') + i)}" for i in range(24)) + (
-    "u_mission_mode", "u_mission_mode_clear")
+    "u_mission_mode", "u_mission_mode_clear", "c_extctl_on")
 
 
 def build_profile(name: str, table: dict, label: str, *, keep: bool = True) -> Profile:
@@ -609,6 +612,8 @@ def build_profile(name: str, table: dict, label: str, *, keep: bool = True) -> P
     if bsd:
         for k in _BSD_SENSORS:
             sensors[k] = replace(sensors[k], firmware=True)
+        sin = behaviors["sensors_in"]
+        sin["c_extctl_on"] = replace(sin["c_extctl_on"], firmware=True)
         for args in behaviors.values():
             # a mode-bit behavior takes its mask in when_secs (spec 18), whatever the family
             if "start_when" in args and "when_secs" in args:

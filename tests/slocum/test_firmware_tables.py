@@ -255,6 +255,15 @@ def test_spec_backseat_example_is_accepted_under_bsd(tmp_path):
         parse_mission(p, profile="twr-9")
 
 
+def test_shipped_backseat_example_is_clean_under_bsd():
+    m = parse_mission(REPO / "examples" / "bsd_card" / "missions" / "bsd_yo.mi", profile="bsd",
+                      strict=True)
+    assert not m.errors and not m.warnings, m.diagnostics
+    # c_extctl_on (sensors_in) is newer firmware's: named in a warning under twr-10.5
+    m = parse_mission(REPO / "examples" / "bsd_card" / "missions" / "bsd_yo.mi")
+    assert "c_extctl_on" in {d.field for d in m.warnings}
+
+
 def test_large_values_are_numbers_in_10_5(tmp_path):
     p = card(tmp_path, """behavior: abend
     b_arg: max_wpt_distance(m)  5e9
