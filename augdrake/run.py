@@ -13,6 +13,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus
 
 from .errors import InputError, stop_reason
+from .physics.actuators import drawn_power_w
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
 from .scenario import Scenario
 from .sensors import U_BEARING, U_DEPTH, U_EAST, U_NORTH, U_RANGE, U_VALID
@@ -133,7 +134,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                 math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
                 g.battery_position_m.Eval(cs)[0], g.ballast_volume_m3.Eval(cs)[0],
                 g.fin_angle_rad.Eval(cs)[0], g.thrust_n.Eval(ct)[0],
-                g.electrical_power_w.Eval(ct)[0]))
+                drawn_power_w(g.electrical_power_w.Eval(ct)[0])))
         for slog in surface_logs.values():
             slog.write(t)
 
@@ -246,8 +247,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                 # The OG1.0 file of what the glider recorded (its dba), for glider tools
                 from .io.og1 import dba_to_og1
                 for dba in sorted(Path(h.log_dir).glob("*.dba")):
+                    # named from the dba header (the vehicle's name), as `augdrake og1` does
                     og1 = _derived(v, "og1_error", "no OG1 file", lambda: dba_to_og1(
-                        dba, platform_name=name, attrs=dict(scenario=scenario.name)))
+                        dba, attrs={"scenario": scenario.name,
+                                    **scenario.outputs.og1_attributes}))
                     if og1 is not _FAILED:
                         files.append(og1)
         if h.log_dir is not None:     # the dba, behavior and ping logs (the OG1 file is listed)
@@ -295,16 +298,31 @@ _FAILED = object()
 def _derived(record: dict, key: str, what: str, make):
     """Make a derived output (NetCDF, OG1, plots) after the run. Its logs are already on disk
     and the summary is still to be written, so a failure here (a bad dba, a full disk, a path
-    that is a directory) is a warning and ``record[key]``, never a lost run."""
+    that is a directory) is ``record[key]`` and a message, never a lost run; the commands
+    exit non-zero on it (``derived_errors``) after writing every other output."""
     try:
         return make()
     except InputError as e:
         msg = e.one_line()
+    except OSError as e:
+        msg = f"{e.filename}: {e.strerror}" if e.filename and e.strerror else \
+            f"{type(e).__name__}: {e}".splitlines()[0]
     except Exception as e:  # noqa: BLE001 - any failure of a derived file
         msg = f"{type(e).__name__}: {e}".splitlines()[0]
     record[key] = msg
-    print(f"warning: {what}: {msg}", file=sys.stderr)
+    print(f"error: {what}: {msg}", file=sys.stderr)
     return _FAILED
+
+
+DERIVED_ERRORS = ("netcdf_error", "og1_error", "plots_error", "recording_error")
+
+
+def derived_errors(summary: dict) -> list[str]:
+    """The messages of the end-of-run files a run's summary says could not be made."""
+    out = [summary[k] for k in DERIVED_ERRORS if k in summary]
+    for v in summary.get("vehicles", {}).values():
+        out += [v[k] for k in DERIVED_ERRORS if isinstance(v, dict) and k in v]
+    return out
 
 
 class _SurfaceLog:

@@ -172,6 +172,10 @@ class OutputsConfig:
     netcdf: bool = True
     # Every altimeter / DVL / multibeam ping to <vehicle>/*.csv as the run goes.
     sensor_logs: bool = True
+    # Global attributes of every OG1 file a data centre expects and only the user knows
+    # (institution, project, contributor_name, contributor_email, ...); they override the
+    # writer's placeholders. Values are strings.
+    og1_attributes: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass

@@ -21,7 +21,8 @@ def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_s
     thr = glider.params.actuators.thruster
     ctrl = builder.AddNamedSystem(f"{glider.name}/slocum_controller", SlocumController(
         mission, origin_latlon=origin_latlon, profile=profile, thruster_command=thr.command,
-        thruster_command_max=thr.command_max, log_dir=log_dir, **engine_options))
+        thruster_command_max=thr.command_max, log_dir=log_dir, glider_name=glider.name,
+        **engine_options))
     builder.Connect(glider_status, ctrl.GetInputPort("glider_status"))
     for port in COMMAND_PORTS:
         builder.Connect(ctrl.GetOutputPort(port), getattr(glider, port))

@@ -26,6 +26,7 @@ from augdrake import navigation as N
 from augdrake import sensors as S
 from augdrake import status as ST
 from augdrake.geo import LocalFrame
+from augdrake.physics.actuators import drawn_power_w
 
 from .nav_sensors import (A_HEADING, A_P, A_PITCH, A_Q, A_R, A_ROLL, ATTITUDE_SIZE, B_AMPHR,
                           B_REMAINING_AH, B_VOLTAGE, BATTERY_SIZE, F_LAT, F_LON, F_NORTH, F_EAST,
@@ -203,7 +204,7 @@ class GliderStatus(LeafSystem):
         v[ST.S_FIN_ANGLE_RAD] = self.fin_in.Eval(context)[0]
         v[ST.S_BATTERY_POSITION_M] = self.batt_in.Eval(context)[0]
         v[ST.S_BALLAST_VOLUME_M3] = self.ballast_in.Eval(context)[0]
-        v[ST.S_THRUSTER_POWER_W] = _optional(self.power_in, context, (0.0,))[0]
+        v[ST.S_THRUSTER_POWER_W] = drawn_power_w(_optional(self.power_in, context, (0.0,))[0])
         v[ST.S_VERTICAL_SPEED_M_S] = vertical_speed_up(x)
         v[ST.S_SPEED_THROUGH_WATER_M_S] = _optional(self.stw_in, context, (math.nan,))[0]
         v[ST.S_BATTERY_VOLTAGE_V] = bat[B_VOLTAGE]

@@ -43,7 +43,8 @@ class SlocumController(LeafSystem):
 
     def __init__(self, mission: Mission, *, origin_latlon=None, profile: str = "twr-10.5",
                  epoch: float = DEFAULT_EPOCH, thruster_command: str = "voltage",
-                 thruster_command_max: float = 20.0, log_dir=None, **engine_options):
+                 thruster_command_max: float = 20.0, log_dir=None,
+                 glider_name: str | None = None, **engine_options):
         super().__init__()
         engine = SlocumEngine(mission, origin_latlon=origin_latlon, profile=profile,
                               epoch=epoch, **engine_options)
@@ -62,6 +63,7 @@ class SlocumController(LeafSystem):
         self.DeclareStateOutputPort("altimeter_ping_interval_s", self._alt_time)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
         self._log_dir = log_dir
+        self._glider_name = glider_name
         self._log = None
         self._hooks = []
 
@@ -91,7 +93,7 @@ class SlocumController(LeafSystem):
             if self._log_dir is not None:
                 if self._log is None:
                     from augdrake.slocum.mlog import MissionLog
-                    self._log = MissionLog(self._log_dir, eng)
+                    self._log = MissionLog(self._log_dir, eng, glider=self._glider_name)
                 self._log.record(eng)
             bat, vb, fin, thr = actuator_commands(eng, thruster_command=self._thr[0],
                                                   thruster_command_max=self._thr[1])

@@ -4,16 +4,61 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-# Real field data, ocean models, tides and bathymetry live beside the repository (../shared/data);
-# CI lays a copy there too.
+# Real data the repository may carry (licences in tests/data/README.md): every clone has them.
+TEST_DATA = REPO / "tests" / "data"
+# Data it may not carry (GPL flight records and ocean-model files, reference-only vendor
+# files) live in one folder outside it, named by AUGDRAKE_SHARED_DATA (default ../shared/data
+# beside the clone). Without it the tests that need it are skipped, saying why; CI has it and
+# sets AUGDRAKE_REQUIRE_SHARED=1, under which a missing folder fails them and any skipped test
+# fails the session (so a CI run has run every test).
 SHARED_DATA = Path(os.environ.get("AUGDRAKE_SHARED_DATA", REPO.parent / "shared" / "data"))
+REQUIRE_ALL = os.environ.get("AUGDRAKE_REQUIRE_SHARED", "") not in ("", "0")
 
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
-        pytest.fail(f"shared data folder not found at {SHARED_DATA} (set AUGDRAKE_SHARED_DATA)")
+        why = (f"needs the data folder outside the repository (not redistributable here), not "
+               f"found at {SHARED_DATA}; set AUGDRAKE_SHARED_DATA")
+        if REQUIRE_ALL:
+            pytest.fail(why + " (AUGDRAKE_REQUIRE_SHARED is set)")
+        pytest.skip(why)
     return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def test_data() -> Path:
+    """The data shipped in tests/data (same layout as the shared folder)."""
+    return TEST_DATA
+
+
+TIDE_TABLE = REPO / "missions" / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"  # 2020-22
+
+
+@pytest.fixture(scope="session")
+def tide_table() -> Path:
+    """NOAA ACT1951 current events 2020-2022, shipped with the Buzzards Bay scenario."""
+    return TIDE_TABLE
+
+
+_skipped = []
+
+
+def pytest_runtest_logreport(report):
+    if report.skipped and not hasattr(report, "wasxfail"):
+        _skipped.append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if REQUIRE_ALL and _skipped and exitstatus == 0:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+def pytest_terminal_summary(terminalreporter):
+    if REQUIRE_ALL and _skipped:
+        terminalreporter.write_line(
+            f"AUGDRAKE_REQUIRE_SHARED is set: {len(_skipped)} skipped test(s) fail the run: "
+            + ", ".join(_skipped[:10]) + (" ..." if len(_skipped) > 10 else ""), red=True)
 
 
 @pytest.fixture
@@ -37,7 +82,6 @@ def model_grid(tmp_path):
     return write
 
 
-TIDE_TABLE = REPO / "missions" / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"  # 2020-22
 TIDE_LAYER = (f"{{type: tide_events, file: {TIDE_TABLE}, flood_toward_deg: 255.0, "
               "ebb_toward_deg: 69.0}")
 

@@ -8,6 +8,7 @@ import yaml
 
 from .. import config
 from ..errors import InputError
+from ..io.flightdata import CSV_HELP
 from ..vehicles.flight_params import PitchSensor
 from ..vehicles.params import load_vehicle
 from ._args import positive_float
@@ -53,7 +54,7 @@ def depth_window(args):
 
 def register(subparsers):
     p = subparsers.add_parser("calibrate", help="fit a flight model to glider data (CSV)")
-    p.add_argument("data", help="flight CSV (layout of ../shared/data/flight/*_ctd.csv)")
+    p.add_argument("data", help="flight data: " + CSV_HELP)
     p.add_argument("--out", required=True, help="vehicle YAML to write")
     p.add_argument("--mode", choices=("kinematic", "dynamic"), default="kinematic")
     p.add_argument("--fit", default="Cd0,mg", help="steady-state parameters to fit, from "

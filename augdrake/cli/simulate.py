@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..run import run_scenario
+from ..run import derived_errors, run_scenario
 from ..scenario import load_scenario
 from ._args import nonnegative_float, nonnegative_int, positive_float
 
@@ -69,7 +69,9 @@ def run(args) -> int:
         if s.get("error"):
             print(f"run stopped early: {s['error']}")
         print("outputs: " + ", ".join(str(f) for f in res.files))
-    return 1 if s["interrupted"] or s.get("error") else 0
+    # An end-of-run file that could not be written (named on stderr as it failed) fails the
+    # command, after every other output is written.
+    return 1 if s["interrupted"] or s.get("error") or derived_errors(s) else 0
 
 
 def _backseat_options(args):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from .calibrate import add_data_options, depth_window
+from ..io.flightdata import CSV_HELP
 from ..vehicles.params import load_vehicle
 
 KEYS = ("w_rms_cm_s", "w_rms60_cm_s", "speed_rms_cm_s", "speed_bias_cm_s", "pitch_rms_deg")
@@ -12,7 +13,7 @@ KEYS = ("w_rms_cm_s", "w_rms60_cm_s", "speed_rms_cm_s", "speed_bias_cm_s", "pitc
 
 def register(subparsers):
     p = subparsers.add_parser("validate", help="replay glider data through a flight model")
-    p.add_argument("data", help="flight CSV (layout of ../shared/data/flight/*_ctd.csv)")
+    p.add_argument("data", help="flight data: " + CSV_HELP)
     p.add_argument("--vehicle", required=True, help="vehicle YAML (or shipped name)")
     p.add_argument("--mode", choices=("kinematic", "dynamic"), default=None,
                    help="default: the vehicle file's model")

@@ -1,6 +1,7 @@
-"""Reader for glider flight-model input CSVs (../shared/data/flight/*_ctd.csv layout).
+"""Reader for glider flight-model input CSVs (a decoded Slocum record on one time base, e.g.
+tests/data/flight/comet-2016-174_ctd.csv).
 
-One row per sample, a header of column names. A column name may carry its unit in brackets,
+One row per sample, a header of column names (``CSV_HELP`` lists them). A column name may carry its unit in brackets,
 ``m_battpos [in]`` or ``sci_water_pressure (dbar)``; without one the Slocum unit is assumed.
 Everything is converted to SI once here (seconds, Pa, rad, m, m^3, kg/m^3) so the models never
 see Slocum units. Bad files raise InputError naming the file, line and column.
@@ -36,6 +37,20 @@ _COLUMNS = {
     "speed_dvl": (("U_dvl",), "m/s"),
 }
 REQUIRED = ("time", "pressure", "pitch", "pumped")
+
+
+def _layout() -> str:
+    def col(q):
+        names, unit = _COLUMNS[q]
+        return f"{names[0]} ({unit})"
+    return ("CSV, one row per sample, a header of column names: " + ", ".join(
+        col(q) for q in REQUIRED) + " required; " + ", ".join(
+        col(q) for q in _COLUMNS if q not in REQUIRED) + " optional; other Slocum names and "
+        "a unit in brackets are accepted, e.g. 'pitch [deg]'")
+
+
+# The --help text of the commands that read these files.
+CSV_HELP = _layout()
 
 # unit -> factor to SI, per kind of quantity.
 _UNITS = {

@@ -17,12 +17,14 @@ glider's dbd2asc output: ``augdrake og1 FILE.dba``.
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..physics.actuators import THRUSTER_OFF_W
 from ..slocum.mission import INVALID_LATLON, ddmm_to_deg
 from .dba import read_dba
 
@@ -39,7 +41,7 @@ PHASE_METHOD = (
     f"from the glider's own m_depth, m_depth_rate (+ down), m_tot_num_inflections and "
     f"m_thruster_power per control cycle: surfacing at depth <= {SURFACE_DEPTH_M} m; inflexion "
     f"within {INFLEXION_CYCLES} cycles of an inflection count step; propelled while the "
-    f"thruster draws power; else descent / ascent at |depth rate| > {MOVING_M_S} m/s, else "
+    f"thruster draws power (m_thruster_power >= {THRUSTER_OFF_W:g} W); else descent / ascent at |depth rate| > {MOVING_M_S} m/s, else "
     "parking")
 
 _VOCAB = "https://vocab.nerc.ac.uk/collection/OG1/current/"
@@ -66,7 +68,8 @@ def glider_phase(depth, depth_rate, inflections, thruster_w) -> np.ndarray:
     phase[rate > MOVING_M_S] = PHASE_DESCENT
     phase[rate < -MOVING_M_S] = PHASE_ASCENT
     if thruster_w is not None:
-        phase[np.nan_to_num(np.asarray(thruster_w, float)) > 0.0] = PHASE_PROPELLED
+        # the same cut-off as the plant's (a real log's float noise is no running motor)
+        phase[np.nan_to_num(np.asarray(thruster_w, float)) >= THRUSTER_OFF_W] = PHASE_PROPELLED
     if inflections is not None and n > 1:
         inf = np.asarray(inflections, float)
         steps = np.flatnonzero(np.diff(inf) > 0) + 1
@@ -95,6 +98,15 @@ def og1_id(platform_serial: str, start_time_unix: float, data_mode: str = "P") -
     return f"{platform_serial}_{_stamp(start_time_unix)}_{data_mode}"
 
 
+def glider_name(tags: dict, dba_path: Path) -> str:
+    """The glider's name from a dba header: ``filename`` is ``<glider>-<segment>``, on a real
+    glider (``unit_097-2021-100-0-0``) and on ours (``<autoexec name or vehicle>-<mission>``),
+    so ``simulate`` and ``augdrake og1`` of the same dba name the glider alike."""
+    fn = tags.get("filename", dba_path.stem)
+    ours = "-" + dba_path.stem
+    return fn[:-len(ours)] if fn.endswith(ours) and len(fn) > len(ours) else fn.split("-")[0]
+
+
 def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
                platform_name: str | None = None, data_mode: str = "P",
                attrs: dict | None = None,
@@ -102,7 +114,9 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     """Write the OG1.0 NetCDF of one dba mission log; returns its path.
 
     ``nc_path``: default ``<id>.nc`` beside the dba (OG1 naming). ``platform_serial``: OG1
-    form for a Slocum is ``unit_<number>``; default ``unit_<platform_name>``. ``data_mode``:
+    form for a Slocum is ``unit_<number>``; default ``unit_<platform_name>`` (the name itself
+    when it already has that form). ``platform_name``: default the glider name of the dba
+    header (``glider_name``). ``data_mode``:
     OG1's data-mode letter; a simulated mission's full onboard record is "P" (the whole
     internal record, as after recovery, no QC). ``attrs``: extra or overriding global
     attributes (e.g. contributor_name / contributor_email, which OG1 wants for the PI).
@@ -134,8 +148,8 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
         import gsw
         at = np.where(np.isfinite(lat), lat, 45.0) if lat is not None else 45.0
         depth = -gsw.z_from_p(pres_bar * 10.0, at)
-    name = platform_name or tags.get("filename", dba_path.stem).split("-")[0]
-    serial = platform_serial or f"unit_{name}"
+    name = platform_name or glider_name(tags, dba_path)
+    serial = platform_serial or (name if name.startswith("unit_") else f"unit_{name}")
     start = get("m_mission_start_time")
     t0 = float(start[0]) if start is not None and np.isfinite(start[0]) else float(t[0])
     ident = og1_id(serial, t0, data_mode)
@@ -155,8 +169,31 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     phase = glider_phase(depth, get("m_depth_rate"), get("m_tot_num_inflections"),
                          get("m_thruster_power"))
 
-    import netCDF4
     nc_path.parent.mkdir(parents=True, exist_ok=True)
+    # Written beside the target and renamed when complete, so that a failure (a full disk, a
+    # path that is a directory, a library error) leaves no truncated OG1 file behind.
+    part = nc_path.with_name(nc_path.name + ".part")
+    try:
+        _write_nc(part, dict(t=t, lat=lat, lon=lon, depth=depth, pres_bar=pres_bar,
+                             gps=(gps_ok, glat, glon) if gps_ok is not None else None,
+                             phase=phase, get=get, col=col), serial, name, t0, ident, tags,
+                  dba_path, attrs, simulated)
+        os.replace(part, nc_path)
+    except OSError as e:
+        part.unlink(missing_ok=True)
+        raise OSError(e.errno, e.strerror or str(e), str(nc_path)) from e
+    except Exception as e:  # noqa: BLE001 - a NetCDF library failure is a failed write
+        part.unlink(missing_ok=True)
+        raise OSError(None, f"cannot write the OG1 file ({type(e).__name__}: {e})",
+                      str(nc_path)) from e
+    return nc_path
+
+
+def _write_nc(nc_path, d, serial, name, t0, ident, tags, dba_path, attrs, simulated):
+    import netCDF4
+    t, lat, lon, depth, pres_bar = d["t"], d["lat"], d["lon"], d["depth"], d["pres_bar"]
+    gps_ok, glat, glon = d["gps"] if d["gps"] is not None else (None, None, None)
+    phase, get, col = d["phase"], d["get"], d["col"]
     with netCDF4.Dataset(nc_path, "w", format="NETCDF4") as nc:
         nc.createDimension("N_MEASUREMENTS", None)
 
@@ -169,10 +206,9 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
 
         def scalar(vname, value, dtype=str, **a):
             v = nc.createVariable(vname, dtype, ())
-            if dtype is str:
-                v[0] = str(value)
-            else:
-                v.assignValue(value)
+            # v[...] for both: netCDF4 >= 1.7 refuses v[0] on a 0-d variable and
+            # assignValue on a variable-length string
+            v[...] = str(value) if dtype is str else value
             v.setncatts(a)
 
         tm = dict(calendar="gregorian", units="seconds since 1970-01-01T00:00:00Z",
@@ -286,7 +322,6 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
                             "date_created is the simulated end time.")
         g.update({k: str(v) for k, v in (attrs or {}).items()})
         nc.setncatts(g)
-    return nc_path
 
 
-__all__ = ["dba_to_og1", "og1_id", "glider_phase"]
+__all__ = ["dba_to_og1", "og1_id", "glider_phase", "glider_name"]

@@ -28,6 +28,21 @@ def thruster_power_w(m, command, poly, command_max):
     return m.max(a * x * x + b * x, 0.0) + c * m.min(x / 1e-3, 1.0)
 
 
+# Below this the thruster draws nothing: after the motor is switched off its first-order
+# spin-up state decays exponentially and never reaches 0 exactly, and an implicit integrator's
+# Newton solve leaves round-off of either sign (measured: -6e-23 .. +8e-32 W on a mission that
+# never ran the thruster). A real motor controller stops drawing current in finite time, and
+# the glider's power reading (m_thruster_power = voltage x current, masterdata) is 0 then, so
+# the value leaving the plant for the glider's sensors and the logs is cut to 0 here.
+THRUSTER_OFF_W = 1e-6
+
+
+def drawn_power_w(power_w: float) -> float:
+    """Electrical power the thruster draws, for its sensors and logs: ``power_w`` (the spin-up
+    state), 0 below ``THRUSTER_OFF_W`` (never negative)."""
+    return power_w if power_w >= THRUSTER_OFF_W else 0.0
+
+
 def actuator_disk_thrust_n(m, shaft_power_w, inflow_m_s, rho, disk_area_m2, iterations=8):
     """Thrust T of an ideal propeller (momentum theory) absorbing shaft power P at inflow V.
 

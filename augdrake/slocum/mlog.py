@@ -16,7 +16,8 @@ LOGGED_PREFIXES = ("m_", "c_", "x_", "cc_final_", "dc_", "u_mission_param_", "sc
 class MissionLog:
     """Open after (or at) the first engine step; call ``record(engine)`` after every step."""
 
-    def __init__(self, directory, engine, *, name: str | None = None, every: int = 1):
+    def __init__(self, directory, engine, *, name: str | None = None, every: int = 1,
+                 glider: str | None = None):
         self.dir = Path(directory)
         self.every = max(1, int(every))
         name = name or engine.mission.name
@@ -26,7 +27,7 @@ class MissionLog:
         units = [D.SENSORS[k].unit if k in D.SENSORS else "nodim" for k in self.names]
         self.dba = DbaWriter(self.dir / f"{name}.dba", self.names, units,
                              mission_name=Path(engine.mission.path).name,
-                             glider=engine.mission.glider_name or "augdrake",
+                             glider=engine.mission.glider_name or glider or "augdrake",
                              open_time_unix=engine.epoch)
         self.events = open(self.dir / f"{name}.log", "w")
         self._k = 0

@@ -199,12 +199,156 @@ def test_derived_files_that_cannot_be_written_do_not_lose_the_run(tmp_path):
     res = run_scenario(scn, tmp_path, duration_s=20.0, progress=False, plots=True,
                        record_html=tmp_path / "run.html")
     v = res.summary["vehicles"]["glider1"]
-    assert v["netcdf_error"].startswith(("OSError", "IsADirectoryError", "PermissionError"))
+    assert v["netcdf_error"] == f"{tmp_path / 'glider1_trajectory.nc'}: Is a directory"
     assert og1_name in v["og1_error"]
     saved = json.loads((tmp_path / "summary.json").read_text())["vehicles"]["glider1"]
     assert saved["netcdf_error"] == v["netcdf_error"] and saved["og1_error"] == v["og1_error"]
     assert len(read_trajectory_csv(tmp_path / "glider1_trajectory.csv")["time"]) > 2
     assert (tmp_path / "glider1_trajectory.nc") not in res.files
     assert not any(p.name == og1_name for p in res.files)    # the directory in its place
+    assert not list((tmp_path / "glider1").glob("*.part"))    # no half-written file left
     assert "glider1_depth.png" in res.summary["plots_error"]
     assert "run.html" in res.summary["recording_error"]
+
+
+# OG1.0 (OG_Format v1.0.0, "Global attributes", "Location variables", "GPS variables",
+# "Trajectory name", "Platform information", "Deployment information", "Phase variable"): the
+# mandatory global attributes and variables, with the attributes the format gives each.
+OG1_GLOBAL = ("title", "platform", "platform_vocabulary", "id", "contributor_name",
+              "contributor_email", "contributor_role", "contributor_role_vocabulary",
+              "contributing_institutions", "contributing_institutions_role",
+              "contributing_institutions_role_vocabulary", "rtqc_method", "start_date",
+              "date_created", "featureType", "Conventions")
+_T = dict(calendar="gregorian", units="seconds since 1970-01-01T00:00:00Z", _FillValue=-1.0,
+          valid_min=1e9, valid_max=4e9)
+OG1_SERIES = {
+    "TIME": dict(_T, long_name=None, time_vocabulary=None),
+    "LONGITUDE": dict(standard_name="longitude", units="degrees_east", _FillValue=-9999.9,
+                      valid_min=-180.0, valid_max=180.0, longitude_vocabulary=None),
+    "LATITUDE": dict(standard_name="latitude", units="degrees_north", _FillValue=-9999.9,
+                     valid_min=-90.0, valid_max=90.0, latitude_vocabulary=None),
+    "DEPTH": dict(standard_name="depth", _FillValue=-9999.9, valid_min=0.0, valid_max=10000.0,
+                  depth_vocabulary=None),
+    "TIME_GPS": dict(_T, long_name=None),
+    "LONGITUDE_GPS": dict(standard_name="longitude", units="degrees_east", _FillValue=-9999.9),
+    "LATITUDE_GPS": dict(standard_name="latitude", units="degrees_north", _FillValue=-9999.9),
+}
+OG1_SCALARS = {
+    "TRAJECTORY": dict(cf_role="trajectory_id", long_name="trajectory name"),
+    "WMO_IDENTIFIER": dict(long_name="wmo id"),
+    "PLATFORM_MODEL": dict(long_name="model of the glider", platform_model_vocabulary=None),
+    "PLATFORM_SERIAL_NUMBER": dict(long_name="glider serial number"),
+    "DEPLOYMENT_TIME": dict(long_name="date of deployment", standard_name="time",
+                            calendar="gregorian", units="seconds since 1970-01-01T00:00:00Z"),
+    "DEPLOYMENT_LATITUDE": dict(long_name="latitude of deployment"),
+    "DEPLOYMENT_LONGITUDE": dict(long_name="longitude of deployment"),
+}
+
+
+def check_og1_file(path):
+    """Read an OG1 file with xarray (not the library that wrote it) and hold it to the OG1.0
+    lists above; returns the decoded dataset."""
+    import re
+
+    import xarray as xr
+    stamp = re.compile(r"^\d{8}T\d{6}$")
+    with xr.open_dataset(path, decode_cf=False, mask_and_scale=False) as raw:
+        g = raw.attrs
+        missing = [a for a in OG1_GLOBAL if not str(g.get(a, "")).strip()]
+        assert not missing, f"mandatory global attributes missing: {missing}"
+        assert g["featureType"] == "trajectory" and "OG-1.0" in g["Conventions"]
+        assert stamp.match(g["start_date"]) and stamp.match(g["date_created"])
+        serial = str(raw["PLATFORM_SERIAL_NUMBER"].values)
+        assert re.fullmatch(rf"{re.escape(serial)}_{g['start_date']}_[RPADM]", g["id"])
+        assert path.name == g["id"] + ".nc"
+        assert str(raw["TRAJECTORY"].values) == f"{serial}_{g['start_date']}"
+        assert raw.sizes["N_MEASUREMENTS"] > 0
+        for name, want in OG1_SERIES.items():
+            v = raw[name]
+            assert v.dims == ("N_MEASUREMENTS",) and v.dtype == np.float64, name
+            for key, val in want.items():
+                assert key in v.attrs, f"{name}:{key} missing"
+                if val is not None:
+                    got = v.attrs[key]
+                    assert (got == pytest.approx(val) if isinstance(val, float)
+                            else got == val), f"{name}:{key} = {got!r}, OG1 says {val!r}"
+        for name, want in OG1_SCALARS.items():
+            v = raw[name]
+            assert v.dims == (), name
+            for key, val in want.items():
+                assert key in v.attrs and (val is None or v.attrs[key] == val), f"{name}:{key}"
+        for name in ("DEPLOYMENT_TIME", "DEPLOYMENT_LATITUDE", "DEPLOYMENT_LONGITUDE"):
+            assert raw[name].dtype == np.float64
+        ph = raw["PHASE"]
+        assert ph.dtype == np.int8 and ph.attrs["_FillValue"] == 0 and ph.attrs["long_name"]
+        assert "phase_vocabulary" in ph.attrs and "phase_calculation_method" in ph.attrs
+    return xr.open_dataset(path)
+
+
+def test_og1_file_read_back_by_xarray_meets_the_og1_lists(tmp_path):
+    rows, k = _profile()
+    path = dba_to_og1(_write(tmp_path / "t.dba", rows), attrs={"institution": "WHOI"})
+    # the glider named by the dba header (unit_097 already has the OG1 form)
+    assert path.name == "unit_097_20210410T145200_P.nc"
+    with check_og1_file(path) as ds:
+        np.testing.assert_array_equal(ds["TIME"].values.astype("datetime64[s]").astype(float),
+                                      rows[:, 0])
+        np.testing.assert_allclose(ds["DEPTH"].values, rows[:, 2])
+        assert ds.attrs["institution"] == "WHOI" and str(ds["PLATFORM_NAME"].values) == "unit_097"
+        assert int(ds["PHASE"].values[k + 5]) == PHASE_PROPELLED
+
+
+def test_thruster_float_noise_is_not_propelled():
+    """A thruster that never ran leaves round-off in its power state (-6e-23 .. 8e-32 W on the
+    demo); that is no running motor, 1 W is."""
+    depth = np.full(5, 10.0)
+    rate = np.array([0.2, 0.2, -0.2, -0.2, 0.2])
+    ph = glider_phase(depth, rate, np.zeros(5), np.array([1e-21, -1.2e-23, 7.8e-32, 1.0, 0.0]))
+    assert ph.tolist() == [PHASE_DESCENT, PHASE_DESCENT, PHASE_ASCENT, PHASE_PROPELLED,
+                           PHASE_DESCENT]
+    from augdrake.physics.actuators import drawn_power_w
+    assert [drawn_power_w(p) for p in (-6e-23, 7.8e-32, 2.5e-6, 3.5)] == [0.0, 0.0, 2.5e-6, 3.5]
+
+
+def test_og1_cli_failure_is_one_line_and_leaves_no_file(tmp_path, capsys):
+    from augdrake.cli.main import main
+    rows, _ = _profile()
+    p = _write(tmp_path / "c.dba", rows)
+    (tmp_path / "taken.nc").mkdir()            # the output path is a directory
+    assert main(["og1", str(p), "-o", str(tmp_path / "taken.nc")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "taken.nc" in err and "Traceback" not in err
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["c.dba", "taken.nc"]
+
+
+def test_simulate_og1_names_attributes_and_failure(tmp_path, capsys):
+    """The demo's OG1 file: the OG1 lists, no "propelled" without a thruster run, the user's
+    global attributes from the scenario, the same name as `augdrake og1` of its dba; and a
+    simulate that cannot write it exits 1 naming it, with its other outputs written."""
+    from augdrake.cli.main import main
+    from augdrake.run import run_scenario
+    from augdrake.scenario import MISSIONS_DIR, load_scenario
+
+    scn = load_scenario(MISSIONS_DIR / "default.yaml")
+    scn.outputs.og1_attributes = {"institution": "WHOI", "project": "augdrake tests"}
+    res = run_scenario(scn, tmp_path / "a", duration_s=120.0, progress=False, plots=False)
+    nc = [p for p in res.files if p.suffix == ".nc" and p.parent.name == "glider1"]
+    assert [p.name for p in nc] == ["unit_glider1_20210410T145200_P.nc"]
+    assert res.summary["vehicles"]["glider1"]["thruster_energy_wh"] == 0.0
+    with check_og1_file(nc[0]) as ds:
+        assert ds.attrs["institution"] == "WHOI" and ds.attrs["project"] == "augdrake tests"
+        assert ds.attrs["scenario"] == "default"
+        assert PHASE_PROPELLED not in set(ds["PHASE"].values.tolist())
+        assert PHASE_DESCENT in set(ds["PHASE"].values.tolist())
+    assert main(["og1", str(tmp_path / "a" / "glider1" / "bb_yo.dba"), "-o",
+                 str(tmp_path / "cli.nc")]) == 0
+    with netCDF4.Dataset(tmp_path / "cli.nc") as cli:
+        assert cli.id == nc[0].stem and cli["PLATFORM_NAME"][...] == "glider1"
+
+    out = tmp_path / "b"
+    (out / "glider1" / nc[0].name).mkdir(parents=True)
+    capsys.readouterr()
+    assert main(["simulate", "--duration", "20", "--no-plots", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "no OG1 file" in err and nc[0].name in err and "Traceback" not in err
+    assert (out / "summary.json").exists() and (out / "glider1" / "bb_yo.dba").exists()

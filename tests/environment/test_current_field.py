@@ -20,10 +20,10 @@ def _cfg(text, name="scenario.yaml"):
     return from_dict(CurrentConfig, loads_yaml(text, name), file=name)
 
 
-def test_yaml_with_relative_paths(tmp_path, shared_data):
+def test_yaml_with_relative_paths(tmp_path, test_data, tide_table):
     (tmp_path / "tides").mkdir()
-    shutil.copy(shared_data / "tidal" / "ACT1951_1_Annual_2021.csv", tmp_path / "tides" / "t.csv")
-    shutil.copy(shared_data / "currents" / "kolumbo" / "ocean_current_avg_dive_a_mean.csv",
+    shutil.copy(tide_table, tmp_path / "tides" / "t.csv")
+    shutil.copy(test_data / "currents" / "kolumbo" / "ocean_current_avg_dive_a_mean.csv",
                 tmp_path / "kol.csv")
     y = tmp_path / "current.yaml"
     y.write_text("""current:
@@ -67,18 +67,18 @@ def test_strict_config_errors(text, msg, line):
     assert e.value.file == "scenario.yaml" and e.value.line == line
 
 
-def test_start_outside_event_table_fails_at_build(shared_data):
+def test_start_outside_event_table_fails_at_build(tide_table):
     cfg = _cfg(f"""layers:
-  - {{type: tide_events, file: {shared_data}/tidal/ACT1951_1_Annual_2021.csv,
+  - {{type: tide_events, file: {tide_table},
      flood_toward_deg: 255, ebb_toward_deg: 69}}
 """)
     with pytest.raises(InputError, match="outside the event table"):
         make_current_source(cfg, FRAME, "2024-06-01T00:00:00Z")
 
 
-def test_harmonic_layer_uses_station_directions(shared_data):
+def test_harmonic_layer_uses_station_directions(test_data):
     cfg = _cfg(f"""layers:
-  - {{type: tide_harmonic, file: {shared_data}/tidal/harmonic_current_stations.yaml,
+  - {{type: tide_harmonic, file: {test_data}/tidal/harmonic_current_stations.yaml,
      station: ACT1616_1}}
 """)
     field = make_current_source(cfg, FRAME, "2021-04-10T00:00:00Z")
@@ -90,7 +90,7 @@ def test_harmonic_layer_uses_station_directions(shared_data):
     assert math.degrees(math.atan2(ve, vn)) % 360 == pytest.approx(225.0)
     with pytest.raises(InputError, match="no station 'NOPE'"):
         make_current_source(_cfg(f"""layers:
-  - {{type: tide_harmonic, file: {shared_data}/tidal/harmonic_current_stations.yaml,
+  - {{type: tide_harmonic, file: {test_data}/tidal/harmonic_current_stations.yaml,
      station: NOPE}}
 """), FRAME, START)
 
@@ -119,10 +119,10 @@ def test_schedules_from_config_and_api():
         f.set_gain("nope", 0, 0)
 
 
-def test_plot_current_writes_png(tmp_path, shared_data):
+def test_plot_current_writes_png(tmp_path, tide_table):
     from augdrake.environment.current_plots import plot_current, sample_current
     cfg = _cfg(f"""layers:
-  - {{type: tide_events, file: {shared_data}/tidal/ACT1951_1_Annual_2021.csv,
+  - {{type: tide_events, file: {tide_table},
      flood_toward_deg: 255, ebb_toward_deg: 69}}
   - {{type: profile, depth_m: [0, 50], east_mps: [0.1, 0.0], north_mps: [0.0, 0.0]}}
 """)

@@ -7,8 +7,8 @@ from augdrake.errors import InputError
 
 
 @pytest.fixture(scope="module")
-def kolumbo(shared_data):
-    return shared_data / "currents" / "kolumbo"
+def kolumbo(test_data):
+    return test_data / "currents" / "kolumbo"
 
 
 def test_legacy_kolumbo_mean_profile(kolumbo):

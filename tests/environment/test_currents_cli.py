@@ -5,10 +5,10 @@ import subprocess
 import sys
 
 
-def test_predict_pollock_rip_flood_peak(shared_data):
+def test_predict_pollock_rip_flood_peak(test_data):
     """Data README regression: on 2021-04-10 Pollock Rip peaks at +2.20 kn at 22:54 UTC."""
     r = subprocess.run([sys.executable, "-m", "augdrake.cli.main", "currents", "predict",
-                        str(shared_data / "tidal" / "harmonic_current_stations.yaml"),
+                        str(test_data / "tidal" / "harmonic_current_stations.yaml"),
                         "ACT1616_1", "--start", "2021-04-10T22:00:00Z", "--hours", "2",
                         "--step-min", "1", "--nodal", "file", "--json"],
                        capture_output=True, text=True, check=True)

@@ -15,11 +15,11 @@ from augdrake.systems.ocean import OceanCurrent, WaterProperties
 FRAME = LocalFrame(41.52, -70.67)
 
 
-def test_ports_and_dependencies(shared_data):
+def test_ports_and_dependencies(tide_table):
     cfg = CurrentConfig(layers=[
         LayerConfig(type="profile", depth_m=[0.0, 100.0], east_mps=[0.2, 0.0],
                     north_mps=[0.0, 0.1]),
-        LayerConfig(type="tide_events", file=shared_data / "tidal" / "ACT1951_1_Annual_2021.csv",
+        LayerConfig(type="tide_events", file=tide_table,
                     flood_toward_deg=255.0, ebb_toward_deg=69.0)])
     sys = OceanCurrent(cfg, FRAME, "2021-04-10T14:52:00Z")
     assert sys.get_input_port().get_name() == "position_ned"

@@ -9,8 +9,8 @@ SPEC_CONSTITUENTS = ["M2", "S2", "N2", "K2", "K1", "O1", "P1", "Q1", "M4"]
 
 
 @pytest.fixture(scope="module")
-def tables(shared_data):
-    return load_yaml(shared_data / "tidal" / "harmonic_current_stations.yaml")[
+def tables(test_data):
+    return load_yaml(test_data / "tidal" / "harmonic_current_stations.yaml")[
         "astronomical_arguments"]
 
 

@@ -11,8 +11,8 @@ from augdrake.errors import InputError
 
 
 @pytest.fixture(scope="module")
-def table(shared_data):
-    return shared_data / "tidal" / "ACT1951_1_Annual_2021.csv"
+def table(tide_table):
+    return tide_table
 
 
 @pytest.fixture(scope="module")

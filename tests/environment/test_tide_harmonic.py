@@ -14,8 +14,8 @@ REGRESSION = {"ACT1616_1": (2.44, -2.20), "ACT3401_1": (4.07, -5.35), "PUG1616_3
 
 
 @pytest.fixture(scope="module")
-def stations_file(shared_data):
-    return shared_data / "tidal" / "harmonic_current_stations.yaml"
+def stations_file(test_data):
+    return test_data / "tidal" / "harmonic_current_stations.yaml"
 
 
 @pytest.fixture(scope="module")

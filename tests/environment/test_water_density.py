@@ -22,11 +22,11 @@ def test_constant_and_profile():
     assert e.value.file == "w.yaml"
 
 
-def test_teos10_reproduces_a_real_ctd_cast(shared_data):
+def test_teos10_reproduces_a_real_ctd_cast(test_data):
     """comet-2016-174 (Bornholm Basin): T and S binned from the first cast -> in-situ density
     within 0.05 kg/m3 of the TEOS-10 values stored with the data."""
     import gsw
-    a = np.genfromtxt(shared_data / "flight" / "comet-2016-174_ctd.csv", delimiter=",",
+    a = np.genfromtxt(test_data / "flight" / "comet-2016-174_ctd.csv", delimiter=",",
                       names=True, max_rows=4000)
     ok = np.isfinite(a["sci_water_temp"]) & np.isfinite(a["SP"]) & (a["sci_water_pressure"] > 0.05)
     lat, lon = 54.75, 15.10

@@ -28,11 +28,11 @@ def test_alpha_solves_the_polar_equation(cd0):
     assert np.all(np.sign(al) == np.sign(th))
 
 
-def test_steady_glide_reproduces_gliderflight_reference_output(shared_data):
+def test_steady_glide_reproduces_gliderflight_reference_output(test_data):
     """gliderflight's stored steady-state fit (raw pitch, C_D0 0.2332, m_g 70.108, V_g 69.72 L)
     on comet: our model gives the same w, U and alpha on every calibration sample."""
-    d = read_flight_csv(shared_data / "flight" / "comet-2016-174_ctd.csv")
-    ref = np.genfromtxt(shared_data / "flight" / "comet-2016-174_gliderflight_steadystate.csv",
+    d = read_flight_csv(test_data / "flight" / "comet-2016-174_ctd.csv")
+    ref = np.genfromtxt(test_data / "flight" / "comet-2016-174_gliderflight_steadystate.csv",
                         delimiter=",", names=True)
     k = fm.FlightConstants.from_params(FlightModelParams(
         cd0=0.2332, glider_mass_kg=70.108, glider_volume_m3=69.72e-3, cd1_per_rad2=10.4926))

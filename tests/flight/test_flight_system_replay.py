@@ -19,9 +19,9 @@ from augdrake.vehicles.params import DATA_DIR, load_vehicle
 pytestmark = pytest.mark.slow
 
 
-def test_system_matches_replay_on_measured_actuators(shared_data):
+def test_system_matches_replay_on_measured_actuators(test_data):
     v = load_vehicle(str(DATA_DIR / "comet.yaml"))
-    d = read_flight_csv(shared_data / "flight" / "comet-2016-174_ctd.csv")
+    d = read_flight_csv(test_data / "flight" / "comet-2016-174_ctd.csv")
     s = prepare(d, v.flight_model.pitch_sensor)
     n = np.searchsorted(s.t, s.t[0] + 2400.0)
     t = s.t[:n] - s.t[0]

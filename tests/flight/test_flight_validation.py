@@ -1,4 +1,5 @@
-"""Calibration + validation against the real Slocum records in ../shared/data/flight, with
+"""Calibration + validation against real Slocum records (comet, shipped in tests/data; the GPL
+pitch-servo and deep-glider records from the shared data folder), with
 the targets of issue 9 and the reference numbers of the data README."""
 
 import dataclasses
@@ -15,28 +16,28 @@ from augdrake.vehicles.params import DATA_DIR, load_vehicle
 pytestmark = pytest.mark.slow
 
 
-def _comet(shared_data):
-    return read_flight_csv(shared_data / "flight" / "comet-2016-174_ctd.csv")
+def _comet(test_data):
+    return read_flight_csv(test_data / "flight" / "comet-2016-174_ctd.csv")
 
 
-def _comet_fit(shared_data, rho0=1004.0):
+def _comet_fit(test_data, rho0=1004.0):
     fp = FlightModelParams(glider_volume_m3=69.72e-3, pitch_sensor=PitchSensor(0.86, -0.004))
-    return calibrate_kinematic(_comet(shared_data), fp, zmin=10, zmax=35, rho0=rho0)
+    return calibrate_kinematic(_comet(test_data), fp, zmin=10, zmax=35, rho0=rho0)
 
 
-def test_comet_reproduces_published_steady_state_calibration(shared_data):
+def test_comet_reproduces_published_steady_state_calibration(test_data):
     """README: C_D0 = 0.1496, m_g = 70.103 kg (V_g 69.72 L fixed), RMS_raw 3.92, RMS_60s
     0.31 cm/s, with the depth rate from a constant 1004 kg/m^3 as gliderflight used."""
-    kf = _comet_fit(shared_data)
+    kf = _comet_fit(test_data)
     assert kf.params.cd0 == pytest.approx(0.1496, abs=0.001)
     assert kf.params.glider_mass_kg == pytest.approx(70.103, abs=0.01)
     assert 100 * kf.steady["mse"] ** 0.5 == pytest.approx(3.92, abs=0.05)
 
 
-def test_comet_kinematic_mode_targets(shared_data):
-    kf = _comet_fit(shared_data)
+def test_comet_kinematic_mode_targets(test_data):
+    kf = _comet_fit(test_data)
     v = dataclasses.replace(load_vehicle("field"), flight_model=kf.params, model="kinematic")
-    m, _, _ = validate(_comet(shared_data), v, "kinematic", zmin=10, zmax=35, rho0=1004.0)
+    m, _, _ = validate(_comet(test_data), v, "kinematic", zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40
     assert m["speed_rms_cm_s"] <= 3.0
     assert abs(m["speed_bias_cm_s"]) < 2.0
@@ -45,10 +46,10 @@ def test_comet_kinematic_mode_targets(shared_data):
 
 
 @pytest.mark.parametrize("name", ["comet", "comet_dynamic"])
-def test_shipped_comet_vehicles_validate(shared_data, name):
+def test_shipped_comet_vehicles_validate(test_data, name):
     v = load_vehicle(str(DATA_DIR / f"{name}.yaml"))
     assert v.model == ("dynamic" if name.endswith("dynamic") else "kinematic")
-    m, _, _ = validate(_comet(shared_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
+    m, _, _ = validate(_comet(test_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
     assert m["pitch_rms_deg"] <= 2.0
 
@@ -80,11 +81,11 @@ def test_ammonite_deep_glider_compressibility(shared_data):
     assert m["w_rms60_cm_s"] <= 1.0 and m["pitch_rms_deg"] <= 1.0
 
 
-def test_comet_dynamic_mode_targets(shared_data):
+def test_comet_dynamic_mode_targets(test_data):
     """Calibrated 6-DOF: w RMS60 <= 0.40 cm/s in the window and better than the kinematic
     mode over all depths below 3 m (where the inflections are)."""
-    d = _comet(shared_data)
-    kf = _comet_fit(shared_data)
+    d = _comet(test_data)
+    kf = _comet_fit(test_data)
     df = calibrate_dynamic(d, load_vehicle("field"), kf.params, zmin=10, zmax=35, rho0=1004.0,
                            max_nfev=2)
     assert df.vehicle.model == "dynamic"

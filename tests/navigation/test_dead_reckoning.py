@@ -75,10 +75,10 @@ def dr_error_at_surfacing(r, mag_var=0.0):
     return out
 
 
-def test_speed_relation_reproduces_the_logged_m_speed(shared_data):
+def test_speed_relation_reproduces_the_logged_m_speed(test_data):
     # On comet-2016 the firmware's m_speed obeys |m_depth_rate| / tan(|m_pitch| + aoa).
     import csv
-    rows = list(csv.DictReader(open(shared_data / "flight" / "comet-2016-174_eng.csv")))
+    rows = list(csv.DictReader(open(test_data / "flight" / "comet-2016-174_eng.csv")))
     cols = ("m_speed", "m_depth_rate", "m_pitch", "u_angle_of_attack")
     last = {}
     ratios = []
