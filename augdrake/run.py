@@ -229,7 +229,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             max_depth_m=float(np.max(d["depth"])),
             final_north_m=float(d["north"][-1]), final_east_m=float(d["east"][-1]),
             final_depth_m=float(d["depth"][-1]),
-            thruster_energy_wh=float(np.trapezoid(d["thruster_power"], d["time"]) / 3600.0)
+            thruster_energy_wh=float(_trapezoid(d["thruster_power"], d["time"]) / 3600.0)
             if len(d["time"]) > 1 else 0.0,
             mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
         v.update(_mission_summary(h, root))
@@ -293,6 +293,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
 
 
 _FAILED = object()
+
+
+def _trapezoid(y, x) -> float:
+    """Trapezoidal integral (np.trapezoid is NumPy >= 2 only; pyproject allows 1.24)."""
+    y, x = np.asarray(y, float), np.asarray(x, float)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
 
 
 def _derived(record: dict, key: str, what: str, make):

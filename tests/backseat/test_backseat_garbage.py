@@ -264,16 +264,16 @@ def test_silent_backseat_costs_max_missed_timeouts_then_free_runs(tmp_path):
     sim, mh = build_sim(tmp_path)
     ep = attach_backseat(sim, mh, "glider1", "tcp", lockstep=True, timeout_s=0.2,
                          connect_timeout_s=0.2, max_missed=2)
-    t0 = time.monotonic()
     try:
         sim.Initialize()
         sim.AdvanceTo(200.0)
     finally:
         ep.close()
-    wall = time.monotonic() - t0
     assert sim.get_context().get_time() == pytest.approx(200.0)
     assert ep.stats.timeouts == 2 and ep.stats.connects == 0
-    assert wall < 0.2 + 2 * 0.2 + 3.0
+    # Free-running after the second miss: of the 50 cycles it served (t = 0 .. 196 s) only those
+    # two waited for the backseat (a count, not a wall time: the machine's load cannot change it).
+    assert ep.stats.waits == 2 and ep.stats.cycles == 50
     assert any("lockstep suspended" in text for _, _, text in ep.stats.events)
 
 
@@ -343,17 +343,17 @@ def test_free_running_paced_link(tmp_path):
     sock = socket.create_connection((host, int(port)), timeout=5)
     try:
         sim.Initialize()
-        t0 = time.monotonic()
         sim.AdvanceTo(8.0)                       # the link comes up in the first cycle
         assert ep.stats.connects == 1
         sock.sendall(frame("SW,0:5.5"))
         time.sleep(0.05)
         sim.AdvanceTo(40.0)
-        wall = time.monotonic() - t0
     finally:
         sock.close()
         ep.close()
-    assert wall >= 0.9 * 40.0 / 50.0             # paced: never faster than 50x
+    # paced by Drake's Simulator at the asked rate (its pacing is Drake's, tested there); the
+    # link itself never held a cycle
+    assert sim.get_target_realtime_rate() == 50.0
     assert ep.stats.waits == 0 and ep.stats.timeouts == 0
     a = rec.series("u_mission_param_a")
     assert a[0][1] == 11.0 and a[-1][1] == 5.5

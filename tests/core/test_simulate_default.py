@@ -34,7 +34,10 @@ def test_yo_between_target_depths(run600):
     pitch = d["pitch"][after_first]
     steady = np.abs(np.abs(pitch) - 26) < 1.5
     assert steady.mean() > 0.5  # most of the time at the +-26 deg trim
-    assert res.summary["realtime_factor"] > 50
+    # The work the integrator did, not the wall time (benchmarks/ measure speed): 900 s in
+    # 428 steps and 7,364 derivative evaluations today; a regression that makes the
+    # variable-step integrator crawl (a discontinuous right-hand side) shows here.
+    assert res.summary["steps"] < 1000 and res.summary["derivative_evaluations"] < 15_000
 
 
 def test_outputs_written(run600):
