@@ -1,6 +1,6 @@
 """Vehicle parameters: typed dataclasses loaded strictly from YAML.
 
-Conventions (see ../shared/spec/glider-model.md): SI units, body frame FRD with origin at the
+Conventions (see docs/glider-model.md): SI units, body frame FRD with origin at the
 centre of buoyancy. Battery position d_b > 0 is forward (nose down). Ballast volume V_b > 0 is
 water taken in (heavier, dive); Slocum's "pumped volume" (cc, + buoyant) is -V_b and appears only
 at the mission boundary.

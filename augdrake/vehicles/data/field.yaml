@@ -42,7 +42,7 @@ fin:
   z_m: -0.1
 actuators:
   # Slocum shallow: battery about +-1 in at ~0.034 in/s, pump +-230 cc at ~39 cc/s,
-  # fin +-0.45 rad at ~0.015-0.026 rad/s (rates measured on comet-2016-174, ../shared/data).
+  # fin +-0.45 rad at ~0.015-0.026 rad/s (rates measured on comet-2016-174, tests/data/flight).
   battery_position_m: {min: -0.0254, max: 0.0254, rate_per_s: 0.00087, time_constant_s: 1.0}
   ballast_volume_m3: {min: -2.3e-4, max: 2.3e-4, rate_per_s: 3.9e-5, time_constant_s: 1.0}
   fin_angle_rad: {min: -0.45, max: 0.45, rate_per_s: 0.02, time_constant_s: 1.0}

@@ -1,5 +1,5 @@
 # Paper eq. 20 parameter set ("verification cases"), Choi, Bingham & Camilli 2022.
-# See ../shared/spec/glider-model.md sections 3 and 4. SI units throughout.
+# See docs/glider-model.md and tests/core/test_verification_table1.py. SI units throughout.
 name: verification
 description: >
   Hybrid glider of the paper's verification cases (Table 1). Hull length 2.0 m (a = 1.0 m).
