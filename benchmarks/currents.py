@@ -24,8 +24,12 @@ from augdrake.config import from_dict
 from augdrake.environment.currents import CurrentConfig, make_current_source
 from augdrake.geo import LocalFrame
 
-DATA = Path(os.environ.get("AUGDRAKE_SHARED_DATA",
-                           Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "tests" / "data"          # shipped with the repository
+TIDE_TABLE = REPO / "missions" / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"
+# The ROMS file may not be redistributed here: from the data folder tests/conftest.py uses.
+ARCTIC = Path(os.environ.get("AUGDRAKE_SHARED_DATA", REPO.parent / "shared" / "data")) / \
+    "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc"
 START = "2021-04-10T14:52:00Z"
 FRAME = LocalFrame(41.52, -70.67)
 
@@ -34,7 +38,7 @@ LAYERS = {
                    "file": str(DATA / "currents/kolumbo/ocean_current_avg_dive_a_mean.csv")},
     "stratified_pchip": {"type": "profile", "format": "legacy", "interp": "pchip",
                          "file": str(DATA / "currents/kolumbo/ocean_current_avg_dive_a_mean.csv")},
-    "tide_events": {"type": "tide_events", "file": str(DATA / "tidal/ACT1951_1_Annual_2021.csv"),
+    "tide_events": {"type": "tide_events", "file": str(TIDE_TABLE),
                     "flood_toward_deg": 255.0, "ebb_toward_deg": 69.0},
     "tide_harmonic": {"type": "tide_harmonic", "station": "ACT1616_1",
                       "file": str(DATA / "tidal/harmonic_current_stations.yaml"),
@@ -89,7 +93,7 @@ def gridded_case():
     import resource
 
     from augdrake.environment.gridded import GriddedCurrent
-    path = DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc"
+    path = ARCTIC
     frame = LocalFrame(74.02497, 17.622372)
 
     def path_queries(g, n=20000):
@@ -225,7 +229,8 @@ def main():
     res = {"us_per_call": lookups,
            "drake_port_eval_us_stratified+tide_events": round(
                drake_eval_us(field(["stratified", "tide_events"])), 2),
-           "gridded_roms_arctic20": gridded_case()}
+           "gridded_roms_arctic20": gridded_case() if ARCTIC.exists() else
+           f"skipped: {ARCTIC} not found (set AUGDRAKE_SHARED_DATA)"}
     if args.hours > 0:
         res["glider"] = {"still_water": glider_case(args.hours, None),
                          "constant_current_cpp_source": glider_case(args.hours, "constant"),
@@ -233,12 +238,13 @@ def main():
                          "stratified+tide_events_zoh_10s": glider_case(args.hours, 10.0),
                          "stratified_pchip+tide_events_direct": glider_case(
                              args.hours, "direct", layers=("stratified_pchip", "tide_events"))}
-        from augdrake.environment.gridded import GriddedCurrent
-        roms = GriddedCurrent(DATA / "ocean_models/opendrift/Arctic20_1to5Feb_2016.nc",
-                              LocalFrame(74.02497, 17.622372), 1454328000.0, chunk=16)
-        res["glider"]["gridded_roms_arctic20_direct"] = glider_case(args.hours, "direct",
-                                                                    source=roms)
-        res["glider"]["gridded_roms_arctic20_direct"]["tiles_read"] = roms.reads
+        if ARCTIC.exists():
+            from augdrake.environment.gridded import GriddedCurrent
+            roms = GriddedCurrent(ARCTIC, LocalFrame(74.02497, 17.622372), 1454328000.0,
+                                  chunk=16)
+            res["glider"]["gridded_roms_arctic20_direct"] = glider_case(args.hours, "direct",
+                                                                        source=roms)
+            res["glider"]["gridded_roms_arctic20_direct"]["tiles_read"] = roms.reads
     if args.plot is not None:
         hours = 25.0
         drifting = glider_case(hours, 10.0, drift=True, layers=("tide_events",))

@@ -1,5 +1,5 @@
-"""Gridded ocean-model currents: synthetic ROMS/z-level files with analytic fields, and the
-real ROMS (Arctic20) and CROCO files."""
+"""Gridded ocean-model currents: synthetic ROMS/CROCO/z-level files with analytic fields (every
+clone), and the real ROMS (Arctic20) and CROCO files (GPL, from the shared data folder)."""
 import math
 import warnings
 
@@ -205,6 +205,39 @@ def test_land_outside_and_time_errors(tmp_path):
     with pytest.raises(InputError, match="ends after .* outside: hold") as ex:
         check_time_coverage(f, EPOCH, 9000.0)
     assert str(path) in ex.value.message
+
+
+def write_croco(tmp_path):
+    """The synthetic ROMS field in CROCO's layout: the grid (h, angle, mask, lat/lon) in a
+    file of its own, Cs_rho for Cs_r, a ``time`` axis in seconds with no epoch (as in CROCO's
+    history files, hence time_origin_utc). Stands in for the real CROCO files, which may not
+    be shipped."""
+    depths = write_roms(tmp_path / "roms.nc")
+    with xr.open_dataset(tmp_path / "roms.nc", decode_times=False) as roms:
+        roms = roms.load()
+    grid = ["h", "angle", "mask_rho", "lat_rho", "lon_rho"]
+    roms[grid].to_netcdf(tmp_path / "croco_grd.nc")
+    his = roms.drop_vars(grid).rename({"Cs_r": "Cs_rho", "ocean_time": "time"})
+    his["time"].attrs = {"units": "second", "long_name": "time since initialization"}
+    his.to_netcdf(tmp_path / "croco_his.nc")
+    return tmp_path / "croco_his.nc", tmp_path / "croco_grd.nc", depths
+
+
+def test_synthetic_croco_grid_file_and_time_origin(tmp_path):
+    his, grd, depths = write_croco(tmp_path)
+    g = GriddedCurrent(his, FRAME, EPOCH, grid_file=grd, time_origin_utc="2020-05-01T00:00:00Z")
+    assert g.vtransform == 2 and g.u_stag and g.v_stag and g.s_coord and g.grid_relative
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for n, e, t in zip(*_queries(rng, 50)):
+        lo, hi = max(depths(0.0)[-1], depths(0.5)[-1]), min(depths(0.0)[0], depths(0.5)[0])
+        d = rng.uniform(lo, hi)
+        vn, ve, _ = g.velocity_ned(t, n, e, d)
+        fn, fe = field(t, n, e, d)
+        worst = max(worst, abs(vn - fn), abs(ve - fe))
+    assert worst < 1e-6
+    with pytest.raises(InputError, match="time_origin_utc"):
+        GriddedCurrent(his, FRAME, EPOCH, grid_file=grd)
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,5 @@
-"""augdrake calibrate / validate end to end on a real record (sebastian, the shortest)."""
+"""augdrake calibrate / validate end to end on a real record (sebastian, the shortest, from the
+shared data folder; comet, shipped, for the refusal)."""
 
 import json
 
@@ -32,8 +33,8 @@ def test_calibrate_writes_vehicle_and_validate_reports_json(shared_data, tmp_pat
     assert {c["direction"] for c in m["casts"]} == {1, -1}
 
 
-def test_calibrate_rejects_unobservable_fit(shared_data, tmp_path, capsys):
-    data = str(shared_data / "flight" / "sebastian-2014-204_ctd.csv")
+def test_calibrate_rejects_unobservable_fit(test_data, tmp_path, capsys):
+    data = str(test_data / "flight" / "comet-2016-174_ctd.csv")
     code = main(["calibrate", data, "--out", str(tmp_path / "x.yaml"), "--fit", "mg,Vg"])
     assert code == 2
     assert "ratio" in capsys.readouterr().err
