@@ -1,8 +1,9 @@
 """Reader for glider flight-model input CSVs (a decoded Slocum record on one time base, e.g.
 tests/data/flight/comet-2016-174_ctd.csv).
 
-One row per sample, a header of column names (``CSV_HELP`` lists them). A column name may carry its unit in brackets,
-``m_battpos [in]`` or ``sci_water_pressure (dbar)``; without one the Slocum unit is assumed.
+One row per sample, a header of column names (``CSV_HELP`` lists them). A column name may
+carry its unit in brackets, ``m_battpos [in]`` or ``sci_water_pressure (dbar)``; without one
+the Slocum unit is assumed.
 Everything is converted to SI once here (seconds, Pa, rad, m, m^3, kg/m^3) so the models never
 see Slocum units. Bad files raise InputError naming the file, line and column.
 """

@@ -41,8 +41,8 @@ PHASE_METHOD = (
     f"from the glider's own m_depth, m_depth_rate (+ down), m_tot_num_inflections and "
     f"m_thruster_power per control cycle: surfacing at depth <= {SURFACE_DEPTH_M} m; inflexion "
     f"within {INFLEXION_CYCLES} cycles of an inflection count step; propelled while the "
-    f"thruster draws power (m_thruster_power >= {THRUSTER_OFF_W:g} W); else descent / ascent at |depth rate| > {MOVING_M_S} m/s, else "
-    "parking")
+    f"thruster draws power (m_thruster_power >= {THRUSTER_OFF_W:g} W); else descent / ascent "
+    f"at |depth rate| > {MOVING_M_S} m/s, else parking")
 
 _VOCAB = "https://vocab.nerc.ac.uk/collection/OG1/current/"
 # the dba columns an OG1 file is made of (only these are read: a 30-day log is ~0.6 GB)
@@ -169,15 +169,149 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     phase = glider_phase(depth, get("m_depth_rate"), get("m_tot_num_inflections"),
                          get("m_thruster_power"))
 
+    def write(path):
+        import netCDF4
+        with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+            nc.createDimension("N_MEASUREMENTS", None)
+
+            def var(vname, values, dtype="f8", fill=FILL, **a):
+                v = nc.createVariable(vname, dtype, ("N_MEASUREMENTS",), fill_value=fill)
+                arr = np.asarray(values, float)
+                v[:] = np.where(np.isfinite(arr), arr, fill).astype(dtype)
+                v.setncatts(a)
+                return v
+
+            def scalar(vname, value, dtype=str, **a):
+                v = nc.createVariable(vname, dtype, ())
+                # v[...] for both: netCDF4 >= 1.7 refuses v[0] on a 0-d variable and
+                # assignValue on a variable-length string
+                v[...] = str(value) if dtype is str else value
+                v.setncatts(a)
+
+            tm = dict(calendar="gregorian", units="seconds since 1970-01-01T00:00:00Z",
+                      valid_min=1e9, valid_max=4e9)
+            var("TIME", t, fill=TIME_FILL, long_name="Time elapsed since 1970-01-01T00:00:00Z",
+                standard_name="time", time_vocabulary=_VOCAB + "TIME/", **tm)
+            ll = dict(interpolation_methodology="glider dead reckoning between GPS fixes "
+                      "(Slocum m_lat/m_lon)")
+            var("LATITUDE", lat if lat is not None else np.full(len(t), np.nan),
+                long_name="Latitude north (WGS84)", standard_name="latitude",
+                units="degrees_north", valid_min=-90.0, valid_max=90.0,
+                latitude_vocabulary=_VOCAB + "LAT/", **ll)
+            var("LONGITUDE", lon if lon is not None else np.full(len(t), np.nan),
+                long_name="longitude of each measurement and GPS location",
+                standard_name="longitude", units="degrees_east", valid_min=-180.0,
+                valid_max=180.0, longitude_vocabulary=_VOCAB + "LON/", **ll)
+            var("DEPTH", depth, long_name="Depth below surface of the water body",
+                standard_name="depth", units="m", positive="down", valid_min=0.0,
+                valid_max=10000.0, depth_vocabulary=_VOCAB + "DEPTH/",
+                coordinates="TIME LATITUDE LONGITUDE", interpolation_methodology="none")
+            if gps_ok is not None:
+                var("TIME_GPS", np.where(gps_ok, t, np.nan), fill=TIME_FILL,
+                    long_name="time of each GPS location", **tm)
+                var("LATITUDE_GPS", np.where(gps_ok, glat, np.nan),
+                    long_name="latitude of each GPS location", standard_name="latitude",
+                    units="degrees_north", valid_min=-90.0, valid_max=90.0)
+                var("LONGITUDE_GPS", np.where(gps_ok, glon, np.nan),
+                    long_name="longitude of each GPS location", standard_name="longitude",
+                    units="degrees_east", valid_min=-180.0, valid_max=180.0)
+            if pres_bar is not None:
+                var("PRES", pres_bar * 10.0, dtype="f4", long_name="Pressure",
+                    standard_name="sea_water_pressure", units="dbar",
+                    vocabulary=_VOCAB + "PRES/", coordinates="TIME LATITUDE LONGITUDE DEPTH")
+            for og, slocum, std, long in (
+                    ("HEADING", "m_heading", "platform_orientation", "glider heading (true)"),
+                    ("PITCH", "m_pitch", "platform_pitch", "glider pitch, + nose up"),
+                    ("ROLL", "m_roll", "platform_roll", "glider roll, + starboard down")):
+                v = get(slocum)
+                if v is not None:
+                    deg = np.degrees(v)
+                    if og == "HEADING":
+                        deg = np.mod(deg, 360.0)
+                    var(og, deg, dtype="f4", long_name=long, standard_name=std, units="degrees",
+                        vocabulary=_VOCAB + f"{og}/", coordinates="TIME LATITUDE LONGITUDE DEPTH")
+            v = nc.createVariable("PHASE", "i1", ("N_MEASUREMENTS",), fill_value=np.int8(0))
+            v[:] = phase
+            v.setncatts(dict(long_name="behavior of the glider at sea",
+                             phase_vocabulary="https://github.com/OceanGlidersCommunity/"
+                             "OG-format-user-manual/blob/main/vocabularyCollection/phase.md",
+                             phase_calculation_method=PHASE_METHOD,
+                             flag_values=np.arange(7, dtype=np.int8),
+                             flag_meanings="unknown ascent descent surfacing parking inflexion "
+                             "propelled"))
+            if "xs_true_lat" in col and "xs_true_lon" in col:
+                for vname, s, std, u in (("LATITUDE_TRUE", "xs_true_lat", "latitude",
+                                          "degrees_north"),
+                                         ("LONGITUDE_TRUE", "xs_true_lon", "longitude",
+                                          "degrees_east")):
+                    var(vname, _degrees(get(s)), long_name=f"simulated true {std} (not an "
+                        "OG1 variable; augdrake truth)", standard_name=std, units=u)
+
+            scalar("TRAJECTORY", f"{serial}_{_stamp(t0)}", cf_role="trajectory_id",
+                   long_name="trajectory name")
+            scalar("WMO_IDENTIFIER", "", long_name="wmo id",
+                   comment="none: a simulated glider has no WMO number")
+            scalar("PLATFORM_MODEL", "Slocum G2",
+                   long_name="model of the glider",
+                   platform_model_vocabulary="https://vocab.nerc.ac.uk/collection/B76/current/"
+                   "B7600001/")
+            scalar("PLATFORM_SERIAL_NUMBER", serial, long_name="glider serial number")
+            scalar("PLATFORM_NAME", name, long_name="Local or nickname of the glider")
+            scalar("PLATFORM_MAKER", "Teledyne Webb Research", long_name="glider manufacturer")
+            scalar("DEPLOYMENT_TIME", t0, dtype="f8", long_name="date of deployment",
+                   standard_name="time", calendar="gregorian",
+                   units="seconds since 1970-01-01T00:00:00Z")
+            dlat = _first_finite(glat if gps_ok is not None else lat)
+            dlon = _first_finite(glon if gps_ok is not None else lon)
+            scalar("DEPLOYMENT_LATITUDE", dlat, dtype="f8", long_name="latitude of deployment")
+            scalar("DEPLOYMENT_LONGITUDE", dlon, dtype="f8", long_name="longitude of deployment")
+
+            g = dict(
+                title="OceanGliders trajectory file" + (" (simulated)" if simulated else ""),
+                platform="sub-surface gliders",
+                platform_vocabulary="https://vocab.nerc.ac.uk/collection/L06/current/27/",
+                id=ident,
+                naming_authority="augdrake",
+                internal_mission_identifier=tags.get("mission_name", ""),
+                contributor_name="n/a", contributor_email="n/a",
+                contributor_role="Principal Investigator",
+                contributor_role_vocabulary="http://vocab.nerc.ac.uk/collection/W08/current/"
+                "CONT0004/",
+                contributing_institutions="n/a", contributing_institutions_role="Operator",
+                contributing_institutions_role_vocabulary="https://vocab.nerc.ac.uk/collection/"
+                "W08/current/",
+                rtqc_method="No QC applied",
+                start_date=_stamp(t0),
+                date_created=_stamp(float(t[-1])),
+                time_coverage_start=_stamp(float(t[0])),
+                time_coverage_end=_stamp(float(t[-1])),
+                featureType="trajectory",
+                Conventions="CF-1.10, ACDD-1.3, OG-1.0",
+                source=f"Slocum dba {dba_path.name}",
+            )
+            for key, arr in (("geospatial_lat", _finite(lat)), ("geospatial_lon", _finite(lon)),
+                             ("geospatial_vertical", _finite(depth))):
+                if len(arr):
+                    g[f"{key}_min"], g[f"{key}_max"] = float(arr.min()), float(arr.max())
+            if simulated:
+                g["comment"] = ("Simulated with augdrake (Drake glider simulator): the glider's "
+                                "own sensor record of a simulated mission, not observations. "
+                                "date_created is the simulated end time.")
+            g.update({k: str(v) for k, v in (attrs or {}).items()})
+            nc.setncatts(g)
+
+
+    return _write_atomically(nc_path, write)
+
+
+def _write_atomically(nc_path: Path, write) -> Path:
+    """``write(path)`` to ``<nc_path>.part``, renamed to ``nc_path`` when complete: a failure
+    (a full disk, a path that is a directory, a library error) leaves no truncated file behind
+    and is an OSError naming ``nc_path``."""
     nc_path.parent.mkdir(parents=True, exist_ok=True)
-    # Written beside the target and renamed when complete, so that a failure (a full disk, a
-    # path that is a directory, a library error) leaves no truncated OG1 file behind.
     part = nc_path.with_name(nc_path.name + ".part")
     try:
-        _write_nc(part, dict(t=t, lat=lat, lon=lon, depth=depth, pres_bar=pres_bar,
-                             gps=(gps_ok, glat, glon) if gps_ok is not None else None,
-                             phase=phase, get=get, col=col), serial, name, t0, ident, tags,
-                  dba_path, attrs, simulated)
+        write(part)
         os.replace(part, nc_path)
     except OSError as e:
         part.unlink(missing_ok=True)
@@ -187,141 +321,5 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
         raise OSError(None, f"cannot write the OG1 file ({type(e).__name__}: {e})",
                       str(nc_path)) from e
     return nc_path
-
-
-def _write_nc(nc_path, d, serial, name, t0, ident, tags, dba_path, attrs, simulated):
-    import netCDF4
-    t, lat, lon, depth, pres_bar = d["t"], d["lat"], d["lon"], d["depth"], d["pres_bar"]
-    gps_ok, glat, glon = d["gps"] if d["gps"] is not None else (None, None, None)
-    phase, get, col = d["phase"], d["get"], d["col"]
-    with netCDF4.Dataset(nc_path, "w", format="NETCDF4") as nc:
-        nc.createDimension("N_MEASUREMENTS", None)
-
-        def var(vname, values, dtype="f8", fill=FILL, **a):
-            v = nc.createVariable(vname, dtype, ("N_MEASUREMENTS",), fill_value=fill)
-            arr = np.asarray(values, float)
-            v[:] = np.where(np.isfinite(arr), arr, fill).astype(dtype)
-            v.setncatts(a)
-            return v
-
-        def scalar(vname, value, dtype=str, **a):
-            v = nc.createVariable(vname, dtype, ())
-            # v[...] for both: netCDF4 >= 1.7 refuses v[0] on a 0-d variable and
-            # assignValue on a variable-length string
-            v[...] = str(value) if dtype is str else value
-            v.setncatts(a)
-
-        tm = dict(calendar="gregorian", units="seconds since 1970-01-01T00:00:00Z",
-                  valid_min=1e9, valid_max=4e9)
-        var("TIME", t, fill=TIME_FILL, long_name="Time elapsed since 1970-01-01T00:00:00Z",
-            standard_name="time", time_vocabulary=_VOCAB + "TIME/", **tm)
-        ll = dict(interpolation_methodology="glider dead reckoning between GPS fixes "
-                  "(Slocum m_lat/m_lon)")
-        var("LATITUDE", lat if lat is not None else np.full(len(t), np.nan),
-            long_name="Latitude north (WGS84)", standard_name="latitude",
-            units="degrees_north", valid_min=-90.0, valid_max=90.0,
-            latitude_vocabulary=_VOCAB + "LAT/", **ll)
-        var("LONGITUDE", lon if lon is not None else np.full(len(t), np.nan),
-            long_name="longitude of each measurement and GPS location",
-            standard_name="longitude", units="degrees_east", valid_min=-180.0,
-            valid_max=180.0, longitude_vocabulary=_VOCAB + "LON/", **ll)
-        var("DEPTH", depth, long_name="Depth below surface of the water body",
-            standard_name="depth", units="m", positive="down", valid_min=0.0,
-            valid_max=10000.0, depth_vocabulary=_VOCAB + "DEPTH/",
-            coordinates="TIME LATITUDE LONGITUDE", interpolation_methodology="none")
-        if gps_ok is not None:
-            var("TIME_GPS", np.where(gps_ok, t, np.nan), fill=TIME_FILL,
-                long_name="time of each GPS location", **tm)
-            var("LATITUDE_GPS", np.where(gps_ok, glat, np.nan),
-                long_name="latitude of each GPS location", standard_name="latitude",
-                units="degrees_north", valid_min=-90.0, valid_max=90.0)
-            var("LONGITUDE_GPS", np.where(gps_ok, glon, np.nan),
-                long_name="longitude of each GPS location", standard_name="longitude",
-                units="degrees_east", valid_min=-180.0, valid_max=180.0)
-        if pres_bar is not None:
-            var("PRES", pres_bar * 10.0, dtype="f4", long_name="Pressure",
-                standard_name="sea_water_pressure", units="dbar",
-                vocabulary=_VOCAB + "PRES/", coordinates="TIME LATITUDE LONGITUDE DEPTH")
-        for og, slocum, std, long in (
-                ("HEADING", "m_heading", "platform_orientation", "glider heading (true)"),
-                ("PITCH", "m_pitch", "platform_pitch", "glider pitch, + nose up"),
-                ("ROLL", "m_roll", "platform_roll", "glider roll, + starboard down")):
-            v = get(slocum)
-            if v is not None:
-                deg = np.degrees(v)
-                if og == "HEADING":
-                    deg = np.mod(deg, 360.0)
-                var(og, deg, dtype="f4", long_name=long, standard_name=std, units="degrees",
-                    vocabulary=_VOCAB + f"{og}/", coordinates="TIME LATITUDE LONGITUDE DEPTH")
-        v = nc.createVariable("PHASE", "i1", ("N_MEASUREMENTS",), fill_value=np.int8(0))
-        v[:] = phase
-        v.setncatts(dict(long_name="behavior of the glider at sea",
-                         phase_vocabulary="https://github.com/OceanGlidersCommunity/"
-                         "OG-format-user-manual/blob/main/vocabularyCollection/phase.md",
-                         phase_calculation_method=PHASE_METHOD,
-                         flag_values=np.arange(7, dtype=np.int8),
-                         flag_meanings="unknown ascent descent surfacing parking inflexion "
-                         "propelled"))
-        if "xs_true_lat" in col and "xs_true_lon" in col:
-            for vname, s, std, u in (("LATITUDE_TRUE", "xs_true_lat", "latitude",
-                                      "degrees_north"),
-                                     ("LONGITUDE_TRUE", "xs_true_lon", "longitude",
-                                      "degrees_east")):
-                var(vname, _degrees(get(s)), long_name=f"simulated true {std} (not an "
-                    "OG1 variable; augdrake truth)", standard_name=std, units=u)
-
-        scalar("TRAJECTORY", f"{serial}_{_stamp(t0)}", cf_role="trajectory_id",
-               long_name="trajectory name")
-        scalar("WMO_IDENTIFIER", "", long_name="wmo id",
-               comment="none: a simulated glider has no WMO number")
-        scalar("PLATFORM_MODEL", "Slocum G2",
-               long_name="model of the glider",
-               platform_model_vocabulary="https://vocab.nerc.ac.uk/collection/B76/current/"
-               "B7600001/")
-        scalar("PLATFORM_SERIAL_NUMBER", serial, long_name="glider serial number")
-        scalar("PLATFORM_NAME", name, long_name="Local or nickname of the glider")
-        scalar("PLATFORM_MAKER", "Teledyne Webb Research", long_name="glider manufacturer")
-        scalar("DEPLOYMENT_TIME", t0, dtype="f8", long_name="date of deployment",
-               standard_name="time", calendar="gregorian",
-               units="seconds since 1970-01-01T00:00:00Z")
-        dlat = _first_finite(glat if gps_ok is not None else lat)
-        dlon = _first_finite(glon if gps_ok is not None else lon)
-        scalar("DEPLOYMENT_LATITUDE", dlat, dtype="f8", long_name="latitude of deployment")
-        scalar("DEPLOYMENT_LONGITUDE", dlon, dtype="f8", long_name="longitude of deployment")
-
-        g = dict(
-            title="OceanGliders trajectory file" + (" (simulated)" if simulated else ""),
-            platform="sub-surface gliders",
-            platform_vocabulary="https://vocab.nerc.ac.uk/collection/L06/current/27/",
-            id=ident,
-            naming_authority="augdrake",
-            internal_mission_identifier=tags.get("mission_name", ""),
-            contributor_name="n/a", contributor_email="n/a",
-            contributor_role="Principal Investigator",
-            contributor_role_vocabulary="http://vocab.nerc.ac.uk/collection/W08/current/"
-            "CONT0004/",
-            contributing_institutions="n/a", contributing_institutions_role="Operator",
-            contributing_institutions_role_vocabulary="https://vocab.nerc.ac.uk/collection/"
-            "W08/current/",
-            rtqc_method="No QC applied",
-            start_date=_stamp(t0),
-            date_created=_stamp(float(t[-1])),
-            time_coverage_start=_stamp(float(t[0])),
-            time_coverage_end=_stamp(float(t[-1])),
-            featureType="trajectory",
-            Conventions="CF-1.10, ACDD-1.3, OG-1.0",
-            source=f"Slocum dba {dba_path.name}",
-        )
-        for key, arr in (("geospatial_lat", _finite(lat)), ("geospatial_lon", _finite(lon)),
-                         ("geospatial_vertical", _finite(depth))):
-            if len(arr):
-                g[f"{key}_min"], g[f"{key}_max"] = float(arr.min()), float(arr.max())
-        if simulated:
-            g["comment"] = ("Simulated with augdrake (Drake glider simulator): the glider's "
-                            "own sensor record of a simulated mission, not observations. "
-                            "date_created is the simulated end time.")
-        g.update({k: str(v) for k, v in (attrs or {}).items()})
-        nc.setncatts(g)
-
 
 __all__ = ["dba_to_og1", "og1_id", "glider_phase", "glider_name"]
