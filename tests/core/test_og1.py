@@ -352,3 +352,19 @@ def test_simulate_og1_names_attributes_and_failure(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no OG1 file" in err and nc[0].name in err and "Traceback" not in err
     assert (out / "summary.json").exists() and (out / "glider1" / "bb_yo.dba").exists()
+
+
+def test_og1_attributes_in_a_scenario_are_strings_with_a_line(tmp_path, yo_scenario):
+    from augdrake.scenario import load_scenario
+    text = yo_scenario().replace(
+        "outputs: {sample_period_s: 10.0, plots: false, netcdf: false}",
+        "outputs:\n  og1_attributes:\n    institution: WHOI\n    wmo_id: 6801706\n")
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    with pytest.raises(InputError, match="expected a string") as e:
+        load_scenario(p)
+    line = text.splitlines().index("    wmo_id: 6801706") + 1
+    assert e.value.line == line and "og1_attributes.wmo_id" in str(e.value)
+    p.write_text(text.replace("6801706", '"6801706"'))
+    assert load_scenario(p).outputs.og1_attributes == {"institution": "WHOI",
+                                                       "wmo_id": "6801706"}
