@@ -1,5 +1,5 @@
-"""Every requirement of pyproject.toml (dependencies and the test extra) is pinned in
-.ci/lowest-constraints.txt at exactly its lower bound, so the lowest-versions step of .ci/run
+"""Every requirement of pyproject.toml (dependencies and the test, geotiff, parquet extras) is
+pinned in .ci/lowest-constraints.txt at exactly its lower bound, so the lowest-versions step of .ci/run
 tests what pyproject promises (a bound raised or added without the pin fails here)."""
 import sys
 import tomllib
@@ -18,8 +18,13 @@ for line in (ci / "lowest-constraints.txt").read_text().splitlines():
         name, _, version = line.partition("==")
         pins[canonicalize_name(name)] = Version(version)
 bad = []
-for text in project["dependencies"] + project["optional-dependencies"]["test"]:
+extras = project.get("optional-dependencies", {})
+reqs = project["dependencies"] + [r for name in ("test", "geotiff", "parquet")
+                                  for r in extras.get(name, [])]
+for text in reqs:
     req = Requirement(text)
+    if canonicalize_name(req.name) == "augdrake":
+        continue                  # an extra made of other extras
     lows = [Version(s.version) for s in req.specifier if s.operator == ">="]
     pin = pins.get(canonicalize_name(req.name))
     if not lows or pin is None or pin != lows[0] or pin not in req.specifier:
