@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..run import run_scenario
+from ..run import derived_errors, run_scenario
 from ..scenario import load_scenario
 from ._args import nonnegative_float, nonnegative_int, positive_float
 
@@ -76,7 +76,9 @@ def run(args) -> int:
         print("outputs: " + ", ".join(str(f) for f in res.files))
     if res.meshcat is not None:
         keep_viewer_open(res.meshcat)
-    return 1 if s["interrupted"] or s.get("error") else 0
+    # An end-of-run file that could not be written (named on stderr as it failed) fails the
+    # command, after every other output is written.
+    return 1 if s["interrupted"] or s.get("error") or derived_errors(s) else 0
 
 
 def timing_line(s: dict) -> str:
