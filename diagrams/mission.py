@@ -207,6 +207,18 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
             if e.file is not None:       # the DEM file's own problem names the DEM file
                 raise
             raise in_scenario(scenario, e) from None    # e.g. it does not cover the mission
+        from augdrake.environment.dem import check_start_in_water
+        for i, v in enumerate(scenario.vehicles):
+            try:
+                check_start_in_water(bathy.dem, f"the start of {v.name}", *starts[v.name],
+                                     v.start.depth_m)
+            except InputError as e:
+                from augdrake.config import load_yaml
+                from augdrake.scenario import _key_line
+                line = _key_line(load_yaml(scenario.source), "vehicles", i, "start") \
+                    if scenario.source else None
+                raise InputError(e.message, file=scenario.source, line=line,
+                                 field=f"vehicles[{i}].start") from None
 
     handles = {}
     for i, entry in enumerate(scenario.vehicles):

@@ -459,7 +459,8 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
         if raw_bad is not None:
             z[raw_bad] = np.nan
         attrs = {"positive": _attr(v, "positive"), "standard_name": _text_attr(v, "standard_name")}
-        sign = _sign_from(variable, attrs, z_positive, str(path))
+        sign = _sign_from(variable, attrs, z_positive, str(path)) * \
+            _length_scale(_text_attr(v, "units"), variable, str(path))
     except InputError as e:
         # the frames of a helper that raised hold the file's variables: drop them before closing
         raise e.with_traceback(None) from None
@@ -467,6 +468,24 @@ def read_netcdf(path: str | Path, *, variable: str | None = None, z_positive: st
         v = variables = None       # no array may still map the file when it closes
         ds.close()
     return _finish(x, y, sign * mask_nodata(z), geographic, crs, path)
+
+
+# A depth variable's units attribute -> metres. CF/UDUNITS spellings of the units DEMs come in.
+_LENGTH_UNITS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0,
+                 "cm": 0.01, "centimeter": 0.01, "centimeters": 0.01, "dm": 0.1,
+                 "decimeter": 0.1, "decimeters": 0.1, "mm": 0.001, "ft": 0.3048, "feet": 0.3048,
+                 "foot": 0.3048, "us_survey_foot": 1200.0 / 3937.0, "fathom": 1.8288,
+                 "fathoms": 1.8288}
+
+
+def _length_scale(units: str | None, name: str, path: str) -> float:
+    if not units:
+        return 1.0
+    scale = _LENGTH_UNITS.get(units.strip().lower())
+    if scale is None:
+        raise InputError(f"variable '{name}' has units {units!r}, not a length (m, cm, ft, "
+                         "...)", file=path, field="variable")
+    return scale
 
 
 def _finish(x, y, depth, geographic, crs, path) -> SourceGrid:
@@ -488,7 +507,9 @@ def _finish(x, y, depth, geographic, crs, path) -> SourceGrid:
             raise InputError(f"DEM {name} coordinates are not evenly spaced and monotonic",
                              file=str(path))
     if not np.isfinite(depth).any():
-        raise InputError("DEM has no valid data (all NoData)", file=str(path))
+        raise InputError(f"DEM has no valid data (all NoData; values beyond "
+                         f"{SENTINEL_ABS_M / 1000:g} km count as NoData: a DEM in cm or dm?)",
+                         file=str(path))
     if geographic and (y[0] < -90 or y[-1] > 90):
         raise InputError("latitudes outside [-90, 90]", file=str(path))
     return SourceGrid(x=x, y=y, depth=depth, geographic=geographic, crs=crs, source=str(path),
@@ -865,7 +886,39 @@ def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
     if not np.isfinite(dem.depth).any():
         raise InputError("DEM does not overlap the mission frame (no valid node after "
                          "projection)", file=src.source)
+    _warn_if_steep(dem)
     return dem
+
+
+def _warn_if_steep(dem: LocalDem) -> None:
+    """Seafloor and coast are mostly gentle (the Woods Hole grid: median slope 1.2 deg, 99 % of
+    it under 12 deg); a grid whose median slope passes 45 deg is nearly always in cm or dm
+    read as metres, which no value range can tell for a shallow one."""
+    if min(dem.depth.shape) < 3:
+        return
+    gy, gx = np.gradient(dem.depth, dem.res)
+    slope = np.hypot(gx, gy)
+    slope = slope[np.isfinite(slope)]
+    if slope.size and float(np.median(slope)) > 1.0:
+        warnings.warn(f"DEM {dem.source}: median seafloor slope "
+                      f"{math.degrees(math.atan(float(np.median(slope)))):.0f} deg: depths in cm "
+                      "or dm read as metres? (give the variable a units attribute)",
+                      stacklevel=3)
+
+
+def check_start_in_water(dem: LocalDem, what: str, n: float, e: float, depth_m: float) -> None:
+    """A vehicle must start in the water above the seafloor: a start on land is nearly always
+    a DEM whose sign is flipped (elevations read as depths, or the reverse)."""
+    d = float(dem.depth_at(n, e))
+    if not math.isfinite(d):
+        return          # unknown bottom there: coverage is checked separately
+    if d <= 0.0:
+        raise InputError(f"{what} is on land ({-d:.1f} m above the sea surface in the DEM "
+                         f"{dem.source}): is the DEM's sign flipped? (bathymetry.z_positive)",
+                         field="start")
+    if depth_m > d:
+        raise InputError(f"{what} at {depth_m:g} m is under the seafloor ({d:.1f} m there in "
+                         f"the DEM {dem.source})", field="start")
 
 
 def check_coverage(dem: LocalDem, points_ne, cfg: DemConfig, margin_m: float = 0.0) -> LocalDem:

@@ -209,3 +209,57 @@ def test_grid_raycast_on_a_plane():
     assert r == pytest.approx(ref, abs=1e-6)
     assert np.isnan(dem.raycast(o, [[0, 0, -1]], 300.0)).all()       # looking up
     assert np.isnan(dem.raycast(o, [[0, 0, 1]], 100.0)).all()        # beyond max range
+
+
+def _woods_hole_scaled(tmp_path, scale, units=None):
+    """The shipped Woods Hole grid with its elevations times ``scale`` (and a units label)."""
+    from augdrake.environment.dem import default_dem_path
+    with netcdf_file(str(default_dem_path()), "r", mmap=False) as f:
+        lat, lon = f.variables["lat"][:].copy(), f.variables["lon"][:].copy()
+        z = f.variables["elevation"][:].copy()
+    p = tmp_path / f"wh_{scale:g}.nc"
+    _write_nc(p, lat, lon, z * scale, positive="up")
+    if units is not None:
+        with netcdf_file(str(p), "a") as f:
+            f.variables["elevation"].units = units
+    return p
+
+
+def test_dem_units_attribute_converts_and_cm_without_it_is_suspicious(tmp_path, woods_hole):
+    n, e = 0.0, 0.0
+    ref = float(woods_hole.depth_at(n, e))
+    cm = load_dem(DemConfig(file=_woods_hole_scaled(tmp_path, 100.0, "cm")), FRAME)
+    assert float(cm.depth_at(n, e)) == pytest.approx(ref, rel=1e-5)
+    ft = load_dem(DemConfig(file=_woods_hole_scaled(tmp_path, 1 / 0.3048, "ft")), FRAME)
+    assert float(ft.depth_at(n, e)) == pytest.approx(ref, rel=1e-5)
+    with pytest.warns(UserWarning, match=r"median seafloor slope \d+ deg: depths in cm"):
+        load_dem(DemConfig(file=_woods_hole_scaled(tmp_path, 100.0)), FRAME)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")           # the real grid is not suspicious
+        load_dem(DemConfig(), FRAME)
+    with pytest.raises(InputError, match="has units 'k', not a length"):
+        load_dem(DemConfig(file=_woods_hole_scaled(tmp_path, 1.0, "K")), FRAME)
+    deep = tmp_path / "deep.nc"
+    _write_nc(deep, 41.5 + np.arange(20) / 1000.0, -70.7 + np.arange(20) / 1000.0,
+              -np.full((20, 20), 4000.0) * 100.0)     # a 4 km ocean in cm
+    with pytest.raises(InputError, match=r"no valid data .*a DEM in cm or dm\?"):
+        read_netcdf(deep)
+
+
+def test_a_start_on_land_names_the_flipped_sign(tmp_path):
+    """The shipped Woods Hole grid with its sign flipped: the default mission's start (11 m of
+    water) reads as 11 m of land."""
+    import shutil
+    from augdrake.diagrams.mission import build_mission_diagram
+    from augdrake.scenario import MISSIONS_DIR, load_scenario
+    shutil.copytree(MISSIONS_DIR / "buzzards_bay", tmp_path / "buzzards_bay")
+    flipped = _woods_hole_scaled(tmp_path, -1.0)
+    text = (MISSIONS_DIR / "default.yaml").read_text().replace(
+        "  bathymetry: {}", f"  bathymetry: {{file: {flipped}}}")
+    p = tmp_path / "flipped.yaml"
+    p.write_text(text)
+    with pytest.raises(InputError, match=r"the start of glider1 is on land \(\d+\.\d m above "
+                                         r"the sea surface .*is the DEM's sign flipped") as e:
+        build_mission_diagram(load_scenario(p))
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if s.strip().startswith("start:"))
+    assert (e.value.file, e.value.line, e.value.field) == (str(p), line, "vehicles[0].start")
