@@ -390,12 +390,36 @@ def _mission_summary(h, root) -> dict:
                inflections=int(eng.s.get("m_tot_num_inflections", 0)))
     log = sorted(h.log_dir.glob("*.log")) if h.log_dir is not None else []
     if log:
-        lines = log[0].read_text().splitlines()
-        out["waypoints_reached"] = sum("reached waypoint" in ln for ln in lines)
-        out["surfacings"] = sum("STATE" not in ln and "surface" in ln and "active" in ln
-                                for ln in lines)
-        out["aborts"] = sum("abort" in ln.lower() for ln in lines if "ABORT" in ln)
+        out.update(behavior_log_counts(log[0].read_text().splitlines()))
     return out
+
+
+def behavior_log_counts(lines) -> dict:
+    """Counts from the behavior-transition log (``<epoch> <t> <event>`` lines, mlog.py):
+    ``surfacings``, the surface behaviors that climbed to the surface (their ``SUBSTATE 1 ->
+    2``: a climb that sank back and came up again is one surfacing); ``aborts``, the ``ABORT``
+    events (the ``MISSION ENDED`` line that follows an abort is the same abort);
+    ``waypoints_reached``."""
+    surfacings = aborts = waypoints = 0
+    up: set[str] = set()                 # surface behaviors at the surface now
+    for ln in lines:
+        parts = ln.split(None, 2)
+        text = parts[2] if len(parts) == 3 else ""
+        if text.startswith("ABORT "):
+            aborts += 1
+            continue
+        if not text.startswith("behavior "):
+            continue
+        who, _, what = text[len("behavior "):].partition(": ")
+        if "reached waypoint" in what:
+            waypoints += 1
+        elif what.startswith("SUBSTATE 1 -> 2"):
+            if who not in up:
+                surfacings += 1
+            up.add(who)
+        elif what.startswith("STATE Active ->"):
+            up.discard(who)              # the surfacing is over; the next one counts again
+    return dict(waypoints_reached=waypoints, surfacings=surfacings, aborts=aborts)
 
 
 def _currents_along(scenario, mh, tracks, arrows_per_track: int = 12):
