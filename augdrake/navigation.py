@@ -133,13 +133,18 @@ def speed_from_depth_rate(depth_rate, pitch_rad, angle_of_attack_rad):
 
 
 def nav_initial_state(cfg: NavConfig, x_lmc: float = 0.0, y_lmc: float = 0.0,
-                      depth_m: float = 0.0, t: float = 0.0) -> np.ndarray:
+                      depth_m: float = 0.0, t: float = 0.0,
+                      water_vxy: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """``water_vxy``: the current estimate the glider holds at launch (m_water_vx/vy, LMC,
+    m/s): the DR uses it from the first step and it is the prior of the first new estimate,
+    as on a glider that keeps its estimate from one mission or segment to the next."""
     s = np.full(NAV_SIZE, np.nan)
     s[N_T_PREV], s[N_DEPTH_PREV], s[N_DEPTH_RATE] = t, depth_m, 0.0
     s[N_SPEED], s[N_SPEED_ESTIMATED] = 0.0, 0.0
     s[N_X_LMC], s[N_Y_LMC] = x_lmc, y_lmc
     s[N_DR_STATE], s[N_XY_SOURCE] = START, 0.0
-    s[N_WATER_VX] = s[N_WATER_VY] = 0.0
+    s[N_WATER_VX], s[N_WATER_VY] = _clip_speed(float(water_vxy[0]), float(water_vxy[1]),
+                                               cfg.max_water_speed_m_s)
     s[N_PRIOR_VX] = s[N_PRIOR_VY] = 0.0
     s[N_LAST_GPS_TIME] = -np.inf
     s[N_AVG_SPEED_DIVE] = s[N_AVG_SPEED_CLIMB] = cfg.initial_avg_speed_m_s

@@ -121,6 +121,19 @@ class SensorsConfig:
 
 
 @dataclass
+class SlocumState:
+    """What a Slocum glider holds at launch, to resume a mission the way it was being flown
+    (e.g. from the last surfacing's log): ``m_water_vx/vy``, its depth-averaged current
+    estimate (LMC: x east, y magnetic north, m/s; the DR and waypoint aiming use it from the
+    first cycle), and ``time_since_surface_s``, how long ago it last surfaced (the surfacing
+    timers, no-comms and watchdog clocks run from then). A mission or autoexec.mi ``sensor:``
+    line for m_water_vx/vy overrides this record, as it would on the glider."""
+    m_water_vx: float = 0.0
+    m_water_vy: float = 0.0
+    time_since_surface_s: float = field(default=0.0, metadata=check(min=0))
+
+
+@dataclass
 class VehicleEntry:
     name: str
     vehicle: str  # shipped name (verification, field) or a YAML path relative to the scenario
@@ -130,8 +143,12 @@ class VehicleEntry:
     model: Optional[Literal["dynamic", "kinematic"]] = None
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
+    slocum_state: Optional[SlocumState] = None
 
     def validate(self):
+        if self.slocum_state is not None and self.mission.slocum is None:
+            raise InputError("slocum_state needs a Slocum mission (mission.slocum)",
+                             field="slocum_state")
         if "/" in self.name or not self.name:
             raise InputError("vehicle names are non-empty and contain no '/'", field="name")
 

@@ -8,7 +8,7 @@ either the open-loop yo switch or the navigation stack + SlocumController flying
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -244,7 +244,11 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
             h.controller = add_yo_controller(builder, glider, entry.mission.yo)
         else:
             from augdrake.diagrams.slocum import add_slocum_controller
+            from augdrake.slocum.engine import launch_state_sensors
             from augdrake.systems.navigation import add_navigation
+            mission = load_slocum_mission(entry.mission.slocum)
+            launch = launch_state_sensors(mission, asdict(entry.slocum_state)
+                                          if entry.slocum_state is not None else None)
             altitude = None
             if "altimeter" in h.sensors:
                 altitude = h.sensors["altimeter"].GetOutputPort("altitude")
@@ -256,16 +260,16 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                 speed_through_water=glider.speed_through_water_m_s,
                 water_density=venv.water_density_kg_m3,
                 current_velocity=venv.current_velocity_ned, altitude=altitude,
-                initial_north_east=starts[name], start_utc=epoch, name=name)
+                initial_north_east=starts[name], start_utc=epoch,
+                initial_water_vxy=(launch["m_water_vx"], launch["m_water_vy"]), name=name)
             h.log_dir = (Path(log_dir) / name) if log_dir is not None else None
             if h.log_dir is not None:
                 h.log_dir.mkdir(parents=True, exist_ok=True)
             h.controller = add_slocum_controller(
-                builder, glider, h.navigation.glider_status,
-                load_slocum_mission(entry.mission.slocum),
+                builder, glider, h.navigation.glider_status, mission,
                 origin_latlon=(frame.lat0_deg, frame.lon0_deg),
                 profile=entry.mission.slocum.profile, log_dir=h.log_dir,
-                epoch=epoch.timestamp())
+                epoch=epoch.timestamp(), launch_state=launch)
             if "altimeter" in h.sensors:
                 # The mission's c_alt_time spaces (or stops) the pings, as on the glider.
                 builder.Connect(h.controller.GetOutputPort("altimeter_ping_interval_s"),

@@ -17,8 +17,10 @@ def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_s
                           log_dir=None, **engine_options) -> SlocumController:
     """Add ``<glider>/slocum_controller`` reading ``glider_status`` and driving the glider's
     four actuator command inputs. The thruster command is produced in the vehicle thruster's
-    own units (``params.actuators.thruster.command``: volts or watts)."""
+    own units (``params.actuators.thruster.command``: volts or watts). The vehicle file's Slocum
+    settings (``params.slocum``) are the engine's ``vehicle_sensors`` unless given."""
     thr = glider.params.actuators.thruster
+    engine_options.setdefault("vehicle_sensors", glider.params.slocum_sensors())
     ctrl = builder.AddNamedSystem(f"{glider.name}/slocum_controller", SlocumController(
         mission, origin_latlon=origin_latlon, profile=profile, thruster_command=thr.command,
         thruster_command_max=thr.command_max, log_dir=log_dir, **engine_options))

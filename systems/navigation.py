@@ -55,7 +55,8 @@ class DeadReckoning(LeafSystem):
     """
 
     def __init__(self, cfg: N.NavConfig | None = None, frame: LocalFrame | None = None,
-                 mag_var_rad: float = 0.0, initial_north_east=(0.0, 0.0)):
+                 mag_var_rad: float = 0.0, initial_north_east=(0.0, 0.0),
+                 initial_water_vxy=(0.0, 0.0)):
         super().__init__()
         self.cfg = cfg or N.NavConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
@@ -68,7 +69,9 @@ class DeadReckoning(LeafSystem):
         self.current_in = self.DeclareVectorInputPort("current_velocity_ned", 3)
         x0, y0 = N.lmc_from_ne(initial_north_east[0], initial_north_east[1], self.mag_var)
         self._x0 = (x0, y0)
-        self._xd = self.DeclareDiscreteState(N.nav_initial_state(self.cfg, x0, y0))
+        self._water0 = (float(initial_water_vxy[0]), float(initial_water_vxy[1]))
+        self._xd = self.DeclareDiscreteState(N.nav_initial_state(self.cfg, x0, y0,
+                                                                 water_vxy=self._water0))
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
         self.DeclarePeriodicDiscreteUpdateEvent(self.cfg.cycle_time_s, 0.0, self._update)
         self._nav_out = self.DeclareVectorOutputPort(
@@ -77,7 +80,8 @@ class DeadReckoning(LeafSystem):
 
     def _init(self, context, xd):
         depth = self.pressure_in.Eval(context)[P_DEPTH_M]
-        s = N.nav_initial_state(self.cfg, *self._x0, depth_m=depth, t=context.get_time())
+        s = N.nav_initial_state(self.cfg, *self._x0, depth_m=depth, t=context.get_time(),
+                                water_vxy=self._water0)
         xd.get_mutable_vector(self._xd).SetFromVector(s)
         return EventStatus.Succeeded()
 
@@ -249,11 +253,12 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state, 
                    ballast_volume, fin_angle, thruster_power=None, speed_through_water=None,
                    water_density=None, current_velocity=None, altitude=None,
                    initial_north_east=(0.0, 0.0), start_utc=None,
-                   name: str = "glider") -> NavigationPorts:
+                   initial_water_vxy=(0.0, 0.0), name: str = "glider") -> NavigationPorts:
     """Add and wire Gps, Imu, Compass, PressureSensor, DeadReckoning, BatteryMonitor and
     GliderStatus for one vehicle. Port arguments are OutputPorts of the plant, actuators and
     environment (None leaves an optional input unconnected). ``start_utc`` (a datetime) is
-    needed when the compass declination comes from the World Magnetic Model."""
+    needed when the compass declination comes from the World Magnetic Model.
+    ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch."""
     lat0 = frame.lat0_deg
     import dataclasses
     cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
@@ -264,7 +269,8 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state, 
     comp = add(f"{name}/compass", Compass(cfg.compass))
     gps = add(f"{name}/gps", Gps(cfg.gps, frame))
     dr = add(f"{name}/dead_reckoning", DeadReckoning(cfg.dead_reckoning, frame,
-                                                     cfg.compass.mag_var_rad, initial_north_east))
+                                                     cfg.compass.mag_var_rad, initial_north_east,
+                                                     initial_water_vxy))
     st = add(f"{name}/glider_status", GliderStatus(frame, cfg.compass.mag_var_rad))
     c = builder.Connect
     for sys in (ps, imu, comp, gps, st):

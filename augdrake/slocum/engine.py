@@ -886,6 +886,46 @@ BEHAVIOR_CLASSES = {
 # --------------------------------------------------------------------------------------------
 # the engine
 
+# Layers the vehicle file's settings sit above (spec 8.1 defaults, a --masterdata file); an
+# autoexec.mi and the mission's own lines stay above them.
+_BELOW_VEHICLE = ("default", "masterdata")
+
+
+LAUNCH_STATE = ("m_water_vx", "m_water_vy", "time_since_surface_s")
+
+
+def launch_state_sensors(mission: Mission, stored: dict | None = None) -> dict[str, float]:
+    """The state the glider holds at launch, to resume a mission as it was being flown:
+    ``m_water_vx/vy`` (its depth-averaged current estimate, LMC m/s, spec 15.3) and
+    ``time_since_surface_s`` (since its last surfacing: the surfacing timers). ``stored``:
+    the deployment's record (scenario ``slocum_state``); an autoexec.mi or mission
+    ``sensor:`` line for m_water_vx/vy is applied at load, after it (spec 16), so it wins."""
+    out = dict.fromkeys(LAUNCH_STATE, 0.0)
+    for k, v in (stored or {}).items():
+        if k not in out:
+            raise ValueError(f"unknown launch state {k!r} (one of {', '.join(LAUNCH_STATE)})")
+        out[k] = float(v)
+    for k in ("m_water_vx", "m_water_vy"):
+        av = mission.sensors.get(k)
+        if av is not None and av.origin not in _BELOW_VEHICLE:
+            out[k] = av.value
+    return out
+
+
+def _initial_sensors(mission: Mission, vehicle_sensors) -> dict[str, float]:
+    """Sensor values at load: augdrake's defaults < masterdata < the vehicle file's settings <
+    autoexec.mi < the mission's sensor lines (spec 2: autoexec.mi holds "per-glider sensor
+    settings (limits, calibrations)", applied before the mission, spec 16)."""
+    s = {k: v.default for k, v in D.SENSORS.items()}
+    for k, av in mission.sensors.items():
+        s[k] = av.value
+    for k, v in (vehicle_sensors or {}).items():
+        av = mission.sensors.get(k)
+        if av is None or av.origin in _BELOW_VEHICLE:
+            s[k] = float(v)
+    return s
+
+
 def _cc_names(ch: str) -> tuple[str, str, str, str]:
     return f"cc_final_{ch}_mode", f"cc_final_{ch}_value", f"cc_{ch}_mode", f"cc_{ch}_value"
 
@@ -912,14 +952,19 @@ class SlocumEngine:
                  profile: str = "twr-10.5", epoch: float = DEFAULT_EPOCH,
                  comms_delay_s: float = 60.0, stack_idle: str = "any",
                  initial_wpt_rule: str = "closest", lmc_rotation: str = "magnetic",
-                 device_check: bool = True, thruster_installed: bool = True):
+                 device_check: bool = True, thruster_installed: bool = True,
+                 vehicle_sensors: dict[str, float] | None = None,
+                 launch_state: dict[str, float] | None = None):
         """``profile``: firmware profile (spec 8.2). Open-question switches (spec 20):
         ``stack_idle`` "any" (project rule) or "all" (literal reading of code 1);
         ``initial_wpt_rule`` "closest" or "midpoint" (waypoint after the closest leg
         midpoint) for initial_wpt -2; ``lmc_rotation`` "magnetic" (LMC y = magnetic north) or
         "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion.
         ``thruster_installed``: the vehicle has a thruster (every augdrake vehicle model carries
-        one; False disables the surface thruster burst)."""
+        one; False disables the surface thruster burst). ``vehicle_sensors``: the glider's own
+        settings from its vehicle file (``VehicleParams.slocum_sensors``), a layer between the
+        defaults/masterdata and autoexec.mi. ``launch_state``: the state the glider was launched
+        in (``launch_state_sensors``: the stored current estimate and surfacing clocks)."""
         for name, v, ok in (("profile", profile, ("twr-10.5", "bsd")),
                             ("stack_idle", stack_idle, ("any", "all")),
                             ("initial_wpt_rule", initial_wpt_rule, ("closest", "midpoint")),
@@ -939,9 +984,10 @@ class SlocumEngine:
         self.comms_delay_s = comms_delay_s
         self.origin_latlon = origin_latlon
         self.frame: LocalFrame | None = None
-        s = {k: v.default for k, v in D.SENSORS.items()}
-        for k, av in mission.sensors.items():
-            s[k] = av.value
+        s = _initial_sensors(mission, vehicle_sensors)
+        launch = launch_state_sensors(mission, launch_state)
+        s["m_water_vx"], s["m_water_vy"] = launch["m_water_vx"], launch["m_water_vy"]
+        self.since_surface0 = launch["time_since_surface_s"]
         if profile == "bsd":
             s.setdefault("u_mission_mode", 0.0)
         self.s = s
@@ -1117,14 +1163,17 @@ class SlocumEngine:
         if code == 5:
             return False
         if code in (6, 9, 10):
+            # first time: since mission start (spec 10.1), for a surfacing timer since the
+            # glider's last surfacing before launch (launch_state time_since_surface_s)
+            first = self.t0 - self.since_surface0 if isinstance(b, Surface) else self.t0
             if not start:
                 ref = b.t_start
             elif code == 6:
                 # "every N s of underwater time" (project rule): count from this behavior's
                 # last end or the end of any other surfacing, whichever is later
-                ref = max(b.t_end if b.t_end is not None else self.t0, self.t_surface_end)
+                ref = max(b.t_end if b.t_end is not None else first, self.t_surface_end)
             else:
-                ref = b.t_start if b.t_start is not None else self.t0
+                ref = b.t_start if b.t_start is not None else first
             ok = t - ref >= b.arg(self, "when_secs")
             return ok and (code != 10 or self.cc_mode["bpump"] == -1)
         if code == 7:
@@ -1271,8 +1320,11 @@ class SlocumEngine:
         s = self.s
         self.t0 = t
         s["m_mission_start_time"] = self.epoch + t
-        s["m_comms_tickle_timestamp"] = self.epoch + t
-        self.t_last_surface = t
+        # a glider launched some time after its last surfacing (launch_state): its comms
+        # tickle and watchdog are that old already (spec 11.1 no_cop/no_comms_tickle_for,
+        # 10.1 code 12)
+        s["m_comms_tickle_timestamp"] = self.epoch + t - self.since_surface0
+        self.t_last_surface = t - self.since_surface0
         s["x_mission_status"] = float(MS_IN_PROGRESS)
         self.event(f"mission {self.mission.name} started")
         if self.origin_latlon is None:

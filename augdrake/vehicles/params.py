@@ -137,6 +137,43 @@ class Actuators:
     thruster: ThrusterParams = field(default_factory=ThrusterParams)
 
 
+# The Slocum firmware settings of a glider class: what its autoexec.mi sets so the firmware
+# knows its hull. The R10.5 masterdata ships f_max_working_depth 30 m ("Clips the overdepth
+# abort to this value", masterdata line 481), which would abort any deeper mission; f_crush_depth
+# 225 m there is the 200 m glider's (masterdata line 1739).
+GLIDER_CLASSES = {
+    "shallow": {"f_max_working_depth": 200.0, "f_crush_depth": 225.0},
+    "deep": {"f_max_working_depth": 1000.0, "f_crush_depth": 1200.0},
+}
+INCH_M = 0.0254
+
+
+@dataclass
+class SlocumSettings:
+    """The glider's own Slocum settings, as its ``autoexec.mi`` carries them. Layers (lowest
+    first): masterdata / augdrake defaults < this section < ``autoexec.mi`` < the mission's
+    sensor lines. From ``glider_class``: ``f_max_working_depth`` and ``f_crush_depth``; from the
+    battery actuator: ``f_battpos_safety_max`` (its travel in inches) and
+    ``f_battpos_deadzone_width`` 0.05 in, so the firmware's battery limit ``x_battpos_max`` is
+    the hardware's (the surface posture puts the battery there); ``sensors``: any other
+    ``f_``/``u_`` setting, or one of those, by its firmware name and in its Slocum unit."""
+    glider_class: Literal["shallow", "deep"] = "shallow"
+    sensors: dict[str, float] = field(default_factory=dict)
+
+    def validate(self):
+        for name in self.sensors:
+            if not name.startswith(("f_", "u_")) or name != name.lower():
+                raise InputError(f"{name!r} is not a glider setting (f_* or u_* sensor, lower "
+                                 "case)", field=f"sensors.{name}")
+
+    def values(self, battery: "ServoLimits") -> dict[str, float]:
+        travel_in = min(-battery.min, battery.max) / INCH_M
+        out = dict(GLIDER_CLASSES[self.glider_class])
+        out.update(f_battpos_safety_max=round(travel_in, 4), f_battpos_deadzone_width=0.05)
+        out.update({k: float(v) for k, v in self.sensors.items()})
+        return out
+
+
 @dataclass
 class VehicleParams:
     name: str
@@ -158,6 +195,11 @@ class VehicleParams:
     free_surface: bool = True
     description: str = ""
     flight_model: FlightModelParams = field(default_factory=FlightModelParams)
+    slocum: SlocumSettings = field(default_factory=SlocumSettings)
+
+    def slocum_sensors(self) -> dict[str, float]:
+        """This glider's Slocum settings (``SlocumSettings``) by firmware sensor name."""
+        return self.slocum.values(self.actuators.battery_position_m)
 
 
 DATA_DIR = Path(__file__).parent / "data"

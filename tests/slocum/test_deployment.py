@@ -42,7 +42,7 @@ HEADING = """behavior: set_heading
 def card(tmp_path, mi_text, autoexec=None, name="t.mi"):
     """A flight card (missions/, mafiles/, config/) holding one mission."""
     for d in ("missions", "mafiles", "config"):
-        (tmp_path / d).mkdir(exist_ok=True)
+        (tmp_path / d).mkdir(parents=True, exist_ok=True)
     if autoexec is not None:
         (tmp_path / "config" / "autoexec.mi").write_text(autoexec)
     p = tmp_path / "missions" / name
@@ -115,3 +115,152 @@ def test_behavior_log_counts_a_climb_that_sank_back_as_one_surfacing():
              "8.0 80.0 MISSION ENDED status 7 MS_ABORT_OVERDEPTH: abort sequence reached the "
              "surface"]
     assert behavior_log_counts(lines) == dict(waypoints_reached=0, surfacings=2, aborts=1)
+
+
+# ------------------------------------------------------------------ the vehicle's settings
+
+from augdrake.errors import InputError  # noqa: E402
+from augdrake.slocum.engine import SlocumEngine  # noqa: E402
+from augdrake.slocum.mission import load_mission  # noqa: E402
+from augdrake.vehicles.params import load_vehicle  # noqa: E402
+
+
+def test_a_40_m_shelf_mission_flies_without_the_masterdata_30_m_overdepth_abort(tmp_path):
+    """No autoexec.mi: before, f_max_working_depth fell to masterdata's 30 m and the abend
+    (overdepth 10000, clipped to it) aborted the 40 m yo at 30 m. The comet vehicle file is a
+    shallow glider: 200 m."""
+    mi = card(tmp_path, ABEND.format(overtime=-1) + YO.format(deep=40) + HEADING)
+    res = run_scenario(scenario(tmp_path, mi, duration_s=900), tmp_path / "out",
+                       progress=False, plots=False)
+    v = res.summary["vehicles"]["g"]
+    assert v["abort_code"] is None and v["aborts"] == 0
+    assert 39.0 < v["max_depth_m"] < 44.0
+    assert v["inflections"] >= 2
+
+
+def _engine(tmp_path, mi_sensors="", autoexec=None, vehicle=None, masterdata=None):
+    mi = card(tmp_path, mi_sensors + ABEND.format(overtime=-1) + YO.format(deep=40) + HEADING,
+              autoexec=autoexec)
+    md = None
+    if masterdata is not None:
+        md = tmp_path / "masterdata"
+        md.write_text(masterdata)
+    m = load_mission(mi, masterdata=md)
+    return SlocumEngine(m, vehicle_sensors=vehicle)
+
+
+def test_settings_precedence_masterdata_vehicle_autoexec_mission(tmp_path):
+    comet = load_vehicle("comet").slocum_sensors()
+    assert comet["f_max_working_depth"] == 200.0 and comet["f_crush_depth"] == 225.0
+    # the battery limit is the hardware's: +-0.0254 m = 1 in travel, 0.95 in after the dead zone
+    assert comet["f_battpos_safety_max"] == 1.0
+    md = "sensor: f_max_working_depth(m) 30.0\nsensor: f_crush_depth(m) 225.0\n"
+    e = _engine(tmp_path / "a", vehicle=comet, masterdata=md)
+    assert e.s["f_max_working_depth"] == 200.0          # vehicle file > masterdata
+    assert e.s["x_battpos_max"] == pytest.approx(0.95)
+    e = _engine(tmp_path / "b", vehicle=comet, masterdata=md,
+                autoexec="sensor: f_max_working_depth(m) 100\n")
+    assert e.s["f_max_working_depth"] == 100.0          # autoexec.mi > vehicle file
+    assert e.s["f_crush_depth"] == 225.0
+    e = _engine(tmp_path / "c", "sensor: f_max_working_depth(m) 50\n", vehicle=comet,
+                autoexec="sensor: f_max_working_depth(m) 100\n")
+    assert e.s["f_max_working_depth"] == 50.0           # the mission > autoexec.mi
+    assert _engine(tmp_path / "d").s["f_max_working_depth"] == 30.0   # nothing: masterdata's
+
+
+def test_vehicle_file_slocum_section_per_class_and_bad_names(tmp_path):
+    text = (REPO / "augdrake" / "vehicles" / "data" / "comet.yaml").read_text()
+    p = tmp_path / "deep.yaml"
+    p.write_text(text + "slocum:\n  glider_class: deep\n  sensors:\n"
+                 "    f_max_working_depth: 950\n    u_reqd_depth_at_surface: 4\n")
+    s = load_vehicle(p).slocum_sensors()
+    assert s["f_max_working_depth"] == 950.0 and s["f_crush_depth"] == 1200.0
+    assert s["u_reqd_depth_at_surface"] == 4.0
+    p.write_text(text + "slocum:\n  sensors:\n    m_depth: 3\n")
+    with pytest.raises(InputError) as e:
+        load_vehicle(p)
+    assert e.value.file == str(p) and "slocum.sensors.m_depth" in e.value.one_line()
+    assert "not a glider setting" in e.value.one_line()
+
+
+# ------------------------------------------------------------------ the state at launch
+
+GOTO_NORTH = """behavior: goto_wpt
+    b_arg: start_when(enum)      0
+    b_arg: stop_when(enum)       7
+    b_arg: when_wpt_dist(m)     10
+    b_arg: wpt_units(enum)       0
+    b_arg: wpt_x(X)              0
+    b_arg: wpt_y(X)           3000
+"""
+
+
+def _first_cycles(out, n=3):
+    from augdrake.io.dba import read_dba
+    _, names, _, data = read_dba(next((out / "g").glob("*.dba")))
+    col = {k: data[:n, i] for i, k in enumerate(names)}
+    return col
+
+
+def _crab_deg(vx, vy, speed=0.25):
+    """Spec 15.4: toward a waypoint due (magnetic) north, b_perp = (1, 0)."""
+    return math.degrees(math.asin(-vx / speed)) % 360.0
+
+
+@pytest.mark.parametrize("how", ["mission", "scenario"])
+def test_stored_current_estimate_steers_from_the_first_cycle(tmp_path, how):
+    """m_water_vx 0.1 m/s (east) toward a waypoint due north: the crab angle asin(-0.1/0.25)
+    = -23.6 deg from the first cycle (c_heading 336.4), and the DR adds it (the estimate was
+    silently reset to 0 before and the glider headed 0 deg)."""
+    lines = "sensor: m_water_vx(m/s) 0.1\nsensor: m_water_vy(m/s) -0.05\n"
+    state = "slocum_state: {m_water_vx: 0.1, m_water_vy: -0.05}\n"
+    mi = card(tmp_path, (lines if how == "mission" else "") + ABEND.format(overtime=-1)
+              + GOTO_NORTH + YO.format(deep=20))
+    res = run_scenario(scenario(tmp_path, mi, duration_s=60,
+                                extra_vehicle=state if how == "scenario" else ""),
+                       tmp_path / "out", progress=False, plots=False)
+    assert res.summary["error"] is None
+    col = _first_cycles(tmp_path / "out")
+    assert col["m_water_vx"][0] == pytest.approx(0.1)
+    assert col["m_water_vy"][0] == pytest.approx(-0.05)
+    want = _crab_deg(0.1, -0.05)
+    assert want == pytest.approx(336.42, abs=0.01)
+    assert math.degrees(col["c_heading"][0]) == pytest.approx(want, abs=0.01)
+
+
+def test_mission_line_beats_the_stored_estimate_and_zero_stays_zero(tmp_path):
+    mi = card(tmp_path, "sensor: m_water_vx(m/s) -0.05\n" + ABEND.format(overtime=-1)
+              + GOTO_NORTH + YO.format(deep=20))
+    res = run_scenario(scenario(tmp_path, mi, duration_s=20, extra_vehicle=(
+        "slocum_state: {m_water_vx: 0.1, m_water_vy: 0.02}\n")), tmp_path / "out",
+        progress=False, plots=False)
+    assert res.summary["error"] is None
+    col = _first_cycles(tmp_path / "out")
+    assert col["m_water_vx"][0] == pytest.approx(-0.05)      # the mission's line
+    assert col["m_water_vy"][0] == pytest.approx(0.02)       # the stored record
+    assert math.degrees(col["c_heading"][0]) == pytest.approx(_crab_deg(-0.05, 0.0),
+                                                              abs=0.01)
+
+
+def test_time_since_surface_resumes_the_surfacing_timers(tmp_path):
+    """A surface every 600 s underwater (start_when 6) and a no-comms surface after 900 s
+    (start_when 12): launched 450 s after the last surfacing, the first fires at 150 s, not
+    600 s; the comms clock is 450 s old at launch."""
+    mi = card(tmp_path, ABEND.format(overtime=-1) + """
+behavior: surface
+    b_arg: start_when(enum)      6
+    b_arg: when_secs(sec)      600
+    b_arg: end_action(enum)      2
+""" + YO.format(deep=20) + HEADING)
+    for state, want in ((None, 600.0), (450.0, 152.0)):
+        extra = f"slocum_state: {{time_since_surface_s: {state}}}\n" if state else ""
+        out = tmp_path / f"out{state}"
+        run_scenario(scenario(tmp_path, mi, duration_s=700, extra_vehicle=extra), out,
+                     progress=False, plots=False)
+        log = (out / "g" / "t.log").read_text().splitlines()
+        t_first = next(float(ln.split()[1]) for ln in log
+                       if "surface_2: STATE Waiting for Activation -> Active" in ln)
+        assert t_first == pytest.approx(want, abs=4.0)
+        col = _first_cycles(out, 1)
+        assert col["m_present_time"][0] - col["m_comms_tickle_timestamp"][0] == \
+            pytest.approx(state or 0.0)
