@@ -17,7 +17,9 @@ module moves its bytes and couples the two clocks:
 
 Garbage (bad checksums, truncated lines, unknown sentences, binary noise) is answered ``$ER``
 and logged; a client that disconnects is waited for (lockstep) or ignored (free-running) and
-gets ``$HI`` and a full ``$SD`` when it comes back. Nothing the backseat does stops the
+gets a full ``$SD`` when it comes back. ``$HI`` is the proglet starting: once per link-up (the
+first client connected after it sees it), not at every open of the pty or TCP connection, as
+on the glider's UART, which cannot tell who is listening. Nothing the backseat does stops the
 simulation. The endpoint hooks into ``SlocumController.add_cycle_hook``; no Drake here.
 """
 
@@ -273,6 +275,7 @@ class BackseatEndpoint:
         self.session = ExtctlSession(ini, profile=profile, card_root=card_root,
                                      write_root=write_root, on_log=self._log)
         self.link_up = False
+        self._hi_sent = False           # this link-up's $HI reached a client
         self._was_connected = False
         self._missed = 0
         self._ever_connected = False
@@ -348,10 +351,14 @@ class BackseatEndpoint:
                 if getattr(self.transport, "new_connection", False):
                     self.transport.new_connection = False     # greeted just below
                 self._was_connected = self.transport.connected
+                self._hi_sent = False
                 if self._was_connected:
                     self._ever_connected = True
                     self.stats.connects += 1
-                self.session.hello(s)
+                    self._greet(s)
+                else:
+                    self._log("info", "link up: nobody listening yet ($HI when a backseat "
+                                      "connects)")
                 self._t_full = t
             else:
                 self.session.bye()
@@ -393,13 +400,24 @@ class BackseatEndpoint:
             self._ever_connected = True
             self.stats.connects += 1
             self._was_connected = True
-            self.session.hello(s)                 # it must (re)load its index map
+            self._greet(s)
         elif not con and self._was_connected:
             self._was_connected = False
             self.stats.disconnects += 1
             self.session.decoder.reset()
             self.session.take_output()
             self._log("warning", f"backseat disconnected from {self.address}")
+
+    def _greet(self, s) -> None:
+        """A client on the line: ``$HI`` and every ``is`` value if this link-up's ``$HI`` has
+        not reached anyone yet, otherwise every ``is`` value only (a client that opens the
+        device once per run must not see a new ``$HI`` each time: that is the proglet
+        restarting, spec 17.4)."""
+        if self._hi_sent:
+            self.session.resync(s)
+        else:
+            self.session.hello(s)
+            self._hi_sent = True
 
     def _pump(self) -> int:
         """Read whatever is there, process it, send the immediate replies; lines seen."""

@@ -19,7 +19,8 @@ Adaptive mission (written for examples/bsd_card/missions/bsd_yo.mi):
   (dives * 100 + waypoints reached) as a heartbeat.
 
 The index map comes from ``--ini`` (the BSD's own copy of extctl.ini) or, without it, is
-fetched from the glider with ``$FR,extctl.ini`` / ``$FI`` / ``$GO`` after every ``$HI``.
+fetched from the glider with ``$FR,extctl.ini`` / ``$FI`` / ``$GO`` after every ``$HI``, or at
+the first ``$SD`` when the driver starts after the proglet did (it never sees that ``$HI``).
 Every decision is printed with the glider time, so runs can be compared.
 """
 
@@ -184,9 +185,12 @@ class Driver:
         self.log("$HI: glider extctl started")
         self.t_resend = None
         if self.index is None or self.a.ini is None:
-            self.fetching = []
-            return [sentence("FR,extctl.ini")]
+            return self.fetch_index()
         return []
+
+    def fetch_index(self) -> list[bytes]:
+        self.fetching = []
+        return [sentence("FR,extctl.ini")]
 
     def on_file_chunk(self, fields) -> list[bytes]:
         if self.fetching is None:
@@ -300,6 +304,8 @@ def run(args) -> int:
             elif kind == "FI":
                 replies += drv.on_file_chunk(fields)
             elif kind == "SD":
+                if drv.index is None and drv.fetching is None:
+                    replies += drv.fetch_index()   # started after the glider's $HI
                 drv.on_data(fields)
                 saw_sd = True
             elif kind == "ER":

@@ -385,6 +385,15 @@ class ExtctlSession:
         self.on_log("info", "link up: $HI")
         self.sd(sensors, full=True)
 
+    def resync(self, sensors: dict) -> None:
+        """A new listener on a link that is already up: every ``is`` sensor once, no ``$HI``
+        (partial input and a file transfer of the old listener are dropped)."""
+        self.decoder.reset()
+        self.download = None
+        self.sent.clear()
+        self.on_log("info", "new listener: every is sensor again")
+        self.sd(sensors, full=True)
+
     def bye(self) -> None:
         self.send("BY")
         self.on_log("info", "link down: $BY")

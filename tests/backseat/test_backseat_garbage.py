@@ -1,6 +1,7 @@
 """A raw client on the real pty/TCP link: every kind of garbage is answered $ER and logged, the
 simulation never stops, good sentences around the garbage are applied at the next cycle, and
-a client that disconnects and reconnects is greeted with $HI again."""
+a client that disconnects and reconnects gets every value again, without a second $HI (one per
+link-up, as on the glider's UART)."""
 
 import base64
 import os
@@ -165,7 +166,7 @@ def garbage_script(c: Client, res):
     res["corrupt_chunk"] = c.exchange(frame("FW,bad.txt") + frame("FO,###") + frame("FC"))
     res["ls"] = c.exchange(frame("LS,missions,*.mi"))
     res["txt"] = c.exchange(frame("TXT,hello glider"))
-    # unplug, plug back in: the glider says $HI and sends everything again
+    # unplug, plug back in: the glider sends everything again (no $HI: the proglet runs on)
     c.close()
     time.sleep(0.05)
     c.open()
@@ -206,7 +207,7 @@ def test_garbage_is_answered_and_the_mission_goes_on(tmp_path):
     assert any(ln.startswith(f"$LS,missions,bsd_yo.mi:{size}*") for ln in res["ls"])
     assert any(ln.startswith("$LS,missions*") for ln in res["ls"])
     assert any("BSD says: hello glider" in text for _, _, text in ep.stats.events)
-    assert res["rehello"][0] == "$HI*01"
+    assert res["rehello"][0].startswith("$SD") and "$HI*01" not in res["rehello"]
     sd = ",".join(ln.split("*")[0] for ln in res["rehello"] if ln.startswith("$SD"))
     assert all(f",{i}:" in sd for i in range(6, 14))            # every `is` index again
     # the unplug, and the client leaving at the end of its script
@@ -231,8 +232,8 @@ def test_garbage_is_answered_and_the_mission_goes_on(tmp_path):
 
 
 def test_tcp_client_replaced_by_a_new_one(tmp_path):
-    """TCP: a second client takes the link over (like moving the cable); it gets $HI and
-    its writes count, the first one's connection is closed."""
+    """TCP: a second client takes the link over (like moving the cable); it gets every value
+    (no second $HI) and its writes count, the first one's connection is closed."""
     def script(c: Client, res):
         c.exchange(frame("SW,0:6.5"))
         c.exchange(frame("SW,4:1"))
@@ -251,7 +252,9 @@ def test_tcp_client_replaced_by_a_new_one(tmp_path):
     sim, mh, ep, rec, client, th, res, errors = start(tmp_path, "tcp", script)
     finish(sim, mh, ep, th, 60.0)
     assert not errors, errors
-    assert res["second_hello"][0] == "$HI*01"
+    assert res["second_hello"][0].startswith("$SD") and "$HI*01" not in res["second_hello"]
+    sd = ",".join(ln.split("*")[0] for ln in res["second_hello"])
+    assert all(f",{i}:" in sd for i in range(6, 14))            # every `is` index
     assert res["first_closed"]
     a = [v for _, v in rec.series("u_mission_param_a")]
     assert 6.5 in a and a.index(6.5) < a.index(9.0)
@@ -359,3 +362,28 @@ def test_free_running_paced_link(tmp_path):
     assert a[0][1] == 11.0 and a[-1][1] == 5.5
     t_applied = next(t for t, v in a if v == 5.5)
     assert t_applied == pytest.approx(8.0, abs=4.01)   # the next cycle after it arrived
+
+
+def test_hi_once_per_link_up_for_a_client_reading_one_line_per_run(tmp_path):
+    """A cron-style client opens the pty, reads one line and closes, three times: the first
+    run sees $HI, the others see $SD (before, every open got $HI, so it never saw data)."""
+    def script(c: Client, res):
+        res["runs"] = [res["hello"][0]]
+        c.close()
+        for _ in range(2):
+            time.sleep(0.05)
+            c.open()
+            res["runs"].append(c.line())
+            c.close()
+        c.open()
+        c.until_sd()
+        c.exchange(frame("SW,0:6.5"))
+
+    sim, mh, ep, rec, client, th, res, errors = start(tmp_path, "pty", script)
+    finish(sim, mh, ep, th, 60.0)
+    assert not errors, errors
+    first, *later = res["runs"]
+    assert first == "$HI*01"
+    assert len(later) == 2 and all(ln.startswith("$SD,") for ln in later)
+    assert [t for _, _, t in ep.stats.events].count("link up: $HI") == 1
+    assert 6.5 in [v for _, v in rec.series("u_mission_param_a")]
