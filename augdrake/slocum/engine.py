@@ -283,9 +283,18 @@ class Abend(Behavior):
 
 
 def _posture(eng, b) -> None:
-    """Surface posture (spec 11.2): buoyancy max, battery full forward (antenna up), fin 0."""
+    """Surface posture (spec 11.2): buoyancy max, battery full forward (antenna up), fin 0.
+
+    The battery goes forward only once the pump is at its maximum (project rule, the
+    pump-first order of spec 12.3 for a glider turning upward): a surface that starts just
+    after a dive inflection near the top finds the pump still heavy, and the battery forward
+    then would dive the glider again. Until then the climb's own pitch (``c_use_pitch`` /
+    ``c_pitch_value`` of a surface behavior, else the battery held where it is) stays."""
     eng.cmd("bpump", 2, 1000.0)
-    eng.cmd("pitch", 1, eng.s["x_battpos_max"])
+    if eng.pump_at_max() or not b.has("c_use_pitch"):
+        eng.cmd("pitch", 1, eng.s["x_battpos_max"])
+    else:
+        eng.cmd("pitch", b.iarg(eng, "c_use_pitch"), b.arg(eng, "c_pitch_value"))
     eng.cmd("heading", 4, 0.0)
     eng.cmd("depth_state", DS_CLIMBING, 0.0)
     eng.s["c_gps_on"] = 1.0
@@ -1424,6 +1433,13 @@ class SlocumEngine:
     def _clip_bat(self, v):
         m = self.s["x_battpos_max"]
         return clip(v, -m, m)
+
+    def pump_at_max(self) -> bool:
+        """The buoyancy pump is within its settling tolerance (10 cc, as at inflections) of
+        its positive limit; without a measured pump, assumed there."""
+        if self.pump_m not in self.provided:
+            return True
+        return self.s[self.pump_m] >= self.pump_max - 10.0
 
     def _clip_pump(self, v):
         return clip(v, -self.pump_max, self.pump_max)

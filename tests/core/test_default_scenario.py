@@ -215,4 +215,5 @@ def test_default_run_writes_og1(default_run):
         lat, lat_true = nc["LATITUDE"][:], nc["LATITUDE_TRUE"][:]
         ok = ~np.ma.getmaskarray(lat) & ~np.ma.getmaskarray(lat_true)
         assert ok.sum() > 0.9 * len(lat)
-        assert np.max(np.abs(lat[ok] - lat_true[ok])) * 111e3 < 150.0   # DR error < 150 m
+        # DR error < 200 m: the tide (~0.1 m/s) is unestimated until the first fix, ~1300 s in
+        assert np.max(np.abs(lat[ok] - lat_true[ok])) * 111e3 < 200.0

@@ -264,3 +264,75 @@ behavior: surface
         col = _first_cycles(out, 1)
         assert col["m_present_time"][0] - col["m_comms_tickle_timestamp"][0] == \
             pytest.approx(state or 0.0)
+
+
+# ------------------------------------------------------------------ the surface posture
+
+SURFACE_EVERY_240 = """
+behavior: surface
+    b_arg: start_when(enum)      6
+    b_arg: when_secs(sec)      240
+    b_arg: end_action(enum)      2
+    b_arg: gps_wait_time(s)    120
+    b_arg: sensor_input_wait_time(sec) 60
+    b_arg: gps_postfix_wait_time(sec) 60
+"""
+
+
+def test_at_the_surface_the_battery_forward_puts_the_nose_down(tmp_path, shared_data):
+    """Battery forward = nose down (spec 12.2, glider-model.md). The comet's battery travels
+    +-1 in; the firmware's limit was masterdata's 0.45 in, where the full buoyant pump in the
+    nose still held it +9 deg nose up. With the vehicle's own limit (0.95 in) it lies nose
+    down as the real comet did at the surface (comet-2016-174: median -7.5 deg, battery
+    1.43 in, pump +230 cc)."""
+    import numpy as np
+    import pandas as pd
+    from augdrake.io.dba import read_dba
+    mi = card(tmp_path, ABEND.format(overtime=-1) + SURFACE_EVERY_240 + YO.format(deep=15)
+              + HEADING)
+    run_scenario(scenario(tmp_path, mi, duration_s=600), tmp_path / "out", progress=False,
+                 plots=False)
+    _, names, _, data = read_dba(tmp_path / "out" / "g" / "t.dba")
+    col = {k: data[:, i] for i, k in enumerate(names)}
+    at = (col["x_surface_substate"] >= 3) & (col["x_surface_substate"] <= 5)
+    assert at.sum() > 20
+    assert np.allclose(col["c_battpos"][at], 0.95)
+    pitch = np.degrees(np.median(col["m_pitch"][at]))
+    assert -12.0 < pitch < -4.0
+    real = pd.read_csv(shared_data / "flight" / "comet-2016-174_eng.csv",
+                       usecols=["m_depth", "m_pitch"]).ffill()
+    real_pitch = np.degrees(np.median(real["m_pitch"][real["m_depth"] < 0.7]))
+    assert real_pitch == pytest.approx(-7.5, abs=0.5)
+    assert pitch == pytest.approx(real_pitch, abs=4.0)
+
+
+def test_the_battery_goes_forward_once_the_pump_is_up(tmp_path):
+    """A surface that starts within u_reqd_depth_at_surface just after a dive inflection
+    (pump still heavy): the climb pitch holds the battery aft until the pump is at its
+    maximum, then the battery goes forward; the glider does not dive again ("sank back")."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).parent))
+    from glider_plant import CrudePlant
+    mi = card(tmp_path, ABEND.format(overtime=-1) + """
+behavior: surface
+    b_arg: start_when(enum)      0
+    b_arg: end_action(enum)      0
+    b_arg: c_use_pitch(enum)     3
+    b_arg: c_pitch_value(X)      0.4538
+""" + HEADING)
+    eng = SlocumEngine(load_mission(mi), vehicle_sensors=load_vehicle("comet").slocum_sensors())
+    plant = CrudePlant(54.75, 15.10, water_depth=40.0)
+    plant.depth, plant.pump = 1.0, -226.0            # at the top of a yo, heavy
+    rows, events, t = [], [], 0.0
+    while t < 120.0:
+        cmds = eng.step(t, plant.sensors())
+        events += [e for _, e in eng.events]
+        rows.append((t, plant.pump, cmds["c_battpos"], plant.depth))
+        plant.advance(cmds, eng.pump_c, eng.cycle_time)
+        t += eng.cycle_time
+    up = next(k for k, r in enumerate(rows) if r[1] >= eng.pump_max - 10.0)
+    assert up > 2                                    # 40 cc/s: ~11 s to go 452 cc
+    assert all(r[2] < 0 for r in rows[:up])          # aft: nose up (servo toward +26 deg)
+    assert all(r[2] == pytest.approx(0.95) for r in rows[up + 1:])
+    assert max(r[3] for r in rows) < 1.5             # heavy for ~11 s, then up again
+    assert not any("sank" in e for e in events)
