@@ -438,6 +438,26 @@ class Surface(Behavior):
         self._go(eng, 10)
         self.fixes_before = self.fixes      # substate 10 ends at the next one
 
+    def finish(self, eng):
+        super().finish(eng)
+        if self.state == WAITING and eng.status == "running":
+            self._rearm_now(eng)
+
+    def _rearm_now(self, eng):
+        """A surface that resumes (end_action 1 after the dialog times out, 2, 3, 4) is
+        Waiting again (spec 9.2) and its start_when is tested at once, in this sweep, against
+        the lower behaviors as always: a ``start_when 2`` surface over a yo that has finished
+        ("Come up briefly if yo finishes ... we surface and hopefully yo restarts", stock
+        surfac03.ma) stays at the surface and calls again, as the glider does, instead of
+        leaving the pitch channel idle for the end-of-sweep check (MS_ABORT_PITCH_IS_IDLE).
+        A surface whose condition does not hold now (a timer, no-comms) stays Waiting."""
+        if self.can_start(eng) and eng.when(self, self.start_code(eng), start=True):
+            eng.event(f"behavior {self.name}: start condition still true: surfacing again")
+            self.set_state(eng, ACTIVE)
+            self.t_start = eng.t
+            self.on_start(eng)
+            self.run(eng)
+
     def on_end(self, eng):
         eng.t_surface_end = eng.t
         eng.s["x_surface_active"] = 0.0

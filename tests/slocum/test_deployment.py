@@ -336,3 +336,70 @@ behavior: surface
     assert all(r[2] == pytest.approx(0.95) for r in rows[up + 1:])
     assert max(r[3] for r in rows) < 1.5             # heavy for ~11 s, then up again
     assert not any("sank" in e for e in events)
+
+
+# ------------------------------------------------------------------ the surface dialog
+
+SHELF = ABEND.format(overtime=-1) + """
+behavior: surface
+    b_arg: start_when(enum)      {start_when}
+    b_arg: when_secs(sec)      300
+    b_arg: end_action(enum)      1
+    b_arg: gps_wait_time(s)    120
+    b_arg: keystroke_wait_time(sec) 60
+behavior: set_heading
+    b_arg: use_heading(enum)     1
+    b_arg: heading_value(X)      0.0
+    b_arg: start_when(enum)      0
+behavior: yo
+    b_arg: start_when(enum)      2
+    b_arg: d_target_depth(m)    30
+    b_arg: c_target_depth(m)     4
+    b_arg: num_half_cycles_to_do(nodim) {halves}
+    b_arg: end_action(enum)      {yo_end}
+behavior: prepare_to_dive
+    b_arg: start_when(enum)      0
+    b_arg: wait_time(s)        120
+behavior: sensors_in
+"""
+
+
+def _fly_shelf(tmp_path, **kw):
+    from augdrake.io.dba import read_dba
+    mi = card(tmp_path, SHELF.format(**kw))
+    res = run_scenario(scenario(tmp_path, mi, duration_s=1500), tmp_path / "out",
+                       progress=False, plots=False)
+    log = (tmp_path / "out" / "g" / "t.log").read_text()
+    _, names, _, data = read_dba(tmp_path / "out" / "g" / "t.dba")
+    return res.summary["vehicles"]["g"], log, {k: data[:, i] for i, k in enumerate(names)}
+
+
+def test_dialog_timeout_over_a_finished_yo_surfaces_again_instead_of_pitch_idle(tmp_path):
+    """Stock surfac03.ma (start_when 2, end_action 1) over a yo that has finished (one yo,
+    end_action 0): the dialog times out after keystroke_wait_time 60 s and the surface
+    resumes (spec 10.2). Before, the pitch channel was idle at the end of that cycle and the
+    mission aborted at once with MS_ABORT_PITCH_IS_IDLE (3); now the surface, whose start
+    condition still holds, calls again from the surface."""
+    import numpy as np
+    v, log, col = _fly_shelf(tmp_path, start_when=2, halves=2, yo_end=0)
+    assert v["abort_code"] is None and v["aborts"] == 0 and v["mission_status"] == "running"
+    assert "MS_ABORT_PITCH_IS_IDLE" not in log
+    assert log.count("SUBSTATE 5 -> 7") >= 2                     # two dialogs ...
+    assert log.count("SUBSTATE 7 -> 10") >= 2                    # ... both timed out
+    assert "start condition still true: surfacing again" in log
+    t = col["m_present_secs_into_mission"]
+    t_done = next(float(ln.split()[1]) for ln in log.splitlines()
+                  if "yo_4: STATE Active -> Complete" in ln)
+    assert np.max(col["m_depth"][t > t_done + 30.0]) < 2.0         # it stays at the surface
+
+
+def test_dialog_timeout_resumes_the_yo(tmp_path):
+    """A surface every 300 s (start_when 6, end_action 1) over a looping yo: after the dialog
+    times out the yo dives again to its 30 m target."""
+    import numpy as np
+    v, log, col = _fly_shelf(tmp_path, start_when=6, halves=-1, yo_end=2)
+    assert v["abort_code"] is None
+    t_resume = next(float(ln.split()[1]) for ln in log.splitlines()
+                    if "surface_2: STATE Active -> Waiting for Activation" in ln)
+    t = col["m_present_secs_into_mission"]
+    assert np.max(col["m_depth"][t > t_resume]) > 28.0
