@@ -211,10 +211,12 @@ def test_ctrl_f_rereads_waypoints_and_restarts_a_waiting_list(tmp_path):
     eng = SlocumEngine(m)
     plant = CrudePlant(LAT0, LON0)
     t, pressed = 0.0, False
-    events = []
+    events, at_hit = [], []
     while t < 12000 and eng.running:
         cmds = eng.step(t, plant.sensors())
         events.extend(eng.events)
+        if any("reached waypoint 0" in e for _, e in eng.events):
+            at_hit.append((plant.n, plant.e))
         if eng.s["x_in_surface_dialog"] and not pressed:
             # shore moves the waypoint, then the pilot types ^F, then ^R
             ma.write_text(GOTO.format(legs=1, end=6, wpts=_ddmm_box(0, 300)))
@@ -230,7 +232,11 @@ def test_ctrl_f_rereads_waypoints_and_restarts_a_waiting_list(tmp_path):
     # the second leg went to the new waypoint, 300 m north of the start
     hits = [e for e in text if "reached waypoint 0" in e]
     assert len(hits) >= 2
-    assert abs(plant.e) < 100.0 and plant.n > 150.0
+    n, e = at_hit[1]
+    assert abs(e) < 100.0 and n > 150.0
+    # then the list waits for the next ^F and the heading-idle surface keeps calling in
+    # from the surface (its dialog times out, it resumes, heading is still idle)
+    assert "behavior surface_2: start condition still true: surfacing again" in text
 
 
 def test_autoexec_mi_and_ma_sensor_precedence(tmp_path):
