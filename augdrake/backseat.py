@@ -36,7 +36,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .slocum.extctl import (ExtctlIni, ExtctlSession, ModeBits, Write, find_extctl_ini,
-                            load_extctl_ini)
+                            find_proglets_dat, load_extctl_ini, proglet_start_sensor)
 
 log = logging.getLogger("augdrake.backseat")
 
@@ -248,9 +248,10 @@ class BackseatEndpoint:
     """One glider's extctl link. Use ``attach_backseat``; or build it yourself and pass it to
     ``SlocumController.add_cycle_hook``.
 
-    ``start_sensor``: the link is up while this sensor is >= 0 (spec 17.1), unless
-    ``always_on``. ``connect_timeout_s``: in lockstep, how long the first cycle waits for the
-    backseat to open the link."""
+    ``start_sensor``: the extctl proglet's start sensor (``proglets.dat``); the link is up
+    while it is >= 0 (spec 17.1) or while ``c_science_all_on`` is (``_proglet_running``),
+    unless ``always_on``. ``connect_timeout_s``: in lockstep, how long the first cycle waits
+    for the backseat to open the link."""
 
     def __init__(self, ini: ExtctlIni, transport, *, profile: str = "bsd", card_root=None,
                  write_root=None, lockstep: bool = True, timeout_s: float = 2.0,
@@ -339,7 +340,7 @@ class BackseatEndpoint:
             eng.event(f"extctl: {text}")
         self._deferred.clear()
         s = eng.s
-        want_up = self.always_on or s.get(self.start_sensor, -1.0) >= 0
+        want_up = self.always_on or self._proglet_running(s)
         if not eng.running:
             want_up = False
         if want_up != self.link_up:
@@ -380,6 +381,18 @@ class BackseatEndpoint:
         self._flush()
         if self.lockstep:
             self._await_answer(s)
+
+    def _proglet_running(self, s) -> bool:
+        """The science computer runs extctl while its start sensor is >= 0, or while
+        ``c_science_all_on`` is >= 0 and ``c_science_all_on_enabled`` is non-zero: that value
+        is "set into the C_xxx_ON for all installed sensors on the science computer"
+        (masterdata), which is how backseat cards start it (sci_on.mi, sample sensor_type 0;
+        spec 8.2: under twr-10.5 extctl is started by c_science_all_on). Project rule: either
+        one starts it; the science-all value does not switch off a started proglet."""
+        if s.get(self.start_sensor, -1.0) >= 0:
+            return True
+        return s.get("c_science_all_on_enabled", 1.0) != 0 and \
+            s.get("c_science_all_on", -1.0) >= 0
 
     # ---------------------------------------------------------------- I/O
     def _flush(self) -> None:
@@ -529,23 +542,35 @@ def attach_backseat(simulator, mission_handles, vehicle_name: str, transport: st
     ``address`` is the device path or host:port to hand to the backseat; ``close()`` it
     after the run).
 
-    ``extctl_ini``: default the flight card's ``science/config/extctl.ini``. Files the
-    backseat requests are served from the flight card, files it writes go to the vehicle's
-    log folder (``<log_dir>/science/<dir>``). ``realtime_factor``: pace the simulator at that
-    multiple of wall time (free-running use); None leaves the simulator alone."""
+    ``extctl_ini``: this file, else the scenario's ``mission.slocum.extctl_ini``, else the
+    flight card's (``science/config/extctl.ini`` inside it, or in ``science/`` beside
+    ``flight/`` as on the glider's cards). The proglet's start sensor comes from the card's
+    ``proglets.dat`` when there is one (else ``c_extctl_on``). Files the backseat requests
+    are served from the flight card, files it writes go to the vehicle's log folder
+    (``<log_dir>/science/<dir>``). ``realtime_factor``: pace the simulator at that multiple
+    of wall time (free-running use); None leaves the simulator alone."""
     h = mission_handles.vehicles[vehicle_name]
     ctrl = h.controller
     if not hasattr(ctrl, "add_cycle_hook"):
         raise InputError(f"vehicle {vehicle_name} does not fly a Slocum mission",
                          field="backseat")
     mission = ctrl.engine(ctrl.GetMyContextFromRoot(simulator.get_context())).mission
-    profile = h.entry.mission.slocum.profile
+    sl = h.entry.mission.slocum
+    profile = sl.profile
     root = card_root_of(mission)
+    if extctl_ini is None:
+        extctl_ini = getattr(sl, "extctl_ini", None)
     ini_path = Path(extctl_ini) if extctl_ini is not None else find_extctl_ini(root)
     if ini_path is None:
-        raise InputError(f"no science/config/extctl.ini in the flight card {root}",
-                         field="backseat")
+        raise InputError(f"no extctl.ini in the flight card {root} (science/config/, or "
+                         f"science/config/ beside it): give --extctl-ini", field="backseat")
+    if not ini_path.is_file():
+        raise InputError("extctl.ini not found", file=str(ini_path), field="extctl_ini")
     ini = load_extctl_ini(ini_path, profile=profile)
+    if "start_sensor" not in options:
+        dat = find_proglets_dat(root)
+        options["start_sensor"] = proglet_start_sensor(dat) if dat is not None \
+            else "c_extctl_on"
     write_root = Path(h.log_dir) / "science" if h.log_dir is not None else None
     ep = BackseatEndpoint(ini, make_transport(transport, link=link), profile=profile,
                           card_root=root, write_root=write_root, lockstep=lockstep,

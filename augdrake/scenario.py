@@ -87,11 +87,13 @@ class YoMissionConfig:
 @dataclass
 class SlocumMissionConfig:
     """A real Slocum mission: the .mi file (relative to the scenario) and its .ma folder
-    (default: the flight card's ``mafiles/`` beside ``missions/``)."""
+    (default: the flight card's ``mafiles/`` beside ``missions/``). ``extctl_ini``: the
+    backseat link's index map (default: found on the card, ``augdrake.backseat``)."""
     file: Path
     mafiles: Optional[Path] = None
     autoexec: Optional[Path] = None
     profile: str = "twr-10.5"
+    extctl_ini: Optional[Path] = None
 
 
 @dataclass
@@ -291,9 +293,12 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
             if not sl.file.exists():
                 raise InputError(f"mission file not found: {sl.file}", file=str(path),
                                  field=f"vehicles.{v.name}.mission.slocum.file")
-            for k in ("mafiles", "autoexec"):
+            for k in ("mafiles", "autoexec", "extctl_ini"):
                 if getattr(sl, k) is not None:
                     setattr(sl, k, scn.path(getattr(sl, k)))
+            if sl.extctl_ini is not None and not sl.extctl_ini.is_file():
+                raise InputError(f"extctl.ini not found: {sl.extctl_ini}", file=str(path),
+                                 field=f"vehicles.{v.name}.mission.slocum.extctl_ini")
             load_slocum_mission(sl)
         if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
                 env.bathymetry is None:

@@ -28,10 +28,12 @@ def register(sub):
                    help="wait for the backseat's answer every cycle (deterministic)")
     p.add_argument("--timeout", type=positive_float, default=2.0, metavar="S",
                    help="lockstep: longest wait for an answer (default 2 s)")
-    p.add_argument("--extctl-ini", metavar="FILE", help="index map (default: the flight "
-                   "card's science/config/extctl.ini)")
+    p.add_argument("--extctl-ini", metavar="FILE", help="index map (default: the scenario's, "
+                   "else the flight card's science/config/extctl.ini, also in science/ "
+                   "beside flight/)")
     p.add_argument("--always-on", action="store_true", help="link up from the first cycle "
-                   "(default: while c_extctl_on >= 0, as on the glider)")
+                   "(default: while the proglet's start sensor or c_science_all_on >= 0, as "
+                   "on the glider)")
     p.add_argument("--paused", action="store_true", help="start paused (type 'run')")
     p.add_argument("--script", metavar="FILE",
                    help="read commands from FILE instead of the terminal, then quit")

@@ -28,6 +28,9 @@ def register(sub):
     p.add_argument("--backseat-timeout", type=positive_float, default=2.0, metavar="S",
                    help="lockstep wait per cycle (default 2 s)")
     p.add_argument("--backseat-link", metavar="PATH", help="symlink to the pty device")
+    p.add_argument("--extctl-ini", metavar="PATH",
+                   help="the link's extctl.ini (default: the scenario's, else the flight "
+                        "card's science/config/extctl.ini, also in science/ beside flight/)")
     p.add_argument("--realtime", type=nonnegative_float, metavar="X",
                    help="pace the run at X times real time (default: as fast as possible)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -83,4 +86,6 @@ def _backseat_options(args):
                 lockstep=args.lockstep, timeout_s=args.backseat_timeout)
     if args.backseat_link:
         opts["link"] = args.backseat_link
+    if args.extctl_ini:
+        opts["extctl_ini"] = args.extctl_ini
     return opts

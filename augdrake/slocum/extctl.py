@@ -265,13 +265,72 @@ def load_extctl_ini(path, *, profile: str = "bsd") -> ExtctlIni:
     return parse_extctl_ini(text, str(p), profile=profile)
 
 
-def find_extctl_ini(card_root) -> Path | None:
-    """``science/config/extctl.ini`` (or ``config/extctl.ini``) of a flight card, any case."""
-    for parts in (("science", "config", "extctl.ini"), ("config", "extctl.ini")):
-        p = resolve_ci(Path(card_root), parts)
+# Where a card keeps the science computer's config, relative to the flight card (the folder
+# holding missions/): inside it, or, as on the glider's own cards, science/ beside flight/.
+_SCIENCE_CONFIG = (("science", "config"), ("config",), ("..", "science", "config"))
+
+
+def science_config_dirs(card_root) -> list[Path]:
+    """The science ``config`` folders of a flight card that exist, in search order:
+    ``<card>/science/config``, ``<card>/config``, ``<card>/../science/config`` (the real card
+    layout: ``flight/`` and ``science/`` side by side), any case."""
+    root = Path(card_root)
+    out = []
+    for parts in _SCIENCE_CONFIG:
+        base = root.parent if parts[0] == ".." else root
+        d = resolve_ci(base, parts[1:] if parts[0] == ".." else parts)
+        if d is not None and d.is_dir() and d not in out:
+            out.append(d)
+    return out
+
+
+def _find_science_file(card_root, name: str) -> Path | None:
+    for d in science_config_dirs(card_root):
+        p = resolve_ci(d, (name,))
         if p is not None and p.is_file():
             return p
     return None
+
+
+def find_extctl_ini(card_root) -> Path | None:
+    """The flight card's ``extctl.ini`` (``science_config_dirs``), any case."""
+    return _find_science_file(card_root, "extctl.ini")
+
+
+def find_proglets_dat(card_root) -> Path | None:
+    return _find_science_file(card_root, "proglets.dat")
+
+
+def proglet_start_sensor(path, proglet: str = "extctl") -> str:
+    """The start sensor of ``proglet`` in a science ``proglets.dat`` (spec 2: read to find
+    extctl's start sensor). Reading (project rule; the file's grammar is not published): a
+    block opens with ``proglet = <name>`` and holds ``key = value`` lines; its
+    ``start_snsr`` (or ``start_sensor``) value names the sensor, units in parentheses
+    dropped. Without one, the science computer's naming rule ``c_<proglet>_on``. A file
+    that does not list the proglet is an error naming the file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="latin-1")
+    except OSError as e:
+        raise InputError(f"cannot read proglets.dat: {e.strerror}", file=str(p)) from None
+    block = None
+    found = None
+    for ln, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        key, eq, value = (t.strip() for t in line.partition("="))
+        if not eq:
+            continue
+        key, value = key.lower(), value.split()[0].lower() if value.split() else ""
+        if key == "proglet":
+            block = value
+            if value == proglet and found is None:
+                found = f"c_{proglet}_on"
+        elif block == proglet and key in ("start_snsr", "start_sensor") and value:
+            found = value.split("(", 1)[0]
+    if found is None:
+        raise InputError(f"proglets.dat has no '{proglet}' proglet", file=str(p),
+                         field="proglet")
+    return found
 
 
 def resolve_ci(root: Path, parts) -> Path | None:
@@ -510,14 +569,9 @@ class ExtctlSession:
             dparts = _safe_parts(dirname)
             if dparts is None:
                 return None
-            roots = [dparts]
-        else:
-            roots = [["science", "config"], ["config"]]
-        for r in roots:
-            p = resolve_ci(self.card_root, r + parts)
-            if p is not None and p.is_file():
-                return p
-        return None
+            p = resolve_ci(self.card_root, dparts + parts)
+            return p if p is not None and p.is_file() else None
+        return _find_science_file(self.card_root, parts[0])
 
     def _on_FR(self, fields):
         if not fields or not fields[0]:
