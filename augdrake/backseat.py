@@ -375,6 +375,7 @@ class BackseatEndpoint:
         full = self.full_refresh_s > 0 and t - self._t_full >= self.full_refresh_s
         if full:
             self._t_full = t
+        self.session.tick()
         n = self.session.sd(s, full=full)
         if n == 0 and self.lockstep:
             self.session.sd(s, full=True)        # every lockstep cycle gets an $SD to answer
@@ -476,8 +477,7 @@ class BackseatEndpoint:
                 self._flush()
                 continue
             if not ready:
-                busy = self.session.download is not None or self.session.upload is not None
-                if lines and not busy:
+                if lines and not self.session.busy:
                     break                         # answer complete: the line went quiet
                 continue
             lines += self._pump()

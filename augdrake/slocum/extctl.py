@@ -376,6 +376,8 @@ class _Download:
     name: str
     data: bytes
     pos: int = 0
+    acked: bool = False          # the BSD has answered a chunk with $GO
+    pos_at_tick: int = -1        # pos at the previous control cycle
 
 
 @dataclass
@@ -588,6 +590,8 @@ class ExtctlSession:
         self.on_log("info", f"sending {p} ({len(self.download.data)} bytes)")
         if self.newer:
             self._next_chunk()
+            if self.download is not None:
+                self.download.pos_at_tick = self.download.pos
         else:
             while self.download is not None:
                 self._next_chunk()
@@ -606,7 +610,26 @@ class ExtctlSession:
     def _on_GO(self, fields):
         if self.download is None:
             return self.error("GO without a file transfer")
+        self.download.acked = True
         self._next_chunk()
+
+    def tick(self) -> None:
+        """Once per control cycle. Newer firmware sends the next ``$FI`` chunk after the
+        BSD's ``$GO`` (spec 17.5); a BSD written for the older exchange never sends one. Project
+        rule: a chunk left unacknowledged for a whole cycle is followed by the next one, so
+        such a BSD still gets the file (one chunk per cycle)."""
+        d = self.download
+        if d is None:
+            return
+        if d.pos == d.pos_at_tick:
+            self._next_chunk()
+        if self.download is not None:
+            self.download.pos_at_tick = self.download.pos
+
+    @property
+    def busy(self) -> bool:
+        """A transfer in which the BSD answers each chunk ($GO handshake, $FO/$NEXT)."""
+        return (self.download is not None and self.download.acked) or self.upload is not None
 
     def _on_FW(self, fields):
         if not fields or not fields[0]:

@@ -221,3 +221,54 @@ def test_simulate_cli_passes_extctl_ini():
     register(p.add_subparsers())
     args = p.parse_args(["simulate", "x.yaml", "--backseat", "tcp", "--extctl-ini", "a.ini"])
     assert _backseat_options(args)["extctl_ini"] == "a.ini"
+
+
+def test_newer_firmware_still_serves_a_bsd_that_never_sends_go(tmp_path):
+    """Profile bsd waits for $GO after each $FI chunk; a BSD written for the older exchange
+    never sends one: it gets the next chunk at every cycle and so the whole file."""
+    from bsd_sim import INI, build_sim
+    sim, mh = build_sim(tmp_path)
+    ep = attach_backseat(sim, mh, "glider1", "pty", lockstep=True, timeout_s=2.0,
+                         connect_timeout_s=10.0)
+    got, errors = {}, []
+
+    def client():
+        try:
+            fd = os.open(ep.address, os.O_RDWR | os.O_NOCTTY)
+            try:
+                it = lines(fd, time.monotonic() + 60)
+                while not next(it).startswith("$SD"):
+                    pass
+                os.write(fd, frame("FR,extctl.ini"))
+                data, chunks_between_sd, n = b"", [], 0
+                for ln in it:
+                    if ln.startswith("$FI,"):
+                        data += base64.b64decode(ln[4:ln.rfind("*")])
+                        n += 1
+                    elif ln.startswith("$FI*"):
+                        break
+                    elif ln.startswith("$SD"):
+                        chunks_between_sd.append(n)
+                        n = 0
+                        os.write(fd, frame("SW,4:1"))     # a heartbeat, never a $GO
+                got["file"], got["per_cycle"] = data, chunks_between_sd
+            finally:
+                os.close(fd)
+        except Exception as e:  # reported below
+            errors.append(e)
+
+    th = threading.Thread(target=client, daemon=True)
+    th.start()
+    try:
+        sim.Initialize()
+        sim.AdvanceTo(60.0)
+    finally:
+        ep.close()
+        mh.vehicles["glider1"].controller.close_log()
+        th.join(timeout=30)
+    assert not errors, errors
+    assert got["file"] == INI.read_bytes()
+    n_chunks = -(-len(INI.read_bytes()) // 192)
+    # the first chunk answers the $FR at once, then one more per cycle
+    assert n_chunks >= 3 and len(got["per_cycle"]) >= n_chunks - 2
+    assert max(got["per_cycle"]) <= 2 and sum(got["per_cycle"]) <= n_chunks
