@@ -461,6 +461,10 @@ SENSORS: dict[str, SensorDef] = {
     "x_cycle_time": _s(4, "sec"),
     "x_hover_ballast": _s(0, "cc"),
     "x_surface_substate": _s(0, "enum"),
+    # surfacing flags (masterdata: diveclimb.c "Lens penetration sensors"; the GliderDOS flag)
+    "m_surfacing": _s(0, "bool", doc="set true while approaching the surface"),
+    "m_surface_depth_reached": _s(0, "bool", doc="reached u_reqd_depth_at_surface"),
+    "x_in_gliderdos": _s(0, "bool", doc="true: in GliderDOS, not in a mission"),
 }
 for _i in range(24):
     SENSORS[f"u_mission_param_{chr(ord('a') + _i)}"] = _s(0, "X")

@@ -1337,6 +1337,7 @@ class SlocumEngine:
         else:
             self._dynamic_control()
         s["x_inflecting"] = 1.0 if self.seq is not None else 0.0
+        self._surfacing_flags()
         self.commands = {
             "c_battpos": s["c_battpos"], self.pump_c: s[self.pump_c], "c_fin": s["c_fin"],
             "c_thruster_on": s["c_thruster_on"], "c_heading": s["c_heading"],
@@ -1344,6 +1345,20 @@ class SlocumEngine:
             "x_mission_status": s["x_mission_status"],
         }
         return self.commands
+
+    def _surfacing_flags(self):
+        """m_surfacing: climbing to the surface (a surface behavior's substate 1, or the
+        abort sequence below u_reqd_depth_at_surface); m_surface_depth_reached: a surfacing
+        has reached u_reqd_depth_at_surface (substates 2 and later, or the abort at the top;
+        masterdata "True if we've reached u_reqd_depth_at_surface"); x_in_gliderdos: the
+        mission has ended and the glider is at the GliderDOS prompt (spec 13.2, 16)."""
+        s = self.s
+        sub = s["x_surface_substate"]
+        top = s["m_depth"] <= s["u_reqd_depth_at_surface"]
+        up = self.status != "running"           # aborting, or ended (at the surface)
+        s["m_surfacing"] = 1.0 if sub == 1 or (self.status == "aborting" and not top) else 0.0
+        s["m_surface_depth_reached"] = 1.0 if sub >= 2 or (up and top) else 0.0
+        s["x_in_gliderdos"] = 1.0 if self.status == "ended" else 0.0
 
     def _start(self, t):
         s = self.s

@@ -101,6 +101,20 @@ behavior: surface
     assert v["aborts"] == 1 and v["abort_code"] == 8
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["vehicles"]["g"][
         "surfacings"] == 2
+    # the surfacing flags of the same run (masterdata m_surfacing, m_surface_depth_reached,
+    # x_in_gliderdos), as a backseat listing them in extctl.ini would read them
+    import numpy as np
+    from augdrake.io.dba import read_dba
+    _, names, _, data = read_dba(tmp_path / "out" / "g" / "t.dba")
+    col = {k: data[:, i] for i, k in enumerate(names)}
+    sub, depth = col["x_surface_substate"], col["m_depth"]
+    assert np.array_equal(col["m_surfacing"][sub > 0] == 1, sub[sub > 0] == 1)
+    assert np.all(col["m_surface_depth_reached"][sub >= 2] == 1)
+    assert np.all(col["m_surface_depth_reached"][(sub == 0) & (depth > 3.0)] == 0)
+    in_progress = col["x_mission_status"] == 0
+    assert col["m_surfacing"][col["m_present_secs_into_mission"] > 1004][:-1].min() == 1
+    assert np.all(col["x_in_gliderdos"][:-1] == 0) and col["x_in_gliderdos"][-1] == 1
+    assert in_progress[:-1].all() and col["x_mission_status"][-1] == 8
 
 
 def test_behavior_log_counts_a_climb_that_sank_back_as_one_surfacing():
