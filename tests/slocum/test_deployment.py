@@ -417,3 +417,52 @@ def test_dialog_timeout_resumes_the_yo(tmp_path):
                     if "surface_2: STATE Active -> Waiting for Activation" in ln)
     t = col["m_present_secs_into_mission"]
     assert np.max(col["m_depth"][t > t_resume]) > 28.0
+
+
+# ------------------------------------------------------------------ hybrid flight
+
+HYBRID_YO = """sensor: u_mission_param_a(X) -0.4538
+sensor: u_mission_param_b(X)  0.4538
+""" + ABEND.format(overtime=-1) + HEADING + """behavior: yo
+    b_arg: start_when(enum)      0
+    b_arg: d_target_depth(m)    18
+    b_arg: c_target_depth(m)     4
+    b_arg: d_use_pitch(enum)     3
+    b_arg: d_pitch_value(X)     {dp}
+    b_arg: c_use_pitch(enum)     3
+    b_arg: c_pitch_value(X)     {cp}
+    b_arg: num_half_cycles_to_do(nodim) -1
+    b_arg: end_action(enum)      2
+    b_arg: d_use_thruster(enum)  {mode}
+    b_arg: d_thruster_value(X)   {dv}
+    b_arg: c_use_thruster(enum)  {mode}
+    b_arg: c_thruster_value(X)   {cv}
+"""
+
+
+@pytest.mark.parametrize("mode,dv,cv", [(2, 50, 50), (3, 0.3, -0.3), (4, 6, 6)])
+def test_pitch_given_as_mission_param_references_flies_the_thruster_like_literals(
+        tmp_path, mode, dv, cv):
+    """Issue 21's report: d_/c_pitch_value as u_mission_param references with a thruster
+    mode froze the battery (climb +11 deg) and never ran the thruster. Flown here with the
+    references and with the same numbers as literals: the same commands every cycle, the
+    climbs reach the 26 deg servo target and the thruster runs (not reproduced in augdrake:
+    both fly alike)."""
+    import sys
+    import numpy as np
+    sys.path.insert(0, str(Path(__file__).parent))
+    from glider_plant import CrudePlant, fly
+    runs = {}
+    for how, dp, cp in (("ref", 1000000, 1000001), ("literal", -0.4538, 0.4538)):
+        mi = card(tmp_path / how, HYBRID_YO.format(dp=dp, cp=cp, mode=mode, dv=dv, cv=cv))
+        eng = SlocumEngine(load_mission(mi), profile="bsd")
+        plant = CrudePlant(54.75, 15.10, water_depth=40.0)
+        plant.thruster_w_per_pct = 0.2
+        _, rows = fly(eng, plant, 1500, record=["c_battpos", "m_pitch", "c_thruster_on",
+                                                "c_pitch"])
+        runs[how] = rows
+    assert runs["ref"] == runs["literal"]
+    r = runs["ref"]
+    climb = np.array([x["m_pitch"] for x in r if x["c_pitch"] > 0])
+    assert np.degrees(np.percentile(climb, 90)) == pytest.approx(26.0, abs=2.0)
+    assert max(x["c_thruster_on"] for x in r) > 0.0
