@@ -158,6 +158,8 @@ class Behavior:
             eng.event(f"behavior {self.name}: STATE {STATE_NAMES[self.state]} -> "
                       f"{STATE_NAMES[new]}")
             self.state = new
+            if new == ACTIVE and self.k.refs:
+                eng.check_refs(self)
 
     # hooks
     def init(self, eng) -> None:
@@ -1014,6 +1016,7 @@ class SlocumEngine:
         self.origin_latlon = origin_latlon
         self.frame: LocalFrame | None = None
         s = _initial_sensors(mission, vehicle_sensors)
+        self.params_set = {k for k in mission.sensors if k.startswith("u_mission_param_")}
         launch = launch_state_sensors(mission, launch_state)
         s["m_water_vx"], s["m_water_vy"] = launch["m_water_vx"], launch["m_water_vy"]
         self.since_surface0 = launch["time_since_surface_s"]
@@ -1138,6 +1141,16 @@ class SlocumEngine:
                 b.reload(self)
         self.event("^F: argument files re-read")
         return True
+
+    def check_refs(self, b: "Behavior") -> None:
+        """A behavior starting with b_args that read a u_mission_param nobody has set (no
+        sensor line, no put / extctl $SW yet) flies them as 0: e.g. a servoed pitch of 0,
+        which on a climb drives the battery to its forward limit and leaves the thruster
+        off. Said once per argument, since it is legal but rarely meant."""
+        for arg, ref in b.k.refs.items():
+            if ref not in self.params_set:
+                self._warn_once(f"ref:{b.name}:{arg}", f"unset reference: {b.name} {arg} "
+                                f"reads {ref}, which nothing has set yet: flown as 0")
 
     def take_key(self) -> str | None:
         if self._shared:
@@ -1323,6 +1336,7 @@ class SlocumEngine:
             s["u_mission_mode"] = 0.0
         for name, value in self.pending_puts:
             s[name] = value
+            self.params_set.add(name)
         self.pending_puts = []
         # 4. layered control
         if self.status == "running":

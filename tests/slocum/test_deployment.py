@@ -466,3 +466,22 @@ def test_pitch_given_as_mission_param_references_flies_the_thruster_like_literal
     climb = np.array([x["m_pitch"] for x in r if x["c_pitch"] > 0])
     assert np.degrees(np.percentile(climb, 90)) == pytest.approx(26.0, abs=2.0)
     assert max(x["c_thruster_on"] for x in r) > 0.0
+
+
+def test_a_reference_nothing_has_set_is_reported_when_the_behavior_starts(tmp_path):
+    """The likely cause of the report: references to u_mission_param values the backseat
+    never delivered fly as 0; the climb then servos to 0 deg with the battery at its forward
+    limit. The mission log says so when the yo starts; a put (extctl $SW) counts as set."""
+    text = HYBRID_YO.format(dp=1000000, cp=1000001, mode=4, dv=6, cv=6)
+    mi = card(tmp_path / "unset", text.split("\n", 2)[2])       # no sensor lines
+    eng = SlocumEngine(load_mission(mi), profile="bsd")
+    eng.put("u_mission_param_a", -0.4538)
+    eng.step(0.0, {"m_depth": 0.0})
+    ev = [e for _, e in eng.events]
+    assert "unset reference: yo_3 c_pitch_value reads u_mission_param_b, which nothing has " \
+           "set yet: flown as 0" in ev
+    assert not any("d_pitch_value reads" in e for e in ev)
+    mi = card(tmp_path / "set", text)
+    eng = SlocumEngine(load_mission(mi), profile="bsd")
+    eng.step(0.0, {"m_depth": 0.0})
+    assert not any("nothing has set" in e for _, e in eng.events)
