@@ -99,3 +99,7 @@ flight_model:
   pitch_sensor:
     gain: 0.86
     offset_rad: -0.004
+# Slocum settings, what the glider's autoexec.mi carries (masterdata < this < autoexec.mi <
+# mission): a shallow (200 m) glider; the battery limit follows actuators.battery_position_m.
+slocum:
+  glider_class: shallow

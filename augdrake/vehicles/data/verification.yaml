@@ -43,3 +43,7 @@ actuators:
     efficiency: 0.3
     prop_diameter_m: 0.1
     spin_up_time_s: 1.0
+# Slocum settings, what the glider's autoexec.mi carries (masterdata < this < autoexec.mi <
+# mission): a shallow (200 m) glider; the battery limit follows actuators.battery_position_m.
+slocum:
+  glider_class: shallow
