@@ -51,3 +51,16 @@ class Recorder:
             if abs(tt - t) < 1e-6:
                 return v
         raise KeyError(t)
+
+
+def finish(sim, mh, ep, th, t_end):
+    """Run to ``t_end`` with a client thread ``th`` on the link, then close the link and the
+    mission log and wait for the client."""
+    try:
+        sim.Initialize()
+        sim.AdvanceTo(t_end)
+    finally:
+        ep.close()
+        mh.vehicles["glider1"].controller.close_log()
+        th.join(timeout=30)
+    assert not th.is_alive()

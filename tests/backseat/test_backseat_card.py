@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bsd_sim import Recorder  # noqa: E402
+from bsd_sim import Recorder, finish  # noqa: E402
 
 from augdrake.backseat import attach_backseat  # noqa: E402
 from augdrake.errors import InputError  # noqa: E402
@@ -84,6 +84,28 @@ def build(scn, log_dir):
     return sim, mh
 
 
+def fly_with_pty_client(sim, mh, ep, talk, t_end=60.0):
+    """Run the simulation while ``talk(fd, got)`` speaks on the link's pty in a thread;
+    returns what it put in ``got``."""
+    got, errors = {}, []
+
+    def client():
+        try:
+            fd = os.open(ep.address, os.O_RDWR | os.O_NOCTTY)
+            try:
+                talk(fd, got)
+            finally:
+                os.close(fd)
+        except Exception as e:  # reported below
+            errors.append(e)
+
+    th = threading.Thread(target=client, daemon=True)
+    th.start()
+    finish(sim, mh, ep, th, t_end)
+    assert not errors, errors
+    return got
+
+
 def lines(fd, deadline):
     buf = b""
     while time.monotonic() < deadline:
@@ -109,45 +131,27 @@ def test_science_all_on_starts_the_link_and_the_old_file_read_needs_no_go(tmp_pa
     ep = attach_backseat(sim, mh, "glider1", "pty", lockstep=True, timeout_s=2.0,
                          connect_timeout_s=10.0)
     mh.vehicles["glider1"].controller.add_cycle_hook(rec)
-    got, errors = {}, []
+    def talk(fd, got):
+        it = lines(fd, time.monotonic() + 30)
+        got["first"] = next(it)
+        while not next(it).startswith("$SD"):
+            pass
+        os.write(fd, frame("FR,extctl.ini"))      # and never a $GO
+        data = b""
+        for ln in it:
+            if ln.startswith("$FI,"):
+                data += base64.b64decode(ln[4:ln.rfind("*")])
+            elif ln.startswith("$FI*"):
+                break
+        got["file"] = data
+        while not next(it).startswith("$SD"):
+            pass
+        os.write(fd, frame("SW,0:42"))
+        for ln in it:
+            if ln.startswith("$SD"):
+                break
 
-    def client():
-        try:
-            fd = os.open(ep.address, os.O_RDWR | os.O_NOCTTY)
-            try:
-                it = lines(fd, time.monotonic() + 30)
-                got["first"] = next(it)
-                while not next(it).startswith("$SD"):
-                    pass
-                os.write(fd, frame("FR,extctl.ini"))      # and never a $GO
-                data = b""
-                for ln in it:
-                    if ln.startswith("$FI,"):
-                        data += base64.b64decode(ln[4:ln.rfind("*")])
-                    elif ln.startswith("$FI*"):
-                        break
-                got["file"] = data
-                while not next(it).startswith("$SD"):
-                    pass
-                os.write(fd, frame("SW,0:42"))
-                for ln in it:
-                    if ln.startswith("$SD"):
-                        break
-            finally:
-                os.close(fd)
-        except Exception as e:  # reported below
-            errors.append(e)
-
-    th = threading.Thread(target=client, daemon=True)
-    th.start()
-    try:
-        sim.Initialize()
-        sim.AdvanceTo(60.0)
-    finally:
-        ep.close()
-        mh.vehicles["glider1"].controller.close_log()
-        th.join(timeout=20)
-    assert not errors, errors
+    got = fly_with_pty_client(sim, mh, ep, talk)
     assert got["first"] == "$HI*01"
     assert got["file"] == OLD_INI.encode()
     assert 42.0 in [v for _, v in rec.series("sci_generic_a")]
@@ -230,43 +234,25 @@ def test_newer_firmware_still_serves_a_bsd_that_never_sends_go(tmp_path):
     sim, mh = build_sim(tmp_path)
     ep = attach_backseat(sim, mh, "glider1", "pty", lockstep=True, timeout_s=2.0,
                          connect_timeout_s=10.0)
-    got, errors = {}, []
+    def talk(fd, got):
+        it = lines(fd, time.monotonic() + 60)
+        while not next(it).startswith("$SD"):
+            pass
+        os.write(fd, frame("FR,extctl.ini"))
+        data, chunks_between_sd, n = b"", [], 0
+        for ln in it:
+            if ln.startswith("$FI,"):
+                data += base64.b64decode(ln[4:ln.rfind("*")])
+                n += 1
+            elif ln.startswith("$FI*"):
+                break
+            elif ln.startswith("$SD"):
+                chunks_between_sd.append(n)
+                n = 0
+                os.write(fd, frame("SW,4:1"))     # a heartbeat, never a $GO
+        got["file"], got["per_cycle"] = data, chunks_between_sd
 
-    def client():
-        try:
-            fd = os.open(ep.address, os.O_RDWR | os.O_NOCTTY)
-            try:
-                it = lines(fd, time.monotonic() + 60)
-                while not next(it).startswith("$SD"):
-                    pass
-                os.write(fd, frame("FR,extctl.ini"))
-                data, chunks_between_sd, n = b"", [], 0
-                for ln in it:
-                    if ln.startswith("$FI,"):
-                        data += base64.b64decode(ln[4:ln.rfind("*")])
-                        n += 1
-                    elif ln.startswith("$FI*"):
-                        break
-                    elif ln.startswith("$SD"):
-                        chunks_between_sd.append(n)
-                        n = 0
-                        os.write(fd, frame("SW,4:1"))     # a heartbeat, never a $GO
-                got["file"], got["per_cycle"] = data, chunks_between_sd
-            finally:
-                os.close(fd)
-        except Exception as e:  # reported below
-            errors.append(e)
-
-    th = threading.Thread(target=client, daemon=True)
-    th.start()
-    try:
-        sim.Initialize()
-        sim.AdvanceTo(60.0)
-    finally:
-        ep.close()
-        mh.vehicles["glider1"].controller.close_log()
-        th.join(timeout=30)
-    assert not errors, errors
+    got = fly_with_pty_client(sim, mh, ep, talk)
     assert got["file"] == INI.read_bytes()
     n_chunks = -(-len(INI.read_bytes()) // 192)
     # the first chunk answers the $FR at once, then one more per cycle

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bsd_sim import INI, Recorder, build_sim  # noqa: E402
+from bsd_sim import INI, Recorder, build_sim, finish  # noqa: E402
 
 from augdrake.backseat import attach_backseat  # noqa: E402
 from augdrake.slocum.extctl import frame  # noqa: E402
@@ -125,17 +125,6 @@ def start(tmp_path, transport, script, **kw):
                           daemon=True)
     th.start()
     return sim, mh, ep, rec, client, th, results, errors
-
-
-def finish(sim, mh, ep, th, t_end):
-    try:
-        sim.Initialize()
-        sim.AdvanceTo(t_end)
-    finally:
-        ep.close()
-        mh.vehicles["glider1"].controller.close_log()
-        th.join(timeout=20)
-    assert not th.is_alive()
 
 
 def garbage_script(c: Client, res):
