@@ -397,7 +397,8 @@ def _mission_summary(h, root) -> dict:
 def behavior_log_counts(lines) -> dict:
     """Counts from the behavior-transition log (``<epoch> <t> <event>`` lines, mlog.py):
     ``surfacings``, the surface behaviors that climbed to the surface (their ``SUBSTATE 1 ->
-    2``: a climb that sank back and came up again is one surfacing); ``aborts``, the ``ABORT``
+    2``: a climb that sank back and came up again is one surfacing, a surface that starts
+    again at once from the surface is none); ``aborts``, the ``ABORT``
     events (the ``MISSION ENDED`` line that follows an abort is the same abort);
     ``waypoints_reached``."""
     surfacings = aborts = waypoints = 0
@@ -419,6 +420,8 @@ def behavior_log_counts(lines) -> dict:
             up.add(who)
         elif what.startswith("STATE Active ->"):
             up.discard(who)              # the surfacing is over; the next one counts again
+        elif what.startswith("start condition still true"):
+            up.add(who)                  # re-armed at the surface: still the same surfacing
     return dict(waypoints_reached=waypoints, surfacings=surfacings, aborts=aborts)
 
 

@@ -118,6 +118,7 @@ behavior: surface
 
 
 def test_behavior_log_counts_a_climb_that_sank_back_as_one_surfacing():
+    """... and a surface that re-arms at the surface and starts again as none."""
     lines = ["1.0 10.0 behavior surface_1: STATE Waiting for Activation -> Active",
              "2.0 20.0 behavior surface_1: SUBSTATE 1 -> 2",
              "3.0 30.0 behavior surface_1: sank to 3.5 m at the surface, climbing again",
@@ -125,6 +126,10 @@ def test_behavior_log_counts_a_climb_that_sank_back_as_one_surfacing():
              "4.0 40.0 behavior surface_1: SUBSTATE 1 -> 2",
              "5.0 50.0 behavior surface_1: STATE Active -> Waiting for Activation",
              "6.0 60.0 behavior surface_1: SUBSTATE 1 -> 2",
+             "6.5 65.0 behavior surface_1: STATE Active -> Waiting for Activation",
+             "6.5 65.0 behavior surface_1: start condition still true: surfacing again",
+             "6.5 65.0 behavior surface_1: STATE Waiting for Activation -> Active",
+             "6.5 65.0 behavior surface_1: SUBSTATE 1 -> 2",
              "7.0 70.0 ABORT 7 MS_ABORT_OVERDEPTH: depth 31.0 m > 30 m (at depth 31.0 m)",
              "8.0 80.0 MISSION ENDED status 7 MS_ABORT_OVERDEPTH: abort sequence reached the "
              "surface"]
@@ -405,6 +410,7 @@ def test_dialog_timeout_over_a_finished_yo_surfaces_again_instead_of_pitch_idle(
     t_done = next(float(ln.split()[1]) for ln in log.splitlines()
                   if "yo_4: STATE Active -> Complete" in ln)
     assert np.max(col["m_depth"][t > t_done + 30.0]) < 2.0         # it stays at the surface
+    assert v["surfacings"] == 1                                    # ... after one surfacing
 
 
 def test_dialog_timeout_resumes_the_yo(tmp_path):
