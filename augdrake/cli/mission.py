@@ -123,6 +123,7 @@ def run_mission(args) -> int:
     from ..diagrams.slocum import add_slocum_controller
     from ..geo import LocalFrame
     from ..simconfig import make_simulator
+    from ..slocum.engine import launch_state_sensors
     from ..slocum.mission import load_mission
     from ..systems.navigation import NavigationConfig, add_navigation
     from ..vehicles.params import load_vehicle
@@ -136,11 +137,14 @@ def run_mission(args) -> int:
         params = dataclasses.replace(params, model=args.model)
     b = DiagramBuilder()
     g = add_glider(b, params, "glider")
+    launch = launch_state_sensors(mission)     # the mission's own m_water_vx/vy lines
     nav = add_navigation(b, NavigationConfig().with_seed(args.seed), LocalFrame(lat, lon),
                          state=g.state, battery_position=g.battery_position_m,
                          ballast_volume=g.ballast_volume_m3, fin_angle=g.fin_angle_rad,
                          thruster_power=g.electrical_power_w,
-                         speed_through_water=g.speed_through_water_m_s, name="glider")
+                         speed_through_water=g.speed_through_water_m_s,
+                         initial_water_vxy=(launch["m_water_vx"], launch["m_water_vy"]),
+                         name="glider")
     ctrl = add_slocum_controller(b, g, nav.glider_status, mission, origin_latlon=(lat, lon),
                                  log_dir=args.out)
     sim = make_simulator(b.Build())
