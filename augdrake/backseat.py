@@ -17,7 +17,9 @@ module moves its bytes and couples the two clocks:
 
 Garbage (bad checksums, truncated lines, unknown sentences, binary noise) is answered ``$ER``
 and logged; a client that disconnects is waited for (lockstep) or ignored (free-running) and
-gets ``$HI`` and a full ``$SD`` when it comes back. Nothing the backseat does stops the
+gets a full ``$SD`` when it comes back. ``$HI`` is the proglet starting: once per link-up (the
+first client connected after it sees it), not at every open of the pty or TCP connection, as
+on the glider's UART, which cannot tell who is listening. Nothing the backseat does stops the
 simulation. The endpoint hooks into ``SlocumController.add_cycle_hook``; no Drake here.
 """
 
@@ -34,7 +36,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .slocum.extctl import (ExtctlIni, ExtctlSession, ModeBits, Write, find_extctl_ini,
-                            load_extctl_ini)
+                            find_proglets_dat, load_extctl_ini, proglet_start_sensor)
 
 log = logging.getLogger("augdrake.backseat")
 
@@ -246,9 +248,10 @@ class BackseatEndpoint:
     """One glider's extctl link. Use ``attach_backseat``; or build it yourself and pass it to
     ``SlocumController.add_cycle_hook``.
 
-    ``start_sensor``: the link is up while this sensor is >= 0 (spec 17.1), unless
-    ``always_on``. ``connect_timeout_s``: in lockstep, how long the first cycle waits for the
-    backseat to open the link."""
+    ``start_sensor``: the extctl proglet's start sensor (``proglets.dat``); the link is up
+    while it is >= 0 (spec 17.1) or while ``c_science_all_on`` is (``_proglet_running``),
+    unless ``always_on``. ``connect_timeout_s``: in lockstep, how long the first cycle waits
+    for the backseat to open the link."""
 
     def __init__(self, ini: ExtctlIni, transport, *, profile: str = "bsd", card_root=None,
                  write_root=None, lockstep: bool = True, timeout_s: float = 2.0,
@@ -273,6 +276,7 @@ class BackseatEndpoint:
         self.session = ExtctlSession(ini, profile=profile, card_root=card_root,
                                      write_root=write_root, on_log=self._log)
         self.link_up = False
+        self._hi_sent = False           # this link-up's $HI reached a client
         self._was_connected = False
         self._missed = 0
         self._ever_connected = False
@@ -336,7 +340,7 @@ class BackseatEndpoint:
             eng.event(f"extctl: {text}")
         self._deferred.clear()
         s = eng.s
-        want_up = self.always_on or s.get(self.start_sensor, -1.0) >= 0
+        want_up = self.always_on or self._proglet_running(s)
         if not eng.running:
             want_up = False
         if want_up != self.link_up:
@@ -348,10 +352,14 @@ class BackseatEndpoint:
                 if getattr(self.transport, "new_connection", False):
                     self.transport.new_connection = False     # greeted just below
                 self._was_connected = self.transport.connected
+                self._hi_sent = False
                 if self._was_connected:
                     self._ever_connected = True
                     self.stats.connects += 1
-                self.session.hello(s)
+                    self._greet(s)
+                else:
+                    self._log("info", "link up: nobody listening yet ($HI when a backseat "
+                                      "connects)")
                 self._t_full = t
             else:
                 self.session.bye()
@@ -367,12 +375,25 @@ class BackseatEndpoint:
         full = self.full_refresh_s > 0 and t - self._t_full >= self.full_refresh_s
         if full:
             self._t_full = t
+        self.session.tick()
         n = self.session.sd(s, full=full)
         if n == 0 and self.lockstep:
             self.session.sd(s, full=True)        # every lockstep cycle gets an $SD to answer
         self._flush()
         if self.lockstep:
             self._await_answer(s)
+
+    def _proglet_running(self, s) -> bool:
+        """The science computer runs extctl while its start sensor is >= 0, or while
+        ``c_science_all_on`` is >= 0 and ``c_science_all_on_enabled`` is non-zero: that value
+        is "set into the C_xxx_ON for all installed sensors on the science computer"
+        (masterdata), which is how backseat cards start it (sci_on.mi, sample sensor_type 0;
+        spec 8.2: under twr-10.5 extctl is started by c_science_all_on). Project rule: either
+        one starts it; the science-all value does not switch off a started proglet."""
+        if s.get(self.start_sensor, -1.0) >= 0:
+            return True
+        return s.get("c_science_all_on_enabled", 1.0) != 0 and \
+            s.get("c_science_all_on", -1.0) >= 0
 
     # ---------------------------------------------------------------- I/O
     def _flush(self) -> None:
@@ -393,13 +414,24 @@ class BackseatEndpoint:
             self._ever_connected = True
             self.stats.connects += 1
             self._was_connected = True
-            self.session.hello(s)                 # it must (re)load its index map
+            self._greet(s)
         elif not con and self._was_connected:
             self._was_connected = False
             self.stats.disconnects += 1
             self.session.decoder.reset()
             self.session.take_output()
             self._log("warning", f"backseat disconnected from {self.address}")
+
+    def _greet(self, s) -> None:
+        """A client on the line: ``$HI`` and every ``is`` value if this link-up's ``$HI`` has
+        not reached anyone yet, otherwise every ``is`` value only (a client that opens the
+        device once per run must not see a new ``$HI`` each time: that is the proglet
+        restarting, spec 17.4)."""
+        if self._hi_sent:
+            self.session.resync(s)
+        else:
+            self.session.hello(s)
+            self._hi_sent = True
 
     def _pump(self) -> int:
         """Read whatever is there, process it, send the immediate replies; lines seen."""
@@ -445,8 +477,7 @@ class BackseatEndpoint:
                 self._flush()
                 continue
             if not ready:
-                busy = self.session.download is not None or self.session.upload is not None
-                if lines and not busy:
+                if lines and not self.session.busy:
                     break                         # answer complete: the line went quiet
                 continue
             lines += self._pump()
@@ -511,23 +542,35 @@ def attach_backseat(simulator, mission_handles, vehicle_name: str, transport: st
     ``address`` is the device path or host:port to hand to the backseat; ``close()`` it
     after the run).
 
-    ``extctl_ini``: default the flight card's ``science/config/extctl.ini``. Files the
-    backseat requests are served from the flight card, files it writes go to the vehicle's
-    log folder (``<log_dir>/science/<dir>``). ``realtime_factor``: pace the simulator at that
-    multiple of wall time (free-running use); None leaves the simulator alone."""
+    ``extctl_ini``: this file, else the scenario's ``mission.slocum.extctl_ini``, else the
+    flight card's (``science/config/extctl.ini`` inside it, or in ``science/`` beside
+    ``flight/`` as on the glider's cards). The proglet's start sensor comes from the card's
+    ``proglets.dat`` when there is one (else ``c_extctl_on``). Files the backseat requests
+    are served from the flight card, files it writes go to the vehicle's log folder
+    (``<log_dir>/science/<dir>``). ``realtime_factor``: pace the simulator at that multiple
+    of wall time (free-running use); None leaves the simulator alone."""
     h = mission_handles.vehicles[vehicle_name]
     ctrl = h.controller
     if not hasattr(ctrl, "add_cycle_hook"):
         raise InputError(f"vehicle {vehicle_name} does not fly a Slocum mission",
                          field="backseat")
     mission = ctrl.engine(ctrl.GetMyContextFromRoot(simulator.get_context())).mission
-    profile = h.entry.mission.slocum.profile
+    sl = h.entry.mission.slocum
+    profile = sl.profile
     root = card_root_of(mission)
+    if extctl_ini is None:
+        extctl_ini = getattr(sl, "extctl_ini", None)
     ini_path = Path(extctl_ini) if extctl_ini is not None else find_extctl_ini(root)
     if ini_path is None:
-        raise InputError(f"no science/config/extctl.ini in the flight card {root}",
-                         field="backseat")
+        raise InputError(f"no extctl.ini in the flight card {root} (science/config/, or "
+                         f"science/config/ beside it): give --extctl-ini", field="backseat")
+    if not ini_path.is_file():
+        raise InputError("extctl.ini not found", file=str(ini_path), field="extctl_ini")
     ini = load_extctl_ini(ini_path, profile=profile)
+    if "start_sensor" not in options:
+        dat = find_proglets_dat(root)
+        options["start_sensor"] = proglet_start_sensor(dat) if dat is not None \
+            else "c_extctl_on"
     write_root = Path(h.log_dir) / "science" if h.log_dir is not None else None
     ep = BackseatEndpoint(ini, make_transport(transport, link=link), profile=profile,
                           card_root=root, write_root=write_root, lockstep=lockstep,

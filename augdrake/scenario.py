@@ -92,12 +92,14 @@ class SlocumMissionConfig:
     """A real Slocum mission: the .mi file (relative to the scenario) and its .ma folder
     (default: the flight card's ``mafiles/`` beside ``missions/``). ``profile``: firmware
     profile (twr-10.5, bsd; slocum spec 8.2); ``masterdata``: the vendor's masterdata file,
-    as shipped, whose table replaces the profile's."""
+    as shipped, whose table replaces the profile's. ``extctl_ini``: the backseat link's index
+    map (default: found on the card, ``augdrake.backseat``)."""
     file: Path
     mafiles: Optional[Path] = None
     autoexec: Optional[Path] = None
     profile: str = "twr-10.5"
     masterdata: Optional[Path] = None
+    extctl_ini: Optional[Path] = None
 
 
 @dataclass
@@ -139,6 +141,19 @@ def check_vehicle_name(name: str) -> None:
 
 
 @dataclass
+class SlocumState:
+    """What a Slocum glider holds at launch, to resume a mission the way it was being flown
+    (e.g. from the last surfacing's log): ``m_water_vx/vy``, its depth-averaged current
+    estimate (LMC: x east, y magnetic north, m/s; the DR and waypoint aiming use it from the
+    first cycle), and ``time_since_surface_s``, how long ago it last surfaced (the surfacing
+    timers, no-comms and watchdog clocks run from then). A mission or autoexec.mi ``sensor:``
+    line for m_water_vx/vy overrides this record, as it would on the glider."""
+    m_water_vx: float = 0.0
+    m_water_vy: float = 0.0
+    time_since_surface_s: float = field(default=0.0, metadata=check(min=0))
+
+
+@dataclass
 class VehicleEntry:
     name: str
     vehicle: str  # shipped name (verification, field) or a YAML path relative to the scenario
@@ -148,8 +163,12 @@ class VehicleEntry:
     model: Optional[Literal["dynamic", "kinematic"]] = None
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
+    slocum_state: Optional[SlocumState] = None
 
     def validate(self):
+        if self.slocum_state is not None and self.mission.slocum is None:
+            raise InputError("slocum_state needs a Slocum mission (mission.slocum)",
+                             field="slocum_state")
         check_vehicle_name(self.name)
 
 
@@ -304,7 +323,7 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
                                  line=_key_line(data, "vehicles", i, "mission", "slocum",
                                                 "file"),
                                  field=f"vehicles[{i}].mission.slocum.file")
-            for k in ("mafiles", "autoexec", "masterdata"):
+            for k in ("mafiles", "autoexec", "masterdata", "extctl_ini"):
                 if getattr(sl, k) is not None:
                     setattr(sl, k, scn.path(getattr(sl, k)))
             from .slocum.defaults import PROFILE_NAMES
@@ -314,6 +333,11 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
                                  line=_key_line(data, "vehicles", i, "mission", "slocum",
                                                 "profile"),
                                  field=f"vehicles[{i}].mission.slocum.profile")
+            if sl.extctl_ini is not None and not sl.extctl_ini.is_file():
+                raise InputError(f"extctl.ini not found: {sl.extctl_ini}", file=str(path),
+                                 line=_key_line(data, "vehicles", i, "mission", "slocum",
+                                                "extctl_ini"),
+                                 field=f"vehicles[{i}].mission.slocum.extctl_ini")
             load_slocum_mission(sl)
         if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
                 env.bathymetry is None:

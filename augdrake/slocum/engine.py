@@ -158,6 +158,8 @@ class Behavior:
             eng.event(f"behavior {self.name}: STATE {STATE_NAMES[self.state]} -> "
                       f"{STATE_NAMES[new]}")
             self.state = new
+            if new == ACTIVE and self.k.refs:
+                eng.check_refs(self)
 
     # hooks
     def init(self, eng) -> None:
@@ -283,9 +285,18 @@ class Abend(Behavior):
 
 
 def _posture(eng, b) -> None:
-    """Surface posture (spec 11.2): buoyancy max, battery full forward (antenna up), fin 0."""
+    """Surface posture (spec 11.2): buoyancy max, battery full forward (antenna up), fin 0.
+
+    The battery goes forward only once the pump is at its maximum (project rule, the
+    pump-first order of spec 12.3 for a glider turning upward): a surface that starts just
+    after a dive inflection near the top finds the pump still heavy, and the battery forward
+    then would dive the glider again. Until then the climb's own pitch (``c_use_pitch`` /
+    ``c_pitch_value`` of a surface behavior, else the battery held where it is) stays."""
     eng.cmd("bpump", 2, 1000.0)
-    eng.cmd("pitch", 1, eng.s["x_battpos_max"])
+    if eng.pump_at_max() or not b.has("c_use_pitch"):
+        eng.cmd("pitch", 1, eng.s["x_battpos_max"])
+    else:
+        eng.cmd("pitch", b.iarg(eng, "c_use_pitch"), b.arg(eng, "c_pitch_value"))
     eng.cmd("heading", 4, 0.0)
     eng.cmd("depth_state", DS_CLIMBING, 0.0)
     eng.s["c_gps_on"] = 1.0
@@ -428,6 +439,26 @@ class Surface(Behavior):
     def _await_final_fix(self, eng):
         self._go(eng, 10)
         self.fixes_before = self.fixes      # substate 10 ends at the next one
+
+    def finish(self, eng):
+        super().finish(eng)
+        if self.state == WAITING and eng.status == "running":
+            self._rearm_now(eng)
+
+    def _rearm_now(self, eng):
+        """A surface that resumes (end_action 1 after the dialog times out, 2, 3, 4) is
+        Waiting again (spec 9.2) and its start_when is tested at once, in this sweep, against
+        the lower behaviors as always: a ``start_when 2`` surface over a yo that has finished
+        ("Come up briefly if yo finishes ... we surface and hopefully yo restarts", stock
+        surfac03.ma) stays at the surface and calls again, as the glider does, instead of
+        leaving the pitch channel idle for the end-of-sweep check (MS_ABORT_PITCH_IS_IDLE).
+        A surface whose condition does not hold now (a timer, no-comms) stays Waiting."""
+        if self.can_start(eng) and eng.when(self, self.start_code(eng), start=True):
+            eng.event(f"behavior {self.name}: start condition still true: surfacing again")
+            self.set_state(eng, ACTIVE)
+            self.t_start = eng.t
+            self.on_start(eng)
+            self.run(eng)
 
     def on_end(self, eng):
         eng.t_surface_end = eng.t
@@ -886,6 +917,44 @@ BEHAVIOR_CLASSES = {
 # --------------------------------------------------------------------------------------------
 # the engine
 
+# Layers the vehicle file's settings sit above (spec 8.1 defaults, a --masterdata file); an
+# autoexec.mi and the mission's own lines stay above them.
+_BELOW_VEHICLE = ("default", "masterdata")
+
+
+LAUNCH_STATE = ("m_water_vx", "m_water_vy", "time_since_surface_s")
+
+
+def launch_state_sensors(mission: Mission, stored: dict | None = None) -> dict[str, float]:
+    """The state the glider holds at launch, to resume a mission as it was being flown:
+    ``m_water_vx/vy`` (its depth-averaged current estimate, LMC m/s, spec 15.3) and
+    ``time_since_surface_s`` (since its last surfacing: the surfacing timers). ``stored``:
+    the deployment's record (scenario ``slocum_state``); an autoexec.mi or mission
+    ``sensor:`` line for m_water_vx/vy is applied at load, after it (spec 16), so it wins."""
+    out = dict.fromkeys(LAUNCH_STATE, 0.0)
+    for k, v in (stored or {}).items():
+        if k not in out:
+            raise ValueError(f"unknown launch state {k!r} (one of {', '.join(LAUNCH_STATE)})")
+        out[k] = float(v)
+    for k in ("m_water_vx", "m_water_vy"):
+        av = mission.sensors.get(k)
+        if av is not None and av.origin not in _BELOW_VEHICLE:
+            out[k] = av.value
+    return out
+
+
+def _initial_sensors(mission: Mission, vehicle_sensors) -> dict[str, float]:
+    """Sensor values at load: augdrake's defaults < masterdata < the vehicle file's settings <
+    autoexec.mi < the mission's sensor lines (spec 2: autoexec.mi holds "per-glider sensor
+    settings (limits, calibrations)", applied before the mission, spec 16)."""
+    s = mission.initial_sensors()     # the profile's defaults under the mission's own layers
+    for k, v in (vehicle_sensors or {}).items():
+        av = mission.sensors.get(k)
+        if av is None or av.origin in _BELOW_VEHICLE:
+            s[k] = float(v)
+    return s
+
+
 def _cc_names(ch: str) -> tuple[str, str, str, str]:
     return f"cc_final_{ch}_mode", f"cc_final_{ch}_value", f"cc_{ch}_mode", f"cc_{ch}_value"
 
@@ -912,7 +981,9 @@ class SlocumEngine:
                  profile: str | None = None, epoch: float = DEFAULT_EPOCH,
                  comms_delay_s: float = 60.0, stack_idle: str = "any",
                  initial_wpt_rule: str = "closest", lmc_rotation: str = "magnetic",
-                 device_check: bool = True, thruster_installed: bool = True):
+                 device_check: bool = True, thruster_installed: bool = True,
+                 vehicle_sensors: dict[str, float] | None = None,
+                 launch_state: dict[str, float] | None = None):
         """``profile``: firmware profile (spec 8.2; default: the one the mission was parsed
         with). Open-question switches (spec 20):
         ``stack_idle`` "any" (project rule) or "all" (literal reading of code 1);
@@ -920,7 +991,10 @@ class SlocumEngine:
         midpoint) for initial_wpt -2; ``lmc_rotation`` "magnetic" (LMC y = magnetic north) or
         "none". ``device_check``: abort with MS_ABORT_DEVICE_ERROR on uncommanded motion.
         ``thruster_installed``: the vehicle has a thruster (every augdrake vehicle model carries
-        one; False disables the surface thruster burst)."""
+        one; False disables the surface thruster burst). ``vehicle_sensors``: the glider's own
+        settings from its vehicle file (``VehicleParams.slocum_sensors``), a layer between the
+        defaults/masterdata and autoexec.mi. ``launch_state``: the state the glider was launched
+        in (``launch_state_sensors``: the stored current estimate and surfacing clocks)."""
         profile = profile or mission.profile.name
         for name, v, ok in (("profile", profile, ("twr-10.5", "bsd")),
                             ("stack_idle", stack_idle, ("any", "all")),
@@ -941,7 +1015,11 @@ class SlocumEngine:
         self.comms_delay_s = comms_delay_s
         self.origin_latlon = origin_latlon
         self.frame: LocalFrame | None = None
-        s = mission.initial_sensors()   # the modelled sensors, at the profile's defaults
+        s = _initial_sensors(mission, vehicle_sensors)
+        self.params_set = {k for k in mission.sensors if k.startswith("u_mission_param_")}
+        launch = launch_state_sensors(mission, launch_state)
+        s["m_water_vx"], s["m_water_vy"] = launch["m_water_vx"], launch["m_water_vy"]
+        self.since_surface0 = launch["time_since_surface_s"]
         if profile == "bsd":
             s.setdefault("u_mission_mode", 0.0)
         self.s = s
@@ -1065,6 +1143,16 @@ class SlocumEngine:
         self.event("^F: argument files re-read")
         return True
 
+    def check_refs(self, b: "Behavior") -> None:
+        """A behavior starting with b_args that read a u_mission_param nobody has set (no
+        sensor line, no put / extctl $SW yet) flies them as 0: e.g. a servoed pitch of 0,
+        which on a climb drives the battery to its forward limit and leaves the thruster
+        off. Said once per argument, since it is legal but rarely meant."""
+        for arg, ref in b.k.refs.items():
+            if ref not in self.params_set:
+                self._warn_once(f"ref:{b.name}:{arg}", f"unset reference: {b.name} {arg} "
+                                f"reads {ref}, which nothing has set yet: flown as 0")
+
     def take_key(self) -> str | None:
         if self._shared:
             self._own()
@@ -1118,14 +1206,17 @@ class SlocumEngine:
         if code == 5:
             return False
         if code in (6, 9, 10):
+            # first time: since mission start (spec 10.1), for a surfacing timer since the
+            # glider's last surfacing before launch (launch_state time_since_surface_s)
+            first = self.t0 - self.since_surface0 if isinstance(b, Surface) else self.t0
             if not start:
                 ref = b.t_start
             elif code == 6:
                 # "every N s of underwater time" (project rule): count from this behavior's
                 # last end or the end of any other surfacing, whichever is later
-                ref = max(b.t_end if b.t_end is not None else self.t0, self.t_surface_end)
+                ref = max(b.t_end if b.t_end is not None else first, self.t_surface_end)
             else:
-                ref = b.t_start if b.t_start is not None else self.t0
+                ref = b.t_start if b.t_start is not None else first
             ok = t - ref >= b.arg(self, "when_secs")
             return ok and (code != 10 or self.cc_mode["bpump"] == -1)
         if code == 7:
@@ -1246,6 +1337,7 @@ class SlocumEngine:
             s["u_mission_mode"] = 0.0
         for name, value in self.pending_puts:
             s[name] = value
+            self.params_set.add(name)
         self.pending_puts = []
         # 4. layered control
         if self.status == "running":
@@ -1260,6 +1352,7 @@ class SlocumEngine:
         else:
             self._dynamic_control()
         s["x_inflecting"] = 1.0 if self.seq is not None else 0.0
+        self._surfacing_flags()
         self.commands = {
             "c_battpos": s["c_battpos"], self.pump_c: s[self.pump_c], "c_fin": s["c_fin"],
             "c_thruster_on": s["c_thruster_on"], "c_heading": s["c_heading"],
@@ -1268,12 +1361,29 @@ class SlocumEngine:
         }
         return self.commands
 
+    def _surfacing_flags(self):
+        """m_surfacing: climbing to the surface (a surface behavior's substate 1, or the
+        abort sequence below u_reqd_depth_at_surface); m_surface_depth_reached: a surfacing
+        has reached u_reqd_depth_at_surface (substates 2 and later, or the abort at the top;
+        masterdata "True if we've reached u_reqd_depth_at_surface"); x_in_gliderdos: the
+        mission has ended and the glider is at the GliderDOS prompt (spec 13.2, 16)."""
+        s = self.s
+        sub = s["x_surface_substate"]
+        top = s["m_depth"] <= s["u_reqd_depth_at_surface"]
+        up = self.status != "running"           # aborting, or ended (at the surface)
+        s["m_surfacing"] = 1.0 if sub == 1 or (self.status == "aborting" and not top) else 0.0
+        s["m_surface_depth_reached"] = 1.0 if sub >= 2 or (up and top) else 0.0
+        s["x_in_gliderdos"] = 1.0 if self.status == "ended" else 0.0
+
     def _start(self, t):
         s = self.s
         self.t0 = t
         s["m_mission_start_time"] = self.epoch + t
-        s["m_comms_tickle_timestamp"] = self.epoch + t
-        self.t_last_surface = t
+        # a glider launched some time after its last surfacing (launch_state): its comms
+        # tickle and watchdog are that old already (spec 11.1 no_cop/no_comms_tickle_for,
+        # 10.1 code 12)
+        s["m_comms_tickle_timestamp"] = self.epoch + t - self.since_surface0
+        self.t_last_surface = t - self.since_surface0
         s["x_mission_status"] = float(MS_IN_PROGRESS)
         self.event(f"mission {self.mission.name} started")
         if self.origin_latlon is None:
@@ -1373,6 +1483,13 @@ class SlocumEngine:
     def _clip_bat(self, v):
         m = self.s["x_battpos_max"]
         return clip(v, -m, m)
+
+    def pump_at_max(self) -> bool:
+        """The buoyancy pump is within its settling tolerance (10 cc, as at inflections) of
+        its positive limit; without a measured pump, assumed there."""
+        if self.pump_m not in self.provided:
+            return True
+        return self.s[self.pump_m] >= self.pump_max - 10.0
 
     def _clip_pump(self, v):
         return clip(v, -self.pump_max, self.pump_max)
