@@ -461,7 +461,7 @@ def test_pitch_given_as_mission_param_references_flies_the_thruster_like_literal
     runs = {}
     for how, dp, cp in (("ref", 1000000, 1000001), ("literal", -0.4538, 0.4538)):
         mi = card(tmp_path / how, HYBRID_YO.format(dp=dp, cp=cp, mode=mode, dv=dv, cv=cv))
-        eng = SlocumEngine(load_mission(mi), profile="bsd")
+        eng = SlocumEngine(load_mission(mi, profile="bsd"))
         plant = CrudePlant(54.75, 15.10, water_depth=40.0)
         plant.thruster_w_per_pct = 0.2
         _, rows = fly(eng, plant, 1500, record=["c_battpos", "m_pitch", "c_thruster_on",
@@ -480,7 +480,7 @@ def test_a_reference_nothing_has_set_is_reported_when_the_behavior_starts(tmp_pa
     limit. The mission log says so when the yo starts; a put (extctl $SW) counts as set."""
     text = HYBRID_YO.format(dp=1000000, cp=1000001, mode=4, dv=6, cv=6)
     mi = card(tmp_path / "unset", text.split("\n", 2)[2])       # no sensor lines
-    eng = SlocumEngine(load_mission(mi), profile="bsd")
+    eng = SlocumEngine(load_mission(mi, profile="bsd"))
     eng.put("u_mission_param_a", -0.4538)
     eng.step(0.0, {"m_depth": 0.0})
     ev = [e for _, e in eng.events]
@@ -488,6 +488,6 @@ def test_a_reference_nothing_has_set_is_reported_when_the_behavior_starts(tmp_pa
            "set yet: flown as 0" in ev
     assert not any("d_pitch_value reads" in e for e in ev)
     mi = card(tmp_path / "set", text)
-    eng = SlocumEngine(load_mission(mi), profile="bsd")
+    eng = SlocumEngine(load_mission(mi, profile="bsd"))
     eng.step(0.0, {"m_depth": 0.0})
     assert not any("nothing has set" in e for _, e in eng.events)
