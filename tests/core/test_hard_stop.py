@@ -38,7 +38,8 @@ def test_sigint_then_sigterm_stops_a_stuck_run_and_keeps_its_rows(tmp_path, yo_s
     p = subprocess.Popen([sys.executable, str(script), str(scn), str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert p.stdout.readline().strip() == "STUCK"     # blocks until the run is stuck
+        if p.stdout.readline().strip() != "STUCK":     # blocks until the run is stuck
+            raise AssertionError(f"the run ended before it was stuck: {p.communicate()[1]}")
         p.send_signal(signal.SIGINT)          # asks for a stop at the end of the step: none comes
         time.sleep(0.5)
         assert p.poll() is None
