@@ -43,6 +43,7 @@ class GliderPorts:
     # Environment inputs of the plant, exposed only when the caller said it will connect them.
     current_velocity_ned: InputPort | None = None
     water_density_kg_m3: InputPort | None = None
+    seafloor_depth_m: InputPort | None = None     # the plant's; unconnected = no bottom
 
     def set_initial_state(self, root_context, x0):
         """Set the plant's [eta, nu] in a root (diagram) context."""
@@ -118,4 +119,5 @@ def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None 
         electrical_power_w=thruster.GetOutputPort("electrical_power_w"),
         current_velocity_ned=exposed.get("current_velocity_ned"),
         water_density_kg_m3=exposed.get("water_density_kg_m3"),
+        seafloor_depth_m=plant.GetInputPort("seafloor_depth_m"),
     )

@@ -33,6 +33,7 @@ class VehicleHandles:
     sensors: dict = field(default_factory=dict)
     environment: object = None
     log_dir: Path | None = None        # the Slocum mission log (dba + behavior log)
+    seafloor: object = None            # SeafloorDepth feeding the plant's contact (with a DEM)
     sensor_logs: dict = field(default_factory=dict)   # kind -> augdrake.io.sensor_logs log
 
     @property
@@ -161,6 +162,16 @@ def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict)
     return pts
 
 
+def add_seafloor_contact(builder: DiagramBuilder, glider: GliderPorts, dem, name: str):
+    """The bottom under the glider (DEM or flat) into its plant, which then cannot pass through
+    it (augdrake.physics.glider.contact_force_ned; the kinematic plant's contact constraint)."""
+    from augdrake.systems.bathymetry import SeafloorDepth
+    sd = builder.AddNamedSystem(f"{name}/seafloor", SeafloorDepth(dem, name=f"{name}/seafloor"))
+    builder.Connect(glider.state, sd.get_input_port())
+    builder.Connect(sd.get_output_port(), glider.seafloor_depth_m)
+    return sd
+
+
 def _seeded(cfg, seed: int):
     """The sensor's own seed mixed with the vehicle's (itself from the scenario seed): the same
     scenario and seed give the same noise; changing either changes it."""
@@ -222,6 +233,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         if bathy is not None:
             builder.Connect(glider.state, bathy.tiles.GetInputPort(f"{name}_state"))
             builder.Connect(glider.state, bathy.poses[name].get_input_port())
+            h.seafloor = add_seafloor_contact(builder, glider, bathy.dem, name)
         sens = entry.sensors
         sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
         for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),
@@ -267,9 +279,13 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                 profile=entry.mission.slocum.profile, log_dir=h.log_dir,
                 epoch=epoch.timestamp())
             if "altimeter" in h.sensors:
-                # The mission's c_alt_time spaces (or stops) the pings, as on the glider.
+                # The firmware runs the altimeter (its x_alt_time, or the mission's
+                # c_alt_time >= 0) and filters the pings (augdrake/slocum/altimeter.py).
+                alt = h.sensors["altimeter"]
                 builder.Connect(h.controller.GetOutputPort("altimeter_ping_interval_s"),
-                                h.sensors["altimeter"].GetInputPort("ping_interval_s"))
+                                alt.GetInputPort("ping_interval_s"))
+                builder.Connect(alt.GetOutputPort("reading"),
+                                h.controller.GetInputPort("altimeter_reading"))
         handles[name] = h
 
     surface = {}

@@ -421,3 +421,45 @@ class SeafloorContact(LeafSystem):
         if self.terminate:
             return EventStatus.ReachedTermination(self, f"bottom contact at t={t:.1f} s")
         return EventStatus.Succeeded()
+
+
+class SeafloorDepth(LeafSystem):
+    """The seafloor depth under one vehicle, for the plant's ``seafloor_depth_m`` input.
+
+    A DEM query per derivative evaluation would cost ~10 us of numpy a few hundred times per
+    second of flight; the bottom changes slowly under a glider, so the depth is a discrete state
+    refreshed every ``period_s`` (default 4 s: the altimeter's and the controller's instants,
+    so it adds no integrator step boundary). Between refreshes the glider moves a few metres,
+    so the value is the shallowest of the bottom under it now and where its velocity over
+    ground takes it by the next refresh: on a slope it touches a little early, never late.
+    Unknown bottom (NaN, off the DEM) is no bottom (``NO_BOTTOM``).
+
+    Input ``state`` (12). Output ``seafloor_depth_m`` (1).
+    """
+
+    def __init__(self, dem: LocalDem, period_s: float = 4.0, name="glider/seafloor"):
+        super().__init__()
+        from augdrake.physics.glider import NO_BOTTOM
+        self.set_name(name)
+        self.dem = dem
+        self.period = float(period_s)
+        self._none = NO_BOTTOM
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._xd = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("seafloor_depth_m", self._xd)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+
+    def depth_ahead(self, x) -> float:
+        """The shallowest bottom at the vehicle now and one period ahead (m; NO_BOTTOM if none)."""
+        n, e = float(x[0]), float(x[1])
+        R = rotation_ned_body(float(x[3]), float(x[4]), float(x[5]))
+        v = R @ np.asarray(x[6:9], float)
+        h = self.period
+        d = self.dem.depth_at(np.array([n, n + h * v[0]]), np.array([e, e + h * v[1]]))
+        d = d[np.isfinite(d)]
+        return float(d.min()) if len(d) else self._none
+
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._xd).SetAtIndex(
+            0, self.depth_ahead(self._state.Eval(context)))

@@ -15,7 +15,7 @@ from augdrake.systems.glider_dynamics import PLANT_PORTS_DOC, define_plant
 GliderFlightModel_ = define_plant(
     "GliderFlightModel_", "The kinematic flight-model plant. " + PLANT_PORTS_DOC,
     lambda p: fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
-        surface_band=p.hull.radius_m if p.free_surface else 0.0),
+        surface_band=p.hull.radius_m if p.free_surface else 0.0, belly=p.hull.radius_m),
     fmp.flight_derivatives, fmp.NUM_STATES, physics_module=fmp)
 GliderFlightModel = GliderFlightModel_[None]
 

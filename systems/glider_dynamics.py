@@ -22,18 +22,21 @@ from augdrake.physics.scalar import math_for
 from augdrake.vehicles.params import VehicleParams
 
 PLANT_PORTS_DOC = """Inputs: battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n,
-    current_velocity_ned (3), water_density_kg_m3. Outputs: state (12), position_ned (3),
+    current_velocity_ned (3), water_density_kg_m3, seafloor_depth_m (the bottom under the
+    glider, m + down; optional: unconnected = open water, no bottom). Outputs: state (12), position_ned (3),
     velocity_ned (3), angle_of_attack_rad (atan2(w_r, u_r), body FRD),
     speed_through_water_m_s.
 
-    Every input must be connected (builders connect explicit constant sources): an
-    unconnected current or density would otherwise be a silent modelling choice."""
+    Every other input must be connected (builders connect explicit constant sources): an
+    unconnected current or density would otherwise be a silent modelling choice. Open water
+    without a bottom is a real case (verification, linearization, deep water), so the seafloor
+    may stay unconnected."""
 
 
 def define_plant(template_name: str, doc: str, make_constants, derivatives, num_states: int,
                  physics_module=None):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants, x,
-    battery, ballast, fin, thrust, current_ned, rho)`` for the right-hand side.
+    battery, ballast, fin, thrust, current_ned, rho, seafloor)`` for the right-hand side.
 
     ``physics_module``: the module defining ``derivatives``; the float plant then runs its
     compiled version (augdrake.physics.compiled: the same source, ~20x faster, checked equal to
@@ -60,7 +63,7 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
                     self._fast(self._record, np.zeros(num_states), 0.0, 0.0, 0.0, 0.0,
-                               np.zeros(3), 1000.0)
+                               np.zeros(3), 1000.0, phys.NO_BOTTOM)
                 self.DeclareContinuousState(num_states)
                 self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
                 self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
@@ -68,6 +71,7 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 self._u_thrust = self.DeclareVectorInputPort("thrust_n", 1)
                 self._u_current = self.DeclareVectorInputPort("current_velocity_ned", 3)
                 self._u_rho = self.DeclareVectorInputPort("water_density_kg_m3", 1)
+                self._u_floor = self.DeclareVectorInputPort("seafloor_depth_m", 1)
                 xc = {self.xc_ticket()}
                 xc_current = {self.xc_ticket(), self._u_current.ticket()}
                 # A state output port: read straight from the Context in C++ (the range
@@ -96,7 +100,9 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 # argument typing: measured 5.1 -> 4.7 us for the reads and the compiled call)
                 u = (self._u_battery.Eval(context).item(), self._u_ballast.Eval(context).item(),
                      self._u_fin.Eval(context).item(), self._u_thrust.Eval(context).item(),
-                     self._u_current.Eval(context), self._u_rho.Eval(context).item())
+                     self._u_current.Eval(context), self._u_rho.Eval(context).item(),
+                     self._u_floor.Eval(context).item() if self._u_floor.HasValue(context)
+                     else phys.NO_BOTTOM)
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))

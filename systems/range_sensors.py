@@ -315,7 +315,8 @@ class Altimeter(_RangeSensor):
     Optional input ``ping_interval_s`` (the Slocum mission's c_alt_time, from
     ``SlocumController.altimeter_ping_interval_s``): < 0 the altimeter is off (outputs NaN /
     0), 0 it pings every period, N > 0 at the first period instant at least N s after its last
-    ping (outputs held in between). Unconnected: every period.
+    ping (outputs held in between). Unconnected: every period. Output ``reading`` (3):
+    [altitude_m, valid, time of the last ping] (-inf before the first).
     """
 
     def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
@@ -344,6 +345,9 @@ class Altimeter(_RangeSensor):
         self.DeclareVectorOutputPort("altitude", 2, lambda c, o: o.SetFromVector(
             c.get_discrete_state(self._xd).value()[:2]), prerequisites_of_calc={
             self.xd_ticket()})
+        # [altitude, valid, time of the ping] for the Slocum controller's altimeter rule, which
+        # must tell a new ping from a held one.
+        self.DeclareStateOutputPort("reading", self._xd)
 
     def measure(self, query, state) -> float:
         """Noiseless slant range (m) of the cone return, NaN for no bottom in range."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from augdrake.slocum import altimeter
 from augdrake.slocum.engine import (DEFAULT_EPOCH, SlocumEngine, actuator_commands,
                                     sensors_from_status)
 from augdrake.slocum.mission import Mission
@@ -30,9 +31,14 @@ class SlocumController(LeafSystem):
     ``battery_position_cmd_m`` (+ forward), ``ballast_volume_cmd_m3`` (V_b, + heavier),
     ``fin_angle_cmd_rad`` (+ starboard), ``thruster_cmd`` (volts or watts, see
     ``actuator_commands``), ``mission_status`` (size 2: x_mission_status, 1 while the
-    mission runs / 0 once it has ended) and ``altimeter_ping_interval_s`` (the mission's
-    c_alt_time: < 0 off, 0 every ping period, N: at most one ping per N s; for the
-    Altimeter's ``ping_interval_s`` input).
+    mission runs / 0 once it has ended) and ``altimeter_ping_interval_s`` (the firmware's
+    x_alt_time, or the mission's c_alt_time when it sets one >= 0: < 0 off, 0 every ping
+    period, N: at most one ping per N s; for the Altimeter's ``ping_interval_s`` input; see
+    augdrake/slocum/altimeter.py).
+
+    Optional input ``altimeter_reading`` (3: the Altimeter's ``reading``, [altitude, valid,
+    time of the ping]): the raw pings the firmware's altimeter rule filters into m_altitude.
+    Unconnected, m_altitude is the ``glider_status`` altitude as given.
 
     ``engine_options``: the SlocumEngine switches (stack_idle, initial_wpt_rule, lmc_rotation,
     device_check, comms_delay_s).
@@ -50,12 +56,13 @@ class SlocumController(LeafSystem):
         self._thr = (thruster_command, float(thruster_command_max))
         self.cycle_time = float(engine.s["u_cycle_time"])
         self._status = self.DeclareVectorInputPort("glider_status", STATUS_SIZE)
+        self._alt_reading = self.DeclareVectorInputPort("altimeter_reading", 3)
         self._engine = self.DeclareAbstractState(AbstractValue.Make(engine))
         # the four SI commands, then [x_mission_status, running]; the glider starts on the
         # surface, neutral
         self._cmds = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in _OUTPUTS]
         self._mission = self.DeclareDiscreteState(BasicVector([0.0, 1.0]))
-        self._alt_time = self.DeclareDiscreteState(BasicVector([float(engine.s["c_alt_time"])]))
+        self._alt_time = self.DeclareDiscreteState(BasicVector([altimeter.ping_interval(engine)]))
         for name, group in zip(_OUTPUTS, self._cmds):
             self.DeclareStateOutputPort(name, group)
         self.DeclareStateOutputPort("mission_status", self._mission)
@@ -82,6 +89,8 @@ class SlocumController(LeafSystem):
         eng = state.get_mutable_abstract_state(self._engine).get_mutable_value()
         if eng.running:
             sensors = sensors_from_status(self._status.Eval(context))
+            if self._alt_reading.HasValue(context):
+                self._raw_altitude(sensors, self._alt_reading.Eval(context))
             t = context.get_time()
             for h in self._hooks:
                 h.before_cycle(eng, t)
@@ -102,8 +111,17 @@ class SlocumController(LeafSystem):
             m = xd.get_mutable_value(self._mission)
             m[0] = eng.s["x_mission_status"]
             m[1] = 1.0 if eng.running else 0.0
-            xd.get_mutable_value(self._alt_time)[0] = eng.s["c_alt_time"]
+            xd.get_mutable_value(self._alt_time)[0] = altimeter.ping_interval(eng)
         return EventStatus.Succeeded()
+
+    @staticmethod
+    def _raw_altitude(sensors, reading) -> None:
+        """The altimeter's last ping as raw sensors: the firmware's rule, not the status
+        vector, makes m_altitude and m_altimeter_status of it."""
+        alt, valid, t_ping = reading.tolist()
+        del sensors["m_altitude"], sensors["m_altimeter_status"]
+        sensors["m_raw_altitude"] = alt if valid > 0.5 and alt == alt else -1.0
+        sensors[altimeter.PING_TIME] = t_ping
 
     def close_log(self) -> None:
         if self._log is not None:

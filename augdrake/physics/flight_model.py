@@ -29,7 +29,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..vehicles.flight_params import FlightModelParams
-from .glider import _rotation, check_euler, euler_kinematics, submerged_fraction
+from .glider import (CONTACT_RAMP_M, _rotation, check_euler, euler_kinematics,
+                     seafloor_penetration, submerged_fraction)
 
 # numpy arrays as the "scalar": one model evaluation over a whole data set.
 NUMPY = SimpleNamespace(
@@ -47,6 +48,8 @@ GRAVITY = 9.81
 # sqrt(v + eps) - sqrt(eps): exactly 0 at v = 0 with a finite derivative there (AutoDiff).
 _EPS_DRIFT = 1e-14
 _SQRT_EPS_DRIFT = math.sqrt(_EPS_DRIFT)
+# Seafloor contact (s): a penetration is pushed back out with this time constant.
+_CONTACT_TAU = 0.5
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,8 @@ class FlightConstants:
     # floats at the surface instead of climbing out of the water; 0 = none (the default, e.g. for
     # calibration on submerged data). The plant sets the hull radius, as the 6-DOF model does.
     surface_band: float = 0.0
+    # The hull's lowest point below the CB (m): the plant sets the hull radius; 0 = a point.
+    belly: float = 0.0
 
     @staticmethod
     def from_params(p: FlightModelParams, gravity: float = GRAVITY) -> "FlightConstants":
@@ -145,7 +150,7 @@ def turn_rate(m, k: FlightConstants, fin_rad, speed):
 
 
 def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad, thrust_n,
-                       current_ned, rho, pressure_pa=None):
+                       current_ned, rho, seafloor_m=1.0e9, pressure_pa=None):
     """Time derivative of the 12-state [x, y, z, phi, theta, psi, u, v, w, p, q, r] (same
     meaning as the 6-DOF state: NED position, Z-Y-X Euler angles, body velocities over ground,
     body rates) for the kinematic mode.
@@ -155,6 +160,13 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     targets with the short tau_v, so the imposed motion is continuous and the state output
     has no direct feedthrough. The position moves with nu, which includes the current.
     pressure_pa defaults to the hydrostatic rho g z (a replay can pass the measured one).
+
+    Seafloor contact (``seafloor_m``, the depth of the bottom under the glider; 1e9 = none):
+    the kinematic model has no forces, so contact is a constraint on the motion. As the hull's
+    lowest point (``k.belly`` below the CB) goes into the bottom, a weight s rising from 0 to 1
+    over CONTACT_RAMP_M removes the horizontal and downward parts of both the position rate
+    and the velocity targets (the glider stops and rests; rising is never held back) and pushes
+    a penetration out with _CONTACT_TAU. s = 0 off the bottom: free flight is unchanged.
     """
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
@@ -185,6 +197,15 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     u_t = ur_t + R[0] * cn + R[3] * ce + R[6] * cd
     v_t = R[1] * cn + R[4] * ce + R[7] * cd
     w_t = wr_t + R[2] * cn + R[5] * ce + R[8] * cd
+    pen = seafloor_penetration(m, k.belly, x[2], seafloor_m)
+    s_c = m.min(pen / CONTACT_RAMP_M, 1.0)
+    push = pen / _CONTACT_TAU
+    dn, de, dd = _contact_cut(m, s_c, push, R[0] * u_t + R[1] * v_t + R[2] * w_t,
+                              R[3] * u_t + R[4] * v_t + R[5] * w_t,
+                              R[6] * u_t + R[7] * v_t + R[8] * w_t)
+    u_t = u_t - (R[0] * dn + R[3] * de + R[6] * dd)
+    v_t = v_t - (R[1] * dn + R[4] * de + R[7] * dd)
+    w_t = w_t - (R[2] * dn + R[5] * de + R[8] * dd)
 
     th_trim = trim_pitch(m, k, pumped, battery_m, pressure_pa)
     theta_dot_t = (th_trim - theta) / k.tau_pitch
@@ -193,9 +214,17 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     q_t = theta_dot_t
     r_t = turn_rate(m, k, fin_rad, U) * ct
     tv = k.tau_v
-    return euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r) + (
+    eta = euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r)
+    pn, pe, pd = _contact_cut(m, s_c, push, eta[0], eta[1], eta[2])
+    return (eta[0] - pn, eta[1] - pe, eta[2] - pd) + eta[3:] + (
             (u_t - u) / tv, (v_t - v) / tv, (w_t - w) / tv,
             (-phi / tv - p) / tv, (q_t - q) / tv, (r_t - r) / k.tau_turn)
+
+
+def _contact_cut(m, s_c, push, vn, ve, vd):
+    """What seafloor contact (weight s_c in [0, 1], push-out rate ``push``) takes away from a
+    NED velocity (vn, ve, vd): its horizontal part and its downward part, plus the push."""
+    return s_c * vn, s_c * ve, s_c * (m.max(vd, 0.0) + push)
 
 
 def steady_state(m, k: FlightConstants, position_ned, theta, psi, pumped_m3, rho,

@@ -25,6 +25,13 @@ _GIMBAL_COS = 1e-6
 # Regularizes sqrt(u^2 + w^2) at rest so sin/cos of alpha stay finite for AutoDiff;
 # the forces are proportional to U^2 and vanish there anyway.
 _EPS_V2 = 1e-12
+# The seafloor input when there is none (m): far below any glider, so the contact terms are 0.
+NO_BOTTOM = 1.0e9
+# Seafloor contact (both plants). The damping ramps in over the first CONTACT_RAMP_M of
+# penetration so the normal force starts from zero (no impulse at first touch), and the
+# friction is Coulomb regularised below CONTACT_SLIP_M_S so it is smooth at rest.
+CONTACT_RAMP_M = 0.01
+CONTACT_SLIP_M_S = 0.01
 
 
 class EulerSingularityError(RuntimeError):
@@ -95,6 +102,12 @@ class GliderConstants:
     fin_z: float
     # Free surface: buoyancy fades over |z| < surface_band (0 = no free surface).
     surface_band: float = 0.0
+    # Seafloor contact: the hull's lowest point is ``belly`` below the CB (the hull radius);
+    # normal spring (N/m) and damper (N s/m) on the penetration, Coulomb friction coefficient.
+    belly: float = 0.0
+    contact_k: float = 0.0
+    contact_c: float = 0.0
+    contact_mu: float = 0.0
 
     @staticmethod
     def from_params(p: VehicleParams) -> "GliderConstants":
@@ -137,7 +150,19 @@ class GliderConstants:
             fin_half_area=0.5 * f.area_m2, fin_cla=f.lift_slope_per_rad, fin_cd0=f.cd0,
             fin_x=f.x_m, fin_z=f.z_m,
             surface_band=b if p.free_surface else 0.0,
+            belly=b, **contact_constants(mp.hull_mass_kg + mp.battery_mass_kg
+                                         + mp.neutral_ballast_mass_kg),
         )
+
+
+def contact_constants(mass_kg: float) -> dict:
+    """A stiff, critically damped seafloor for a glider of this mass. With the added mass about
+    equal to the dry mass the contact mode is ~5 rad/s: far stiffer than the glider's net weight
+    needs (a 3 N heavy glider rests ~1 mm in) yet slower than the roll mode (~16 1/s) that sets
+    the explicit schemes' step (augdrake.simconfig.rk3_stable_step), so contact costs no step
+    size. Friction 0.5 (hull on sand/mud): a glider lying on the bottom does not slide."""
+    k = 50.0 * mass_kg
+    return dict(contact_k=k, contact_c=2.0 * math.sqrt(k * 2.0 * mass_kg), contact_mu=0.5)
 
 
 def mass_and_cg(c: GliderConstants, battery_m, ballast_m3, rho):
@@ -216,9 +241,28 @@ def _solve3(m, a11, a12, a13, a21, a22, a23, a31, a32, a33, b1, b2, b3):
     return x1, x2, x3
 
 
+def seafloor_penetration(m, belly, z, seafloor_m):
+    """How far (m, >= 0) the hull's lowest point, ``belly`` below the CB at depth z, is below
+    the seafloor at depth ``seafloor_m``; 0 off the bottom."""
+    return m.max(z + belly - seafloor_m, 0.0)
+
+
+def contact_force_ned(m, c: GliderConstants, pen, vn, ve, vd):
+    """Seafloor reaction on the hull (NED, N) for penetration ``pen`` and the hull's velocity
+    over ground (vn, ve, vd): a spring-damper normal force that only pushes (never holds the
+    glider down when it lifts off) and regularised Coulomb friction against sliding. Exactly 0
+    off the bottom (pen = 0), so free flight is unchanged."""
+    ramp = m.min(pen / CONTACT_RAMP_M, 1.0)
+    fn = m.max(c.contact_k * pen + c.contact_c * vd * ramp, 0.0)
+    slip = m.sqrt(vn * vn + ve * ve + CONTACT_SLIP_M_S * CONTACT_SLIP_M_S)
+    f = c.contact_mu * fn / slip
+    return -f * vn, -f * ve, -fn
+
+
 def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad, thrust_n,
-                       current_ned, rho):
-    """Time derivative of the 12-state [eta, nu] (tuple of 12 scalars of x's type)."""
+                       current_ned, rho, seafloor_m=1.0e9):
+    """Time derivative of the 12-state [eta, nu] (tuple of 12 scalars of x's type).
+    ``seafloor_m``: the seafloor depth under the glider (m, + down; NO_BOTTOM for none)."""
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
 
@@ -328,10 +372,20 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     YF = -qf * clf
     XF = -qf * (c.fin_cd0 + clf * clf / math.pi)
 
+    # --- Seafloor contact, through the CB (body frame: R^T F_ned) ------------------------------
+    pen = seafloor_penetration(m, c.belly, x[2], seafloor_m)
+    vn = R[0] * u + R[1] * v + R[2] * w
+    ve = R[3] * u + R[4] * v + R[5] * w
+    vd = R[6] * u + R[7] * v + R[8] * w
+    Fn, Fe, Fd = contact_force_ned(m, c, pen, vn, ve, vd)
+    XB = R[0] * Fn + R[3] * Fe + R[6] * Fd
+    YB = R[1] * Fn + R[4] * Fe + R[7] * Fd
+    ZB = R[2] * Fn + R[5] * Fe + R[8] * Fd
+
     # --- Right-hand side ----------------------------------------------------------------------
-    f1 = thrust_n + XH + XF + c.d_u * ur - crb[0] - ca[0] - g_eta[0] + fc[0]
-    f2 = YF + c.d_v * vr - crb[1] - ca[1] - g_eta[1] + fc[1]
-    f3 = ZH + c.d_w * wr - crb[2] - ca[2] - g_eta[2] + fc[2]
+    f1 = thrust_n + XH + XF + XB + c.d_u * ur - crb[0] - ca[0] - g_eta[0] + fc[0]
+    f2 = YF + YB + c.d_v * vr - crb[1] - ca[1] - g_eta[1] + fc[1]
+    f3 = ZH + ZB + c.d_w * wr - crb[2] - ca[2] - g_eta[2] + fc[2]
     f4 = -c.fin_z * YF + c.d_p * p - crb[3] - ca[3] - g_eta[3] + fc[3]
     f5 = MH + c.fin_z * XF + c.d_q * q - crb[4] - ca[4] - g_eta[4] + fc[4]
     f6 = c.fin_x * YF + c.d_r * r - crb[5] - ca[5] - g_eta[5] + fc[5]

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from ..geo import LocalFrame, utm_to_latlon
 from ..status import STATUS_INDEX as SI
+from . import altimeter
 from . import defaults as D
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
 
@@ -229,6 +230,7 @@ class Abend(Behavior):
         self.same_ref_depth = eng.s["m_depth"]
         self.t_same_check = eng.t
         self.t_moving = eng.t
+        self.t_stall_check = eng.t
 
     def run(self, eng):
         s, t = eng.s, eng.t
@@ -260,9 +262,13 @@ class Abend(Behavior):
         if st > 0:
             if at_surface or s["m_speed"] >= 0.01:
                 self.t_moving = t
-            elif t - self.t_moving > st:
-                return eng.abort(MS_ABORT_STALLED, f"m_speed < 0.01 m/s for "
-                                 f"{t - self.t_moving:.0f} s")
+            # checked every stalled_for_sample_time (masterdata abend: "how often to check",
+            # 1800 s by default), so a stall is caught up to that much after stalled_for
+            if t - self.t_stall_check >= self.arg(eng, "stalled_for_sample_time"):
+                self.t_stall_check = t
+                if t - self.t_moving > st:
+                    return eng.abort(MS_ABORT_STALLED, f"m_speed < 0.01 m/s for "
+                                     f"{t - self.t_moving:.0f} s")
         nc = self.arg(eng, "no_comms_tickle_for")
         if nc > 0 and s["m_present_time"] - s["m_comms_tickle_timestamp"] > nc * 3600.0:
             return eng.abort(MS_ABORT_NO_COMMS_TICKLE, f"no comms for more than {nc:g} h")
@@ -666,6 +672,10 @@ class Yo(Behavior):
             if (hv > 0 and q >= hv) or (stl > 0 and q >= stl):
                 eng.event(f"behavior {self.name}: {'dive' if self.phase == 'd' else 'climb'} "
                           f"ended by hover/stall timeout at {depth:.1f} m")
+                if self.phase == "d":
+                    # "set by behavior dive_to when it crashes into bottom" (masterdata
+                    # m_aground_water_depth): a dive that stops short of its targets
+                    s["m_aground_water_depth"] = depth
                 return True
         else:
             self.t_quiet = None
@@ -993,6 +1003,7 @@ class SlocumEngine:
         self.t_thr = -1e18
         self.thr_on = 0.0
         self.warned: set[str] = set()
+        altimeter.init(self)            # the firmware's altimeter rule (slocum/altimeter.py)
         self._shared = False            # containers shared with a clone (copy before writing)
 
     def __deepcopy__(self, memo):
@@ -1233,8 +1244,7 @@ class SlocumEngine:
         s["m_present_secs_into_mission"] = t - self.t0
         s["m_cycle_number"] += 1
         s["m_depth"] = max(0.0, s["m_depth"])
-        s["m_water_depth"] = (s["m_depth"] + s["m_altitude"] if s["m_altimeter_status"] == 0
-                              else s["m_water_depth"])
+        altimeter.process(self)
         s["x_hit_a_waypoint"] = 0.0
         self._navigation(first)
         self._comms()
@@ -1249,6 +1259,7 @@ class SlocumEngine:
         # 4. layered control
         if self.status == "running":
             self._layered_control()
+        altimeter.schedule(self)
         if self.status == "running" and self.device_check:
             self._check_devices()
         # 5. dynamic control

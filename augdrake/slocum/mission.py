@@ -562,28 +562,12 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = True,
     return mission
 
 
-_ALTITUDE_ARGS = ("d_target_altitude", "c_target_altitude", "target_altitude")
-
-
 def _altimeter_checks(ctx: _Ctx, mission: Mission) -> None:
-    """An altitude target needs pings: c_alt_time < 0 (sensors_in's default) keeps the altimeter
-    off on the glider, and here too (spec 11.8), so the check would never fire."""
-    settings = [b.args["c_alt_time"] for b in mission.behaviors
-                if b.name == "sensors_in" and "c_alt_time" in b.args]
-    if "c_alt_time" in mission.sensors:
-        settings.append(mission.sensors["c_alt_time"])
-    if any(av.value >= 0 for av in settings):
-        return
-    for b in mission.behaviors:
-        for arg in _ALTITUDE_ARGS:
-            av = b.args.get(arg)
-            if av is not None and av.value > 0:
-                given = av.file is not None
-                ctx.warn(f"the {b.name} altitude target ({av.value:g} m"
-                         f"{'' if given else ', its default'}) needs altimeter pings, but "
-                         "c_alt_time is off (< 0) in this mission, so it never fires (set "
-                         "b_arg: c_alt_time(sec) 0 in sensors_in)",
-                         av.file if given else b.file, av.line if given else b.line, arg)
+    """Altitude targets the firmware's altimeter rule can never act on
+    (augdrake.slocum.altimeter.mission_warnings)."""
+    from .altimeter import mission_warnings
+    for message, file, line, field in mission_warnings(mission):
+        ctx.warn(message, file, line, field)
 
 
 def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,

@@ -287,13 +287,17 @@ def test_abort_overtime(tmp_path):
     assert eng.s["m_present_secs_into_mission"] > 600
 
 
-def test_abort_stalled_when_entangled(tmp_path):
+@pytest.mark.parametrize("sample, lo, hi", [("", 1796.0, 1808.0), (
+    "\n    b_arg: stalled_for_sample_time(sec) 30", 900.0, 934.0)])
+def test_abort_stalled_when_entangled(tmp_path, sample, lo, hi):
+    # stalled_for is checked every stalled_for_sample_time (masterdata default 1800 s): a stall
+    # past 600 s at t = 900 is caught at the first check after it
     eng, plant, events, rows = _abort_run(
-        tmp_path, "    b_arg: stalled_for(sec) 600\n    b_arg: samedepth_for(sec) 3000",
+        tmp_path, "    b_arg: stalled_for(sec) 600\n    b_arg: samedepth_for(sec) 3000" + sample,
         stuck_after=300.0, t_end=3000)
     t_abort = next(t for t, e in events if e.startswith("ABORT"))
     assert eng.abort_code == E.MS_ABORT_STALLED
-    assert 300 + 600 <= t_abort <= 300 + 600 + 8
+    assert lo < t_abort <= hi
     assert eng.status == "aborting"                         # stuck: never reaches the surface
 
 

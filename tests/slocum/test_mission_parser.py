@@ -237,9 +237,8 @@ def test_broken_mission_reports_every_bad_line():
     got = sorted((Path(d.file).name, d.line) for d in m.errors)
     assert got == [("broken.mi", 4), ("broken.mi", 6), ("broken.mi", 10), ("broken.mi", 11),
                    ("broken.mi", 12), ("broken.mi", 14), ("goto_l31.ma", 8)]
-    # and the yo's default 5 m altitude target with the altimeter off (sensors_in's default)
-    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3),
-                                                                  ("broken.mi", 9)]
+    # (the yo's default 5 m altitude target is fine with c_alt_time -1: the firmware pings)
+    assert [(Path(d.file).name, d.line) for d in m.warnings] == [("goto_l31.ma", 3)]
 
 
 def test_cli_check(capsys):
@@ -253,7 +252,7 @@ def test_cli_check(capsys):
     rc = cli_main(["mission", "check", str(MISSIONS / "broken/missions/broken.mi"), "--quiet"])
     cap = capsys.readouterr()
     assert rc == 2 and "broken.mi:12: error: hover_forever: unknown behavior" in cap.err
-    assert "7 error(s), 2 warning(s)" in cap.out
+    assert "7 error(s), 1 warning(s)" in cap.out
 
 
 def test_cli_mission_run_writes_logs(tmp_path, capsys):
@@ -300,20 +299,30 @@ def test_user_masterdata_is_the_lowest_layer(tmp_path, capsys):
     assert rc == 0 and "masterdata.mi:5" in out and f"masterdata {md}" in out
 
 
-@pytest.mark.parametrize("sensors_in, warned", [("", True), ("    b_arg: c_alt_time(sec) -1\n", True),
-                                                ("    b_arg: c_alt_time(sec) 0\n", False),
-                                                ("    b_arg: c_alt_time(sec) 30\n", False)])
-def test_altitude_target_without_altimeter_pings_is_warned(tmp_path, sensors_in, warned):
-    mi = BASE + ("behavior: yo\n    b_arg: d_target_depth(m) 20\n"
-                 "    b_arg: d_target_altitude(m) 4\n"
-                 "behavior: sensors_in\n" + sensors_in)
+@pytest.mark.parametrize("yo_args, sensors, warned", [
+    # the firmware pings on its own (x_alt_time): c_alt_time -1 is no reason to warn
+    ("    b_arg: d_target_altitude(m) 4\n", "    b_arg: c_alt_time(sec) -1\n", None),
+    ("    b_arg: d_target_altitude(m) 4\n", "", None),
+    # readings closer than u_min_altimeter (2 m) are rejected as short
+    ("    b_arg: d_target_altitude(m) 1.5\n", "", "u_min_altimeter (2 m)"),
+    ("    b_arg: d_target_altitude(m) 4\n", "sensor: u_min_altimeter(m) 5\n", "u_min_altimeter (5 m)"),
+    ("    b_arg: d_target_altitude(m) 120\n", "", "u_max_altimeter (100 m)"),
+    # a dive that never goes below u_alt_min_depth never uses the altimeter
+    ("    b_arg: d_target_altitude(m) 4\n", "sensor: u_alt_min_depth(m) 25\n",
+     "u_alt_min_depth (25 m)")])
+def test_altitude_target_the_firmware_cannot_act_on_is_warned(tmp_path, yo_args, sensors,
+                                                             warned):
+    sensor_lines = sensors if sensors.startswith("sensor:") else ""
+    sensors_in = "" if sensor_lines else sensors
+    mi = (sensor_lines + BASE + "behavior: yo\n    b_arg: d_target_depth(m) 20\n" + yo_args
+          + "behavior: sensors_in\n" + sensors_in)
     m = parse_mission(card(tmp_path, mi))
     w = [d for d in m.warnings if d.field == "d_target_altitude"]
-    assert bool(w) == warned
+    assert [warned in d.message for d in w] == ([True] if warned else [])
     if warned:
-        assert w[0].line == 5 and "c_alt_time" in w[0].message
+        assert w[0].line == 5 + (1 if sensor_lines else 0)
     # the same altitude target off: nothing to warn about
     (tmp_path / "off").mkdir()
-    m = parse_mission(card(tmp_path / "off", mi.replace("d_target_altitude(m) 4",
-                                                        "d_target_altitude(m) -1")))
+    m = parse_mission(card(tmp_path / "off", mi.replace(yo_args,
+                                                        "    b_arg: d_target_altitude(m) -1\n")))
     assert not [d for d in m.warnings if d.field == "d_target_altitude"]
