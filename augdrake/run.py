@@ -232,6 +232,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             if len(d["time"]) > 1 else 0.0,
             mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
         v.update(_mission_summary(h, root))
+        v.update(_seafloor_summary(h, mh, d))
         vehicles[name] = v
         if scenario.outputs.netcdf:
             nc = out / f"{name}_trajectory.nc"
@@ -377,6 +378,28 @@ def _sensor_summary(h, mh, data: dict) -> dict:
                              depth_minus_dem_p95_abs_m=float(np.percentile(np.abs(res), 95)))
             out["multibeam"] = s
     return {"sensors": out} if out else {}
+
+
+# A logged row counts as on the seafloor when the hull's lowest point is within this of the
+# bottom: a glider resting on it presses in ~1 mm (6-DOF) to ~2 cm (kinematic constraint).
+SEAFLOOR_CONTACT_TOLERANCE_M = 0.03
+
+
+def _seafloor_summary(h, mh, d) -> dict:
+    """Seafloor contacts along the logged track (with a DEM or flat bottom): ``seafloor_contacts``
+    (times the hull came down onto the bottom), ``seconds_on_seafloor`` and
+    ``min_bottom_clearance_m`` (hull's lowest point to the bottom; < 0 pressed in)."""
+    if mh.bathymetry is None or len(d["time"]) == 0:
+        return {}
+    bottom = mh.bathymetry.dem.depth_at(d["north"], d["east"])
+    clearance = bottom - d["depth"] - h.glider.params.hull.radius_m
+    known = np.isfinite(clearance)
+    on = known & (clearance <= SEAFLOOR_CONTACT_TOLERANCE_M)
+    starts = int(on[0]) + int(np.count_nonzero(on[1:] & ~on[:-1]))
+    dt = np.diff(d["time"], append=d["time"][-1])
+    return dict(seafloor_contacts=starts, seconds_on_seafloor=float(np.sum(dt[on])),
+                min_bottom_clearance_m=float(np.min(clearance[known])) if known.any()
+                else None)
 
 
 def _mission_summary(h, root) -> dict:

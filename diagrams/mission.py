@@ -172,6 +172,57 @@ def add_seafloor_contact(builder: DiagramBuilder, glider: GliderPorts, dem, name
     return sd
 
 
+def seafloor_warnings(scenario: Scenario, mh: "MissionHandles") -> list[str]:
+    """Dives that will end on the seafloor: a yo / dive_to / drift_at_depth whose target depth
+    (plus the hull radius) lies below the shallowest bottom along the vehicle's track (its start
+    and lat/lon waypoints, in order, sampled at the DEM's resolution) while no altitude target
+    could stop it (none given, or no altimeter on the vehicle to measure it)."""
+    from augdrake.slocum.altimeter import ALTITUDE_TARGETS
+    if mh.bathymetry is None:
+        return []
+    dem = mh.bathymetry.dem
+    out = []
+    for v in scenario.vehicles:
+        if v.mission.slocum is None:
+            continue
+        h = mh.vehicles[v.name]
+        mission = load_slocum_mission(v.mission.slocum)
+        track = [h.start_ne] + [mh.frame.to_ne(w.lat_deg, w.lon_deg) for b in mission.behaviors
+                                for w in b.waypoints if w.units == 2]
+        shallowest = _shallowest_along(dem, track)
+        if not math.isfinite(shallowest):
+            continue
+        belly = h.glider.params.hull.radius_m
+        for b in mission.behaviors:
+            names = ALTITUDE_TARGETS.get(b.name)
+            if names is None or names[1] not in b.args:
+                continue
+            dv, av = b.args[names[1]], b.args.get(names[0])
+            if dv.ref or dv.value + belly <= shallowest:
+                continue
+            stops = av is not None and (av.ref or av.value > 0) and "altimeter" in h.sensors
+            if stops:
+                continue
+            why = ("no altimeter is configured for the vehicle to measure its altitude target"
+                   if av is not None and (av.ref or av.value > 0) else "no altitude target")
+            out.append(f"{v.name}: {b.instance} dives to {dv.value:g} m ({dv.where()}) but the "
+                       f"seafloor along its track is as shallow as {shallowest:.1f} m and "
+                       f"{why} stops it: the glider will come down on the bottom")
+    return out
+
+
+def _shallowest_along(dem, points_ne) -> float:
+    """The shallowest DEM depth on the polyline through ``points_ne`` (NaN if none known)."""
+    samples = [np.asarray(points_ne[0], float)[None, :]]
+    for a, b in zip(points_ne[:-1], points_ne[1:]):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = max(2, int(np.hypot(*(b - a)) / dem.res) + 2)
+        samples.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+    p = np.concatenate(samples)
+    d = dem.depth_at(p[:, 0], p[:, 1])
+    return float(np.nanmin(d)) if np.isfinite(d).any() else math.nan
+
+
 def _seeded(cfg, seed: int):
     """The sensor's own seed mixed with the vehicle's (itself from the scenario seed): the same
     scenario and seed give the same noise; changing either changes it."""

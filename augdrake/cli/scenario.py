@@ -46,4 +46,7 @@ def run_check(args) -> int:
     print(f"  simulator: {sim.integration_scheme}, accuracy {sim.accuracy}, max step "
           f"{sim.max_step_size:.4g} s; diagram has {diagram.num_continuous_states()} continuous "
           "states")
+    from augdrake.diagrams.mission import seafloor_warnings
+    for w in seafloor_warnings(scn, mh):
+        print(f"  warning: {w}")
     return 0

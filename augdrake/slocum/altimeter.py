@@ -69,7 +69,7 @@ def init(eng) -> None:
         for k, v in table.items():
             s.setdefault(k, v)
     eng.alt_last_ping = -math.inf   # time of the last raw ping processed
-    eng.alt_run = ()                # water depths of the good readings in a row (this dive)
+    eng.alt_run = ()                # water depths of the last good readings in a row
     eng.alt_fix = None              # (t, depth, altitude, depth rate) of the last accepted one
     eng.alt_wait = False            # reduced usage: pausing after an accepted reading
     eng.alt_dive_start = None       # when the current dive began (post-inflection hold-off)
@@ -110,8 +110,9 @@ def process(eng) -> None:
         return                          # no new ping since the last cycle
     eng.alt_last_ping = t_ping
     if eng.alt_wait and t_ping > eng.alt_fix[0]:
-        # The first ping after a reduced-usage pause starts a new set of readings in a row.
-        eng.alt_wait, eng.alt_run = False, ()
+        # The first ping after a reduced-usage pause. Project rule: "in a row" counts readings,
+        # so a pause without readings does not break the row; a rejected reading does.
+        eng.alt_wait = False
     raw = s["m_raw_altitude"]
     s["m_raw_altitude_rejected"] = 0.0 if raw >= 0 else 1.0
     code = _reject(eng, raw)
@@ -120,7 +121,11 @@ def process(eng) -> None:
         s["m_altimeter_status"] = float(code)
         return
     depth = s["m_depth"]
-    run = (eng.alt_run + (depth + raw,))[-max(1, int(s["u_alt_reqd_good_in_a_row"])):]
+    # The ping was taken at t_ping, up to a cycle ago (the altimeter and the controller run at
+    # the same instants, so the controller sees the previous ping): the water depth is the
+    # reading plus the depth then, not now (0.8 m apart at 0.2 m/s).
+    at_ping = depth - s["m_depth_rate"] * max(eng.t - t_ping, 0.0)
+    run = (eng.alt_run + (at_ping + raw,))[-max(1, int(s["u_alt_reqd_good_in_a_row"])):]
     eng.alt_run = run
     if len(run) < max(1, int(s["u_alt_reqd_good_in_a_row"])):
         s["m_altimeter_status"] = float(NOT_ENOUGH_IN_A_ROW)
