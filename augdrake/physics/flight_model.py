@@ -50,6 +50,10 @@ _EPS_DRIFT = 1e-14
 _SQRT_EPS_DRIFT = math.sqrt(_EPS_DRIFT)
 # Seafloor contact (s): a penetration is pushed back out with this time constant.
 _CONTACT_TAU = 0.5
+# Seafloor contact (m): the horizontal motion is gone once the hull is this far in. Far less
+# than CONTACT_RAMP_M, because the glider rests where the remaining downward rate balances the
+# push-out, a few mm in: with one common weight it would still slide at ~10 % of its speed.
+_CONTACT_GRIP_M = 0.001
 
 
 @dataclass(frozen=True)
@@ -163,10 +167,11 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
 
     Seafloor contact (``seafloor_m``, the depth of the bottom under the glider; 1e9 = none):
     the kinematic model has no forces, so contact is a constraint on the motion. As the hull's
-    lowest point (``k.belly`` below the CB) goes into the bottom, a weight s rising from 0 to 1
-    over CONTACT_RAMP_M removes the horizontal and downward parts of both the position rate
-    and the velocity targets (the glider stops and rests; rising is never held back) and pushes
-    a penetration out with _CONTACT_TAU. s = 0 off the bottom: free flight is unchanged.
+    lowest point (``k.belly`` below the CB) goes into the bottom, weights rising from 0 to 1
+    (over _CONTACT_GRIP_M for the horizontal part, CONTACT_RAMP_M for the downward part)
+    remove the horizontal and downward parts of both the position rate and the velocity
+    targets (the glider stops and rests; rising is never held back) and push a penetration out
+    with _CONTACT_TAU. Both are 0 off the bottom: free flight is unchanged.
     """
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
@@ -199,8 +204,9 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     w_t = wr_t + R[2] * cn + R[5] * ce + R[8] * cd
     pen = seafloor_penetration(m, k.belly, x[2], seafloor_m)
     s_c = m.min(pen / CONTACT_RAMP_M, 1.0)
+    grip = m.min(pen / _CONTACT_GRIP_M, 1.0)
     push = pen / _CONTACT_TAU
-    dn, de, dd = _contact_cut(m, s_c, push, R[0] * u_t + R[1] * v_t + R[2] * w_t,
+    dn, de, dd = _contact_cut(m, s_c, grip, push, R[0] * u_t + R[1] * v_t + R[2] * w_t,
                               R[3] * u_t + R[4] * v_t + R[5] * w_t,
                               R[6] * u_t + R[7] * v_t + R[8] * w_t)
     u_t = u_t - (R[0] * dn + R[3] * de + R[6] * dd)
@@ -215,16 +221,16 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
     r_t = turn_rate(m, k, fin_rad, U) * ct
     tv = k.tau_v
     eta = euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r)
-    pn, pe, pd = _contact_cut(m, s_c, push, eta[0], eta[1], eta[2])
+    pn, pe, pd = _contact_cut(m, s_c, grip, push, eta[0], eta[1], eta[2])
     return (eta[0] - pn, eta[1] - pe, eta[2] - pd) + eta[3:] + (
             (u_t - u) / tv, (v_t - v) / tv, (w_t - w) / tv,
             (-phi / tv - p) / tv, (q_t - q) / tv, (r_t - r) / k.tau_turn)
 
 
-def _contact_cut(m, s_c, push, vn, ve, vd):
-    """What seafloor contact (weight s_c in [0, 1], push-out rate ``push``) takes away from a
-    NED velocity (vn, ve, vd): its horizontal part and its downward part, plus the push."""
-    return s_c * vn, s_c * ve, s_c * (m.max(vd, 0.0) + push)
+def _contact_cut(m, s_c, grip, push, vn, ve, vd):
+    """What seafloor contact takes away from a NED velocity (vn, ve, vd): its horizontal part
+    (weight ``grip``) and its downward part plus the push-out rate ``push`` (weight s_c)."""
+    return grip * vn, grip * ve, s_c * (m.max(vd, 0.0) + push)
 
 
 def steady_state(m, k: FlightConstants, position_ned, theta, psi, pumped_m3, rho,
