@@ -23,7 +23,7 @@ from augdrake.slocum import engine as E
 from augdrake.vehicles.params import load_vehicle
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "slocum"))
-from seafloor_runs import fly, write_card  # noqa: E402
+from seafloor_runs import fly, write_card, write_scenario  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -170,6 +170,16 @@ def test_bad_mission_rests_on_the_bottom_until_the_dive_times_out(tmp_path):
     # and scenario check warns before the run
     r = _scenario_check(tmp_path / "scenario.yaml")
     assert r.returncode == 0 and "yo_4 dives to 30 m" in r.stdout and "no altitude" in r.stdout
+
+
+def test_scenario_check_warns_of_an_altitude_target_without_altimeter(tmp_path):
+    card = write_card(tmp_path / "card", dive=30, alt=3)
+    r = _scenario_check(write_scenario(tmp_path, card, altimeter=False))
+    assert r.returncode == 0 and "yo_4 dives to 30 m" in r.stdout
+    assert "no altimeter is configured" in r.stdout
+    # with one, the altitude target stops the dive: nothing to warn about
+    r = _scenario_check(write_scenario(tmp_path, card))
+    assert r.returncode == 0 and "warning" not in r.stdout
 
 
 def test_bad_mission_without_hover_timeouts_aborts_samedepth(tmp_path):

@@ -79,8 +79,8 @@ def test_each_ping_is_one_row_at_its_own_time(survey):
         np.testing.assert_array_equal(d["time"], 4.0 * np.arange(pings))
     s = res.summary["vehicles"]["g1"]["sensors"]
     assert s["altimeter"]["pings"] == s["dvl"]["pings"] == s["multibeam"]["pings"] == pings
-    # The altimeter log is what the mission saw: every valid row's range is a valid
-    # m_altitude of the dba at the same cycle (the dba holds m_altitude = the held ping).
+    # The altimeter log is what the mission saw: every valid row's range is the dba's
+    # m_raw_altitude (the held ping; the firmware's rule filters it into m_altitude).
     _, names, _, rows = read_dba(out / "g1" / "bb_yo.dba")
     t_dba = rows[:, names.index("m_present_secs_into_mission")]
     ok = alt["altitude_valid"] > 0.5
@@ -88,7 +88,7 @@ def test_each_ping_is_one_row_at_its_own_time(survey):
     # the controller at cycle k reads the ping of cycle k - 1
     j = np.searchsorted(t_dba, alt["time"][ok] + 4.0)
     j = j[j < len(t_dba)]
-    m_alt = rows[j, names.index("m_altitude")]
+    m_alt = rows[j, names.index("m_raw_altitude")]
     np.testing.assert_allclose(m_alt, alt["altitude_m"][ok][:len(j)], rtol=1e-6)
     assert json.loads((out / "summary.json").read_text())["vehicles"]["g1"]["sensors"] == s
 
@@ -135,21 +135,31 @@ def test_soundings_lie_on_the_dem_and_in_wgs84(survey):
 
 
 @pytest.mark.parametrize("c_alt_time, spacing", [(-1, None), (12, 12.0)])
-def test_c_alt_time_stops_or_spaces_the_pings(tmp_path, c_alt_time, spacing):
+def test_c_alt_time_spaces_the_pings_or_leaves_them_to_the_firmware(tmp_path, c_alt_time,
+                                                                     spacing):
     scn = _scenario(tmp_path, c_alt_time=c_alt_time, duration_s=600)
     res = run_scenario(scn, tmp_path / "out", progress=False, plots=False)
     alt = read_trajectory_csv(tmp_path / "out" / "g1" / "altimeter.csv")
     _, names, _, rows = read_dba(tmp_path / "out" / "g1" / "bb_yo.dba")
+    col = {n: rows[:, names.index(n)] for n in ("c_alt_time", "x_alt_time", "m_depth",
+                                                "m_present_time")}
     status = rows[:, names.index("m_altimeter_status")]
-    assert np.all(rows[:, names.index("c_alt_time")] == c_alt_time)
+    assert np.all(col["c_alt_time"] == c_alt_time)
     if spacing is None:
-        assert len(alt["time"]) == 0                   # off: never pinged, never good
-        assert np.all(status != 0)
-        assert res.summary["vehicles"]["g1"]["sensors"]["altimeter"]["pings"] == 0
+        # -1 (sensors_in's default): the firmware's x_alt_time runs the altimeter in the yo's
+        # dives (3 m altitude target) below u_alt_min_depth, off while climbing
+        n = res.summary["vehicles"]["g1"]["sensors"]["altimeter"]["pings"]
+        assert n == len(alt["time"]) and 20 <= n < 600 // 4 * 0.8
+        assert set(np.unique(col["x_alt_time"])) >= {-1.0, 0.0}
+        t = col["m_present_time"] - col["m_present_time"][0]
+        # each ping obeys the spacing of the controller's cycle at the same instant (Drake runs
+        # the controller's unrestricted update before the altimeter's discrete one)
+        at = np.searchsorted(t, alt["time"])
+        assert np.all(col["x_alt_time"][at[at < len(t)]] >= 0)
+        assert np.any(status == 0)
     else:
         np.testing.assert_array_equal(np.diff(alt["time"]), spacing)
         assert len(alt["time"]) == 600 // 12             # t = 0, 12, ..., 588
-        assert np.mean(status == 0) > 0.8              # held between pings, still good
 
 
 def test_sensor_logs_can_be_turned_off(tmp_path):

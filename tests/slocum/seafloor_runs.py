@@ -68,15 +68,22 @@ def write_card(root: Path, *, dive=12, alt=3, yo="", abend="", sensors_in="") ->
     return p
 
 
-def fly(tmp_path: Path, mission: Path, *, bathymetry="{flat_depth_m: 10}", duration=1200,
-        origin=WOODS_HOLE, vehicle="field", kinematic=False, altimeter=True):
-    """Run the scenario; returns (summary of vehicle g, dba columns dict, log lines)."""
+def write_scenario(tmp_path: Path, mission: Path, *, bathymetry="{flat_depth_m: 10}",
+                   duration=1200, origin=WOODS_HOLE, vehicle="field", kinematic=False,
+                   altimeter=True) -> Path:
     text = SCENARIO.format(name="seafloor", lat=origin[0], lon=origin[1], duration=duration,
                            vehicle=vehicle, model="    model: kinematic\n" if kinematic else "",
                            mission=mission, sensors=ALTIMETER if altimeter else "",
                            bathymetry=bathymetry)
     scn_path = tmp_path / "scenario.yaml"
     scn_path.write_text(text)
+    return scn_path
+
+
+def fly(tmp_path: Path, mission: Path, **scenario):
+    """Run the scenario (``write_scenario``'s options); returns (summary of vehicle g, dba
+    columns dict, log lines, output folder)."""
+    scn_path = write_scenario(tmp_path, mission, **scenario)
     out = tmp_path / "out"
     res = run_scenario(load_scenario(scn_path), out, progress=False, plots=False)
     v = json.loads((out / "summary.json").read_text())["vehicles"]["g"]

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 from seafloor_runs import altimeter_pings, dive_inflections, fly, write_card  # noqa: E402
@@ -61,6 +62,17 @@ def test_reduced_usage_pauses_the_altimeter_in_deeper_water(tmp_path):
         turns[mode], pings[mode] = dive_inflections(log), len(altimeter_pings(out))
         spacing[mode] = _x_alt_time_underwater(cols)
         assert v["seafloor_contacts"] == 0
+        if mode == 1:
+            # each pause, set on the cycle a reading is accepted: 0.5 x the time till the turn,
+            # the nearer of 30 m depth and 3 m altitude at max(m_depth_rate, 0.19 m/s)
+            x = cols["x_alt_time"]
+            first = np.flatnonzero((x[1:] > 0) & (x[:-1] <= 0)) + 1
+            assert len(first) >= 2
+            for i in first:
+                till = min(30.0 - cols["m_depth"][i], cols["m_altitude"][i] - 3.0) / max(
+                    cols["m_depth_rate"][i], 0.19)
+                assert cols["m_altimeter_status"][i] == 0
+                assert x[i] == pytest.approx(0.5 * till, rel=1e-5)   # dba: 4-byte floats
     for mode in (0, 1):
         assert len(turns[mode]) >= 2 and all(21.3 <= d <= 22.9 for d in turns[mode])
     assert spacing[0] == {-1.0, 0.0}
