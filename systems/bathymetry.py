@@ -452,11 +452,14 @@ class SeafloorDepth(LeafSystem):
 
     def depth_ahead(self, x) -> float:
         """The shallowest bottom at the vehicle now and one period ahead (m; NO_BOTTOM if none)."""
-        n, e = float(x[0]), float(x[1])
-        R = rotation_ned_body(float(x[3]), float(x[4]), float(x[5]))
-        v = R @ np.asarray(x[6:9], float)
+        n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+        cp, sp = math.cos(psi), math.sin(psi)
+        # north and east rows of R_NB (Z-Y-X Euler) times the body velocity
+        vn = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
+        ve = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
         h = self.period
-        d = self.dem.depth_at(np.array([n, n + h * v[0]]), np.array([e, e + h * v[1]]))
+        d = self.dem.depth_at(np.array([n, n + h * vn]), np.array([e, e + h * ve]))
         d = d[np.isfinite(d)]
         return float(d.min()) if len(d) else self._none
 
