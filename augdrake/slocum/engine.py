@@ -786,6 +786,11 @@ class DriftAtDepth(Behavior):
         tgt, band = self.arg(eng, "target_depth"), self.arg(eng, "target_deadband")
         ta = self.arg(eng, "target_altitude")
         alt = s["m_altitude"]
+        if ta > 0 and s["m_water_depth"] > 0:
+            # x_target_hover_depth is "deduced from b_args: target_depth and target_altitude"
+            # (masterdata): the shallower of the depth and the altitude target
+            tgt = min(tgt, s["m_water_depth"] - ta)
+        s["x_target_hover_depth"] = tgt
         too_low = ta > 0 and s["m_altimeter_status"] == 0 and 0 < alt < ta
         if not self.hovering:
             if abs(depth - tgt) <= band or too_low:

@@ -161,3 +161,39 @@ def test_stock_yo_mission_over_the_woods_hole_dem(shared_data, tmp_path):
     assert len(dive_inflections(log)) >= 5
     _turned_by_altitude(v, cols, log)
     assert altimeter_pings(out)[:, 2].sum() >= 20
+
+
+DRIFT_MI = """behavior: abend
+    b_arg: overdepth(m) 60
+behavior: surface
+    b_arg: start_when(enum) 12
+    b_arg: when_secs(sec) 7200
+    b_arg: end_action(enum) 1
+behavior: set_heading
+    b_arg: use_heading(bool) 1
+    b_arg: heading_value(X) 1.57
+behavior: drift_at_depth
+    b_arg: start_when(enum) 0
+    b_arg: target_depth(m) 40
+    b_arg: target_altitude(m) 8
+    b_arg: alt_time(s) 8
+    b_arg: target_deadband(m) 2
+behavior: sensors_in
+"""
+
+
+def test_drift_at_depth_hovers_at_its_altitude_with_its_own_ping_spacing(tmp_path):
+    # 40 m depth target in 25 m of water: the 8 m altitude target sets the hover depth
+    # (x_target_hover_depth), the pings come every alt_time (8 s)
+    (tmp_path / "card" / "missions").mkdir(parents=True)
+    (tmp_path / "card" / "mafiles").mkdir()
+    mi = tmp_path / "card" / "missions" / "drift.mi"
+    mi.write_text(DRIFT_MI)
+    v, cols, log, out = fly(tmp_path, mi, duration=900, bathymetry="{flat_depth_m: 25}")
+    assert any("hovering at" in ln for ln in log)
+    late = cols["t"] > 200
+    assert np.all(np.abs(cols["m_depth"][late] - 17.0) < 2.5)
+    assert v["seafloor_contacts"] == 0 and v["max_depth_m"] < 20.0
+    assert np.all(cols["x_alt_time"][cols["m_depth"] > 2.5] == 8.0)
+    t = altimeter_pings(out)[:, 0]
+    assert np.all(np.diff(t[t > 100]) == 8.0)
