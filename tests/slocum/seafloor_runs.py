@@ -13,8 +13,9 @@ from augdrake.io.dba import read_dba
 from augdrake.run import run_scenario
 from augdrake.scenario import load_scenario
 
-# Written for these tests (not a Teledyne file): heading east, yo between 3 m and ``dive``.
-YO_MI = """behavior: abend
+# Written for these tests (not a Teledyne file): abend, a surfacing that never comes in a test
+# run, heading east; then the test's own behaviors.
+MI_HEAD = """behavior: abend
     b_arg: overdepth(m)          60.0
 {abend}
 behavior: surface
@@ -24,7 +25,9 @@ behavior: surface
 behavior: set_heading
     b_arg: use_heading(bool)        1
     b_arg: heading_value(X)      1.57
-behavior: yo
+"""
+# ... and a yo between 3 m and ``dive``.
+YO_MI = MI_HEAD + """behavior: yo
     b_arg: start_when(enum)         0
     b_arg: num_half_cycles_to_do(nodim) -1
     b_arg: d_target_depth(m)     {dive}

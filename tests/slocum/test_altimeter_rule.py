@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from seafloor_runs import altimeter_pings, dive_inflections, fly, write_card  # noqa: E402
+from seafloor_runs import (MI_HEAD, altimeter_pings, dive_inflections, fly,  # noqa: E402
+                           write_card)
 
 from augdrake.slocum.mission import load_mission  # noqa: E402
 
@@ -163,16 +164,7 @@ def test_stock_yo_mission_over_the_woods_hole_dem(shared_data, tmp_path):
     assert altimeter_pings(out)[:, 2].sum() >= 20
 
 
-DRIFT_MI = """behavior: abend
-    b_arg: overdepth(m) 60
-behavior: surface
-    b_arg: start_when(enum) 12
-    b_arg: when_secs(sec) 7200
-    b_arg: end_action(enum) 1
-behavior: set_heading
-    b_arg: use_heading(bool) 1
-    b_arg: heading_value(X) 1.57
-behavior: drift_at_depth
+DRIFT_MI = MI_HEAD.format(abend="") + """behavior: drift_at_depth
     b_arg: start_when(enum) 0
     b_arg: target_depth(m) 40
     b_arg: target_altitude(m) 8
