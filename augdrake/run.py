@@ -232,7 +232,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
             if len(d["time"]) > 1 else 0.0,
             mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
         v.update(_mission_summary(h, root))
-        v.update(_seafloor_summary(h, mh, d))
+        v.update(_seafloor_summary(h, mh, csv_path))
         vehicles[name] = v
         if scenario.outputs.netcdf:
             nc = out / f"{name}_trajectory.nc"
@@ -385,11 +385,14 @@ def _sensor_summary(h, mh, data: dict) -> dict:
 SEAFLOOR_CONTACT_TOLERANCE_M = 0.03
 
 
-def _seafloor_summary(h, mh, d) -> dict:
-    """Seafloor contacts along the logged track (with a DEM or flat bottom): ``seafloor_contacts``
-    (times the hull came down onto the bottom), ``seconds_on_seafloor`` and
-    ``min_bottom_clearance_m`` (hull's lowest point to the bottom; < 0 pressed in)."""
-    if mh.bathymetry is None or len(d["time"]) == 0:
+def _seafloor_summary(h, mh, csv_path) -> dict:
+    """Seafloor contacts along the logged track (``csv_path``, with a DEM or flat bottom):
+    ``seafloor_contacts`` (times the hull came down onto the bottom), ``seconds_on_seafloor``
+    and ``min_bottom_clearance_m`` (hull's lowest point to the bottom; < 0 pressed in)."""
+    if mh.bathymetry is None:
+        return {}
+    d = read_trajectory_csv(csv_path)
+    if len(d["time"]) == 0:
         return {}
     bottom = mh.bathymetry.dem.depth_at(d["north"], d["east"])
     clearance = bottom - d["depth"] - h.glider.params.hull.radius_m
