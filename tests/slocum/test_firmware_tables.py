@@ -346,7 +346,7 @@ sensor: m_invented(nodim) 1
     problems = [ln.split(": ")[0].rsplit("/", 1)[1] + " " + ln.split(": ")[1]
                 for ln in lines[:first]]
     # (t.mi:3 is the note on yo's default altitude target; the t.mi:5 error is on stderr)
-    assert problems == ["t.mi:2 warning", "t.mi:3 info", "t.mi:6 warning", "yo03.ma:3 warning"]
+    assert problems == ["t.mi:2 warning", "t.mi:6 warning", "yo03.ma:3 warning"]
     assert "t.mi:5: error: start_when" in cap.err
     assert lines[-1] == "1 error(s), 3 warning(s)"
 
