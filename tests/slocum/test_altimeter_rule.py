@@ -140,6 +140,11 @@ def _stock_card(shared_data, tmp_path, waypoints=None):
     return card / "missions" / "stock.mi"
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "known defect, open in issue 21: since the vehicle's own battery travel lets the glider "
+    "reach the commanded -26 deg dive pitch (0.2 m/s down), two of six dives get a ping with "
+    "no return at ~3 m altitude (one at 672 s), which breaks the 3-good-in-a-row count, and "
+    "land on the 10 m bottom (2 contacts, 392 s resting) before the hover timeout ends them"))
 def test_stock_yo_mission_over_flat_bottom(shared_data, tmp_path):
     mi = _stock_card(shared_data, tmp_path)
     m = load_mission(mi)
