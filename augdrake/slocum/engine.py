@@ -560,18 +560,34 @@ class GotoList(_Nav):
 
 class GotoWpt(_Nav):
     def on_start(self, eng):
+        self.wpt = None
+        self.rejected = None
         self.wpt = self._target(eng)
 
     def _target(self, eng):
-        from .mission import Waypoint
-        return eng.waypoint_lmc(Waypoint(self.arg(eng, "wpt_x"), self.arg(eng, "wpt_y"),
-                                         self.iarg(eng, "wpt_units"),
-                                         utm_zd=self.iarg(eng, "utm_zd"),
-                                         utm_zc=self.iarg(eng, "utm_zc")))
+        """The target in LMC; a target a backseat moved somewhere that cannot be flown to
+        (u_mission_param lat 1e308, a UTM easting outside a zone: mission.waypoint_problem)
+        is refused with one event per bad target and the last good one kept (issue 23: the
+        backseat is another computer, whatever it sends the glider flies on)."""
+        from .mission import Waypoint, waypoint_problem
+        w = Waypoint(self.arg(eng, "wpt_x"), self.arg(eng, "wpt_y"),
+                     self.iarg(eng, "wpt_units"), utm_zd=self.iarg(eng, "utm_zd"),
+                     utm_zc=self.iarg(eng, "utm_zc"))
+        problem = waypoint_problem(w)
+        if problem is None:
+            self.rejected = None
+            return eng.waypoint_lmc(w)
+        if self.rejected != (w.x, w.y):
+            self.rejected = (w.x, w.y)
+            keep = "keeping the previous target" if self.wpt else "no target: heading idle"
+            eng.event(f"behavior {self.name}: target rejected: {problem}; {keep}")
+        return self.wpt
 
     def run(self, eng):
         if self.k.refs:                   # a BSD may move the target every cycle
             self.wpt = self._target(eng)
+        if self.wpt is None:
+            return False
         wx, wy = self.wpt
         dist = self.metrics(eng, wx, wy)
         if self.iarg(eng, "stop_when") == 7 and dist < self.arg(eng, "when_wpt_dist"):

@@ -256,9 +256,17 @@ def _read_lines(path: Path, ctx: _Ctx) -> list[tuple[int, str, str]]:
 
 
 def _parse_number(tok: str) -> float | None:
+    """The decimal number of spec 3.6, or None. A number beyond a double's range reads as
+    +-inf (callers reject it with ``_overflow``): the firmware stores every value as a double,
+    so such a value has no meaning on the glider."""
     if _NUM_RE.match(tok):
         return float(tok)
     return None
+
+
+def _overflow(tok: str) -> str:
+    return (f"value '{tok[:40]}' is beyond the range of a number (a double reaches about "
+            "1.8e308)")
 
 
 def _split_keyword(tokens: list[str], file, line, ctx) -> list[str]:
@@ -295,6 +303,9 @@ def _name_value(tokens: list[str], file, line, ctx, what: str):
     value = _parse_number(tokens[1])
     if value is None:
         ctx.error(f"value '{tokens[1]}' is not a number", file, line, name)
+        return None
+    if not math.isfinite(value):
+        ctx.error(_overflow(tokens[1]), file, line, name)
         return None
     if len(tokens) > 2:
         ctx.value_error(f"unexpected text after the value: '{' '.join(tokens[2:])}'",
@@ -393,6 +404,10 @@ def _waypoint_line(tokens, f, ln, ctx, out: list[Waypoint]):
         ctx.error(f"waypoint line '{' '.join(tokens[:2])}' is not two numbers "
                   "(longitude first, then latitude, signed DDMM.MMMM)", f, ln)
         return
+    for v, tok in ((lon, tokens[0]), (lat, tokens[1])):
+        if not math.isfinite(v):
+            ctx.error(_overflow(tok), f, ln)
+            return
     for v, kind in ((lon, "longitude"), (lat, "latitude")):
         p = check_ddmm(v, kind)
         if p:
@@ -516,21 +531,101 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str,
         ref = _reference(ctx, mission, name, av)
         if ref is not None:
             return replace(av, ref=ref)      # resolved every cycle; range checks do not apply
-    v = av.value
+    v = _check_range(ctx, av.value, adef, behavior, f, ln, name)
+    if v != av.value:
+        av = ArgValue(v, av.unit, av.origin, f, ln)
+    return av
+
+
+def _check_range(ctx, v: float, adef: D.ArgDef, behavior: str, f, ln, name: str,
+                 via: str = "") -> float:
+    """Whole-number, code and range checks of one value (a literal, or the value a
+    u_mission_param reference resolves to: ``via`` says which argument refers to it);
+    returns the value rounded where the argument is whole."""
     if adef.integral and v != round(v):
-        ctx.warn(f"value {v:g} should be a whole number ({adef.unit}); using "
+        ctx.warn(f"value {v:g}{via} should be a whole number ({adef.unit}); using "
                  f"{int(round(v))}", f, ln, name)
         v = float(int(round(v)))
-        av = ArgValue(v, av.unit, av.origin, f, ln)
     if adef.choices is not None and int(v) not in adef.choices:
-        ctx.value_error(f"{int(v)} is not an allowed code for {behavior} in profile "
+        ctx.value_error(f"{int(v)}{via} is not an allowed code for {behavior} in profile "
                         f"{ctx.profile.name} (allowed: "
                         f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
     if adef.lo is not None and v < adef.lo:
-        ctx.error(f"{v:g} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
+        ctx.error(f"{v:g}{via} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
     if adef.hi is not None and v > adef.hi:
-        ctx.error(f"{v:g} is above the maximum {adef.hi:g} {adef.unit}", f, ln, name)
-    return av
+        ctx.error(f"{v:g}{via} is above the maximum {adef.hi:g} {adef.unit}", f, ln, name)
+    return v
+
+
+def _check_references(ctx: _Ctx, mission: Mission) -> None:
+    """A u_mission_param the mission itself sets is checked like the literal it stands for
+    (spec 7: "the value is used exactly as a literal would be"), at the sensor line that sets
+    it, once every file is read (a later .ma sensor line wins, spec 4.2). A backseat's value
+    arrives at run time and is checked there (engine)."""
+    for b in mission.behaviors:
+        table = ctx.profile.behaviors[b.name]
+        resolved = {}
+        for name, av in b.args.items():
+            sv = mission.sensors.get(av.ref) if av.ref else None
+            if sv is None:
+                continue
+            via = f" ({av.ref}, which {b.instance} {name} refers to)"
+            resolved[name] = (_check_range(ctx, sv.value, table[name], b.name, sv.file,
+                                           sv.line, av.ref, via), sv, via)
+        if b.name == "goto_wpt" and ("wpt_x" in resolved or "wpt_y" in resolved):
+            _check_resolved_goto_wpt(ctx, b, resolved)
+
+
+def _check_resolved_goto_wpt(ctx: _Ctx, b: BehaviorSpec, resolved: dict) -> None:
+    def value(k):
+        return resolved[k][0] if k in resolved else b.args[k].value
+
+    def where(k):
+        if k in resolved:
+            sv = resolved[k][1]
+            return sv.file, sv.line, b.args[k].ref, resolved[k][2]
+        av = b.args[k]
+        return av.file or b.file, av.line or b.line, k, ""
+
+    w = Waypoint(value("wpt_x"), value("wpt_y"), int(b.args["wpt_units"].value),
+                 utm_zd=int(b.args["utm_zd"].value), utm_zc=int(b.args["utm_zc"].value))
+    for k in ("wpt_x", "wpt_y"):
+        problem = waypoint_problem(w, "x" if k == "wpt_x" else "y")
+        if problem:
+            f, ln, name, via = where(k)
+            ctx.error(problem + via, f, ln, name)
+            return
+
+
+def waypoint_problem(w: Waypoint, axis: str | None = None) -> str | None:
+    """Why a goto target cannot be flown to, or None: lat/lon in signed DDMM within +-90 /
+    +-180 degrees (spec 6.1), UTM inside a zone (spec 6.3), LMC metres finite. ``axis`` "x"
+    or "y" checks one coordinate. The engine asks this of a target a backseat moves."""
+    if w.units not in (0, 1, 2):
+        return f"wpt_units {w.units} is not 0 (LMC), 1 (UTM) or 2 (lat/lon)"
+    axes = ("x", "y") if axis is None else (axis,)
+    for a in axes:
+        v = w.x if a == "x" else w.y
+        if not math.isfinite(v):
+            return f"{v} is not a finite coordinate"
+        if w.units == 2:
+            p = check_ddmm(v, "longitude" if a == "x" else "latitude")
+            if p:
+                return p
+        elif w.units == 1:
+            lo, hi = (100_000.0, 900_000.0) if a == "x" else (0.0, 10_000_000.0)
+            if not lo <= v <= hi:
+                return (f"UTM {'easting' if a == 'x' else 'northing'} {v:g} m is outside a "
+                        f"zone ({lo:,.0f}-{hi:,.0f} m)")
+        elif abs(v) > _LMC_LIMIT_M:
+            return f"LMC {a} {v:g} m is farther than {_LMC_LIMIT_M:g} m from the origin"
+    if w.units == 1 and axis is None:
+        return check_utm(w.utm_zd, w.utm_zc)
+    return None
+
+
+# An LMC target beyond this is not on Earth (half the equator); a bound keeps the geodesy finite.
+_LMC_LIMIT_M = 2.0e7
 
 
 def _default_mafiles(mi: Path) -> Path:
@@ -631,6 +726,7 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
     elif raw_behaviors[0].name != "abend":
         ctx.warn("abend is not the first behavior (it should have the highest priority)",
                  str(path), raw_behaviors[0].line)
+    _check_references(ctx, mission)
     _altimeter_checks(ctx, mission)
     mission.diagnostics = _in_line_order(ctx.diags)
     return mission
