@@ -34,6 +34,9 @@ class ArgDef:
     doc: str = ""
     firmware: bool = True          # defined by the firmware's table (else an augdrake extension)
     line: int | None = None        # masterdata line it was derived from
+    # the masterdata editor's range hint (masterdata.Entry): outside it is a note, not an error
+    hint_lo: float | None = None
+    hint_hi: float | None = None
 
     @property
     def integral(self) -> bool:
@@ -546,7 +549,8 @@ _STATE_PREFIXES = ("m_", "c_", "x_", "cc_")
 def _entry_arg(e: dict) -> ArgDef:
     ch = e.get("choices")
     return ArgDef(float(e["default"]), e.get("unit", ""), tuple(ch) if ch else None,
-                  doc=e.get("doc", ""), line=e.get("line"))
+                  doc=e.get("doc", ""), line=e.get("line"), hint_lo=e.get("min"),
+                  hint_hi=e.get("max"))
 
 
 def _merge_arg(fw: ArgDef, own: ArgDef) -> ArgDef:

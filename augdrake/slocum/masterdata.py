@@ -24,6 +24,9 @@ _NUM_RE = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 # editor hint of an explicit code list: "#! choices=start_when([0, 1, 2, 4])"
 _CHOICES_RE = re.compile(r"choices\s*=\s*\w*\s*\(\s*\[([-\d,\s]+)\]\s*\)")
 _SN_RE = re.compile(r"^#define\s+MASTERDATA_SN\s+(\d+)")
+# editor hint of a numeric range: "#! min = 3.0; max = 1000.0" (symbolic bounds such as
+# "min = minPitch" are the editor's own variables and are not read)
+_HINT_RE = re.compile(r"\b(min|max)\s*=\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)(?![\w.])")
 _DOC_LEN = 100
 
 
@@ -35,6 +38,10 @@ class Entry:
     line: int
     doc: str = ""
     choices: tuple[int, ...] | None = None
+    # the editor's range hint ("#! min = ..; max = .."): what the vendor's mission editor
+    # lets a pilot enter; a comment, so the firmware itself accepts values outside it (spec 3.2)
+    hint_min: float | None = None
+    hint_max: float | None = None
 
     def as_dict(self) -> dict:
         d = {"default": self.default, "unit": self.unit, "line": self.line}
@@ -42,6 +49,10 @@ class Entry:
             d["doc"] = self.doc
         if self.choices is not None:
             d["choices"] = list(self.choices)
+        if self.hint_min is not None:
+            d["min"] = self.hint_min
+        if self.hint_max is not None:
+            d["max"] = self.hint_max
         return d
 
 
@@ -142,7 +153,11 @@ def read_masterdata(path) -> Masterdata:
         cm = _CHOICES_RE.search(comment)
         if cm:
             choices = tuple(int(c) for c in cm.group(1).replace(",", " ").split())
-        entry = Entry(value, unit, ln, _doc(comment, following), choices)
+        hints = {}
+        if comment.startswith("!"):
+            hints = {k: float(v) for k, v in _HINT_RE.findall(comment)}
+        entry = Entry(value, unit, ln, _doc(comment, following), choices,
+                      hints.get("min"), hints.get("max"))
         target = md.sensors if kw == "sensor:" else block
         if target is None:
             md.problems.append((ln, "b_arg: before any behavior: line, skipped"))

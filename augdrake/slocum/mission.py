@@ -534,7 +534,68 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str,
     v = _check_range(ctx, av.value, adef, behavior, f, ln, name)
     if v != av.value:
         av = ArgValue(v, av.unit, av.origin, f, ln)
+    if av.origin not in ("default", "masterdata"):
+        _check_unit_label(ctx, av, adef.unit, name)
+        _check_hint(ctx, av, adef, name, mission)
     return av
+
+
+# Unit labels a pilot writes, as (dimension, factor to the glider's base unit of it). Labels
+# not listed (X, nodim, enum, bool, lat, lon, ...) say nothing checkable.
+_UNITS = {
+    **dict.fromkeys(("m", "meter", "meters", "metre", "metres"), ("length", 1.0)),
+    **dict.fromkeys(("cm",), ("length", 0.01)),
+    **dict.fromkeys(("km",), ("length", 1000.0)),
+    **dict.fromkeys(("ft", "feet", "foot"), ("length", 0.3048)),
+    **dict.fromkeys(("in", "inch", "inches"), ("length", 0.0254)),
+    **dict.fromkeys(("s", "sec", "secs", "second", "seconds"), ("time", 1.0)),
+    **dict.fromkeys(("min", "mins", "minute", "minutes"), ("time", 60.0)),
+    **dict.fromkeys(("h", "hr", "hrs", "hour", "hours"), ("time", 3600.0)),
+    **dict.fromkeys(("rad", "radian", "radians"), ("angle", 1.0)),
+    **dict.fromkeys(("deg", "degree", "degrees"), ("angle", math.pi / 180.0)),
+    **dict.fromkeys(("m/s",), ("speed", 1.0)),
+    **dict.fromkeys(("cm/s",), ("speed", 0.01)),
+    **dict.fromkeys(("knot", "knots", "kt", "kn"), ("speed", 1852.0 / 3600.0)),
+    **dict.fromkeys(("cc", "ml"), ("volume", 1.0)),
+    **dict.fromkeys(("l", "liter", "litre"), ("volume", 1000.0)),
+}
+
+
+def _check_unit_label(ctx: _Ctx, av: ArgValue, table_unit: str, name: str) -> None:
+    """A unit label that contradicts the table's unit (``d_target_depth(ft) 36``). The
+    firmware matches names alone and reads every value in the table's unit, whatever the
+    label says (spec 3.5: "Units are documentation only"; a stock file writes (s) where
+    masterdata says (sec)), so it would fly 36 m. augdrake does the same and does not
+    convert (a mission must fly here as on the glider), but a label naming another unit is
+    a pilot's mistake about the value, so it is refused (a warning with --lenient), with
+    the value in the table's unit when the two are convertible."""
+    got, want = _UNITS.get(av.unit.lower()), _UNITS.get(table_unit.lower())
+    if got is None or want is None or got == want:
+        return
+    reads = f"the glider reads {av.value:g} as {av.value:g} {table_unit} (spec 3.5: unit labels "
+    reads += "are documentation, values are in the table's unit)"
+    if got[0] == want[0]:
+        conv = av.value * got[1] / want[1]
+        fix = f"; {av.value:g} {av.unit} is {conv:.6g} {table_unit}: write {conv:.6g}"
+    else:
+        fix = f"; {av.unit} is not a {want[0]}"
+    ctx.value_error(f"unit label '({av.unit})' is not {name}'s unit ({table_unit}): {reads}"
+                    f"{fix}", av.file, av.line, name)
+
+
+def _check_hint(ctx: _Ctx, av: ArgValue, adef: D.ArgDef, name: str, mission) -> None:
+    """Outside the vendor editor's range hint ("#! min = 3.0; max = 1000.0" in masterdata):
+    the firmware takes the value (the hint is a comment, spec 3.2), so a note naming the
+    masterdata line; augdrake's own limits (adef.lo/hi) are the errors."""
+    lo, hi = adef.hint_lo, adef.hint_hi
+    v = av.value
+    if (lo is None or v >= lo) and (hi is None or v <= hi):
+        return
+    src = (f"{Path(mission.masterdata).name} line {adef.line}" if mission.masterdata
+           else f"masterdata line {adef.line}")
+    rng = " .. ".join(("" if b is None else f"{b:g}") for b in (lo, hi)).strip()
+    ctx.info(f"{v:g} {adef.unit} is outside the range the vendor's mission editor allows "
+             f"({rng}, {src}); the firmware accepts it", av.file, av.line, name)
 
 
 def _check_range(ctx, v: float, adef: D.ArgDef, behavior: str, f, ln, name: str,
@@ -713,8 +774,10 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
         if sd is None:
             ctx.not_in_table("sensor", av.file, av.line, name,
                              "; created as a user sensor" + _did_you_mean(name, table))
-        elif not sd.firmware:
-            ctx.not_in_table("sensor", av.file, av.line, name, " (augdrake models it)")
+        else:
+            if not sd.firmware:
+                ctx.not_in_table("sensor", av.file, av.line, name, " (augdrake models it)")
+            _check_unit_label(ctx, av, sd.unit, name)
 
     if not raw_behaviors:
         # a loadmission file (GliderDOS 'loadmission'): sensor lines only
@@ -834,6 +897,8 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
     spec.args = args
     if rb.name == "goto_list" and spec.generated_ma is None:
         _goto_list_checks(ctx, spec, rb, f)
+    elif rb.name == "yo":
+        _yo_checks(ctx, args, f, rb)
     elif rb.name == "set_heading":
         hv = args["heading_value"]
         if hv.value == 1000.0:
@@ -860,6 +925,22 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
             ctx.info("autoballast (use_bpump 0) is not implemented; flying it as absolute "
                      "(mode 2) with the bpump_value", ub.file, ub.line, prefix + "use_bpump")
     return spec
+
+
+def _yo_checks(ctx: _Ctx, args: dict, f: str, rb: _RawBehavior) -> None:
+    """A dive target not below the climb target: spec 11.5, the dive half ends when m_depth >=
+    d_target_depth and the climb half when m_depth <= c_target_depth, so each half ends as soon
+    as it starts and the yo inflects in place, never diving (d_target_depth -11: 437
+    inflections in 30 min at 0.1 m, issue 23). The firmware flies it; a warning."""
+    d, c = args["d_target_depth"], args["c_target_depth"]
+    if d.ref or c.ref or d.value > c.value:
+        return
+    av = d if d.origin != "default" else c
+    where = " (above the surface)" if d.value < 0 else ""
+    ctx.warn(f"the dive target d_target_depth {d.value:g} m{where} is not deeper than the climb "
+             f"target c_target_depth {c.value:g} m: every dive and climb ends as it starts "
+             "(spec 11.5), so the yo inflects in place without diving",
+             av.file or f, av.line or rb.line, "d_target_depth" if av is d else "c_target_depth")
 
 
 def _arg_known(ctx: _Ctx, behavior: str, table: dict, name: str, av: ArgValue) -> bool:
