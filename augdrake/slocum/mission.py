@@ -608,7 +608,7 @@ def _check_range(ctx, v: float, adef: D.ArgDef, behavior: str, f, ln, name: str,
                  f"{int(round(v))}", f, ln, name)
         v = float(int(round(v)))
     if adef.choices is not None and int(v) not in adef.choices:
-        ctx.value_error(f"{int(v)}{via} is not an allowed code for {behavior} in profile "
+        ctx.value_error(f"{v:g}{via} is not an allowed code for {behavior} in profile "
                         f"{ctx.profile.name} (allowed: "
                         f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
     if adef.lo is not None and v < adef.lo:

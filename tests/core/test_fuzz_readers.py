@@ -6,47 +6,22 @@ hang. Examples are derived from the shipped files by byte-level mutation, seeded
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis", reason="hypothesis is in the test extra")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from fuzzing import FUZZ, mutated  # noqa: E402
 
 from augdrake.errors import InputError  # noqa: E402
 
 MISSIONS = Path(__import__("augdrake.missions", fromlist=["_"]).__path__[0])
 TIDE = MISSIONS / "buzzards_bay" / "data" / "ACT1951_1_Annual_2021.csv"
-
-FUZZ = settings(max_examples=int(__import__("os").environ.get("AUGDRAKE_FUZZ_EXAMPLES", 60)), deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                       HealthCheck.too_slow])
-
-# Bytes that break parsers in interesting ways: delimiters, quotes, YAML indicators, digits and
-# number syntax, control characters, non-UTF-8 and multi-byte sequences.
-_SPICE = [b",", b":", b" ", b"\n", b"\t", b"-", b"'", b'"', b"[", b"{", b"}", b"]", b"&", b"*",
-          b"!", b"?", b"#", b"|", b">", b"%", b"0", b"9", b".", b"e", b"1e400", b"nan", b"-inf",
-          b"\x00", b"\x1c", b"\xff", b"\xc3", b"\xe9", "\u00e9".encode(), b"!!int", b"~"]
-
-
-@st.composite
-def mutated(draw, source: bytes, max_edits: int = 4):
-    """``source`` with a few deletions, insertions and replacements at drawn positions."""
-    data = bytearray(source)
-    for _ in range(draw(st.integers(1, max_edits))):
-        i = draw(st.integers(0, len(data)))
-        op = draw(st.sampled_from(["insert", "delete", "replace", "truncate"]))
-        piece = draw(st.sampled_from(_SPICE) | st.binary(min_size=1, max_size=3))
-        if op == "insert":
-            data[i:i] = piece
-        elif op == "delete":
-            del data[i:i + draw(st.integers(1, 40))]
-        elif op == "replace":
-            data[i:i + len(piece)] = piece
-        else:
-            del data[i:]
-    return bytes(data)
 
 
 def _only_input_errors(read, path: Path):
