@@ -1174,7 +1174,16 @@ class SlocumEngine:
         ts = b.arg(self, "when_utc_timestamp")
         if ts < 0:
             return False
-        at = utc_code_to_epoch(ts)
+        try:
+            at = utc_code_to_epoch(ts)
+        except (ValueError, OverflowError):
+            # not a yymmddhhmm date (a backseat's u_mission_param; a literal is refused at
+            # load, mission.dtime_problem): never fires, said once per value
+            if getattr(b, "bad_utc", None) != ts:
+                b.bad_utc = ts
+                self.event(f"behavior {b.name}: when_utc_timestamp {ts:.10g} is not a "
+                           "yymmddhhmm date/time: ignored")
+            return False
         now = self.s["m_present_time"]
         rep = b.arg(self, "when_secs")
         if now < at:

@@ -12,6 +12,7 @@ lines < ``.ma`` sensor lines. Every resolved value remembers where it came from.
 
 from __future__ import annotations
 
+import calendar
 import difflib
 import math
 import re
@@ -534,10 +535,31 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str,
     v = _check_range(ctx, av.value, adef, behavior, f, ln, name)
     if v != av.value:
         av = ArgValue(v, av.unit, av.origin, f, ln)
+    if adef.unit == "dtime":
+        bad = dtime_problem(v)
+        if bad:
+            ctx.error(bad, f, ln, name)
     if av.origin not in ("default", "masterdata"):
         _check_unit_label(ctx, av, adef.unit, name)
         _check_hint(ctx, av, adef, name, mission)
     return av
+
+
+def dtime_problem(v: float) -> str | None:
+    """Why a ``dtime`` value (when_utc_timestamp) is not a date, or None. Masterdata release
+    10.5 line 6347: "date/time to activate, represented as: yymmddhhmm", years from
+    u_mission_year_base (spec 10.1 code 13); < 0 is off (the default -1)."""
+    if v < 0:
+        return None
+    if v != round(v) or v >= 1e10:
+        return f"{v:.10g} is not a yymmddhhmm date/time (10 digits at most, whole)"
+    c = int(v)
+    mi, hh, dd, mo = c % 100, c // 100 % 100, c // 10_000 % 100, c // 1_000_000 % 100
+    days = calendar.monthrange(2000 + c // 100_000_000, mo)[1] if 1 <= mo <= 12 else 0
+    if not (1 <= mo <= 12 and 1 <= dd <= days and hh < 24 and mi < 60):
+        return (f"{c:010d} is not a yymmddhhmm date/time (month {mo:02d}, day {dd:02d}, "
+                f"{hh:02d}:{mi:02d})")
+    return None
 
 
 # Unit labels a pilot writes, as (dimension, factor to the glider's base unit of it). Labels

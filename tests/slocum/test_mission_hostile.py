@@ -193,3 +193,47 @@ def test_masterdata_range_hints_are_read(tmp_path):
     assert (yo["d_pitch_value"].hint_min, yo["d_pitch_value"].hint_max) == (None, None)
     assert (yo["d_speed_min"].hint_min, yo["d_speed_min"].hint_max) == (-100.0, 0.3)
     assert yo["c_target_depth"].hint_min is None
+
+
+UTC_SURFACE = """behavior: abend
+    b_arg: overdepth(m) 30
+behavior: surface
+    b_arg: start_when(enum) 13
+    b_arg: when_utc_timestamp(dtime) {ts}
+    b_arg: when_secs(sec) 0
+    b_arg: end_action(enum) 0
+behavior: set_heading
+    b_arg: use_heading(enum) 2
+    b_arg: heading_value(X) 1.0
+behavior: yo
+    b_arg: args_from_file(enum) 20
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 60
+"""
+
+
+@pytest.mark.parametrize("ts, why", [("2113011200", "month 13"), ("0", "month 00"),
+                                     ("2102301200", "day 30"), ("1e300", "10 digits")])
+def test_when_utc_timestamp_must_be_a_date(card, ts, why):
+    """yymmddhhmm (masterdata line 6347): a month 13 or a 1e300 crashed the engine when the
+    surface behavior checked its start code; now a load error at the line."""
+    p = card / "missions" / "u.mi"
+    p.write_text(UTC_SURFACE.format(ts=ts))
+    (e,) = parse_mission(p).errors
+    assert (e.line, e.field) == (5, "when_utc_timestamp") and why in e.message
+    p.write_text(UTC_SURFACE.format(ts="2104101500"))
+    assert not parse_mission(p).errors
+
+
+def test_a_backseat_utc_timestamp_that_is_no_date_is_ignored_in_flight(card):
+    """Profile bsd: the timestamp comes from u_mission_param_a, set in flight to a number that
+    is no date: one event, the surface behavior never fires, the mission flies on."""
+    p = card / "missions" / "u.mi"
+    p.write_text(UTC_SURFACE.format(ts="1000000"))
+    eng = SlocumEngine(load_mission(p, profile="bsd"), origin_latlon=(41.53, -70.69))
+    plant = CrudePlant(41.53, -70.69, water_depth=40.0)
+    eng.put("u_mission_param_a", 9999999999.0)
+    events, rows = fly(eng, plant, 900, record=["m_depth"])
+    bad = [t for _, t in events if "is not a yymmddhhmm" in t]
+    assert len(bad) == 1 and "surface_2" in bad[0]
+    assert eng.running and max(r["true_depth"] for r in rows) > 5.0     # yoing, not surfacing
