@@ -166,6 +166,67 @@ def test_loaded_missions_fly_without_exceptions(card, data):
         _fly(m)
 
 
+# Profile bsd, every argument a u_mission_param reference (spec 7): what a backseat sends is
+# used every cycle, so the engine meets the drawn values in flight, not at load.
+ALL_REFERENCES = """behavior: abend
+    b_arg: overdepth(m) 1000000
+    b_arg: overtime(s) 1000001
+behavior: surface
+    b_arg: start_when(enum) 1000002
+    b_arg: when_secs(sec) 1000003
+    b_arg: when_utc_timestamp(dtime) 1000004
+    b_arg: c_use_pitch(enum) 1000005
+    b_arg: c_pitch_value(X) 1000006
+behavior: goto_wpt
+    b_arg: wpt_units(enum) 1000007
+    b_arg: wpt_x(X) 1000008
+    b_arg: wpt_y(X) 1000009
+    b_arg: utm_zd(byte) 1000010
+    b_arg: utm_zc(byte) 1000011
+    b_arg: stop_when(enum) 7
+    b_arg: when_wpt_dist(m) 1000012
+behavior: yo
+    b_arg: d_target_depth(m) 1000013
+    b_arg: c_target_depth(m) 1000014
+    b_arg: d_use_pitch(enum) 1000015
+    b_arg: d_pitch_value(X) 1000016
+    b_arg: d_use_bpump(enum) 1000017
+    b_arg: d_bpump_value(X) 1000018
+    b_arg: d_target_altitude(m) 1000019
+    b_arg: d_use_thruster(enum) 1000020
+    b_arg: d_thruster_value(X) 1000021
+    b_arg: num_half_cycles_to_do(nodim) 1000022
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 1000023
+"""
+
+
+@FUZZ
+@given(st.lists(_NUMBERS | st.sampled_from([1.0, 2.0, 3.0, 5.0, 13.0, 19.0, 5e5, 4.6e6]),
+                min_size=24, max_size=24),
+       st.lists(st.tuples(st.integers(1, 40), st.integers(0, 23), _NUMBERS), max_size=4))
+def test_backseat_parameters_never_crash_the_engine(card, start, later):
+    """A backseat may put any finite number in any u_mission_param ($SW refuses only
+    non-numbers and non-finite ones): the engine flies, refuses or aborts, never raises."""
+    p = card / "missions" / "refs.mi"
+    p.write_text(ALL_REFERENCES)
+    m = load_mission(p, profile="bsd")
+    eng = SlocumEngine(m, origin_latlon=(41.545, -70.69))
+    plant = CrudePlant(41.545, -70.69, water_depth=15.0)
+    for k, v in enumerate(start):
+        eng.put(f"u_mission_param_{chr(ord('a') + k)}", v)
+    puts = {cycle: (k, v) for cycle, k, v in later}
+    cycle, t = 0, 0.0
+    while t <= 160.0 and eng.running:
+        if cycle in puts:
+            k, v = puts[cycle]
+            eng.put(f"u_mission_param_{chr(ord('a') + k)}", v)
+        cmds = eng.step(t, plant.sensors())
+        plant.advance(cmds, eng.pump_c, eng.cycle_time)
+        t += eng.cycle_time
+        cycle += 1
+
+
 # --------------------------------------------------------------------------------------------
 # a malformed-input corpus through the CLI
 
