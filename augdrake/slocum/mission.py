@@ -933,13 +933,13 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
                 _check_utm_waypoint(ctx, args, xa, ya, f, rb, "wpt_x")
             else:
                 _check_utm_zone(ctx, args, f, rb)
-        elif int(args["wpt_units"].value) == 2:
-            for k, kind in (("wpt_x", "longitude"), ("wpt_y", "latitude")):
+        else:
+            w = Waypoint(args["wpt_x"].value, args["wpt_y"].value, int(args["wpt_units"].value))
+            for k, axis in (("wpt_x", "x"), ("wpt_y", "y")):
                 av = args[k]
-                if av.ref is None:
-                    p = check_ddmm(av.value, kind)
-                    if p:
-                        ctx.error(p, av.file or f, av.line or rb.line, k)
+                p = None if av.ref else waypoint_problem(w, axis)
+                if p:
+                    ctx.error(p, av.file or f, av.line or rb.line, k)
     for prefix in ("", "d_", "c_"):
         ub = args.get(prefix + "use_bpump")
         if ub is not None and ub.value == 0 and ub.origin != "default":
@@ -1064,11 +1064,10 @@ def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
                                                int(args["utm_zd"].value),
                                                int(args["utm_zc"].value)))
                 continue
-            if units == 2:
-                bad = check_ddmm(xa.value, "longitude") or check_ddmm(ya.value, "latitude")
-                if bad:
-                    ctx.error(bad, xa.file, xa.line, f"wpt_x_{n}")
-                    continue
+            bad = waypoint_problem(Waypoint(xa.value, ya.value, units))
+            if bad:
+                ctx.error(bad, xa.file, xa.line, f"wpt_x_{n}")
+                continue
             spec.waypoints.append(Waypoint(xa.value, ya.value, units, xa.file, xa.line))
         if nw == 0 or not spec.waypoints:
             ctx.error("goto_list has no waypoints (give args_from_file or num_waypoints with "

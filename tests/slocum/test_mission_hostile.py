@@ -237,3 +237,16 @@ def test_a_backseat_utc_timestamp_that_is_no_date_is_ignored_in_flight(card):
     bad = [t for _, t in events if "is not a yymmddhhmm" in t]
     assert len(bad) == 1 and "surface_2" in bad[0]
     assert eng.running and max(r["true_depth"] for r in rows) > 5.0     # yoing, not surfacing
+
+
+def test_lmc_targets_off_the_planet_are_load_errors(card):
+    """goto_wpt wpt_units 0 (LMC metres): a 1e300 m target is no place on Earth (the same bound
+    the engine applies to a backseat's value); 10,000 km is legal, if far."""
+    p = card / "missions" / "g.mi"
+    p.write_text(GOTO_WPT.replace("sensor: u_mission_param_a(X) {x}\n", "")
+                 .replace("wpt_units(enum) 2", "wpt_units(enum) 0")
+                 .replace("wpt_x(X) 1000000", "wpt_x(X) 1e300"))
+    (e,) = parse_mission(p).errors
+    assert (e.line, e.field) == (7, "wpt_x") and "farther than 2e+07 m" in e.message
+    p.write_text(p.read_text().replace("wpt_x(X) 1e300", "wpt_x(X) 999999"))
+    assert not parse_mission(p).errors
