@@ -615,7 +615,8 @@ def _check_hint(ctx: _Ctx, av: ArgValue, adef: D.ArgDef, name: str, mission) -> 
         return
     src = (f"{Path(mission.masterdata).name} line {adef.line}" if mission.masterdata
            else f"masterdata line {adef.line}")
-    rng = " .. ".join(("" if b is None else f"{b:g}") for b in (lo, hi)).strip()
+    rng = (f"{lo:g} .. {hi:g}" if lo is not None and hi is not None
+           else f"min {lo:g}" if lo is not None else f"max {hi:g}")
     ctx.info(f"{v:g} {adef.unit} is outside the range the vendor's mission editor allows "
              f"({rng}, {src}); the firmware accepts it", av.file, av.line, name)
 
