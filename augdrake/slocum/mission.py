@@ -12,6 +12,7 @@ lines < ``.ma`` sensor lines. Every resolved value remembers where it came from.
 
 from __future__ import annotations
 
+import calendar
 import difflib
 import math
 import re
@@ -256,9 +257,17 @@ def _read_lines(path: Path, ctx: _Ctx) -> list[tuple[int, str, str]]:
 
 
 def _parse_number(tok: str) -> float | None:
+    """The decimal number of spec 3.6, or None. A number beyond a double's range reads as
+    +-inf (callers reject it with ``_overflow``): the firmware stores every value as a double,
+    so such a value has no meaning on the glider."""
     if _NUM_RE.match(tok):
         return float(tok)
     return None
+
+
+def _overflow(tok: str) -> str:
+    return (f"value '{tok[:40]}' is beyond the range of a number (a double reaches about "
+            "1.8e308)")
 
 
 def _split_keyword(tokens: list[str], file, line, ctx) -> list[str]:
@@ -295,6 +304,9 @@ def _name_value(tokens: list[str], file, line, ctx, what: str):
     value = _parse_number(tokens[1])
     if value is None:
         ctx.error(f"value '{tokens[1]}' is not a number", file, line, name)
+        return None
+    if not math.isfinite(value):
+        ctx.error(_overflow(tokens[1]), file, line, name)
         return None
     if len(tokens) > 2:
         ctx.value_error(f"unexpected text after the value: '{' '.join(tokens[2:])}'",
@@ -393,6 +405,10 @@ def _waypoint_line(tokens, f, ln, ctx, out: list[Waypoint]):
         ctx.error(f"waypoint line '{' '.join(tokens[:2])}' is not two numbers "
                   "(longitude first, then latitude, signed DDMM.MMMM)", f, ln)
         return
+    for v, tok in ((lon, tokens[0]), (lat, tokens[1])):
+        if not math.isfinite(v):
+            ctx.error(_overflow(tok), f, ln)
+            return
     for v, kind in ((lon, "longitude"), (lat, "latitude")):
         p = check_ddmm(v, kind)
         if p:
@@ -516,21 +532,184 @@ def _check_value(ctx, name: str, av: ArgValue, adef: D.ArgDef, behavior: str,
         ref = _reference(ctx, mission, name, av)
         if ref is not None:
             return replace(av, ref=ref)      # resolved every cycle; range checks do not apply
+    v = _check_range(ctx, av.value, adef, behavior, f, ln, name)
+    if v != av.value:
+        av = ArgValue(v, av.unit, av.origin, f, ln)
+    if adef.unit == "dtime":
+        bad = dtime_problem(v)
+        if bad:
+            ctx.error(bad, f, ln, name)
+    if av.origin not in ("default", "masterdata"):
+        _check_unit_label(ctx, av, adef.unit, name)
+        _check_hint(ctx, av, adef, name, mission)
+    return av
+
+
+def dtime_problem(v: float) -> str | None:
+    """Why a ``dtime`` value (when_utc_timestamp) is not a date, or None. Masterdata release
+    10.5 line 6347: "date/time to activate, represented as: yymmddhhmm", years from
+    u_mission_year_base (spec 10.1 code 13); < 0 is off (the default -1)."""
+    if v < 0:
+        return None
+    if v != round(v) or v >= 1e10:
+        return f"{v:.10g} is not a yymmddhhmm date/time (10 digits at most, whole)"
+    c = int(v)
+    mi, hh, dd, mo = c % 100, c // 100 % 100, c // 10_000 % 100, c // 1_000_000 % 100
+    days = calendar.monthrange(2000 + c // 100_000_000, mo)[1] if 1 <= mo <= 12 else 0
+    if not (1 <= mo <= 12 and 1 <= dd <= days and hh < 24 and mi < 60):
+        return (f"{c:010d} is not a yymmddhhmm date/time (month {mo:02d}, day {dd:02d}, "
+                f"{hh:02d}:{mi:02d})")
+    return None
+
+
+# Unit labels a pilot writes, as (dimension, factor to the glider's base unit of it). Labels
+# not listed (X, nodim, enum, bool, lat, lon, ...) say nothing checkable.
+_UNITS = {
+    **dict.fromkeys(("m", "meter", "meters", "metre", "metres"), ("length", 1.0)),
+    **dict.fromkeys(("cm",), ("length", 0.01)),
+    **dict.fromkeys(("km",), ("length", 1000.0)),
+    **dict.fromkeys(("ft", "feet", "foot"), ("length", 0.3048)),
+    **dict.fromkeys(("in", "inch", "inches"), ("length", 0.0254)),
+    **dict.fromkeys(("s", "sec", "secs", "second", "seconds"), ("time", 1.0)),
+    **dict.fromkeys(("min", "mins", "minute", "minutes"), ("time", 60.0)),
+    **dict.fromkeys(("h", "hr", "hrs", "hour", "hours"), ("time", 3600.0)),
+    **dict.fromkeys(("rad", "radian", "radians"), ("angle", 1.0)),
+    **dict.fromkeys(("deg", "degree", "degrees"), ("angle", math.pi / 180.0)),
+    **dict.fromkeys(("m/s",), ("speed", 1.0)),
+    **dict.fromkeys(("cm/s",), ("speed", 0.01)),
+    **dict.fromkeys(("knot", "knots", "kt", "kn"), ("speed", 1852.0 / 3600.0)),
+    **dict.fromkeys(("cc", "ml"), ("volume", 1.0)),
+    **dict.fromkeys(("l", "liter", "litre"), ("volume", 1000.0)),
+}
+
+
+def _check_unit_label(ctx: _Ctx, av: ArgValue, table_unit: str, name: str) -> None:
+    """A unit label that contradicts the table's unit (``d_target_depth(ft) 36``). The
+    firmware matches names alone and reads every value in the table's unit, whatever the
+    label says (spec 3.5: "Units are documentation only"; a stock file writes (s) where
+    masterdata says (sec)), so it would fly 36 m. augdrake does the same and does not
+    convert (a mission must fly here as on the glider), but a label naming another unit is
+    a pilot's mistake about the value, so it is refused (a warning with --lenient), with
+    the value in the table's unit when the two are convertible."""
+    got, want = _UNITS.get(av.unit.lower()), _UNITS.get(table_unit.lower())
+    if got is None or want is None or got == want:
+        return
+    reads = f"the glider reads {av.value:g} as {av.value:g} {table_unit} (spec 3.5: unit labels "
+    reads += "are documentation, values are in the table's unit)"
+    if got[0] == want[0]:
+        conv = av.value * got[1] / want[1]
+        fix = f"; {av.value:g} {av.unit} is {conv:.6g} {table_unit}: write {conv:.6g}"
+    else:
+        fix = f"; {av.unit} is not a {want[0]}"
+    ctx.value_error(f"unit label '({av.unit})' is not {name}'s unit ({table_unit}): {reads}"
+                    f"{fix}", av.file, av.line, name)
+
+
+def _check_hint(ctx: _Ctx, av: ArgValue, adef: D.ArgDef, name: str, mission) -> None:
+    """Outside the vendor editor's range hint ("#! min = 3.0; max = 1000.0" in masterdata):
+    the firmware takes the value (the hint is a comment, spec 3.2), so a note naming the
+    masterdata line; augdrake's own limits (adef.lo/hi) are the errors."""
+    lo, hi = adef.hint_lo, adef.hint_hi
     v = av.value
+    if (lo is None or v >= lo) and (hi is None or v <= hi):
+        return
+    src = (f"{Path(mission.masterdata).name} line {adef.line}" if mission.masterdata
+           else f"masterdata line {adef.line}")
+    rng = (f"{lo:g} .. {hi:g}" if lo is not None and hi is not None
+           else f"min {lo:g}" if lo is not None else f"max {hi:g}")
+    ctx.info(f"{v:g} {adef.unit} is outside the range the vendor's mission editor allows "
+             f"({rng}, {src}); the firmware accepts it", av.file, av.line, name)
+
+
+def _check_range(ctx, v: float, adef: D.ArgDef, behavior: str, f, ln, name: str,
+                 via: str = "") -> float:
+    """Whole-number, code and range checks of one value (a literal, or the value a
+    u_mission_param reference resolves to: ``via`` says which argument refers to it);
+    returns the value rounded where the argument is whole."""
     if adef.integral and v != round(v):
-        ctx.warn(f"value {v:g} should be a whole number ({adef.unit}); using "
+        ctx.warn(f"value {v:g}{via} should be a whole number ({adef.unit}); using "
                  f"{int(round(v))}", f, ln, name)
         v = float(int(round(v)))
-        av = ArgValue(v, av.unit, av.origin, f, ln)
     if adef.choices is not None and int(v) not in adef.choices:
-        ctx.value_error(f"{int(v)} is not an allowed code for {behavior} in profile "
+        ctx.value_error(f"{v:g}{via} is not an allowed code for {behavior} in profile "
                         f"{ctx.profile.name} (allowed: "
                         f"{' '.join(str(c) for c in adef.choices)})", f, ln, name)
     if adef.lo is not None and v < adef.lo:
-        ctx.error(f"{v:g} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
+        ctx.error(f"{v:g}{via} is below the minimum {adef.lo:g} {adef.unit}", f, ln, name)
     if adef.hi is not None and v > adef.hi:
-        ctx.error(f"{v:g} is above the maximum {adef.hi:g} {adef.unit}", f, ln, name)
-    return av
+        ctx.error(f"{v:g}{via} is above the maximum {adef.hi:g} {adef.unit}", f, ln, name)
+    return v
+
+
+def _check_references(ctx: _Ctx, mission: Mission) -> None:
+    """A u_mission_param the mission itself sets is checked like the literal it stands for
+    (spec 7: "the value is used exactly as a literal would be"), at the sensor line that sets
+    it, once every file is read (a later .ma sensor line wins, spec 4.2). A backseat's value
+    arrives at run time and is checked there (engine)."""
+    for b in mission.behaviors:
+        table = ctx.profile.behaviors[b.name]
+        resolved = {}
+        for name, av in b.args.items():
+            sv = mission.sensors.get(av.ref) if av.ref else None
+            if sv is None:
+                continue
+            via = f" ({av.ref}, which {b.instance} {name} refers to)"
+            resolved[name] = (_check_range(ctx, sv.value, table[name], b.name, sv.file,
+                                           sv.line, av.ref, via), sv, via)
+        if b.name == "goto_wpt" and ("wpt_x" in resolved or "wpt_y" in resolved):
+            _check_resolved_goto_wpt(ctx, b, resolved)
+
+
+def _check_resolved_goto_wpt(ctx: _Ctx, b: BehaviorSpec, resolved: dict) -> None:
+    def value(k):
+        return resolved[k][0] if k in resolved else b.args[k].value
+
+    def where(k):
+        if k in resolved:
+            sv = resolved[k][1]
+            return sv.file, sv.line, b.args[k].ref, resolved[k][2]
+        av = b.args[k]
+        return av.file or b.file, av.line or b.line, k, ""
+
+    w = Waypoint(value("wpt_x"), value("wpt_y"), int(b.args["wpt_units"].value),
+                 utm_zd=int(b.args["utm_zd"].value), utm_zc=int(b.args["utm_zc"].value))
+    for k in ("wpt_x", "wpt_y"):
+        problem = waypoint_problem(w, "x" if k == "wpt_x" else "y")
+        if problem:
+            f, ln, name, via = where(k)
+            ctx.error(problem + via, f, ln, name)
+            return
+
+
+def waypoint_problem(w: Waypoint, axis: str | None = None) -> str | None:
+    """Why a goto target cannot be flown to, or None: lat/lon in signed DDMM within +-90 /
+    +-180 degrees (spec 6.1), UTM inside a zone (spec 6.3), LMC metres finite. ``axis`` "x"
+    or "y" checks one coordinate. The engine asks this of a target a backseat moves."""
+    if w.units not in (0, 1, 2):
+        return f"wpt_units {w.units} is not 0 (LMC), 1 (UTM) or 2 (lat/lon)"
+    axes = ("x", "y") if axis is None else (axis,)
+    for a in axes:
+        v = w.x if a == "x" else w.y
+        if not math.isfinite(v):
+            return f"{v} is not a finite coordinate"
+        if w.units == 2:
+            p = check_ddmm(v, "longitude" if a == "x" else "latitude")
+            if p:
+                return p
+        elif w.units == 1:
+            lo, hi = (100_000.0, 900_000.0) if a == "x" else (0.0, 10_000_000.0)
+            if not lo <= v <= hi:
+                return (f"UTM {'easting' if a == 'x' else 'northing'} {v:g} m is outside a "
+                        f"zone ({lo:,.0f}-{hi:,.0f} m)")
+        elif abs(v) > _LMC_LIMIT_M:
+            return f"LMC {a} {v:g} m is farther than {_LMC_LIMIT_M:g} m from the origin"
+    if w.units == 1 and axis is None:
+        return check_utm(w.utm_zd, w.utm_zc)
+    return None
+
+
+# An LMC target beyond this is not on Earth (half the equator); a bound keeps the geodesy finite.
+_LMC_LIMIT_M = 2.0e7
 
 
 def _default_mafiles(mi: Path) -> Path:
@@ -618,8 +797,10 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
         if sd is None:
             ctx.not_in_table("sensor", av.file, av.line, name,
                              "; created as a user sensor" + _did_you_mean(name, table))
-        elif not sd.firmware:
-            ctx.not_in_table("sensor", av.file, av.line, name, " (augdrake models it)")
+        else:
+            if not sd.firmware:
+                ctx.not_in_table("sensor", av.file, av.line, name, " (augdrake models it)")
+            _check_unit_label(ctx, av, sd.unit, name)
 
     if not raw_behaviors:
         # a loadmission file (GliderDOS 'loadmission'): sensor lines only
@@ -631,6 +812,7 @@ def parse_mission(path, mafiles=None, autoexec=None, *, strict: bool = False,
     elif raw_behaviors[0].name != "abend":
         ctx.warn("abend is not the first behavior (it should have the highest priority)",
                  str(path), raw_behaviors[0].line)
+    _check_references(ctx, mission)
     _altimeter_checks(ctx, mission)
     mission.diagnostics = _in_line_order(ctx.diags)
     return mission
@@ -720,6 +902,8 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
     spec.args = args
     if rb.name == "goto_list" and spec.generated_ma is None:
         _goto_list_checks(ctx, spec, rb, f)
+    elif rb.name == "yo":
+        _yo_checks(ctx, args, f, rb)
     elif rb.name == "set_heading":
         hv = args["heading_value"]
         if hv.value == 1000.0:
@@ -732,13 +916,13 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
                 _check_utm_waypoint(ctx, args, xa, ya, f, rb, "wpt_x")
             else:
                 _check_utm_zone(ctx, args, f, rb)
-        elif int(args["wpt_units"].value) == 2:
-            for k, kind in (("wpt_x", "longitude"), ("wpt_y", "latitude")):
+        else:
+            w = Waypoint(args["wpt_x"].value, args["wpt_y"].value, int(args["wpt_units"].value))
+            for k, axis in (("wpt_x", "x"), ("wpt_y", "y")):
                 av = args[k]
-                if av.ref is None:
-                    p = check_ddmm(av.value, kind)
-                    if p:
-                        ctx.error(p, av.file or f, av.line or rb.line, k)
+                p = None if av.ref else waypoint_problem(w, axis)
+                if p:
+                    ctx.error(p, av.file or f, av.line or rb.line, k)
     for prefix in ("", "d_", "c_"):
         ub = args.get(prefix + "use_bpump")
         if ub is not None and ub.value == 0 and ub.origin != "default":
@@ -746,6 +930,22 @@ def _resolve_behavior(rb: _RawBehavior, mi: Path, mafiles: Path, ctx: _Ctx,
             ctx.info("autoballast (use_bpump 0) is not implemented; flying it as absolute "
                      "(mode 2) with the bpump_value", ub.file, ub.line, prefix + "use_bpump")
     return spec
+
+
+def _yo_checks(ctx: _Ctx, args: dict, f: str, rb: _RawBehavior) -> None:
+    """A dive target not below the climb target: spec 11.5, the dive half ends when m_depth >=
+    d_target_depth and the climb half when m_depth <= c_target_depth, so each half ends as soon
+    as it starts and the yo inflects in place, never diving (d_target_depth -11: 437
+    inflections in 30 min at 0.1 m, issue 23). The firmware flies it; a warning."""
+    d, c = args["d_target_depth"], args["c_target_depth"]
+    if d.ref or c.ref or d.value > c.value:
+        return
+    av = d if d.origin != "default" else c
+    where = " (above the surface)" if d.value < 0 else ""
+    ctx.warn(f"the dive target d_target_depth {d.value:g} m{where} is not deeper than the climb "
+             f"target c_target_depth {c.value:g} m: every dive and climb ends as it starts "
+             "(spec 11.5), so the yo inflects in place without diving",
+             av.file or f, av.line or rb.line, "d_target_depth" if av is d else "c_target_depth")
 
 
 def _arg_known(ctx: _Ctx, behavior: str, table: dict, name: str, av: ArgValue) -> bool:
@@ -847,11 +1047,10 @@ def _goto_list_checks(ctx, spec: BehaviorSpec, rb: _RawBehavior, f: str):
                                                int(args["utm_zd"].value),
                                                int(args["utm_zc"].value)))
                 continue
-            if units == 2:
-                bad = check_ddmm(xa.value, "longitude") or check_ddmm(ya.value, "latitude")
-                if bad:
-                    ctx.error(bad, xa.file, xa.line, f"wpt_x_{n}")
-                    continue
+            bad = waypoint_problem(Waypoint(xa.value, ya.value, units))
+            if bad:
+                ctx.error(bad, xa.file, xa.line, f"wpt_x_{n}")
+                continue
             spec.waypoints.append(Waypoint(xa.value, ya.value, units, xa.file, xa.line))
         if nw == 0 or not spec.waypoints:
             ctx.error("goto_list has no waypoints (give args_from_file or num_waypoints with "
