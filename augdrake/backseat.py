@@ -37,6 +37,7 @@ from pathlib import Path
 from .errors import InputError
 from .slocum.extctl import (ExtctlIni, ExtctlSession, ModeBits, Write, find_extctl_ini,
                             find_proglets_dat, load_extctl_ini, proglet_start_sensor)
+from .slocum.sane import check_value, check_write
 
 log = logging.getLogger("augdrake.backseat")
 
@@ -274,7 +275,8 @@ class BackseatEndpoint:
         self._eng = None
         self._log_file = open(log_file, "a") if log_file is not None else None
         self.session = ExtctlSession(ini, profile=profile, card_root=card_root,
-                                     write_root=write_root, on_log=self._log)
+                                     write_root=write_root, on_log=self._log,
+                                     check=self._check_write)
         self.link_up = False
         self._hi_sent = False           # this link-up's $HI reached a client
         self._was_connected = False
@@ -306,6 +308,15 @@ class BackseatEndpoint:
         if self._log_file is not None:
             self._log_file.write(f"{self._t:10.1f} {level:7s} {text}\n")
 
+    def _check_write(self, name: str, value: float) -> str | None:
+        """A ``$SW`` value the running mission cannot fly is refused (``$ER``), not applied:
+        the backseat is another computer, and no sentence of it may stop the glider."""
+        e = self.ini.by_name.get(name)
+        unit = e.units.lower() if e is not None else "X"
+        if self._eng is None:            # no mission yet (bytes arrive only in cycle hooks)
+            return check_value(value, unit)
+        return check_write(self._eng.mission, name, value, self._eng.s, unit)
+
     # ---------------------------------------------------------------- cycle hooks
     def before_cycle(self, eng, t: float) -> None:
         """Apply what the backseat sent since the last cycle (engine step 3)."""
@@ -317,20 +328,8 @@ class BackseatEndpoint:
             self._pump()                          # free-running: whatever arrived meanwhile
         finally:
             self._before = False
-        s = eng.s
-        mode = None
-        for w in self.session.take_pending():
-            if isinstance(w, Write):
-                eng.put(w.name, w.value)
-                if w.name == "u_mission_mode":
-                    mode = int(w.value)
-            elif isinstance(w, ModeBits):
-                if mode is None:
-                    clear = self.profile == "bsd" and s.get("u_mission_mode_clear", 0) != 0
-                    mode = 0 if clear else int(s.get("u_mission_mode", 0))
-                mode = w.apply(mode)
-                eng.put("u_mission_mode", float(mode))
-            self.stats.writes_applied += 1
+        self.stats.writes_applied += apply_pending(eng, self.session.take_pending(),
+                                                   self.profile)
 
     def after_cycle(self, eng, t: float) -> None:
         """Send this cycle's ``$SD`` and (lockstep) wait for the backseat's answer."""
@@ -511,6 +510,26 @@ class BackseatEndpoint:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def apply_pending(eng, items, profile: str) -> int:
+    """Queue a session's ``$SW`` writes and ``$MD`` mode bits on the engine for its next
+    cycle (step 3); returns how many. Mode bits build on a ``u_mission_mode`` written in the
+    same batch, else on the engine's (0 under the bsd dead-man clear, spec 18)."""
+    s = eng.s
+    mode = None
+    for w in items:
+        if isinstance(w, Write):
+            eng.put(w.name, w.value)
+            if w.name == "u_mission_mode":
+                mode = int(w.value)
+        elif isinstance(w, ModeBits):
+            if mode is None:
+                clear = profile == "bsd" and s.get("u_mission_mode_clear", 0) != 0
+                mode = 0 if clear else int(s.get("u_mission_mode", 0))
+            mode = w.apply(mode)
+            eng.put("u_mission_mode", float(mode))
+    return len(items)
 
 
 def make_transport(transport: str = "pty", *, port: int = 0, link=None):

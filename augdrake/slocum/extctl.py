@@ -23,6 +23,7 @@ import base64
 import binascii
 import fnmatch
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -31,6 +32,15 @@ from ..errors import InputError
 
 MAX_PACKET = 725                 # spec 17.3: packet_size <= 725
 FILE_CHUNK_RAW = 192             # 256 base64 characters per $FI chunk (spec 17.5)
+# Project rules for what a backseat may ask (the firmware's limits are not documented): a file
+# name part no longer than a Linux file system holds (NAME_MAX; the card itself is DOS 8.3,
+# spec 2), files up to 8 MiB each way (2.4 h at 9600 baud; config and log files are KiB), and
+# $MD words that fit the glider's 32-bit int.
+MAX_NAME = 255
+MAX_FILE = 8 * 1024 * 1024
+MAX_MODE = 2 ** 31 - 1
+_INT = re.compile(r"[+-]?[0-9]+\Z")
+_FLOAT = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?\Z")
 
 # ------------------------------------------------------------------------------ framing
 
@@ -387,10 +397,34 @@ class _Upload:
 
 
 def _safe_parts(text: str) -> list[str] | None:
+    """A backseat's relative path as parts, or None if it climbs out (``..``), is absolute or
+    has a part no file system can hold."""
     parts = [p for p in text.replace("\\", "/").split("/") if p not in ("", ".")]
-    if any(p == ".." for p in parts) or text.startswith(("/", "\\")):
+    if any(p == ".." or len(p.encode("latin-1")) > MAX_NAME for p in parts) or \
+            text.startswith(("/", "\\")):
         return None
     return parts
+
+
+def _inside(p: Path, roots) -> bool:
+    """Whether ``p`` (symlinks followed) lies in one of ``roots``: a link on the card must not
+    hand the backseat a file elsewhere."""
+    try:
+        real = p.resolve()
+        return any(real.is_relative_to(r.resolve()) for r in roots)
+    except (OSError, RuntimeError):          # a symlink loop
+        return False
+
+
+def _int_field(text: str) -> int | None:
+    """A decimal integer as the glider's C code reads it: digits only (not Python's
+    underscores or spaces), at most 20 of them."""
+    return int(text) if len(text) <= 20 and _INT.match(text) else None
+
+
+def _float_field(text: str) -> float | None:
+    """A decimal number (no 'inf', 'nan', underscores); may still overflow to inf."""
+    return float(text) if len(text) <= 64 and _FLOAT.match(text) else None
 
 
 def _clean(text: str, n: int = 60) -> str:
@@ -405,16 +439,20 @@ class ExtctlSession:
     ``card_root``: the mission's flight card (``$FR`` reads below it; no dir = the science
     ``config`` folder). ``write_root``: where ``$FW`` files go (``<write_root>/<dir>/<name>``,
     default dir ``logs``); None refuses writes. ``on_log(level, text)`` receives every event
-    ("debug" echoes of good sentences, "warning" for everything rejected)."""
+    ("debug" echoes of good sentences, "warning" for everything rejected). ``check(name,
+    value)``: why a ``$SW`` value must not reach the mission (``sane.check_write``), or None;
+    without it only non-finite values are refused."""
 
     def __init__(self, ini: ExtctlIni, *, profile: str = "bsd", card_root=None,
-                 write_root=None, on_log: Callable[[str, str], None] | None = None):
+                 write_root=None, on_log: Callable[[str, str], None] | None = None,
+                 check: Callable[[str, float], str | None] | None = None):
         self.ini = ini
         self.profile = profile
         self.newer = profile == "bsd"
         self.card_root = Path(card_root) if card_root is not None else None
         self.write_root = Path(write_root) if write_root is not None else None
         self.on_log = on_log or (lambda level, text: None)
+        self.check = check
         self.decoder = LineDecoder(max_line=2 * MAX_PACKET)
         self.out = bytearray()
         self.pending: list[Write | ModeBits] = []
@@ -528,13 +566,8 @@ class ExtctlSession:
             return self.error("empty SW")
         for pair in fields:
             i_txt, sep, v_txt = pair.partition(":")
-            try:
-                i = int(i_txt)
-                v = float(v_txt)
-            except ValueError:
-                self.error("bad SW pair", pair)
-                continue
-            if not sep or not math.isfinite(v):
+            i, v = _int_field(i_txt), _float_field(v_txt)
+            if not sep or i is None or v is None or not math.isfinite(v):
                 self.error("bad SW pair", pair)
                 continue
             e = self.ini.by_index.get(i)
@@ -542,6 +575,8 @@ class ExtctlSession:
                 self.error("unknown index", str(i))
             elif not e.writable:
                 self.error("index not writable", f"{i} {e.name}")
+            elif (why := self.check(e.name, e.coerce(v)) if self.check else None):
+                self.error("value refused", f"{i} {e.name}: {why}")
             else:
                 self.pending.append(Write(e.name, e.coerce(v)))
                 txt = e.format(v)
@@ -551,16 +586,19 @@ class ExtctlSession:
                 self.on_log(level, f"{e.name} = {txt} (next cycle)")
 
     def _on_MD(self, fields):
-        try:
-            mask, value = (int(f) for f in fields)
-        except ValueError:
-            return self.error("bad MD", ",".join(fields))
-        if mask < 0 or value < 0:
+        mask, value = (_int_field(f) for f in fields) if len(fields) == 2 else (None, None)
+        if mask is None or value is None or not (0 <= mask <= MAX_MODE and
+                                                 0 <= value <= MAX_MODE):
             return self.error("bad MD", ",".join(fields))
         self.pending.append(ModeBits(mask, value))
         self.on_log("info", f"u_mission_mode bits mask {mask} value {value} (next cycle)")
 
     # files -------------------------------------------------------------
+    def _card_folders(self) -> list[Path]:
+        """What the backseat may read: the flight card and its science config folders (one
+        of which may sit beside the card, spec 2)."""
+        return [self.card_root] + science_config_dirs(self.card_root)
+
     def _read_path(self, name: str, dirname: str | None) -> Path | None:
         if self.card_root is None:
             return None
@@ -572,8 +610,10 @@ class ExtctlSession:
             if dparts is None:
                 return None
             p = resolve_ci(self.card_root, dparts + parts)
-            return p if p is not None and p.is_file() else None
-        return _find_science_file(self.card_root, parts[0])
+            p = p if p is not None and p.is_file() else None
+        else:
+            p = _find_science_file(self.card_root, parts[0])
+        return p if p is not None and _inside(p, self._card_folders()) else None
 
     def _on_FR(self, fields):
         if not fields or not fields[0]:
@@ -581,12 +621,20 @@ class ExtctlSession:
         if len(fields) > 1 and not self.newer:
             return self.error("FR with a directory needs newer firmware")
         name = fields[0]
-        p = self._read_path(name, fields[1] if len(fields) > 1 else None)
-        if p is None:
-            self.error("file not found", name)
+        why, data = "file not found", None
+        try:
+            p = self._read_path(name, fields[1] if len(fields) > 1 else None)
+            if p is not None and p.stat().st_size > MAX_FILE:
+                why = "file too large"
+            elif p is not None:
+                data = p.read_bytes()
+        except OSError as e:                   # the card's trouble, not the mission's
+            why = f"cannot read file ({e.strerror or e})"
+        if data is None:
+            self.error(why, name)
             self.send("FI")
             return
-        self.download = _Download(name, p.read_bytes())
+        self.download = _Download(name, data)
         self.on_log("info", f"sending {p} ({len(self.download.data)} bytes)")
         if self.newer:
             self._next_chunk()
@@ -638,7 +686,8 @@ class ExtctlSession:
             return self.error("no writable card", fields[0])
         parts = _safe_parts(fields[0])
         dparts = _safe_parts(fields[1]) if len(fields) > 1 and self.newer else ["logs"]
-        if parts is None or len(parts) != 1 or dparts is None:
+        if parts is None or len(parts) != 1 or dparts is None or \
+                not _inside(self.write_root.joinpath(*dparts, parts[0]), [self.write_root]):
             return self.error("bad file name", ",".join(fields))
         path = self.write_root.joinpath(*dparts, parts[0])
         self.upload = _Upload(path)
@@ -653,6 +702,9 @@ class ExtctlSession:
             self.upload = None
             return self.error("bad base64 in FO: upload dropped")
         self.upload.chunks.append(chunk)
+        if sum(map(len, self.upload.chunks)) > MAX_FILE:
+            self.upload = None
+            return self.error("file too large: upload dropped")
         if self.newer:
             self.send("NEXT")
 
@@ -660,21 +712,27 @@ class ExtctlSession:
         if self.upload is None:
             return self.error("FC without FW")
         u, self.upload = self.upload, None
-        u.path.parent.mkdir(parents=True, exist_ok=True)
         data = b"".join(u.chunks)
-        u.path.write_bytes(data)
+        try:
+            u.path.parent.mkdir(parents=True, exist_ok=True)
+            u.path.write_bytes(data)
+        except OSError as e:                   # a folder of that name, a full disk, ...
+            return self.error("cannot write file", f"{u.path.name}: {e.strerror or e}")
         self.on_log("info", f"wrote {u.path} ({len(data)} bytes)")
 
     def _on_LS(self, fields):
         dirname = fields[0] if fields else ""
         pattern = fields[1] if len(fields) > 1 and fields[1] else "*"
         dparts = _safe_parts(dirname) if dirname else []
-        d = resolve_ci(self.card_root, dparts) if self.card_root and dparts is not None \
-            else None
-        if d is None or not d.is_dir():
-            return self.error("no such directory", dirname)
-        names = sorted(f"{p.name}:{p.stat().st_size}" for p in d.iterdir()
-                       if p.is_file() and fnmatch.fnmatch(p.name.lower(), pattern.lower()))
+        try:
+            d = resolve_ci(self.card_root, dparts) if self.card_root and dparts is not None \
+                else None
+            if d is None or not d.is_dir() or not _inside(d, [self.card_root]):
+                return self.error("no such directory", dirname)
+            names = sorted(f"{p.name}:{p.stat().st_size}" for p in d.iterdir()
+                           if p.is_file() and fnmatch.fnmatch(p.name.lower(), pattern.lower()))
+        except OSError as e:
+            return self.error("cannot list directory", f"{dirname}: {e.strerror or e}")
         limit = self.ini.packet_size - 6
         body = f"LS,{_clean(dirname)}"
         head = body
