@@ -174,6 +174,15 @@ class IniEntry:
             return f"{v:.15g}"
         return f"{v:.7g}"
 
+    def range_problem(self, v: float) -> str | None:
+        """Why ``v`` does not fit this entry's type (spec 17.3 value typing), or None: an int8
+        cannot hold 300, a float32 overflows past 3.4e38 (the BSD is told, not clamped)."""
+        if self.kind == "int8" and not -128 <= round(v) <= 127:
+            return f"{v:g} does not fit int8 ({self.units})"
+        if self.kind == "float32" and abs(v) > 3.4028234663852886e38:
+            return f"{v:g} overflows float32 ({self.units})"
+        return None
+
     def coerce(self, v: float) -> float:
         if self.kind == "int8":
             return float(max(-128, min(127, int(round(v)))))
@@ -575,7 +584,8 @@ class ExtctlSession:
                 self.error("unknown index", str(i))
             elif not e.writable:
                 self.error("index not writable", f"{i} {e.name}")
-            elif (why := self.check(e.name, e.coerce(v)) if self.check else None):
+            elif (why := e.range_problem(v) or
+                  (self.check(e.name, e.coerce(v)) if self.check else None)):
                 self.error("value refused", f"{i} {e.name}: {why}")
             else:
                 self.pending.append(Write(e.name, e.coerce(v)))

@@ -66,6 +66,18 @@ def _check_waypoint(b, arg: str, value: float, sensors: dict) -> str | None:
     return None
 
 
+def _check_angle(b, arg: str, value: float, sensors: dict) -> str | None:
+    """(X) arguments that are angles in the mode the behavior flies them in."""
+    if arg.endswith("pitch_value"):
+        # spec 12.2: use_pitch 2 and 3 take a pitch angle (rad); 1 a battery position
+        use = int(round(_arg_now(b, arg[:-len("pitch_value")] + "use_pitch", sensors)))
+        if use in (2, 3) and abs(value) > math.pi / 2:
+            return f"pitch {value:g} rad is beyond +-pi/2 (use_pitch {use})"
+    elif b.name == "set_heading" and arg == "heading_value":
+        return check_value(value, "rad")      # spec 11.9: every use_heading mode is in rad
+    return None
+
+
 def check_arg(profile, b, arg: str, value: float, sensors: dict) -> str | None:
     """Problem with ``value`` as behavior ``b``'s (a BehaviorSpec) b_arg ``arg``."""
     adef = profile.behaviors.get(b.name, {}).get(arg)
@@ -75,7 +87,7 @@ def check_arg(profile, b, arg: str, value: float, sensors: dict) -> str | None:
         why = check_value(value, b.args[arg].unit)
     if why is None and b.name == "goto_wpt" and arg in ("wpt_x", "wpt_y"):
         why = _check_waypoint(b, arg, value, sensors)
-    return why
+    return why or _check_angle(b, arg, value, sensors)
 
 
 def check_write(mission, name: str, value: float, sensors: dict, unit: str = "X") -> str | None:

@@ -97,7 +97,11 @@ LONG = "a" * 300
     ("SW,0:1e9", "$ER,value refused,0 u_mission_param_a: yo d_target_depth: 1e+09"),
     ("SW,3:9100", "$ER,value refused,3 u_mission_param_d: goto_wpt wpt_y: latitude 9100"),
     ("SW,2:-7075", "$ER,value refused,2 u_mission_param_c: goto_wpt wpt_x: longitude"),
-    ("SW,4:1e300", "$ER,value refused,4 sci_generic_a: 1e+300 is beyond"),
+    ("SW,4:1e300", "$ER,value refused,4 sci_generic_a: 1e+300 overflows float32"),
+    ("SW,4:2e10", "$ER,value refused,4 sci_generic_a: 2e+10 is beyond"),
+    ("SW,4:1e39", "$ER,value refused,4 sci_generic_a: 1e+39 overflows float32"),
+    ("SW,5:300", "$ER,value refused,5 sci_wants_surface: 300 does not fit int8"),
+    ("SW,5:-129", "$ER,value refused,5 sci_wants_surface: -129 does not fit int8"),
 ])
 def test_hostile_sentence_is_answered_and_the_mission_flies_on(tmp_path, body, reply):
     g = Glider(tmp_path)
@@ -177,3 +181,29 @@ def test_check_write_follows_the_args_that_read_a_parameter():
     # an unreferenced parameter: only its own unit's limits
     assert check_write(m, "u_mission_param_x", 1.0e9, s) is None
     assert check_write(m, "u_mission_param_x", -math.inf, s)
+
+
+def test_angles_are_checked_in_the_mode_they_are_flown(tmp_path):
+    """d_pitch_value is a pitch (rad) under d_use_pitch 3 and a battery position under 1 (spec
+    12.2); heading_value is an angle in every use_heading mode (11.9). Before, a servoed pitch
+    of 1e9 rad was flown as c_pitch 1e9."""
+    mi = MISSION.read_text().replace("d_pitch_value(X)       -0.4538",
+                                     "d_pitch_value(X)       1000004")
+    mi = mi.replace("behavior: prepare_to_dive", """behavior: set_heading
+    b_arg: use_heading(enum)     1
+    b_arg: heading_value(X) 1000005
+    b_arg: start_when(enum)     15
+    b_arg: stop_when(enum)      15
+    b_arg: when_secs(sec)        4
+behavior: prepare_to_dive""")
+    (tmp_path / "missions").mkdir()
+    (tmp_path / "missions" / "angles.mi").write_text(mi)
+    m = load_mission(tmp_path / "missions" / "angles.mi", profile="bsd")
+    s = {}
+    assert check_write(m, "u_mission_param_e", -0.5, s) is None
+    assert "pitch 2 rad is beyond +-pi/2 (use_pitch 3)" in check_write(m, "u_mission_param_e",
+                                                                     2.0, s)
+    assert "pitch 1e+09 rad" in check_write(m, "u_mission_param_e", 1.0e9, s)
+    assert check_write(m, "u_mission_param_f", 3.0, s) is None
+    assert "set_heading heading_value: 20 is beyond +-12.5664 rad" in check_write(
+        m, "u_mission_param_f", 20.0, s)
