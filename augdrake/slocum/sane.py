@@ -53,9 +53,16 @@ def _arg_now(b, arg: str, sensors: dict) -> float:
     return sensors.get(av.ref, 0.0) if av.ref else av.value
 
 
-def _check_waypoint(b, arg: str, value: float, sensors: dict) -> str | None:
-    """goto_wpt's target in its wpt_units (spec 6.1, 6.3, 11.4)."""
-    units = int(round(_arg_now(b, "wpt_units", sensors)))
+def _check_waypoint(b, arg: str, value: float, sensors: dict, units=None) -> str | None:
+    """goto_wpt's target in its wpt_units (spec 6.1, 6.3, 11.4). A new ``wpt_units``: the
+    target it would make of the current wpt_x/wpt_y."""
+    if arg == "wpt_units":
+        for xy in ("wpt_x", "wpt_y"):
+            why = _check_waypoint(b, xy, _arg_now(b, xy, sensors), sensors, round(value))
+            if why:
+                return f"with wpt_units {value:g}, {xy} {why}"
+        return None
+    units = int(round(_arg_now(b, "wpt_units", sensors))) if units is None else units
     if units == 2:
         return check_ddmm(value, "longitude" if arg == "wpt_x" else "latitude")
     if units == 1:
@@ -85,7 +92,7 @@ def check_arg(profile, b, arg: str, value: float, sensors: dict) -> str | None:
         why = check_value(value, adef.unit, lo=adef.lo, hi=adef.hi, choices=adef.choices)
     else:
         why = check_value(value, b.args[arg].unit)
-    if why is None and b.name == "goto_wpt" and arg in ("wpt_x", "wpt_y"):
+    if why is None and b.name == "goto_wpt" and arg in ("wpt_x", "wpt_y", "wpt_units"):
         why = _check_waypoint(b, arg, value, sensors)
     return why or _check_angle(b, arg, value, sensors)
 

@@ -207,3 +207,19 @@ behavior: prepare_to_dive""")
     assert check_write(m, "u_mission_param_f", 3.0, s) is None
     assert "set_heading heading_value: 20 is beyond +-12.5664 rad" in check_write(
         m, "u_mission_param_f", 20.0, s)
+
+
+def test_new_waypoint_units_are_checked_against_the_current_target(tmp_path):
+    """A backseat switching goto_wpt from LMC metres to DDMM (wpt_units by reference) with a
+    target of 5000 m east would aim at longitude 50 deg 00 min: fine; 7075 m is minutes 75."""
+    mi = MISSION.read_text().replace("wpt_units(enum)        2", "wpt_units(enum)  1000004")
+    (tmp_path / "missions").mkdir()
+    (tmp_path / "missions" / "units.mi").write_text(mi)
+    m = load_mission(tmp_path / "missions" / "units.mi", profile="bsd")
+    s = {"u_mission_param_c": 5000.0, "u_mission_param_d": 3000.0, "u_mission_param_e": 0.0}
+    assert check_write(m, "u_mission_param_e", 2.0, s) is None
+    s["u_mission_param_c"] = 7075.0
+    assert "with wpt_units 2, wpt_x longitude 7075: minutes 75" in \
+        check_write(m, "u_mission_param_e", 2.0, s)
+    assert check_write(m, "u_mission_param_e", 0.0, s) is None
+    assert "not one of the codes" in check_write(m, "u_mission_param_e", 7.0, s)
