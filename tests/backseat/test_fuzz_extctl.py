@@ -36,8 +36,27 @@ FUZZ = settings(max_examples=int(os.environ.get("AUGDRAKE_FUZZ_EXAMPLES", 100)),
                                        HealthCheck.too_slow])
 
 ORIGIN = (41.545, -70.69)
-MISSION = load_mission(EXAMPLES / "bsd_card" / "missions" / "bsd_yo.mi", profile="bsd")
-EXTCTL = load_extctl_ini(INI)
+# bsd_yo.mi with more of it steered by reference: the pitch, the waypoint units and a mode-bit
+# heading, so that the backseat reaches every kind of argument the checks know
+_MI = (EXAMPLES / "bsd_card" / "missions" / "bsd_yo.mi").read_text() \
+    .replace("d_pitch_value(X)       -0.4538", "d_pitch_value(X)       1000004") \
+    .replace("wpt_units(enum)        2", "wpt_units(enum)  1000005") \
+    .replace("behavior: prepare_to_dive", """behavior: set_heading
+    b_arg: use_heading(enum)     1
+    b_arg: heading_value(X) 1000006
+    b_arg: start_when(enum)     15
+    b_arg: stop_when(enum)      15
+    b_arg: when_secs(sec)        2
+behavior: prepare_to_dive""").replace("sensor: u_mission_param_d(X)   4133.3483", """\
+sensor: u_mission_param_d(X)   4133.3483
+sensor: u_mission_param_e(X)     -0.4538
+sensor: u_mission_param_f(X)           2
+sensor: u_mission_param_g(X)      1.5708""")
+# indices: mp 0-6 (u_mission_param_a..g), 7 u_mission_mode, os 8-9, is 10-17
+_INI = INI.read_text().replace("u_mission_param_d            # 3  waypoint latitude (DDMM)",
+                               "u_mission_param_d\nu_mission_param_e\nu_mission_param_f\n"
+                               "u_mission_param_g\nu_mission_mode")
+PARAMS = [f"u_mission_param_{c}" for c in "abcdefg"] + ["u_mission_mode"]
 
 # Numbers as a backseat might spell them: huge, tiny, inf/nan words, Python-only syntax, and
 # magnitudes that are legal for one sensor and absurd for another.
@@ -53,8 +72,7 @@ _B64 = ["aGVsbG8=", "###", "", "YWJj", "=", "QUJD" * 60]
 
 
 def _pair():
-    idx = st.sampled_from(["0", "1", "2", "3", "4", "5", "6", "13", "14", "64", "-1", "99",
-                           "9" * 30, "x", ""])
+    idx = st.integers(0, 18).map(str) | st.sampled_from(["64", "-1", "99", "9" * 30, "x", ""])
     return st.builds(lambda i, sep, v: f"{i}{sep}{v}", idx, st.sampled_from([":", "", "::"]),
                      st.sampled_from(_NUMBERS) | st.floats(allow_nan=True).map(repr))
 
@@ -83,10 +101,24 @@ def sentence(draw) -> bytes:
 def card(tmp_path_factory):
     root = tmp_path_factory.mktemp("fuzz_extctl")
     shutil.copytree(EXAMPLES / "bsd_card", root / "card")
+    (root / "card" / "missions" / "fuzz.mi").write_text(_MI)
+    (root / "card" / "science" / "config" / "extctl.ini").write_text(_INI)
     (root / "secret.txt").write_text("outside the card\n")
     os.symlink(root, root / "card" / "up")                   # a link out of the card
     (root / "out" / "science").mkdir(parents=True)
     return root
+
+
+_MISSIONS = {}
+
+
+def _mission(card: Path):
+    if card not in _MISSIONS:
+        m = load_mission(card / "card" / "missions" / "fuzz.mi", profile="bsd")
+        refs = {av.ref for b in m.behaviors for av in b.args.values() if av.ref}
+        assert refs == set(PARAMS[:7]), refs              # every parameter steers something
+        _MISSIONS[card] = m
+    return _MISSIONS[card]
 
 
 def _files(root: Path) -> set[str]:
@@ -98,8 +130,11 @@ def _files(root: Path) -> set[str]:
 @given(st.lists(sentence(), min_size=1, max_size=6))
 def test_no_backseat_sentence_escapes_or_stops_the_engine(card, sentences):
     before = _files(card)
-    eng = SlocumEngine(MISSION, origin_latlon=ORIGIN)
-    s = ExtctlSession(EXTCTL, card_root=card / "card", write_root=card / "out" / "science",
+    mission = _mission(card)
+    eng = SlocumEngine(mission, origin_latlon=ORIGIN)
+    ini = load_extctl_ini(card / "card" / "science" / "config" / "extctl.ini")
+    assert [e.name for e in ini.entries[:8]] == PARAMS
+    s = ExtctlSession(ini, card_root=card / "card", write_root=card / "out" / "science",
                       check=lambda n, v: check_write(eng.mission, n, v, eng.s))
     plant = CrudePlant(*ORIGIN)
     eng.step(0.0, plant.sensors())
@@ -112,9 +147,9 @@ def test_no_backseat_sentence_escapes_or_stops_the_engine(card, sentences):
         eng.step(t, plant.sensors())
         for line in s.take_output().decode("latin-1").splitlines():
             assert isinstance(parse_line(line), Sentence), line    # replies are well formed
-    for k in ("u_mission_param_a", "u_mission_param_b", "u_mission_param_c",
-              "u_mission_param_d", "u_mission_mode"):
+    for k in PARAMS:
         assert math.isfinite(eng.s[k]), k
+    assert all(math.isfinite(eng.s[k]) for k in ("c_pitch", "c_heading", "c_battpos", "c_fin"))
     assert _files(card) == before                             # nothing outside out/ changed
     for p in (card / "out").rglob("*"):
         assert p.resolve().is_relative_to((card / "out").resolve())
