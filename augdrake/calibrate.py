@@ -7,7 +7,7 @@ then fit the trim relation tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) to steady s
 first-order lag to the whole record, and the fin -> turn-rate gain.
 
 Dynamic mode: the 6-DOF model (augdrake.physics.glider) is driven with the measured battery,
-pump and fin histories (augdrake.validate.replay_dynamic) and its hull drag scale, lift slope
+pump and fin histories (augdrake.flightseries.replay_dynamic) and its hull drag scale, lift slope
 and neutral-buoyancy density are fitted to the same depth rate; the pitch-trim geometry (z_cg,
 battery mass, trim offset) comes from the static moment balance matched to T1, T2, T3.
 """
@@ -22,61 +22,17 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .errors import InputError
+from .flightseries import Series, depth_window, modelled_pitch, prepare, replay_dynamic, \
+    running_mean, steady_segments
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
-from .vehicles.flight_params import FlightModelParams, PitchSensor
+from .vehicles.flight_params import FlightModelParams
 from .vehicles.params import VehicleParams
 
 FIT_NAMES = {"cd0": "cd0", "mg": "glider_mass_kg", "vg": "glider_volume_m3",
              "eps": "compressibility_per_pa", "ah": "hull_lift_slope_per_rad"}
 _SCALE = {"cd0": 0.1, "glider_mass_kg": 1.0, "glider_volume_m3": 1e-3,
           "compressibility_per_pa": 1e-10, "hull_lift_slope_per_rad": 1.0}
-
-
-@dataclass
-class Series:
-    """A flight record prepared for the models (SI, corrected pitch, observed w)."""
-    data: FlightData
-    t: np.ndarray
-    p: np.ndarray
-    theta: np.ndarray      # corrected pitch
-    dV: np.ndarray         # pumped volume, m^3, + buoyant
-    d_b: np.ndarray        # battery, m
-    fin: np.ndarray
-    rho: np.ndarray
-    z: np.ndarray          # depth from pressure, m
-    w_obs: np.ndarray      # + up, m/s
-
-
-def prepare(data: FlightData, pitch_sensor: PitchSensor, rho0: float | None = None) -> Series:
-    theta = pitch_sensor.gain * data.pitch + pitch_sensor.offset_rad
-    rho = data.density
-    return Series(data=data, t=data.time, p=data.pressure, theta=theta, dV=data.pumped,
-                  d_b=data.battery, fin=data.fin, rho=rho,
-                  z=data.pressure / (np.nanmedian(rho) * 9.81),
-                  w_obs=data.depth_rate_up(rho0))
-
-
-def running_mean(x, t, window_s=60.0):
-    """Centred box mean over +-window/2 in time (NaN-aware)."""
-    ok = np.isfinite(x)
-    c = np.concatenate([[0.0], np.cumsum(np.where(ok, x, 0.0))])
-    n = np.concatenate([[0], np.cumsum(ok)])
-    lo = np.searchsorted(t, t - 0.5 * window_s)
-    hi = np.searchsorted(t, t + 0.5 * window_s, side="right")
-    cnt = n[hi] - n[lo]
-    out = (c[hi] - c[lo]) / np.maximum(cnt, 1)
-    out[cnt == 0] = np.nan
-    return out
-
-
-def depth_window(s: Series, zmin=10.0, zmax=None, min_pitch_deg=10.0):
-    """The steady-flight calibration window: zmin..zmax (default: 5 m above the deepest
-    point) and |pitch| > min_pitch_deg (excludes inflections and the surface)."""
-    if zmax is None:
-        zmax = np.nanmax(s.z) - 5.0
-    m = (s.z >= zmin) & (s.z <= zmax) & (np.abs(s.theta) > math.radians(min_pitch_deg))
-    return m & np.isfinite(s.w_obs) & np.isfinite(s.theta) & np.isfinite(s.dV)
 
 
 def steady_w(k: fm.FlightConstants, s: Series, theta=None):
@@ -122,23 +78,6 @@ def fit_steady_state(s: Series, mask, fp: FlightModelParams, fit=("cd0", "mg")):
                  "fitted": dict(zip(names, map(float, res.x)))}
 
 
-def _past_window_max(x, t, window_s):
-    """max of boolean x over [t - window, t]."""
-    c = np.concatenate([[0], np.cumsum(x.astype(int))])
-    lo = np.searchsorted(t, t - window_s)
-    return (c[np.arange(len(t)) + 1] - c[lo]) > 0
-
-
-def steady_segments(s: Series, settle_s=40.0, zmin=3.0, min_pitch_deg=10.0):
-    """Samples whose pump and battery have not moved in the last settle_s seconds."""
-    dt = np.gradient(s.t)
-    moving = ((np.abs(np.gradient(s.dV)) / dt > 0.5e-6)
-              | (np.abs(np.gradient(s.d_b)) / dt > 0.002 * 0.0254))
-    recent = _past_window_max(moving, s.t, settle_s)
-    return (~recent & (s.z > zmin) & (np.abs(s.theta) > math.radians(min_pitch_deg))
-            & np.isfinite(s.theta))
-
-
 def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     """tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) on the steady samples. When the battery is
     (nearly) collinear with the pump, as on gliders whose battery only flips between dive and
@@ -165,41 +104,6 @@ def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     rms = float(np.degrees(np.sqrt(np.mean((pred - s.theta[steady]) ** 2))))
     t4 = float(coef[3]) if with_pressure else 0.0
     return (float(coef[0]), float(coef[1]), float(coef[2]), t4), rms, int(y.size), note
-
-
-def modelled_pitch(k: fm.FlightConstants, s: Series, tau_pitch=None, tau_v=None):
-    """Pitch of the kinematic mode replayed from the actuators, started from the first
-    measured pitch: theta' = q, q' = ((target - theta)/tau_pitch - q)/tau_v as in
-    flight_derivatives, sampled exactly (matrix exponential) for the trim target linear
-    between samples, as the system sees first-order-hold inputs."""
-    from scipy.linalg import expm
-    tau_p = k.tau_pitch if tau_pitch is None else tau_pitch
-    tv = k.tau_v if tau_v is None else tau_v
-    target = fm.trim_pitch(fm.NUMPY, k, s.dV, s.d_b, s.p)
-    # Augmented [theta, q, target, d target/dt]: exp(M dt) maps a sample to the next.
-    M = np.zeros((4, 4))
-    M[0, 1] = 1.0
-    M[1, 0] = -1.0 / (tau_p * tv)
-    M[1, 1] = -1.0 / tv
-    M[1, 2] = 1.0 / (tau_p * tv)
-    M[2, 3] = 1.0
-    cache = {}
-    n = len(s.t)
-    th = np.empty(n)
-    th[0] = s.theta[0] if np.isfinite(s.theta[0]) else target[0]
-    x, q = float(th[0]), 0.0
-    dts = np.round(np.diff(s.t), 3)
-    for i in range(1, n):
-        dt = dts[i - 1]
-        E = cache.get(dt)
-        if E is None:
-            E = cache[dt] = expm(M * dt)[:2].tolist()
-        u0 = target[i - 1]
-        du = (target[i] - u0) / dt
-        x, q = (E[0][0] * x + E[0][1] * q + E[0][2] * u0 + E[0][3] * du,
-                E[1][0] * x + E[1][1] * q + E[1][2] * u0 + E[1][3] * du)
-        th[i] = x
-    return th
 
 
 def fit_pitch_lag(k: fm.FlightConstants, s: Series, mask):
@@ -373,7 +277,6 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     the hull drag scale, lift slope and neutral density (reference_density_kg_m3) are fitted
     by least squares to the depth rate in the calibration window.
     """
-    from .validate import replay_dynamic
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
     steady = steady_segments(s)

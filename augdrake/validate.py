@@ -8,119 +8,12 @@ mean, speed through water against the DVL where present, pitch RMS, per-cast med
 
 from __future__ import annotations
 
-import bisect
-import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .calibrate import Series, depth_window, modelled_pitch, prepare, running_mean, \
-    steady_segments
-from .physics import flight_model as fm
-from .physics import glider as phys
-from .physics.scalar import FLOAT
+from .flightseries import Series, depth_window, prepare, replay_dynamic, replay_kinematic, \
+    running_mean, steady_segments
 from .vehicles.params import VehicleParams
-
-
-def replay_kinematic(s: Series, v: VehicleParams) -> dict:
-    """Kinematic mode: pitch from the trim relation with its lag, speed from the steady glide
-    at that pitch, then the short velocity lag of flight_derivatives (exact first-order
-    filters between samples; the same model GliderFlightModel integrates)."""
-    k = fm.FlightConstants.from_params(v.flight_model, v.gravity_m_s2)
-    th = modelled_pitch(k, s)
-    al, U, w, _ = fm.steady_glide(fm.NUMPY, k, th, s.dV, s.p, s.rho)
-    a = np.exp(-np.diff(s.t) / k.tau_v)
-    return {"theta": th, "alpha": al, "U": _lag(U, a), "w_up": _lag(w, a)}
-
-
-def _lag(x, a):
-    """First-order lag y' = (x - y)/tau sampled exactly for x linear between samples
-    (a = exp(-dt/tau))."""
-    y = np.empty_like(x)
-    y[0] = x[0]
-    b = np.where(a < 1.0, (1.0 - a) / np.maximum(-np.log(np.maximum(a, 1e-300)), 1e-300), 1.0)
-    for i in range(1, len(x)):
-        # exact for a ramp: y1 = a y0 + (1-a) x0 + (1 - b) (x1 - x0), b = (1-a)/(dt/tau)
-        y[i] = a[i - 1] * y[i - 1] + (1.0 - a[i - 1]) * x[i - 1] + (1.0 - b[i - 1]) * (
-            x[i] - x[i - 1])
-    return y
-
-
-class _Inputs:
-    """Linear interpolation of the measured actuator histories at any time."""
-
-    def __init__(self, t, *cols):
-        self.t = t.tolist()
-        self.cols = [np.asarray(c, dtype=float).tolist() for c in cols]
-        self.n = len(self.t)
-
-    def __call__(self, tq):
-        i = min(max(bisect.bisect_right(self.t, tq) - 1, 0), self.n - 2)
-        t0, t1 = self.t[i], self.t[i + 1]
-        f = min(max((tq - t0) / (t1 - t0), 0.0), 1.0)
-        return [c[i] + f * (c[i + 1] - c[i]) for c in self.cols]
-
-
-def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
-                   input_step_s=None) -> dict:
-    """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped)
-    and fin, with the measured density (times 1 - eps p for the hull compression, which the
-    6-DOF model has no term for), started at rest at the first pitch.
-
-    lateral=False integrates the exact vertical-plane subsystem (x, z, theta, u, w, q with
-    the lateral states at zero and the fin neutral): the roll mode makes the full model stiff
-    (~10x the cost) and the fin moves heading, not the vertical flight, so calibration uses it.
-    """
-    c = phys.GliderConstants.from_params(v)
-    eps = v.flight_model.compressibility_per_pa
-    ballast = -s.dV
-    # Hull compression scales the displaced volume: the buoyancy rho g V0 (1 - eps p) is the
-    # 6-DOF buoyancy at density rho (1 - eps p). (As ballast it would sit at the tank, ahead
-    # of the CB, and pitch the glider nose-down with depth.) The 1e-4 relative change of
-    # the water mass and the dynamic pressure this also implies is negligible.
-    rho_eff = s.rho * (1.0 - eps * s.p)
-    fin_series = s.fin if lateral else np.zeros_like(s.fin)
-    if input_step_s:
-        # Calibration speed-up: actuator histories resampled to a coarser step (fewer input
-        # kinks for the error control); outputs stay on the data time base.
-        tt = np.arange(s.t[0], s.t[-1] + input_step_s, input_step_s)
-        inp = _Inputs(tt, *(np.interp(tt, s.t, c_) for c_ in (s.d_b, ballast, fin_series,
-                                                                rho_eff)))
-    else:
-        inp = _Inputs(s.t, s.d_b, ballast, fin_series, rho_eff)
-    zero = (0.0, 0.0, 0.0)
-    th0 = float(s.theta[0]) if np.isfinite(s.theta[0]) else 0.0
-    x0 = np.zeros(12)
-    x0[2] = s.z[0]
-    x0[4] = th0
-    if lateral:
-        def rhs(t, x):
-            db, vb, fin, rho = inp(t)
-            return phys.glider_derivatives(FLOAT, c, x.tolist(), db, vb, fin, 0.0, zero, rho)
-        y0, method = x0, "LSODA"
-    else:
-        idx = (0, 2, 4, 6, 8, 10)
-
-        def rhs(t, y):
-            db, vb, fin, rho = inp(t)
-            x = [y[0], 0.0, y[1], 0.0, y[2], 0.0, y[3], 0.0, y[4], 0.0, y[5], 0.0]
-            d = phys.glider_derivatives(FLOAT, c, x, db, vb, 0.0, 0.0, zero, rho)
-            return [d[i] for i in idx]
-        y0, method = x0[list(idx)], "RK45"
-    sol = solve_ivp(rhs, (s.t[0], s.t[-1]), y0, t_eval=s.t, rtol=rtol, atol=1e-7,
-                    max_step=10.0, method=method)
-    if not sol.success:
-        raise RuntimeError(f"6-DOF replay failed: {sol.message}")
-    if lateral:
-        X = sol.y
-    else:
-        X = np.zeros((12, sol.y.shape[1]))
-        X[list(idx)] = sol.y
-    phi, th = X[3], X[4]
-    u, vv, w = X[6], X[7], X[8]
-    zdot = -np.sin(th) * u + np.cos(th) * np.sin(phi) * vv + np.cos(th) * np.cos(phi) * w
-    return {"theta": th, "alpha": -np.arctan2(w, u), "U": np.sqrt(u * u + vv * vv + w * w),
-            "w_up": -zdot, "state": X}
 
 
 def replay(s: Series, v: VehicleParams, mode: str) -> dict:

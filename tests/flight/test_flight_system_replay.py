@@ -8,12 +8,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from augdrake.calibrate import prepare, running_mean
+from augdrake.flightseries import prepare, running_mean
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.physics import flight_model as fm
 from augdrake.physics.scalar import FLOAT
 from augdrake.systems.flight_model import GliderFlightModel
-from augdrake.validate import replay_kinematic
+from augdrake.flightseries import replay_kinematic
 from augdrake.vehicles.params import DATA_DIR, load_vehicle
 
 pytestmark = pytest.mark.slow
