@@ -189,13 +189,66 @@ def read_flight_csv(path: str | Path, *, default_density: float | None = None) -
         notes.append("no battery-position column: battery fixed at 0")
     if "fin" not in out:
         notes.append("no fin column: fin fixed at 0")
+    heading = np.full(n, np.nan)
+    if "heading" in out:
+        heading, n_bad = repair_heading(t, out["heading"])
+        if n_bad:
+            notes.append(f"{found['heading']}: {n_bad} rows interpolated the long way across "
+                         "north (0/2 pi) when the file was made; re-interpolated the short way")
     return FlightData(
         path=f, time=t, pressure=filled("pressure"), pitch=filled("pitch"),
         pumped=filled("pumped"), battery=filled("battery", 0.0), fin=filled("fin", 0.0),
-        heading=out.get("heading", np.full(n, np.nan)), roll=filled("roll", 0.0),
+        heading=heading, roll=filled("roll", 0.0),
         depth=filled("depth") if "depth" in out else filled("pressure") / (1025 * 9.81),
         density=filled("density", default_density),
         speed_dvl=out.get("speed_dvl"), columns=found, notes=notes)
+
+
+# A heading step faster than this (rad/s, 11.5 deg/s) between two rows is suspect: the
+# fastest real turns in the developers' four records are ~0.18 rad/s over one 1 s row.
+_SWEEP_RATE = 0.2
+# The two engineering records either side of north lie within this of it (rad): 4 s of the
+# fastest turn; a sweep's interpolated rows lie farther away.
+_NEAR_NORTH = 0.5
+
+
+def repair_heading(t, h):
+    """Heading with the rows that were interpolated the long way across north removed and
+    refilled the short way. The developers' CSVs put the engineering heading (~4 s records)
+    on the CTD time base by plain linear interpolation, so between records at 6.2 and 0.1 rad
+    the rows sweep through south at ~1.5 rad/s and a turning record loses its turns when
+    unwrapped. Signature: a run of fast steps of one sign (real wraps are single steps of
+    nearly 2 pi) whose raw values span more than pi; its rows away from north are dropped
+    and refilled from the unwrapped rest. Returns (heading in [0, 2 pi), gaps filled; rows replaced)."""
+    h = np.asarray(h, dtype=float)
+    ok = np.flatnonzero(np.isfinite(h))
+    if ok.size < 3:
+        return _interp_gaps(t, h) if ok.size else h.copy(), 0
+    hv, tv = h[ok], t[ok]
+    d = np.diff(hv)
+    # A real wrap is one step between two rows near north, 2 pi - 2 _NEAR_NORTH or more.
+    fast = (np.abs(d) / np.diff(tv) > _SWEEP_RATE) & (np.abs(d) < 2 * (math.pi - _NEAR_NORTH))
+    bad = np.zeros(hv.size, dtype=bool)
+    i = 0
+    while i < d.size:
+        if not fast[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < d.size and fast[j + 1] and np.sign(d[j + 1]) == np.sign(d[i]):
+            j += 1
+        a, b = i, j + 1                  # the run's first and last rows
+        if abs(hv[b] - hv[a]) > math.pi:
+            run = np.arange(a, b + 1)
+            north = np.minimum(np.mod(hv[run], 2 * math.pi),
+                               2 * math.pi - np.mod(hv[run], 2 * math.pi))
+            bad[run[1:-1]] = True
+            bad[run[north > _NEAR_NORTH]] = True
+        i = j + 1
+    # Gaps (and the dropped rows) filled like the other columns, on the unwrapped angle.
+    keep = ~bad
+    out = np.mod(np.interp(t, tv[keep], np.unwrap(hv[keep])), 2 * math.pi)
+    return out, int(bad.sum())
 
 
 def _interp_gaps(t, x):
