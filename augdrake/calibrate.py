@@ -4,7 +4,8 @@ Kinematic mode, as the published steady-state calibration (gliderflight): with t
 (sensor-corrected) pitch, fit C_D0 and m_g (or V_g, eps) so that the steady-glide vertical
 velocity matches the depth rate -dP/dt/(rho g) in least squares over the calibration window;
 then fit the trim relation tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) to steady segments, its
-first-order lag to the whole record, and the fin -> turn-rate gain.
+first-order lag to the whole record, and the turn law (fin -> turn rate, with its roll-induced
+dive/climb asymmetry) to the heading where the fin moves.
 
 Dynamic mode: the 6-DOF model (augdrake.physics.glider) is driven with the measured battery,
 pump and fin histories (augdrake.flightseries.replay_dynamic) and its hull drag scale, lift slope
@@ -118,25 +119,62 @@ def fit_pitch_lag(k: fm.FlightConstants, s: Series, mask):
     return math.exp(r.x), math.degrees(math.sqrt(r.fun))
 
 
-def fit_turn(k: fm.FlightConstants, s: Series, mask):
-    """psi' = K U (fin - fin0): linear regression of the smoothed heading rate on U fin."""
+# Below this spread of the (30 s smoothed) fin angle the turn law is not identifiable: the
+# heading changes then come from currents and compass error, not the rudder.
+MIN_FIN_SPREAD_RAD = math.radians(1.0)
+
+
+@dataclass
+class TurnFit:
+    gain: float | None         # K
+    gain_alpha: float | None   # K_a (roll-induced, dive/climb asymmetric)
+    fin0: float | None
+    r: float | None            # correlation of modelled and measured turn rate
+    note: str = ""
+
+
+def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
+    """psi' = (K + K_a alpha) U (fin - fin0) (flight_model.turn_rate) by linear regression
+    of the 30 s smoothed heading rate: first K and fin0 on [U fin, U], then K and K_a on
+    [U e, U alpha e], e = fin - fin0. Parameters the data do not excite are left out (None)
+    with a note: all of them when the fin hardly moves, K_a when the fin moves on dives or
+    on climbs only (alpha then only takes one sign)."""
     hd = s.data.heading
-    ok = np.isfinite(hd)
-    if ok.sum() < 100 or not np.isfinite(s.fin).any():
-        return None
-    psi = np.unwrap(np.interp(s.t, s.t[ok], hd[ok]))
+    if not np.isfinite(hd).any():
+        return TurnFit(None, None, None, None, "no heading column: turn law not fitted")
+    psi = np.unwrap(hd)   # the reader fills gaps and undoes long-way interpolation
     rate = running_mean(np.gradient(psi) / np.gradient(s.t), s.t, 30.0)
-    U = steady_w(k, s)[1]
+    al, U, _, _ = steady_w(k, s)
     fin_s = running_mean(s.fin, s.t, 30.0)
     sel = mask & np.isfinite(rate) & np.isfinite(fin_s) & (U > 0.05)
     if sel.sum() < 50:
-        return None
+        return TurnFit(None, None, None, None, f"only {int(sel.sum())} samples in the window: "
+                       "turn law not fitted")
+    spread = float(np.std(fin_s[sel]))
+    if spread < MIN_FIN_SPREAD_RAD:
+        return TurnFit(None, None, None, None,
+                       f"fin nearly constant in the window (std {math.degrees(spread):.2f} deg "
+                       f"< {math.degrees(MIN_FIN_SPREAD_RAD):.0f}): turn gain and fin "
+                       "neutral not identifiable, base vehicle's values kept")
     A = np.column_stack([U[sel] * fin_s[sel], U[sel]])
     (K, c), *_ = np.linalg.lstsq(A, rate[sel], rcond=None)
-    pred = A @ np.array([K, c])
+    fin0 = float(np.clip(-c / K, -0.5, 0.5)) if K != 0 else 0.0
+    e = U[sel] * (fin_s[sel] - fin0)
+    dive, climb = sel & (s.theta < 0), sel & (s.theta > 0)
+    note = ""
+    if min(np.std(fin_s[dive]) if dive.any() else 0.0,
+           np.std(fin_s[climb]) if climb.any() else 0.0) < MIN_FIN_SPREAD_RAD:
+        Ka = None
+        pred = K * e
+        note = ("fin moves on dives or on climbs only: the dive/climb turn asymmetry (K_a) "
+                "is not identifiable, base vehicle's value kept")
+    else:
+        B = np.column_stack([e, al[sel] * e])
+        (K, Ka), *_ = np.linalg.lstsq(B, rate[sel], rcond=None)
+        pred = B @ np.array([K, Ka])
+        Ka = float(Ka)
     r = float(np.corrcoef(pred, rate[sel])[0, 1])
-    fin0 = float(-c / K) if K != 0 else 0.0
-    return float(K), float(np.clip(fin0, -0.5, 0.5)), r
+    return TurnFit(float(K), Ka, fin0, r, note)
 
 
 @dataclass
@@ -147,7 +185,7 @@ class KinematicFit:
     trim_n: int
     trim_note: str
     lag_rms_deg: float
-    turn_r: float | None
+    turn: TurnFit
     notes: list = field(default_factory=list)
 
 
@@ -173,12 +211,12 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
     tau, lag_rms = fit_pitch_lag(k, s, deep)
     fitted = dataclasses.replace(fitted, pitch_time_constant_s=tau)
     turn = fit_turn(k, s, win)
-    turn_r = None
-    if turn is not None:
-        K, fin0, turn_r = turn
-        fitted = dataclasses.replace(fitted, turn_gain_per_m=K, fin_neutral_rad=fin0)
-    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn_r,
-                        list(data.notes))
+    if turn.gain is not None:
+        fitted = dataclasses.replace(fitted, turn_gain_per_m=turn.gain,
+                                     fin_neutral_rad=turn.fin0)
+    if turn.gain_alpha is not None:
+        fitted = dataclasses.replace(fitted, turn_gain_alpha_per_m_rad=turn.gain_alpha)
+    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn, list(data.notes))
 
 
 # ------------------------------------------------------------------------------------------

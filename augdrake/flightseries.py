@@ -125,7 +125,20 @@ def replay_kinematic(s: Series, v: VehicleParams) -> dict:
     th = modelled_pitch(k, s)
     al, U, w, _ = fm.steady_glide(fm.NUMPY, k, th, s.dV, s.p, s.rho)
     a = np.exp(-np.diff(s.t) / k.tau_v)
-    return {"theta": th, "alpha": al, "U": _lag(U, a), "w_up": _lag(w, a)}
+    U = _lag(U, a)
+    rate = _lag(fm.turn_rate(fm.NUMPY, k, s.fin, U, al), np.exp(-np.diff(s.t) / k.tau_turn))
+    return {"theta": th, "alpha": al, "U": U, "w_up": _lag(w, a),
+            "psi": _start_heading(s) + _integral(rate, s.t)}
+
+
+def _start_heading(s: Series) -> float:
+    ok = np.flatnonzero(np.isfinite(s.data.heading))
+    return float(s.data.heading[ok[0]]) if ok.size else 0.0
+
+
+def _integral(x, t):
+    """Running trapezoidal integral of x over t, 0 at t[0]."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))])
 
 
 def _lag(x, a):
@@ -188,6 +201,7 @@ def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
     x0 = np.zeros(12)
     x0[2] = s.z[0]
     x0[4] = th0
+    x0[5] = _start_heading(s)
     if lateral:
         def rhs(t, x):
             db, vb, fin, rho = inp(t)
@@ -211,10 +225,11 @@ def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
     else:
         X = np.zeros((12, sol.y.shape[1]))
         X[list(idx)] = sol.y
+        X[5] = x0[5]
     phi, th = X[3], X[4]
     u, vv, w = X[6], X[7], X[8]
     zdot = -np.sin(th) * u + np.cos(th) * np.sin(phi) * vv + np.cos(th) * np.cos(phi) * w
     return {"theta": th, "alpha": -np.arctan2(w, u), "U": np.sqrt(u * u + vv * vv + w * w),
-            "w_up": -zdot, "state": X}
+            "w_up": -zdot, "psi": X[5], "roll": phi, "state": X}
 
 

@@ -3,11 +3,14 @@
 Both modes are driven by the measured actuator histories (battery, pumped volume, fin) and
 the measured in-situ density and pressure; nothing measured about the glider's own motion
 (pitch, depth rate) goes in. Reported: vertical-velocity RMS raw and after a 60 s running
-mean, speed through water against the DVL where present, pitch RMS, per-cast medians.
+mean, speed through water against the DVL where present, pitch RMS, per-cast medians, and
+turning (turn-rate error on dives and climbs apart, heading RMS within casts).
 """
 
 from __future__ import annotations
 
+
+import math
 
 import numpy as np
 
@@ -58,6 +61,47 @@ def metrics(s: Series, sim: dict, *, zmin=10.0, zmax=None, casts=None) -> dict:
     out["pitch_n"] = int(steady.sum())
     if casts is not None:
         out["casts"] = per_cast(s, sim, casts, win)
+        out.update(turn_metrics(s, sim, casts, win))
+    return out
+
+
+def _slope(t, x):
+    return float(np.polyfit(t - t[0], x, 1)[0])
+
+
+def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
+    """Turning, cast by cast in the window: the mean turn rate (slope of the unwrapped
+    heading, deg/s, + to starboard) measured and modelled, the RMS of their difference on
+    dives and on climbs apart, and the heading RMS with the model re-anchored to the measured
+    heading at each cast's first window sample (the heading error a cast accrues; a whole
+    record's integrated heading drifts without bound)."""
+    hd = s.data.heading
+    keys = ("turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
+            "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s",
+            "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts")
+    out = dict.fromkeys(keys)
+    if "psi" not in sim or not np.isfinite(hd).any():
+        return out
+    psi_obs = np.unwrap(np.nan_to_num(hd))
+    psi_mod = np.unwrap(sim["psi"])
+    rates = {1: [], -1: []}
+    herr = []
+    for t0, t1, direction in casts:
+        sel = np.flatnonzero(win & (s.t >= t0) & (s.t < t1))
+        if sel.size < min_samples:
+            continue
+        t = s.t[sel]
+        rates[direction].append((_slope(t, psi_obs[sel]), _slope(t, psi_mod[sel])))
+        herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
+    for d, name in ((1, "dive"), (-1, "climb")):
+        if rates[d]:
+            r = np.degrees(np.array(rates[d]))
+            out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])
+            out[f"turn_rate_obs_{name}_deg_s"] = float(np.mean(r[:, 0]))
+            out[f"turn_rate_model_{name}_deg_s"] = float(np.mean(r[:, 1]))
+    if herr:
+        out["heading_rms_deg"] = math.degrees(_rms(np.concatenate(herr)))
+    out["turn_casts"] = len(rates[1]) + len(rates[-1])
     return out
 
 

@@ -93,10 +93,13 @@ def run(args) -> int:
              f"trim: T1={p.pitch_t1_per_m3:.0f}/m3 T2={p.pitch_t2_per_m:.2f}/m "
              f"T3={p.pitch_t3:.4f} T4={p.pitch_t4_per_pa:.3g}/Pa rms={kf.trim_rms_deg:.2f} deg "
              f"(n={kf.trim_n}); lag tau={p.pitch_time_constant_s:.1f} s "
-             f"(rms {kf.lag_rms_deg:.2f} deg); turn K={p.turn_gain_per_m:.3f} "
-             f"fin0={p.fin_neutral_rad:.4f} r={kf.turn_r}"]
-    if kf.trim_note:
-        lines.append("note: " + kf.trim_note)
+             f"(rms {kf.lag_rms_deg:.2f} deg)",
+             f"turn: K={p.turn_gain_per_m:.3f}/m K_a={p.turn_gain_alpha_per_m_rad:.3f}/m/rad "
+             f"fin0={p.fin_neutral_rad:.4f} rad"
+             + (f" r={kf.turn.r:.2f}" if kf.turn.r is not None else "")]
+    for note in (kf.trim_note, kf.turn.note):
+        if note:
+            lines.append("note: " + note)
     vehicle = dataclasses.replace(base, flight_model=p, model="kinematic")
     if args.mode == "dynamic":
         df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0)

@@ -72,6 +72,8 @@ class FlightConstants:
     # floats at the surface instead of climbing out of the water; 0 = none (the default, e.g. for
     # calibration on submerged data). The plant sets the hull radius, as the 6-DOF model does.
     surface_band: float = 0.0
+    # Roll-induced share of the turn (rad/s per (m/s rad rad)); see turn_rate.
+    k_turn_alpha: float = 0.0
 
     @staticmethod
     def from_params(p: FlightModelParams, gravity: float = GRAVITY) -> "FlightConstants":
@@ -82,7 +84,8 @@ class FlightConstants:
             t1=p.pitch_t1_per_m3, t2=p.pitch_t2_per_m, t3=p.pitch_t3, t4=p.pitch_t4_per_pa,
             tau_pitch=p.pitch_time_constant_s, k_turn=p.turn_gain_per_m,
             fin0=p.fin_neutral_rad, tau_turn=p.turn_time_constant_s,
-            tau_v=p.velocity_time_constant_s, grav=gravity)
+            tau_v=p.velocity_time_constant_s, grav=gravity,
+            k_turn_alpha=p.turn_gain_alpha_per_m_rad)
 
     def replace(self, **kw) -> "FlightConstants":
         d = dict(self.__dict__)
@@ -139,9 +142,16 @@ def trim_pitch(m, k: FlightConstants, pumped_m3, battery_m, pressure_pa):
     return m.atan2(k.t1 * pumped_m3 + k.t2 * battery_m + k.t3 + k.t4 * pressure_pa, 1.0)
 
 
-def turn_rate(m, k: FlightConstants, fin_rad, speed):
-    """Steady heading rate (rad/s, + to starboard) for fin angle ``fin_rad`` at speed U."""
-    return k.k_turn * speed * (fin_rad - k.fin0)
+def turn_rate(m, k: FlightConstants, fin_rad, speed, alpha=0.0):
+    """Steady heading rate (rad/s, + to starboard) for fin angle ``fin_rad`` at speed U and
+    angle of attack alpha (same sign as the pitch): psi' = (K + K_a alpha) U (fin - fin0).
+
+    K is the rudder's yaw. The fin also rolls the glider (roll ~ fin), and a rolled glider's
+    lift L ~ U^2 alpha has a horizontal share L sin(phi) that turns the path at
+    L sin(phi) / (m U) ~ U alpha (fin - fin0). alpha flips sign between dive and climb, so
+    this share adds to the rudder's turn on one and subtracts on the other: the dive/climb
+    asymmetry of a spiral (issue 22: 0.96 deg/s on dives, 0.26 on climbs at one fin angle)."""
+    return (k.k_turn + k.k_turn_alpha * alpha) * speed * (fin_rad - k.fin0)
 
 
 def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad, thrust_n,
@@ -188,10 +198,10 @@ def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad,
 
     th_trim = trim_pitch(m, k, pumped, battery_m, pressure_pa)
     theta_dot_t = (th_trim - theta) / k.tau_pitch
-    # psi' is lagged toward K U (fin - fin0): body r_t = psi'_t cos(theta) (phi ~ 0), the
-    # turn lag tau_turn acts on r itself.
+    # psi' is lagged toward its steady turn rate: body r_t = psi'_t cos(theta) (phi ~ 0),
+    # the turn lag tau_turn acts on r itself.
     q_t = theta_dot_t
-    r_t = turn_rate(m, k, fin_rad, U) * ct
+    r_t = turn_rate(m, k, fin_rad, U, al) * ct
     tv = k.tau_v
     return euler_kinematics(R, sf, cf, st, ct, u, v, w, p, q, r) + (
             (u_t - u) / tv, (v_t - v) / tv, (w_t - w) / tv,

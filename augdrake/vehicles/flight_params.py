@@ -41,8 +41,12 @@ class FlightModelParams:
     pitch_t4_per_pa: float = 0.0
     # Pitch follows the trim value through this first-order lag.
     pitch_time_constant_s: float = field(default=10.0, metadata=check(gt=0))
-    # Turn rate psi' = K U (fin - fin0), first order with its own lag.
+    # Turn rate psi' = (K + K_a alpha) U (fin - fin0), first order with its own lag; K_a is
+    # the roll-induced turn (lift tilted by the fin's roll), which gives dives and climbs
+    # different turn rates (alpha changes sign). physics.flight_model.turn_rate.
     turn_gain_per_m: float = field(default=1.0, metadata=check(doc="K, rad/s per (m/s * rad)"))
+    turn_gain_alpha_per_m_rad: float = field(default=0.0, metadata=check(
+        doc="K_a, rad/s per (m/s * rad * rad of angle of attack)"))
     fin_neutral_rad: float = field(default=0.0, metadata=check(min=-0.5, max=0.5))
     turn_time_constant_s: float = field(default=5.0, metadata=check(gt=0))
     # The imposed velocities and body rates relax toward the steady-glide values with this

@@ -42,6 +42,12 @@ def test_comet_kinematic_mode_targets(shared_data):
     assert abs(m["speed_bias_cm_s"]) < 2.0
     assert m["pitch_rms_deg"] <= 2.0
     assert len(m["casts"]) >= 30
+    # Turning (the heading autopilot holds course: per-cast turn rates of ~0.1 deg/s). The
+    # fitted law: 0.068 / 0.114 deg/s RMS error on dives / climbs, 8.7 deg heading RMS.
+    assert kf.turn.gain_alpha is not None and kf.turn.r > 0.6
+    assert m["turn_casts"] >= 30
+    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
+    assert m["heading_rms_deg"] <= 10.0
 
 
 @pytest.mark.parametrize("name", ["comet", "comet_dynamic"])
