@@ -223,7 +223,58 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
 # Dynamic (6-DOF) mode
 # ------------------------------------------------------------------------------------------
 
-def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams) -> VehicleParams:
+@dataclass(frozen=True)
+class DynamicBounds:
+    """What keeps the 6-DOF calibration physical (issue 22: an earlier fit leaned on a drag
+    scale of 3.0, a moment coefficient of flipped sign and a 10.4 kg battery to compensate
+    each other). Documented in the README's "Calibration" section as well.
+
+    - drag_scale: hull drag against the drag area the kinematic fit measured (1 = the 6-DOF
+      hull polar has the kinematic C_D0 S, polar_from_kinematic); the two models split lift
+      and drag differently, not by more than this factor.
+    - cm_per_rad: the 6-DOF model has one pitching moment, M_H = 1/2 rho A_h U^2 C_M alpha
+      about the CB, so C_M lumps the hull's Munk moment (destabilizing: C_M > 0, the paper's
+      hull-only 0.63) and the moment of the lift about the CB (the wings and the hull's
+      crossflow lift act aft of the CB on a Slocum: stabilizing, C_M < 0). Its physical range
+      is [-C_L x_cp, Munk]: at most the inviscid Munk value 2 (m_w - m_u) / (rho A_h) (2.6
+      for the field vehicle; viscous flow only lowers it), at least all the lift (cl_per_rad)
+      at lift_centre_aft_max of the hull length behind the CB (1/6: 0.25 m on a 1.5 m hull,
+      about where a Slocum's wings sit). A sign "flip" against the paper's 0.63 is the lift
+      moment winning, not an error; a value beyond either end is.
+    - battery_fraction: the moving pack stays within this factor of the base vehicle's
+      (field: 7.8 kg, the paper's eq. 18; a Slocum G2 pitch pack is 9 kg at most).
+    - cg_below_cb_m: a Slocum's metacentric height is millimetres (static roll/pitch
+      stiffness; Graver 2005: 5-7 mm).
+    - density_kg_m3: the neutral density within this of the kinematic fit's m_g / V_g (which
+      the depth rate fixes to ~0.01 kg/m^3): +-1 kg/m^3 is +-70 g of buoyancy on comet.
+    """
+    drag_scale: tuple = (0.5, 2.0)
+    lift_centre_aft_max: float = 1.0 / 6.0
+    battery_fraction: tuple = (0.5, 1.2)
+    cg_below_cb_m: tuple = (0.002, 0.02)
+    density_kg_m3: float = 1.0
+
+
+BOUNDS = DynamicBounds()
+
+
+def _clip(x, lo_hi):
+    return float(min(max(x, lo_hi[0]), lo_hi[1]))
+
+
+def munk_cm(v: VehicleParams, rho: float) -> float:
+    """Inviscid Munk moment coefficient of the hull, 2 (m_w - m_u) / (rho A_h), from the
+    vehicle's added masses: M = (m_w - m_u) U^2 sin(alpha) cos(alpha) = 1/2 rho A_h U^2 C_M
+    alpha at small alpha."""
+    from .physics.glider import GliderConstants
+    c = GliderConstants.from_params(v)
+    m = v.mass.hull_mass_kg + v.mass.battery_mass_kg + v.mass.neutral_ballast_mass_kg
+    aw, au = (c.a_w, c.a_u) if c.added_explicit else (c.a_w * m, c.a_u * m)
+    return 2.0 * (aw - au) / (rho * math.pi * v.hull.radius_m ** 2)
+
+
+def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams,
+                              bounds: DynamicBounds = BOUNDS) -> VehicleParams:
     """6-DOF parameters consistent with a kinematic calibration: total mass m_g, neutral
     density m_g / V_g, and the static pitch balance tan(theta) = -x_g / z_g matched to the
     trim relation (T1 -> z_cg, T2 -> battery mass, T3 -> trim offset)."""
@@ -232,8 +283,10 @@ def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams) -> Veh
     x_w = base.ballast.x0_m
     z_g = x_w * rho / (m * fp.pitch_t1_per_m3) if fp.pitch_t1_per_m3 > 0 else \
         base.mass.cg_below_cb_m
+    z_g = _clip(z_g, bounds.cg_below_cb_m)
     m_s = -fp.pitch_t2_per_m * m * z_g
-    if not 0.5 < m_s < 0.5 * m:  # T2 fixed at 0 or implausible: keep the base battery
+    lo, hi = (f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
+    if not lo <= m_s <= hi:  # T2 fixed (not identifiable) or implausible: the base battery
         m_s = base.mass.battery_mass_kg
     dx = -fp.pitch_t3 * z_g
     # The neutral ballast water is folded into the hull (m_w0 = 0): with m_w0 > 0 it would
@@ -252,9 +305,11 @@ class DynamicFit:
     mse: float
     fitted: dict
     pitch_bias_deg: float
+    notes: list = field(default_factory=list)
 
 
-def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehicleParams:
+def _match_trim(s: Series, v: VehicleParams, target, steady, sim, battery_range, cm_range,
+                bounds: DynamicBounds = BOUNDS) -> VehicleParams:
     """One Newton-like step of the 6-DOF trim geometry toward the kinematic trim relation and
     the measured pitch. In a steady glide z_g W sin(theta) + x_g W cos(theta) = M_h, so
 
@@ -263,7 +318,7 @@ def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehiclePara
     (C_M lumps hull, wing and Munk moments). The replayed pitch is regressed like the
     measured one to rescale z_cg (T1), the battery mass (T2) and shift the trim offset (T3);
     the pitch residual's dependence on U^2 alpha (the speed changes with depth in
-    stratified water) corrects C_M."""
+    stratified water) corrects C_M. Every step is clipped to the bounds."""
     sub = dataclasses.replace(s, theta=sim["theta"])
     (t1, t2, t3, _), _, _, note = fit_trim(sub, steady, t2_prior=target[1])
     T1, T2, T3 = target
@@ -277,16 +332,18 @@ def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehiclePara
     e = np.tan(s.theta[steady]) - np.tan(th)
     A = np.column_stack([s.dV[steady], np.ones(e.size), X])
     dcm = float(np.linalg.lstsq(A, e, rcond=None)[0][2])
-    z_g = mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0)
+    z_g = _clip(mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0),
+                bounds.cg_below_cb_m)
     m_s = mp.battery_mass_kg
     if not note and T2 != 0 and t2 != 0:
-        m_s = float(np.clip(m_s * T2 / t2, 0.5, 0.5 * (mp.hull_mass_kg + m_s)))
+        m_s = _clip(m_s * T2 / t2, battery_range)
     dx = mp.trim_offset_x_m + (t3 - T3) * z_g
     total = mp.hull_mass_kg + mp.battery_mass_kg
     return dataclasses.replace(
         v, mass=dataclasses.replace(mp, cg_below_cb_m=z_g, battery_mass_kg=m_s,
                                     hull_mass_kg=total - m_s, trim_offset_x_m=dx),
-        hull_hydrodynamics=dataclasses.replace(h, cm_per_rad=h.cm_per_rad + dcm))
+        hull_hydrodynamics=dataclasses.replace(
+            h, cm_per_rad=_clip(h.cm_per_rad + dcm, cm_range)))
 
 
 def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> VehicleParams:
@@ -305,38 +362,96 @@ def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> 
         h, drag_scale=ds, cd_alpha2_per_rad2=cd2, cl_per_rad=max(cl, 0.5), cl_per_rad2=0.0))
 
 
+class _Replayer:
+    """The vertical-plane replay used by the calibration, every failure (the Euler
+    singularity when a trial geometry pitches the glider vertical, an integrator that gives
+    up) turned into a one-line InputError that says which stage and trial values failed."""
+
+    def __init__(self, s: Series, file: str, input_step_s: float):
+        self.s, self.file, self.step, self.count = s, file, input_step_s, 0
+
+    def __call__(self, v: VehicleParams, stage: str) -> dict:
+        self.count += 1
+        try:
+            sim = replay_dynamic(self.s, v, rtol=1e-4, lateral=False,
+                                 input_step_s=self.step)
+        except (RuntimeError, ArithmeticError) as e:   # EulerSingularityError is one
+            raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}): "
+                             f"{str(e).splitlines()[0]}", file=self.file) from None
+        if not np.all(np.isfinite(sim["w_up"])):
+            raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}): the "
+                             "replay diverged (non-finite velocity)", file=self.file)
+        return sim
+
+
+def _trial(v: VehicleParams) -> str:
+    return (f"drag_scale {v.hull_hydrodynamics.drag_scale:.3g}, C_M "
+            f"{v.hull_hydrodynamics.cm_per_rad:.3g}, z_cg {v.mass.cg_below_cb_m * 1e3:.2f} mm, "
+            f"battery {v.mass.battery_mass_kg:.2f} kg, rho_ref "
+            f"{v.reference_density_kg_m3:.2f} kg/m^3")
+
+
+def _fit_trim_geometry(s, v, target, sel, replay, ranges, bounds, iters, tol_deg):
+    """Iterate _match_trim until the steady-segment pitch RMS changes by less than tol_deg
+    in a step (the stopping test; the first steps can overshoot, so a worse step does not
+    stop it); returns the best (vehicle, rms_deg), the iterations and whether it converged."""
+    best, prev = None, None
+    for i in range(iters):
+        sim = replay(v, "trim-geometry fit")
+        rms = float(np.degrees(np.sqrt(np.mean((sim["theta"] - s.theta)[sel] ** 2))))
+        if best is None or rms < best[0]:
+            best = (rms, v)
+        if prev is not None and abs(prev - rms) < tol_deg:
+            return best[1], best[0], i + 1, True
+        prev = rms
+        v = _match_trim(s, v, target, sel, sim, *ranges, bounds)
+    return best[1], best[0], iters, False
+
+
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
-                      zmin=10.0, zmax=None, rho0=None, max_nfev=4, trim_iters=7) -> DynamicFit:
+                      zmin=10.0, zmax=None, rho0=None, bounds: DynamicBounds = BOUNDS,
+                      trim_iters=8, trim_tol_deg=0.02, xtol=2e-3, max_nfev=30,
+                      input_step_s=2.0) -> DynamicFit:
     """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
 
     fp is a kinematic calibration of the same record; it gives the glider density,
     compressibility, the starting polar and the trim relation. The trim geometry (z_cg,
-    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments, then
-    the hull drag scale, lift slope and neutral density (reference_density_kg_m3) are fitted
-    by least squares to the depth rate in the calibration window.
+    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments until
+    the pitch RMS improves by less than trim_tol_deg per step; then the hull drag scale and
+    neutral density are fitted by least squares to the depth rate in the calibration window,
+    stopping when a step changes them by less than xtol (relative to their scales: 0.2 on
+    the drag scale, 0.05 kg/m^3); max_nfev is only a guard, and hitting it is reported. All
+    parameters stay within ``bounds`` (DynamicBounds). The replays resample the actuators to
+    input_step_s (the pump moves at ~40 cc/s: 2 s keeps its ramps).
     """
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
+    if win.sum() < 50:
+        raise InputError(f"only {int(win.sum())} samples in the calibration window; too few "
+                         "for the 6-DOF fit", file=data.path)
     steady = steady_segments(s)
     trim_sel = steady & win if (steady & win).sum() > 100 else steady
-    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp), fp)
+    replay = _Replayer(s, data.path, input_step_s)
+    battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
+    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds), fp)
+    cm_range = (-v.hull_hydrodynamics.cl_per_rad * bounds.lift_centre_aft_max
+                * v.hull.length_m, munk_cm(v, float(np.nanmedian(s.rho))))
+    v = dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
+        v.hull_hydrodynamics, cm_per_rad=_clip(v.hull_hydrodynamics.cm_per_rad, cm_range)))
+    ds0 = v.hull_hydrodynamics.drag_scale
     target = (fp.pitch_t1_per_m3, fp.pitch_t2_per_m, fp.pitch_t3)
-
-    def replay(vv):
-        return replay_dynamic(s, vv, rtol=1e-4, lateral=False)
-
-    # The z_cg / C_M updates interact and can overshoot at first: iterate, keep the best.
-    best = None
-    for i in range(trim_iters):
-        sim = replay(v)
-        rms = float(np.sqrt(np.mean((sim["theta"] - s.theta)[trim_sel] ** 2)))
-        if best is not None and i >= 3 and rms > 0.95 * best[0]:
-            break
-        if best is None or rms < best[0]:
-            best = (rms, v)
-        v = _match_trim(s, v, target, trim_sel, sim)
-    v = best[1]
+    v, trim_rms, n_trim, trim_ok = _fit_trim_geometry(
+        s, v, target, trim_sel, replay, (battery_range, cm_range), bounds, trim_iters,
+        trim_tol_deg)
+    notes = [] if trim_ok else [f"trim geometry: pitch RMS still improving after {n_trim} "
+                                f"steps (best {trim_rms:.2f} deg)"]
     h0 = v.hull_hydrodynamics
+    pinned = [n for n, x, r in (("cm_per_rad", h0.cm_per_rad, cm_range),
+                                ("cg_below_cb_m", v.mass.cg_below_cb_m, bounds.cg_below_cb_m),
+                                ("battery_mass_kg", v.mass.battery_mass_kg, battery_range))
+              if x <= r[0] or x >= r[1]]
+    if pinned:
+        notes.append(f"trim geometry at a bound (DynamicBounds): {', '.join(pinned)}")
 
     # Drag scale and neutral density only: they set the speed, and leave the pitch (matched
     # above) nearly alone; the lift slope would move alpha and with it the pitch moments.
@@ -346,14 +461,24 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                                    reference_density_kg_m3=float(x[1]))
 
     def resid(x):
-        return (replay(vehicle(x))["w_up"] - s.w_obs)[win]
+        return (replay(vehicle(x), "drag/density fit")["w_up"] - s.w_obs)[win]
 
-    x0 = np.array([h0.drag_scale, v.reference_density_kg_m3])
+    rho_k = fp.glider_mass_kg / fp.glider_volume_m3
+    lo = [bounds.drag_scale[0] * ds0, rho_k - bounds.density_kg_m3]
+    hi = [bounds.drag_scale[1] * ds0, rho_k + bounds.density_kg_m3]
+    x0 = np.clip([h0.drag_scale, v.reference_density_kg_m3], lo, hi)
     # Relative steps of 1e-2 (1e-5 on the density) stay well above the integrator's noise.
     res = least_squares(resid, x0, x_scale=[0.2, 0.05], diff_step=[1e-2, 1e-5],
-                        bounds=([0.05, 950.0], [20.0, 1090.0]), max_nfev=max_nfev)
+                        bounds=(lo, hi), xtol=xtol, ftol=1e-4, max_nfev=max_nfev)
+    if res.status == 0:
+        notes.append(f"drag/density fit stopped at its guard of {max_nfev} evaluations "
+                     "without meeting the stopping test")
+    at_bound = [n for n, x, a, b in zip(("drag_scale", "reference_density_kg_m3"), res.x,
+                                        lo, hi) if min(x - a, b - x) < 1e-6 * abs(x)]
+    if at_bound:
+        notes.append(f"at a bound (DynamicBounds): {', '.join(at_bound)}")
     v = vehicle(res.x)
-    sim = replay(v)
+    sim = replay(v, "final replay")
     pb = float(np.degrees(np.nanmean(sim["theta"][win] - s.theta[win])))
     r = (sim["w_up"] - s.w_obs)[win]
     hh = v.hull_hydrodynamics
@@ -364,4 +489,6 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "cg_below_cb_m": v.mass.cg_below_cb_m,
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
-                       "nfev": int(res.nfev)}, pb)
+                       "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
+                       "nfev": int(res.nfev), "replays": replay.count}, pb,
+                      notes + [f"drag/density fit: {res.message}"])

@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
+from .physics import compiled
 from .physics import glider as phys
 from .physics.scalar import FLOAT
 from .vehicles.flight_params import PitchSensor
@@ -169,6 +170,28 @@ class _Inputs:
         return [c[i] + f * (c[i + 1] - c[i]) for c in self.cols]
 
 
+def _derivatives(c):
+    """glider_derivatives(x, battery, ballast, fin, rho) with no thrust and no current: the
+    numba-compiled float path when available (the same source, tests/core/
+    test_compiled_physics.py; ~20x cheaper per call), else the Python float path. The
+    compiled one has no Euler check, so it is made here, with the physics' own error."""
+    zero = (0.0, 0.0, 0.0)
+    if compiled.enabled():
+        fast = compiled.compile_module(phys, ["glider_derivatives"],
+                                       stripped=["check_euler"])["glider_derivatives"]
+        rec = compiled.as_record(c)
+        cur = np.zeros(3)
+
+        def deriv(x, db, vb, fin, rho):
+            phys.check_euler(FLOAT, x[4], math.cos(x[4]))
+            return fast(rec, x, db, vb, fin, 0.0, cur, rho)
+        return deriv
+
+    def deriv(x, db, vb, fin, rho):
+        return phys.glider_derivatives(FLOAT, c, list(x), db, vb, fin, 0.0, zero, rho)
+    return deriv
+
+
 def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
                    input_step_s=None) -> dict:
     """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped)
@@ -196,35 +219,42 @@ def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
                                                                 rho_eff)))
     else:
         inp = _Inputs(s.t, s.d_b, ballast, fin_series, rho_eff)
-    zero = (0.0, 0.0, 0.0)
     th0 = float(s.theta[0]) if np.isfinite(s.theta[0]) else 0.0
     x0 = np.zeros(12)
     x0[2] = s.z[0]
     x0[4] = th0
     x0[5] = _start_heading(s)
+    deriv = _derivatives(c)
     if lateral:
         def rhs(t, x):
             db, vb, fin, rho = inp(t)
-            return phys.glider_derivatives(FLOAT, c, x.tolist(), db, vb, fin, 0.0, zero, rho)
+            return deriv(x, db, vb, fin, rho)
         y0, method = x0, "LSODA"
     else:
-        idx = (0, 2, 4, 6, 8, 10)
+        idx = np.array([0, 2, 4, 6, 8, 10])
+        x = np.zeros(12)
 
         def rhs(t, y):
             db, vb, fin, rho = inp(t)
-            x = [y[0], 0.0, y[1], 0.0, y[2], 0.0, y[3], 0.0, y[4], 0.0, y[5], 0.0]
-            d = phys.glider_derivatives(FLOAT, c, x, db, vb, 0.0, 0.0, zero, rho)
-            return [d[i] for i in idx]
-        y0, method = x0[list(idx)], "RK45"
+            x[idx] = y
+            return np.asarray(deriv(x, db, vb, 0.0, rho))[idx]
+        y0, method = x0[idx], "RK45"
     sol = solve_ivp(rhs, (s.t[0], s.t[-1]), y0, t_eval=s.t, rtol=rtol, atol=1e-7,
                     max_step=10.0, method=method)
     if not sol.success:
         raise RuntimeError(f"6-DOF replay failed: {sol.message}")
+    # The integrator can step across theta = +-90 deg without an evaluation close enough
+    # for check_euler; past it the Euler angles mean nothing.
+    over = np.flatnonzero(np.abs(sol.y[4 if lateral else 2]) >= 0.5 * math.pi)
+    if over.size:
+        raise phys.EulerSingularityError(
+            f"pitch passed +-90 deg at t = {s.t[over[0]] - s.t[0]:.0f} s into the record: "
+            "Euler-angle kinematics are singular there (the glider flew vertically)")
     if lateral:
         X = sol.y
     else:
         X = np.zeros((12, sol.y.shape[1]))
-        X[list(idx)] = sol.y
+        X[idx] = sol.y
         X[5] = x0[5]
     phi, th = X[3], X[4]
     u, vv, w = X[6], X[7], X[8]

@@ -106,6 +106,7 @@ def run(args) -> int:
         vehicle = df.vehicle
         lines.append("dynamic: " + " ".join(f"{k}={v:.5g}" for k, v in df.fitted.items())
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")
+        lines.extend("note: " + n for n in df.notes)
     from pathlib import Path
     vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
                                   description=f"{args.mode} flight model calibrated on "
@@ -114,7 +115,12 @@ def run(args) -> int:
     argv = [Path(a).name if a in (args.data, args.out) else a for a in sys.argv[1:]]
     if not argv or argv[0] != "calibrate":  # called as a library, not from the shell
         argv = ["calibrate", Path(args.data).name]
-    header = "".join(f"# {ln}\n" for ln in [f"augdrake {' '.join(argv)}"] + lines)
+    import numpy as np
+    rho = data.density[np.isfinite(data.density)]
+    fitted_on = (f"fitted on {Path(args.data).name}: {len(data)} samples, in-situ density "
+                 f"{np.median(rho):.1f} kg/m^3 (median; {rho.min():.1f}-{rho.max():.1f})"
+                 + (f", depth rate from rho0 = {args.rho0:g} kg/m^3" if args.rho0 else ""))
+    header = "".join(f"# {ln}\n" for ln in [f"augdrake {' '.join(argv)}", fitted_on] + lines)
     with open(args.out, "w") as f:
         f.write(header)
         yaml.safe_dump(config.to_dict(vehicle), f, sort_keys=False)

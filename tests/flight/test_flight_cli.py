@@ -18,6 +18,10 @@ def test_calibrate_writes_vehicle_and_validate_reports_json(shared_data, tmp_pat
     v = load_vehicle(str(out))
     assert v.model == "kinematic" and v.name == "sebastian"
     assert v.flight_model.glider_volume_m3 == pytest.approx(58.68e-3, abs=0.05e-3)
+    head = out.read_text().splitlines()[:6]
+    assert any(ln.startswith("# fitted on sebastian-2014-204_ctd.csv") and "kg/m^3" in ln
+               for ln in head)
+    assert any(ln.startswith("# turn: K=") for ln in head)
     assert (tmp_path / "plots" / "vertical_speed_kinematic.png").stat().st_size > 10000
     assert (tmp_path / "plots" / "pitch_kinematic.png").exists()
     capsys.readouterr()
@@ -29,6 +33,8 @@ def test_calibrate_writes_vehicle_and_validate_reports_json(shared_data, tmp_pat
     assert m["speed_rms_cm_s"] is None  # sebastian has no DVL
     assert 0 < m["w_rms60_cm_s"] < 1.0 and m["pitch_rms_deg"] < 2.0
     assert len(m["casts"]) >= 10
+    assert m["turn_casts"] >= 10 and 0 <= m["turn_rate_err_dive_deg_s"] < 0.5
+    assert 0 < m["heading_rms_deg"] < 30
     assert {c["direction"] for c in m["casts"]} == {1, -1}
 
 
