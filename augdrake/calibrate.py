@@ -274,26 +274,41 @@ def munk_cm(v: VehicleParams, rho: float) -> float:
 
 
 def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams,
-                              bounds: DynamicBounds = BOUNDS) -> VehicleParams:
+                              bounds: DynamicBounds = BOUNDS,
+                              t2_identified: bool = False) -> VehicleParams:
     """6-DOF parameters consistent with a kinematic calibration: total mass m_g, neutral
     density m_g / V_g, and the static pitch balance tan(theta) = -x_g / z_g matched to the
-    trim relation (T1 -> z_cg, T2 -> battery mass, T3 -> trim offset)."""
+    trim relation: T1 = x_w rho / (m z_g) (pumped volume at the tank, x_w ahead of the CB),
+    T2 = -m_s / (m z_g) (battery), T3 -> trim offset.
+
+    With the base vehicle's tank lever, T1 gives z_g and T2 then the battery mass. When T2
+    was measured (the battery moves on its own, pitch-servo gliders) and the battery that
+    implies is outside the bounds, the battery is held at the nearest bound and z_g and the
+    tank lever follow from T2 and T1 instead (tank lever kept within the hull's front half):
+    the pitch gains of both actuators are then kept, which the glider's pitch needs."""
     m = fp.glider_mass_kg
     rho = m / fp.glider_volume_m3
     x_w = base.ballast.x0_m
-    z_g = x_w * rho / (m * fp.pitch_t1_per_m3) if fp.pitch_t1_per_m3 > 0 else \
-        base.mass.cg_below_cb_m
+    t1, t2 = fp.pitch_t1_per_m3, fp.pitch_t2_per_m
+    z_g = x_w * rho / (m * t1) if t1 > 0 else base.mass.cg_below_cb_m
     z_g = _clip(z_g, bounds.cg_below_cb_m)
-    m_s = -fp.pitch_t2_per_m * m * z_g
+    m_s = -t2 * m * z_g
     lo, hi = (f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
-    if not lo <= m_s <= hi:  # T2 fixed (not identifiable) or implausible: the base battery
-        m_s = base.mass.battery_mass_kg
+    ballast = base.ballast
+    if not lo <= m_s <= hi:
+        if t2_identified and t2 < 0 and t1 > 0:
+            m_s = _clip(m_s, (lo, hi))
+            z_g = _clip(-m_s / (t2 * m), bounds.cg_below_cb_m)
+            x_w = _clip(t1 * m * z_g / rho, (0.1 * base.hull.length_m, 0.5 * base.hull.length_m))
+            ballast = dataclasses.replace(base.ballast, x0_m=x_w)
+        else:   # T2 held at a prior (not identifiable) or implausible: the base battery
+            m_s = base.mass.battery_mass_kg
     dx = -fp.pitch_t3 * z_g
     # The neutral ballast water is folded into the hull (m_w0 = 0): with m_w0 > 0 it would
     # sit at the tank, ahead of the CB, and the static balance above would not hold.
     mass = dataclasses.replace(base.mass, hull_mass_kg=m - m_s, neutral_ballast_mass_kg=0.0,
                                battery_mass_kg=m_s, cg_below_cb_m=z_g, trim_offset_x_m=dx)
-    return dataclasses.replace(base, mass=mass, model="dynamic",
+    return dataclasses.replace(base, mass=mass, ballast=ballast, model="dynamic",
                                reference_density_kg_m3=m / fp.glider_volume_m3,
                                flight_model=fp)
 
@@ -411,7 +426,7 @@ def _fit_trim_geometry(s, v, target, sel, replay, ranges, bounds, iters, tol_deg
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
                       zmin=10.0, zmax=None, rho0=None, bounds: DynamicBounds = BOUNDS,
                       trim_iters=8, trim_tol_deg=0.02, xtol=2e-3, max_nfev=30,
-                      input_step_s=2.0) -> DynamicFit:
+                      input_step_s=2.0, t2_identified=False) -> DynamicFit:
     """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
 
     fp is a kinematic calibration of the same record; it gives the glider density,
@@ -419,10 +434,11 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     battery mass, trim offset, C_M) is matched to the measured pitch on steady segments until
     the pitch RMS improves by less than trim_tol_deg per step; then the hull drag scale and
     neutral density are fitted by least squares to the depth rate in the calibration window,
-    stopping when a step changes them by less than xtol (relative to their scales: 0.2 on
-    the drag scale, 0.05 kg/m^3); max_nfev is only a guard, and hitting it is reported. All
+    stopping when a step changes them by less than xtol (relative, on the drag scale over its
+    kinematic value and the density in kg/m^3 about 1); max_nfev is only a guard, and hitting it is reported. All
     parameters stay within ``bounds`` (DynamicBounds). The replays resample the actuators to
-    input_step_s (the pump moves at ~40 cc/s: 2 s keeps its ramps).
+    input_step_s (the pump moves at ~40 cc/s: 2 s keeps its ramps). t2_identified: the
+    kinematic fit measured the battery gain T2 (no trim note), see dynamic_vehicle_from_trim.
     """
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
@@ -433,7 +449,7 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     trim_sel = steady & win if (steady & win).sum() > 100 else steady
     replay = _Replayer(s, data.path, input_step_s)
     battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
-    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds), fp)
+    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds, t2_identified), fp)
     cm_range = (-v.hull_hydrodynamics.cl_per_rad * bounds.lift_centre_aft_max
                 * v.hull.length_m, munk_cm(v, float(np.nanmedian(s.rho))))
     v = dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
@@ -455,26 +471,30 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
 
     # Drag scale and neutral density only: they set the speed, and leave the pitch (matched
     # above) nearly alone; the lift slope would move alpha and with it the pitch moments.
-    def vehicle(x):
-        hh = dataclasses.replace(h0, drag_scale=float(x[0]))
-        return dataclasses.replace(v, hull_hydrodynamics=hh,
-                                   reference_density_kg_m3=float(x[1]))
-
-    def resid(x):
-        return (replay(vehicle(x), "drag/density fit")["w_up"] - s.w_obs)[win]
-
+    # Fitted as z = (drag_scale / ds0, 1 + (rho_ref - rho_k) / 1 kg/m^3), both ~1, so the
+    # relative step test (|dz| < xtol (xtol + |z|)) means 0.2 % of the drag and 0.002 kg/m^3
+    # of density (in raw units the 1000 kg/m^3 would swallow any drag step).
     rho_k = fp.glider_mass_kg / fp.glider_volume_m3
-    lo = [bounds.drag_scale[0] * ds0, rho_k - bounds.density_kg_m3]
-    hi = [bounds.drag_scale[1] * ds0, rho_k + bounds.density_kg_m3]
-    x0 = np.clip([h0.drag_scale, v.reference_density_kg_m3], lo, hi)
-    # Relative steps of 1e-2 (1e-5 on the density) stay well above the integrator's noise.
-    res = least_squares(resid, x0, x_scale=[0.2, 0.05], diff_step=[1e-2, 1e-5],
-                        bounds=(lo, hi), xtol=xtol, ftol=1e-4, max_nfev=max_nfev)
+
+    def vehicle(z):
+        hh = dataclasses.replace(h0, drag_scale=float(z[0] * ds0))
+        return dataclasses.replace(v, hull_hydrodynamics=hh,
+                                   reference_density_kg_m3=float(rho_k + z[1] - 1.0))
+
+    def resid(z):
+        return (replay(vehicle(z), "drag/density fit")["w_up"] - s.w_obs)[win]
+
+    lo = [bounds.drag_scale[0], 1.0 - bounds.density_kg_m3]
+    hi = [bounds.drag_scale[1], 1.0 + bounds.density_kg_m3]
+    z0 = np.clip([h0.drag_scale / ds0, 1.0 + v.reference_density_kg_m3 - rho_k], lo, hi)
+    # Steps of 1 % of the drag and 0.01 kg/m^3 stay well above the integrator's noise.
+    res = least_squares(resid, z0, diff_step=[1e-2, 1e-2], bounds=(lo, hi), xtol=xtol,
+                        ftol=1e-6, gtol=1e-8, max_nfev=max_nfev)
     if res.status == 0:
         notes.append(f"drag/density fit stopped at its guard of {max_nfev} evaluations "
                      "without meeting the stopping test")
     at_bound = [n for n, x, a, b in zip(("drag_scale", "reference_density_kg_m3"), res.x,
-                                        lo, hi) if min(x - a, b - x) < 1e-6 * abs(x)]
+                                        lo, hi) if min(x - a, b - x) < 1e-6]
     if at_bound:
         notes.append(f"at a bound (DynamicBounds): {', '.join(at_bound)}")
     v = vehicle(res.x)

@@ -102,7 +102,8 @@ def run(args) -> int:
             lines.append("note: " + note)
     vehicle = dataclasses.replace(base, flight_model=p, model="kinematic")
     if args.mode == "dynamic":
-        df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0)
+        df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0,
+                               t2_identified=not kf.trim_note)
         vehicle = df.vehicle
         lines.append("dynamic: " + " ".join(f"{k}={v:.5g}" for k, v in df.fitted.items())
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")

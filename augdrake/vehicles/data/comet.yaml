@@ -1,6 +1,8 @@
 # augdrake calibrate comet-2016-174_ctd.csv --out comet.yaml --set glider_volume_m3=0.06972 --pitch-correction 0.86,-0.004 --depth-window 10,35 --rho0 1004
+# fitted on comet-2016-174_ctd.csv: 13140 samples, in-situ density 1005.3 kg/m^3 (median; 1004.5-1007.0), depth rate from rho0 = 1004 kg/m^3
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
-# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
+# trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
+# turn: K=0.150/m K_a=0.361/m/rad fin0=0.0083 rad r=0.79
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 name: comet
 mass:
@@ -78,21 +80,22 @@ gravity_m_s2: 9.81
 free_surface: true
 description: kinematic flight model calibrated on comet-2016-174_ctd.csv
 flight_model:
-  glider_mass_kg: 70.10149091548153
+  glider_mass_kg: 70.10149091548148
   glider_volume_m3: 0.06972
   compressibility_per_pa: 5.0e-10
-  cd0: 0.1496448051516401
+  cd0: 0.1496448051385514
   cd1_per_rad2: 10.5
   wing_lift_slope_per_rad: 3.734
   hull_lift_slope_per_rad: 3.8
   reference_area_m2: 0.1
   pitch_t1_per_m3: 1345.1531416327916
   pitch_t2_per_m: -25.0
-  pitch_t3: 0.1403732532446459
+  pitch_t3: 0.14037325324464592
   pitch_t4_per_pa: 0.0
-  pitch_time_constant_s: 4.237368002831183
-  turn_gain_per_m: 0.15137920951041367
-  fin_neutral_rad: 0.00830526071929995
+  pitch_time_constant_s: 4.237368002831184
+  turn_gain_per_m: 0.1504098387862386
+  turn_gain_alpha_per_m_rad: 0.3608608965592139
+  fin_neutral_rad: 0.00830526071929622
   turn_time_constant_s: 5.0
   velocity_time_constant_s: 2.0
   pitch_sensor:
