@@ -23,8 +23,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .errors import InputError
-from .flightseries import Series, depth_window, modelled_pitch, prepare, replay_dynamic, \
-    running_mean, steady_segments
+from .flightseries import Series, cast_turn_rates, depth_window, find_casts, modelled_pitch, \
+    prepare, replay_dynamic, running_mean, steady_segments
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
 from .vehicles.flight_params import FlightModelParams
@@ -426,7 +426,7 @@ def _fit_trim_geometry(s, v, target, sel, replay, ranges, bounds, iters, tol_deg
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
                       zmin=10.0, zmax=None, rho0=None, bounds: DynamicBounds = BOUNDS,
                       trim_iters=8, trim_tol_deg=0.02, xtol=2e-3, max_nfev=30,
-                      input_step_s=2.0, t2_identified=False) -> DynamicFit:
+                      input_step_s=2.0, t2_identified=False, turn=True) -> DynamicFit:
     """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
 
     fp is a kinematic calibration of the same record; it gives the glider density,
@@ -439,6 +439,8 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     parameters stay within ``bounds`` (DynamicBounds). The replays resample the actuators to
     input_step_s (the pump moves at ~40 cc/s: 2 s keeps its ramps). t2_identified: the
     kinematic fit measured the battery gain T2 (no trim note), see dynamic_vehicle_from_trim.
+    turn: also fit the yaw damping to the measured heading (fit_yaw_damping) where the fin
+    moves; the vertical-plane fit above does not depend on it.
     """
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
@@ -498,6 +500,10 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     if at_bound:
         notes.append(f"at a bound (DynamicBounds): {', '.join(at_bound)}")
     v = vehicle(res.x)
+    if turn:
+        v, turn_note = fit_yaw_damping(s, v, win, data.path)
+        if turn_note:
+            notes.append(turn_note)
     sim = replay(v, "final replay")
     pb = float(np.degrees(np.nanmean(sim["theta"][win] - s.theta[win])))
     r = (sim["w_up"] - s.w_obs)[win]
@@ -509,6 +515,50 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "cg_below_cb_m": v.mass.cg_below_cb_m,
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
+                       "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
                        "nfev": int(res.nfev), "replays": replay.count}, pb,
                       notes + [f"drag/density fit: {res.message}"])
+
+
+# Yaw damping N_r range (N m s/rad): the spec (glider-model.md 2.5) leaves N_r open ("choose
+# physically sensible values"; the field vehicle has -12); two orders of magnitude around it.
+YAW_DAMPING_RANGE = (-200.0, -2.0)
+
+
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=4, tol=0.03,
+                    min_casts=6):
+    """The 6-DOF turn calibrated from heading: the yaw damping N_r scaled until the full
+    replay's per-cast turn rates match the measured ones in least squares. The steady turn
+    rate is the fin's yaw moment over the yaw damping, so with c the least-squares factor
+    from modelled to measured rates N_r <- N_r / c, repeated until |c - 1| < tol.
+    Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
+    too few casts, or the model turning against the measurement)."""
+    fin_s = running_mean(s.fin, s.t, 30.0)
+    if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
+        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping not "
+                   "identifiable, base vehicle's value kept")
+    psi_obs = np.unwrap(s.data.heading)
+    casts = find_casts(s)
+    for i in range(iters):
+        try:
+            sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
+        except (RuntimeError, ArithmeticError) as e:
+            raise InputError(f"6-DOF calibration failed in the yaw-damping fit ({_trial(v)}, "
+                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
+                             file=file) from None
+        rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
+            s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
+        if len(rates) < min_casts:
+            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping not "
+                       "identifiable, base vehicle's value kept")
+        ro, rm = np.array(rates).T
+        c = float(np.dot(rm, ro) / np.dot(rm, rm))
+        if c <= 0:
+            return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
+                       "not identifiable, base vehicle's value kept")
+        n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
+        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r))
+        if abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE:
+            break
+    return v, ""

@@ -263,3 +263,38 @@ def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
             "w_up": -zdot, "psi": X[5], "roll": phi, "state": X}
 
 
+
+
+def _slope(t, x):
+    return float(np.polyfit(t - t[0], x, 1)[0])
+
+
+def cast_turn_rates(s: Series, headings, casts, win, min_samples=30):
+    """Per cast with at least min_samples in the window: (direction, window indices, then
+    the mean turn rate, rad/s, of each unwrapped heading series in ``headings``)."""
+    for t0, t1, direction in casts:
+        sel = np.flatnonzero(win & (s.t >= t0) & (s.t < t1))
+        if sel.size >= min_samples:
+            yield (direction, sel, *(_slope(s.t[sel], h[sel]) for h in headings))
+
+
+def find_casts(s: Series, min_range_m=8.0, reversal_m=3.0):
+    """Monotonic dives/climbs from the pressure depth, ending where the depth reverses by
+    more than reversal_m: list of (t_start, t_end, direction +1 dive / -1 climb)."""
+    z = np.nan_to_num(s.z)
+    turns, ext, dirn = [0], 0, 0
+    for i in range(1, len(z)):
+        if dirn == 0:
+            if abs(z[i] - z[0]) > reversal_m:
+                dirn, ext = (1 if z[i] > z[0] else -1), i
+        elif dirn * (z[i] - z[ext]) > 0:
+            ext = i
+        elif dirn * (z[ext] - z[i]) > reversal_m:
+            turns.append(ext)
+            dirn, ext = -dirn, i
+    turns.append(len(z) - 1)
+    out = []
+    for a, b in zip(turns[:-1], turns[1:]):
+        if abs(z[b] - z[a]) >= min_range_m:
+            out.append((float(s.t[a]), float(s.t[b]), 1 if z[b] > z[a] else -1))
+    return out

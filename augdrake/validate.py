@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from .flightseries import Series, depth_window, prepare, replay_dynamic, replay_kinematic, \
-    running_mean, steady_segments
+from .flightseries import Series, cast_turn_rates, depth_window, find_casts, prepare, \
+    replay_dynamic, replay_kinematic, running_mean, steady_segments
 from .vehicles.params import VehicleParams
 
 
@@ -65,10 +65,6 @@ def metrics(s: Series, sim: dict, *, zmin=10.0, zmax=None, casts=None) -> dict:
     return out
 
 
-def _slope(t, x):
-    return float(np.polyfit(t - t[0], x, 1)[0])
-
-
 def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
     """Turning, cast by cast in the window: the mean turn rate (slope of the unwrapped
     heading, deg/s, + to starboard) measured and modelled, the RMS of their difference on
@@ -86,12 +82,9 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
     psi_mod = np.unwrap(sim["psi"])
     rates = {1: [], -1: []}
     herr = []
-    for t0, t1, direction in casts:
-        sel = np.flatnonzero(win & (s.t >= t0) & (s.t < t1))
-        if sel.size < min_samples:
-            continue
-        t = s.t[sel]
-        rates[direction].append((_slope(t, psi_obs[sel]), _slope(t, psi_mod[sel])))
+    for direction, sel, r_obs, r_mod in cast_turn_rates(s, (psi_obs, psi_mod), casts, win,
+                                                       min_samples):
+        rates[direction].append((r_obs, r_mod))
         herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
     for d, name in ((1, "dive"), (-1, "climb")):
         if rates[d]:
@@ -120,28 +113,6 @@ def per_cast(s: Series, sim: dict, casts, win) -> list:
             "U_model_median_cm_s": 100 * float(np.median(sim["U"][sel])),
         })
     return rows
-
-
-def find_casts(s: Series, min_range_m=8.0, reversal_m=3.0):
-    """Monotonic dives/climbs from the pressure depth, ending where the depth reverses by
-    more than reversal_m: list of (t_start, t_end, direction +1 dive / -1 climb)."""
-    z = np.nan_to_num(s.z)
-    turns, ext, dirn = [0], 0, 0
-    for i in range(1, len(z)):
-        if dirn == 0:
-            if abs(z[i] - z[0]) > reversal_m:
-                dirn, ext = (1 if z[i] > z[0] else -1), i
-        elif dirn * (z[i] - z[ext]) > 0:
-            ext = i
-        elif dirn * (z[ext] - z[i]) > reversal_m:
-            turns.append(ext)
-            dirn, ext = -dirn, i
-    turns.append(len(z) - 1)
-    out = []
-    for a, b in zip(turns[:-1], turns[1:]):
-        if abs(z[b] - z[a]) >= min_range_m:
-            out.append((float(s.t[a]), float(s.t[b]), 1 if z[b] > z[a] else -1))
-    return out
 
 
 def validate(data, v: VehicleParams, mode: str, *, zmin=10.0, zmax=None, rho0=None):

@@ -56,7 +56,12 @@ def test_shipped_comet_vehicles_validate(shared_data, name):
     assert v.model == ("dynamic" if name.endswith("dynamic") else "kinematic")
     m, _, _ = validate(_comet(shared_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
-    assert m["pitch_rms_deg"] <= 2.0
+    assert m["pitch_rms_deg"] <= 1.5
+    # Turning: comet_dynamic's yaw damping is fitted to the heading (N_r -83 N m s/rad; the
+    # base -12 turned 0.45 deg/s against 0.07 measured): 0.039 / 0.018 deg/s on dives /
+    # climbs, heading RMS 10.9 deg; comet (kinematic law): 0.068 / 0.114, 8.7 deg.
+    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
+    assert m["heading_rms_deg"] <= 15.0
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
@@ -142,6 +147,9 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)
     assert md["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]   # the inflections
     assert md["speed_rms_cm_s"] <= 4.0 and mk["speed_rms_cm_s"] <= 4.0
+    assert df.fitted["yaw_damping_n_m_s_rad"] < -12.0          # the heading fit acted
+    print({k: md[k] for k in md if k.startswith(("turn", "heading"))})
+    assert md["turn_rate_err_dive_deg_s"] <= 0.15 and md["turn_rate_err_climb_deg_s"] <= 0.15
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])

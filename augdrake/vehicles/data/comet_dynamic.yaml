@@ -4,7 +4,7 @@
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
 # turn: K=0.150/m K_a=0.361/m/rad fin0=0.0083 rad r=0.79
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
-# dynamic: drag_scale=2.0181 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1237 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0077062 battery_mass_kg=7.8 trim_offset_x_m=-0.00066092 trim_pitch_rms_deg=0.33079 trim_steps=5 nfev=3 replays=15 rms_raw=3.91 cm/s
+# dynamic: drag_scale=2.0181 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1237 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0077062 battery_mass_kg=7.8 trim_offset_x_m=-0.00066092 yaw_damping_n_m_s_rad=-83.12 trim_pitch_rms_deg=0.33079 trim_steps=5 nfev=3 replays=15 rms_raw=3.91 cm/s
 # note: drag/density fit: Both `ftol` and `xtol` termination conditions are satisfied.
 name: comet_dynamic
 mass:
@@ -63,7 +63,7 @@ damping:
   Z_w_n_s_m: -14.0
   K_p_n_m_s_rad: -5.0
   M_q_n_m_s_rad: -12.0
-  N_r_n_m_s_rad: -12.0
+  N_r_n_m_s_rad: -83.1202045079519
 hull_hydrodynamics:
   cd0: 0.214
   cd_alpha2_per_rad2: 15.015556322984775
