@@ -70,11 +70,13 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
     heading, deg/s, + to starboard) measured and modelled, the RMS of their difference on
     dives and on climbs apart, and the heading RMS with the model re-anchored to the measured
     heading at each cast's first window sample (the heading error a cast accrues; a whole
-    record's integrated heading drifts without bound)."""
+    record's integrated heading drifts without bound); and the median roll measured and
+    modelled on dives and climbs in the window."""
     hd = s.data.heading
     keys = ("turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
             "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s",
-            "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts")
+            "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts", "roll_obs_dive_deg",
+            "roll_model_dive_deg", "roll_obs_climb_deg", "roll_model_climb_deg")
     out = dict.fromkeys(keys)
     if "psi" not in sim or not np.isfinite(hd).any():
         return out
@@ -87,6 +89,12 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
         rates[direction].append((r_obs, r_mod))
         herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
     for d, name in ((1, "dive"), (-1, "climb")):
+        # Roll: the fin's roll is what turns the lift (the kinematic model has none).
+        sel = win & (np.sign(-s.theta) == d)
+        if sel.any():
+            out[f"roll_obs_{name}_deg"] = float(np.degrees(np.nanmedian(s.data.roll[sel])))
+            if "roll" in sim:
+                out[f"roll_model_{name}_deg"] = float(np.degrees(np.median(sim["roll"][sel])))
         if rates[d]:
             r = np.degrees(np.array(rates[d]))
             out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])

@@ -10,7 +10,8 @@ from ..vehicles.params import load_vehicle
 KEYS = ("w_rms_cm_s", "w_rms60_cm_s", "speed_rms_cm_s", "speed_bias_cm_s", "pitch_rms_deg",
         "turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
         "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s", "turn_rate_model_climb_deg_s",
-        "heading_rms_deg")
+        "heading_rms_deg", "roll_obs_dive_deg", "roll_model_dive_deg", "roll_obs_climb_deg",
+        "roll_model_climb_deg")
 
 
 def register(subparsers):

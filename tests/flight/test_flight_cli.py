@@ -35,6 +35,7 @@ def test_calibrate_writes_vehicle_and_validate_reports_json(shared_data, tmp_pat
     assert len(m["casts"]) >= 10
     assert m["turn_casts"] >= 10 and 0 <= m["turn_rate_err_dive_deg_s"] < 0.5
     assert 0 < m["heading_rms_deg"] < 30
+    assert m["roll_obs_dive_deg"] is not None and m["roll_model_dive_deg"] is None  # kinematic
     assert {c["direction"] for c in m["casts"]} == {1, -1}
 
 
