@@ -432,12 +432,13 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     fp is a kinematic calibration of the same record; it gives the glider density,
     compressibility, the starting polar and the trim relation. The trim geometry (z_cg,
     battery mass, trim offset, C_M) is matched to the measured pitch on steady segments until
-    the pitch RMS improves by less than trim_tol_deg per step; then the hull drag scale and
+    the pitch RMS changes by less than trim_tol_deg per step; then the hull drag scale and
     neutral density are fitted by least squares to the depth rate in the calibration window,
     stopping when a step changes them by less than xtol (relative, on the drag scale over its
-    kinematic value and the density in kg/m^3 about 1); max_nfev is only a guard, and hitting it is reported. All
-    parameters stay within ``bounds`` (DynamicBounds). The replays resample the actuators to
-    input_step_s (the pump moves at ~40 cc/s: 2 s keeps its ramps). t2_identified: the
+    kinematic value and the density in kg/m^3 about 1); max_nfev is only a guard, and
+    hitting it is reported. All parameters stay within ``bounds`` (DynamicBounds). The
+    replays resample the actuators to input_step_s (the pump moves at ~40 cc/s: 2 s keeps
+    its ramps). t2_identified: the
     kinematic fit measured the battery gain T2 (no trim note), see dynamic_vehicle_from_trim.
     turn: also fit the yaw damping to the measured heading (fit_yaw_damping) where the fin
     moves; the vertical-plane fit above does not depend on it.

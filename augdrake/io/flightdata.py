@@ -219,7 +219,8 @@ def repair_heading(t, h):
     the rows sweep through south at ~1.5 rad/s and a turning record loses its turns when
     unwrapped. Signature: a run of fast steps of one sign (real wraps are single steps of
     nearly 2 pi) whose raw values span more than pi; its rows away from north are dropped
-    and refilled from the unwrapped rest. Returns (heading in [0, 2 pi), gaps filled; rows replaced)."""
+    and refilled from the unwrapped rest. Returns (heading in [0, 2 pi) with gaps filled,
+    rows replaced)."""
     h = np.asarray(h, dtype=float)
     ok = np.flatnonzero(np.isfinite(h))
     if ok.size < 3:
