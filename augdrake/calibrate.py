@@ -4,10 +4,11 @@ Kinematic mode, as the published steady-state calibration (gliderflight): with t
 (sensor-corrected) pitch, fit C_D0 and m_g (or V_g, eps) so that the steady-glide vertical
 velocity matches the depth rate -dP/dt/(rho g) in least squares over the calibration window;
 then fit the trim relation tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) to steady segments, its
-first-order lag to the whole record, and the fin -> turn-rate gain.
+first-order lag to the whole record, and the turn law (fin -> turn rate, with its roll-induced
+dive/climb asymmetry) to the heading where the fin moves.
 
 Dynamic mode: the 6-DOF model (augdrake.physics.glider) is driven with the measured battery,
-pump and fin histories (augdrake.validate.replay_dynamic) and its hull drag scale, lift slope
+pump and fin histories (augdrake.flightseries.replay_dynamic) and its hull drag scale, lift slope
 and neutral-buoyancy density are fitted to the same depth rate; the pitch-trim geometry (z_cg,
 battery mass, trim offset) comes from the static moment balance matched to T1, T2, T3.
 """
@@ -22,61 +23,17 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .errors import InputError
+from .flightseries import Series, cast_turn_rates, depth_window, find_casts, modelled_pitch, \
+    prepare, replay_dynamic, running_mean, steady_segments
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
-from .vehicles.flight_params import FlightModelParams, PitchSensor
+from .vehicles.flight_params import FlightModelParams
 from .vehicles.params import VehicleParams
 
 FIT_NAMES = {"cd0": "cd0", "mg": "glider_mass_kg", "vg": "glider_volume_m3",
              "eps": "compressibility_per_pa", "ah": "hull_lift_slope_per_rad"}
 _SCALE = {"cd0": 0.1, "glider_mass_kg": 1.0, "glider_volume_m3": 1e-3,
           "compressibility_per_pa": 1e-10, "hull_lift_slope_per_rad": 1.0}
-
-
-@dataclass
-class Series:
-    """A flight record prepared for the models (SI, corrected pitch, observed w)."""
-    data: FlightData
-    t: np.ndarray
-    p: np.ndarray
-    theta: np.ndarray      # corrected pitch
-    dV: np.ndarray         # pumped volume, m^3, + buoyant
-    d_b: np.ndarray        # battery, m
-    fin: np.ndarray
-    rho: np.ndarray
-    z: np.ndarray          # depth from pressure, m
-    w_obs: np.ndarray      # + up, m/s
-
-
-def prepare(data: FlightData, pitch_sensor: PitchSensor, rho0: float | None = None) -> Series:
-    theta = pitch_sensor.gain * data.pitch + pitch_sensor.offset_rad
-    rho = data.density
-    return Series(data=data, t=data.time, p=data.pressure, theta=theta, dV=data.pumped,
-                  d_b=data.battery, fin=data.fin, rho=rho,
-                  z=data.pressure / (np.nanmedian(rho) * 9.81),
-                  w_obs=data.depth_rate_up(rho0))
-
-
-def running_mean(x, t, window_s=60.0):
-    """Centred box mean over +-window/2 in time (NaN-aware)."""
-    ok = np.isfinite(x)
-    c = np.concatenate([[0.0], np.cumsum(np.where(ok, x, 0.0))])
-    n = np.concatenate([[0], np.cumsum(ok)])
-    lo = np.searchsorted(t, t - 0.5 * window_s)
-    hi = np.searchsorted(t, t + 0.5 * window_s, side="right")
-    cnt = n[hi] - n[lo]
-    out = (c[hi] - c[lo]) / np.maximum(cnt, 1)
-    out[cnt == 0] = np.nan
-    return out
-
-
-def depth_window(s: Series, zmin=10.0, zmax=None, min_pitch_deg=10.0):
-    """The steady-flight calibration window: zmin..zmax (default: 5 m above the deepest
-    point) and |pitch| > min_pitch_deg (excludes inflections and the surface)."""
-    if zmax is None:
-        zmax = np.nanmax(s.z) - 5.0
-    m = (s.z >= zmin) & (s.z <= zmax) & (np.abs(s.theta) > math.radians(min_pitch_deg))
-    return m & np.isfinite(s.w_obs) & np.isfinite(s.theta) & np.isfinite(s.dV)
 
 
 def steady_w(k: fm.FlightConstants, s: Series, theta=None):
@@ -122,23 +79,6 @@ def fit_steady_state(s: Series, mask, fp: FlightModelParams, fit=("cd0", "mg")):
                  "fitted": dict(zip(names, map(float, res.x)))}
 
 
-def _past_window_max(x, t, window_s):
-    """max of boolean x over [t - window, t]."""
-    c = np.concatenate([[0], np.cumsum(x.astype(int))])
-    lo = np.searchsorted(t, t - window_s)
-    return (c[np.arange(len(t)) + 1] - c[lo]) > 0
-
-
-def steady_segments(s: Series, settle_s=40.0, zmin=3.0, min_pitch_deg=10.0):
-    """Samples whose pump and battery have not moved in the last settle_s seconds."""
-    dt = np.gradient(s.t)
-    moving = ((np.abs(np.gradient(s.dV)) / dt > 0.5e-6)
-              | (np.abs(np.gradient(s.d_b)) / dt > 0.002 * 0.0254))
-    recent = _past_window_max(moving, s.t, settle_s)
-    return (~recent & (s.z > zmin) & (np.abs(s.theta) > math.radians(min_pitch_deg))
-            & np.isfinite(s.theta))
-
-
 def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     """tan(theta) = T1 dV + T2 d_b + T3 (+ T4 p) on the steady samples. When the battery is
     (nearly) collinear with the pump, as on gliders whose battery only flips between dive and
@@ -167,41 +107,6 @@ def fit_trim(s: Series, steady, with_pressure=False, t2_prior=0.0):
     return (float(coef[0]), float(coef[1]), float(coef[2]), t4), rms, int(y.size), note
 
 
-def modelled_pitch(k: fm.FlightConstants, s: Series, tau_pitch=None, tau_v=None):
-    """Pitch of the kinematic mode replayed from the actuators, started from the first
-    measured pitch: theta' = q, q' = ((target - theta)/tau_pitch - q)/tau_v as in
-    flight_derivatives, sampled exactly (matrix exponential) for the trim target linear
-    between samples, as the system sees first-order-hold inputs."""
-    from scipy.linalg import expm
-    tau_p = k.tau_pitch if tau_pitch is None else tau_pitch
-    tv = k.tau_v if tau_v is None else tau_v
-    target = fm.trim_pitch(fm.NUMPY, k, s.dV, s.d_b, s.p)
-    # Augmented [theta, q, target, d target/dt]: exp(M dt) maps a sample to the next.
-    M = np.zeros((4, 4))
-    M[0, 1] = 1.0
-    M[1, 0] = -1.0 / (tau_p * tv)
-    M[1, 1] = -1.0 / tv
-    M[1, 2] = 1.0 / (tau_p * tv)
-    M[2, 3] = 1.0
-    cache = {}
-    n = len(s.t)
-    th = np.empty(n)
-    th[0] = s.theta[0] if np.isfinite(s.theta[0]) else target[0]
-    x, q = float(th[0]), 0.0
-    dts = np.round(np.diff(s.t), 3)
-    for i in range(1, n):
-        dt = dts[i - 1]
-        E = cache.get(dt)
-        if E is None:
-            E = cache[dt] = expm(M * dt)[:2].tolist()
-        u0 = target[i - 1]
-        du = (target[i] - u0) / dt
-        x, q = (E[0][0] * x + E[0][1] * q + E[0][2] * u0 + E[0][3] * du,
-                E[1][0] * x + E[1][1] * q + E[1][2] * u0 + E[1][3] * du)
-        th[i] = x
-    return th
-
-
 def fit_pitch_lag(k: fm.FlightConstants, s: Series, mask):
     """Lag time constant minimising the pitch RMS (golden search on 1..120 s)."""
     from scipy.optimize import minimize_scalar
@@ -214,25 +119,62 @@ def fit_pitch_lag(k: fm.FlightConstants, s: Series, mask):
     return math.exp(r.x), math.degrees(math.sqrt(r.fun))
 
 
-def fit_turn(k: fm.FlightConstants, s: Series, mask):
-    """psi' = K U (fin - fin0): linear regression of the smoothed heading rate on U fin."""
+# Below this spread of the (30 s smoothed) fin angle the turn law is not identifiable: the
+# heading changes then come from currents and compass error, not the rudder.
+MIN_FIN_SPREAD_RAD = math.radians(1.0)
+
+
+@dataclass
+class TurnFit:
+    gain: float | None         # K
+    gain_alpha: float | None   # K_a (roll-induced, dive/climb asymmetric)
+    fin0: float | None
+    r: float | None            # correlation of modelled and measured turn rate
+    note: str = ""
+
+
+def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
+    """psi' = (K + K_a alpha) U (fin - fin0) (flight_model.turn_rate) by linear regression
+    of the 30 s smoothed heading rate: first K and fin0 on [U fin, U], then K and K_a on
+    [U e, U alpha e], e = fin - fin0. Parameters the data do not excite are left out (None)
+    with a note: all of them when the fin hardly moves, K_a when the fin moves on dives or
+    on climbs only (alpha then only takes one sign)."""
     hd = s.data.heading
-    ok = np.isfinite(hd)
-    if ok.sum() < 100 or not np.isfinite(s.fin).any():
-        return None
-    psi = np.unwrap(np.interp(s.t, s.t[ok], hd[ok]))
+    if not np.isfinite(hd).any():
+        return TurnFit(None, None, None, None, "no heading column: turn law not fitted")
+    psi = np.unwrap(hd)   # the reader fills gaps and undoes long-way interpolation
     rate = running_mean(np.gradient(psi) / np.gradient(s.t), s.t, 30.0)
-    U = steady_w(k, s)[1]
+    al, U, _, _ = steady_w(k, s)
     fin_s = running_mean(s.fin, s.t, 30.0)
     sel = mask & np.isfinite(rate) & np.isfinite(fin_s) & (U > 0.05)
     if sel.sum() < 50:
-        return None
+        return TurnFit(None, None, None, None, f"only {int(sel.sum())} samples in the window: "
+                       "turn law not fitted")
+    spread = float(np.std(fin_s[sel]))
+    if spread < MIN_FIN_SPREAD_RAD:
+        return TurnFit(None, None, None, None,
+                       f"fin nearly constant in the window (std {math.degrees(spread):.2f} deg "
+                       f"< {math.degrees(MIN_FIN_SPREAD_RAD):.0f}): turn gain and fin "
+                       "neutral not identifiable, base vehicle's values kept")
     A = np.column_stack([U[sel] * fin_s[sel], U[sel]])
     (K, c), *_ = np.linalg.lstsq(A, rate[sel], rcond=None)
-    pred = A @ np.array([K, c])
+    fin0 = float(np.clip(-c / K, -0.5, 0.5)) if K != 0 else 0.0
+    e = U[sel] * (fin_s[sel] - fin0)
+    dive, climb = sel & (s.theta < 0), sel & (s.theta > 0)
+    note = ""
+    if min(np.std(fin_s[dive]) if dive.any() else 0.0,
+           np.std(fin_s[climb]) if climb.any() else 0.0) < MIN_FIN_SPREAD_RAD:
+        Ka = None
+        pred = K * e
+        note = ("fin moves on dives or on climbs only: the dive/climb turn asymmetry (K_a) "
+                "is not identifiable, base vehicle's value kept")
+    else:
+        B = np.column_stack([e, al[sel] * e])
+        (K, Ka), *_ = np.linalg.lstsq(B, rate[sel], rcond=None)
+        pred = B @ np.array([K, Ka])
+        Ka = float(Ka)
     r = float(np.corrcoef(pred, rate[sel])[0, 1])
-    fin0 = float(-c / K) if K != 0 else 0.0
-    return float(K), float(np.clip(fin0, -0.5, 0.5)), r
+    return TurnFit(float(K), Ka, fin0, r, note)
 
 
 @dataclass
@@ -243,7 +185,7 @@ class KinematicFit:
     trim_n: int
     trim_note: str
     lag_rms_deg: float
-    turn_r: float | None
+    turn: TurnFit
     notes: list = field(default_factory=list)
 
 
@@ -269,36 +211,104 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
     tau, lag_rms = fit_pitch_lag(k, s, deep)
     fitted = dataclasses.replace(fitted, pitch_time_constant_s=tau)
     turn = fit_turn(k, s, win)
-    turn_r = None
-    if turn is not None:
-        K, fin0, turn_r = turn
-        fitted = dataclasses.replace(fitted, turn_gain_per_m=K, fin_neutral_rad=fin0)
-    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn_r,
-                        list(data.notes))
+    if turn.gain is not None:
+        fitted = dataclasses.replace(fitted, turn_gain_per_m=turn.gain,
+                                     fin_neutral_rad=turn.fin0)
+    if turn.gain_alpha is not None:
+        fitted = dataclasses.replace(fitted, turn_gain_alpha_per_m_rad=turn.gain_alpha)
+    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn, list(data.notes))
 
 
 # ------------------------------------------------------------------------------------------
 # Dynamic (6-DOF) mode
 # ------------------------------------------------------------------------------------------
 
-def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams) -> VehicleParams:
+@dataclass(frozen=True)
+class DynamicBounds:
+    """What keeps the 6-DOF calibration physical (issue 22: an earlier fit leaned on a drag
+    scale of 3.0, a moment coefficient of flipped sign and a 10.4 kg battery to compensate
+    each other). Documented in the README's "Calibration" section as well.
+
+    - drag_scale: hull drag against the drag area the kinematic fit measured (1 = the 6-DOF
+      hull polar has the kinematic C_D0 S, polar_from_kinematic); the two models split lift
+      and drag differently, not by more than this factor.
+    - cm_per_rad: the 6-DOF model has one pitching moment, M_H = 1/2 rho A_h U^2 C_M alpha
+      about the CB, so C_M lumps the hull's Munk moment (destabilizing: C_M > 0, the paper's
+      hull-only 0.63) and the moment of the lift about the CB (the wings and the hull's
+      crossflow lift act aft of the CB on a Slocum: stabilizing, C_M < 0). Its physical range
+      is [-C_L x_cp, Munk]: at most the inviscid Munk value 2 (m_w - m_u) / (rho A_h) (2.6
+      for the field vehicle; viscous flow only lowers it), at least all the lift (cl_per_rad)
+      at lift_centre_aft_max of the hull length behind the CB (1/6: 0.25 m on a 1.5 m hull,
+      about where a Slocum's wings sit). A sign "flip" against the paper's 0.63 is the lift
+      moment winning, not an error; a value beyond either end is.
+    - battery_fraction: the moving pack stays within this factor of the base vehicle's
+      (field: 7.8 kg, the paper's eq. 18; a Slocum G2 pitch pack is 9 kg at most).
+    - cg_below_cb_m: a Slocum's metacentric height is millimetres (static roll/pitch
+      stiffness; Graver 2005: 5-7 mm).
+    - density_kg_m3: the neutral density within this of the kinematic fit's m_g / V_g (which
+      the depth rate fixes to ~0.01 kg/m^3): +-1 kg/m^3 is +-70 g of buoyancy on comet.
+    """
+    drag_scale: tuple = (0.5, 2.0)
+    lift_centre_aft_max: float = 1.0 / 6.0
+    battery_fraction: tuple = (0.5, 1.2)
+    cg_below_cb_m: tuple = (0.002, 0.02)
+    density_kg_m3: float = 1.0
+
+
+BOUNDS = DynamicBounds()
+
+
+def _clip(x, lo_hi):
+    return float(min(max(x, lo_hi[0]), lo_hi[1]))
+
+
+def munk_cm(v: VehicleParams, rho: float) -> float:
+    """Inviscid Munk moment coefficient of the hull, 2 (m_w - m_u) / (rho A_h), from the
+    vehicle's added masses: M = (m_w - m_u) U^2 sin(alpha) cos(alpha) = 1/2 rho A_h U^2 C_M
+    alpha at small alpha."""
+    from .physics.glider import GliderConstants
+    c = GliderConstants.from_params(v)
+    m = v.mass.hull_mass_kg + v.mass.battery_mass_kg + v.mass.neutral_ballast_mass_kg
+    aw, au = (c.a_w, c.a_u) if c.added_explicit else (c.a_w * m, c.a_u * m)
+    return 2.0 * (aw - au) / (rho * math.pi * v.hull.radius_m ** 2)
+
+
+def dynamic_vehicle_from_trim(base: VehicleParams, fp: FlightModelParams,
+                              bounds: DynamicBounds = BOUNDS,
+                              t2_identified: bool = False) -> VehicleParams:
     """6-DOF parameters consistent with a kinematic calibration: total mass m_g, neutral
     density m_g / V_g, and the static pitch balance tan(theta) = -x_g / z_g matched to the
-    trim relation (T1 -> z_cg, T2 -> battery mass, T3 -> trim offset)."""
+    trim relation: T1 = x_w rho / (m z_g) (pumped volume at the tank, x_w ahead of the CB),
+    T2 = -m_s / (m z_g) (battery), T3 -> trim offset.
+
+    With the base vehicle's tank lever, T1 gives z_g and T2 then the battery mass. When T2
+    was measured (the battery moves on its own, pitch-servo gliders) and the battery that
+    implies is outside the bounds, the battery is held at the nearest bound and z_g and the
+    tank lever follow from T2 and T1 instead (tank lever kept within the hull's front half):
+    the pitch gains of both actuators are then kept, which the glider's pitch needs."""
     m = fp.glider_mass_kg
     rho = m / fp.glider_volume_m3
     x_w = base.ballast.x0_m
-    z_g = x_w * rho / (m * fp.pitch_t1_per_m3) if fp.pitch_t1_per_m3 > 0 else \
-        base.mass.cg_below_cb_m
-    m_s = -fp.pitch_t2_per_m * m * z_g
-    if not 0.5 < m_s < 0.5 * m:  # T2 fixed at 0 or implausible: keep the base battery
-        m_s = base.mass.battery_mass_kg
+    t1, t2 = fp.pitch_t1_per_m3, fp.pitch_t2_per_m
+    z_g = x_w * rho / (m * t1) if t1 > 0 else base.mass.cg_below_cb_m
+    z_g = _clip(z_g, bounds.cg_below_cb_m)
+    m_s = -t2 * m * z_g
+    lo, hi = (f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
+    ballast = base.ballast
+    if not lo <= m_s <= hi:
+        if t2_identified and t2 < 0 and t1 > 0:
+            m_s = _clip(m_s, (lo, hi))
+            z_g = _clip(-m_s / (t2 * m), bounds.cg_below_cb_m)
+            x_w = _clip(t1 * m * z_g / rho, (0.1 * base.hull.length_m, 0.5 * base.hull.length_m))
+            ballast = dataclasses.replace(base.ballast, x0_m=x_w)
+        else:   # T2 held at a prior (not identifiable) or implausible: the base battery
+            m_s = base.mass.battery_mass_kg
     dx = -fp.pitch_t3 * z_g
     # The neutral ballast water is folded into the hull (m_w0 = 0): with m_w0 > 0 it would
     # sit at the tank, ahead of the CB, and the static balance above would not hold.
     mass = dataclasses.replace(base.mass, hull_mass_kg=m - m_s, neutral_ballast_mass_kg=0.0,
                                battery_mass_kg=m_s, cg_below_cb_m=z_g, trim_offset_x_m=dx)
-    return dataclasses.replace(base, mass=mass, model="dynamic",
+    return dataclasses.replace(base, mass=mass, ballast=ballast, model="dynamic",
                                reference_density_kg_m3=m / fp.glider_volume_m3,
                                flight_model=fp)
 
@@ -310,9 +320,11 @@ class DynamicFit:
     mse: float
     fitted: dict
     pitch_bias_deg: float
+    notes: list = field(default_factory=list)
 
 
-def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehicleParams:
+def _match_trim(s: Series, v: VehicleParams, target, steady, sim, battery_range, cm_range,
+                bounds: DynamicBounds = BOUNDS) -> VehicleParams:
     """One Newton-like step of the 6-DOF trim geometry toward the kinematic trim relation and
     the measured pitch. In a steady glide z_g W sin(theta) + x_g W cos(theta) = M_h, so
 
@@ -321,7 +333,7 @@ def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehiclePara
     (C_M lumps hull, wing and Munk moments). The replayed pitch is regressed like the
     measured one to rescale z_cg (T1), the battery mass (T2) and shift the trim offset (T3);
     the pitch residual's dependence on U^2 alpha (the speed changes with depth in
-    stratified water) corrects C_M."""
+    stratified water) corrects C_M. Every step is clipped to the bounds."""
     sub = dataclasses.replace(s, theta=sim["theta"])
     (t1, t2, t3, _), _, _, note = fit_trim(sub, steady, t2_prior=target[1])
     T1, T2, T3 = target
@@ -335,16 +347,18 @@ def _match_trim(s: Series, v: VehicleParams, target, steady, sim) -> VehiclePara
     e = np.tan(s.theta[steady]) - np.tan(th)
     A = np.column_stack([s.dV[steady], np.ones(e.size), X])
     dcm = float(np.linalg.lstsq(A, e, rcond=None)[0][2])
-    z_g = mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0)
+    z_g = _clip(mp.cg_below_cb_m * (t1 / T1 if t1 > 0 and T1 > 0 else 1.0),
+                bounds.cg_below_cb_m)
     m_s = mp.battery_mass_kg
     if not note and T2 != 0 and t2 != 0:
-        m_s = float(np.clip(m_s * T2 / t2, 0.5, 0.5 * (mp.hull_mass_kg + m_s)))
+        m_s = _clip(m_s * T2 / t2, battery_range)
     dx = mp.trim_offset_x_m + (t3 - T3) * z_g
     total = mp.hull_mass_kg + mp.battery_mass_kg
     return dataclasses.replace(
         v, mass=dataclasses.replace(mp, cg_below_cb_m=z_g, battery_mass_kg=m_s,
                                     hull_mass_kg=total - m_s, trim_offset_x_m=dx),
-        hull_hydrodynamics=dataclasses.replace(h, cm_per_rad=h.cm_per_rad + dcm))
+        hull_hydrodynamics=dataclasses.replace(
+            h, cm_per_rad=_clip(h.cm_per_rad + dcm, cm_range)))
 
 
 def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> VehicleParams:
@@ -363,56 +377,135 @@ def polar_from_kinematic(v: VehicleParams, fp: FlightModelParams, speed=0.3) -> 
         h, drag_scale=ds, cd_alpha2_per_rad2=cd2, cl_per_rad=max(cl, 0.5), cl_per_rad2=0.0))
 
 
+class _Replayer:
+    """The vertical-plane replay used by the calibration, every failure (the Euler
+    singularity when a trial geometry pitches the glider vertical, an integrator that gives
+    up) turned into a one-line InputError that says which stage and trial values failed."""
+
+    def __init__(self, s: Series, file: str, input_step_s: float):
+        self.s, self.file, self.step, self.count = s, file, input_step_s, 0
+
+    def __call__(self, v: VehicleParams, stage: str) -> dict:
+        self.count += 1
+        try:
+            sim = replay_dynamic(self.s, v, rtol=1e-4, lateral=False,
+                                 input_step_s=self.step)
+        except (RuntimeError, ArithmeticError) as e:   # EulerSingularityError is one
+            raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}): "
+                             f"{str(e).splitlines()[0]}", file=self.file) from None
+        if not np.all(np.isfinite(sim["w_up"])):
+            raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}): the "
+                             "replay diverged (non-finite velocity)", file=self.file)
+        return sim
+
+
+def _trial(v: VehicleParams) -> str:
+    return (f"drag_scale {v.hull_hydrodynamics.drag_scale:.3g}, C_M "
+            f"{v.hull_hydrodynamics.cm_per_rad:.3g}, z_cg {v.mass.cg_below_cb_m * 1e3:.2f} mm, "
+            f"battery {v.mass.battery_mass_kg:.2f} kg, rho_ref "
+            f"{v.reference_density_kg_m3:.2f} kg/m^3")
+
+
+def _fit_trim_geometry(s, v, target, sel, replay, ranges, bounds, iters, tol_deg):
+    """Iterate _match_trim until the steady-segment pitch RMS changes by less than tol_deg
+    in a step (the stopping test; the first steps can overshoot, so a worse step does not
+    stop it); returns the best (vehicle, rms_deg), the iterations and whether it converged."""
+    best, prev = None, None
+    for i in range(iters):
+        sim = replay(v, "trim-geometry fit")
+        rms = float(np.degrees(np.sqrt(np.mean((sim["theta"] - s.theta)[sel] ** 2))))
+        if best is None or rms < best[0]:
+            best = (rms, v)
+        if prev is not None and abs(prev - rms) < tol_deg:
+            return best[1], best[0], i + 1, True
+        prev = rms
+        v = _match_trim(s, v, target, sel, sim, *ranges, bounds)
+    return best[1], best[0], iters, False
+
+
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
-                      zmin=10.0, zmax=None, rho0=None, max_nfev=4, trim_iters=7) -> DynamicFit:
+                      zmin=10.0, zmax=None, rho0=None, bounds: DynamicBounds = BOUNDS,
+                      trim_iters=8, trim_tol_deg=0.02, xtol=2e-3, max_nfev=30,
+                      input_step_s=2.0, t2_identified=False, turn=True) -> DynamicFit:
     """Calibrate the 6-DOF model on a record, with the measured actuators replayed.
 
     fp is a kinematic calibration of the same record; it gives the glider density,
     compressibility, the starting polar and the trim relation. The trim geometry (z_cg,
-    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments, then
-    the hull drag scale, lift slope and neutral density (reference_density_kg_m3) are fitted
-    by least squares to the depth rate in the calibration window.
+    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments until
+    the pitch RMS changes by less than trim_tol_deg per step; then the hull drag scale and
+    neutral density are fitted by least squares to the depth rate in the calibration window,
+    stopping when a step changes them by less than xtol (relative, on the drag scale over its
+    kinematic value and the density in kg/m^3 about 1); max_nfev is only a guard, and
+    hitting it is reported. All parameters stay within ``bounds`` (DynamicBounds). The
+    replays resample the actuators to input_step_s (the pump moves at ~40 cc/s: 2 s keeps
+    its ramps). t2_identified: the
+    kinematic fit measured the battery gain T2 (no trim note), see dynamic_vehicle_from_trim.
+    turn: also fit the yaw damping to the measured heading (fit_yaw_damping) where the fin
+    moves; the vertical-plane fit above does not depend on it.
     """
-    from .validate import replay_dynamic
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
+    if win.sum() < 50:
+        raise InputError(f"only {int(win.sum())} samples in the calibration window; too few "
+                         "for the 6-DOF fit", file=data.path)
     steady = steady_segments(s)
     trim_sel = steady & win if (steady & win).sum() > 100 else steady
-    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp), fp)
+    replay = _Replayer(s, data.path, input_step_s)
+    battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
+    v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds, t2_identified), fp)
+    cm_range = (-v.hull_hydrodynamics.cl_per_rad * bounds.lift_centre_aft_max
+                * v.hull.length_m, munk_cm(v, float(np.nanmedian(s.rho))))
+    v = dataclasses.replace(v, hull_hydrodynamics=dataclasses.replace(
+        v.hull_hydrodynamics, cm_per_rad=_clip(v.hull_hydrodynamics.cm_per_rad, cm_range)))
+    ds0 = v.hull_hydrodynamics.drag_scale
     target = (fp.pitch_t1_per_m3, fp.pitch_t2_per_m, fp.pitch_t3)
-
-    def replay(vv):
-        return replay_dynamic(s, vv, rtol=1e-4, lateral=False)
-
-    # The z_cg / C_M updates interact and can overshoot at first: iterate, keep the best.
-    best = None
-    for i in range(trim_iters):
-        sim = replay(v)
-        rms = float(np.sqrt(np.mean((sim["theta"] - s.theta)[trim_sel] ** 2)))
-        if best is not None and i >= 3 and rms > 0.95 * best[0]:
-            break
-        if best is None or rms < best[0]:
-            best = (rms, v)
-        v = _match_trim(s, v, target, trim_sel, sim)
-    v = best[1]
+    v, trim_rms, n_trim, trim_ok = _fit_trim_geometry(
+        s, v, target, trim_sel, replay, (battery_range, cm_range), bounds, trim_iters,
+        trim_tol_deg)
+    notes = [] if trim_ok else [f"trim geometry: pitch RMS still improving after {n_trim} "
+                                f"steps (best {trim_rms:.2f} deg)"]
     h0 = v.hull_hydrodynamics
+    pinned = [n for n, x, r in (("cm_per_rad", h0.cm_per_rad, cm_range),
+                                ("cg_below_cb_m", v.mass.cg_below_cb_m, bounds.cg_below_cb_m),
+                                ("battery_mass_kg", v.mass.battery_mass_kg, battery_range))
+              if x <= r[0] or x >= r[1]]
+    if pinned:
+        notes.append(f"trim geometry at a bound (DynamicBounds): {', '.join(pinned)}")
 
     # Drag scale and neutral density only: they set the speed, and leave the pitch (matched
     # above) nearly alone; the lift slope would move alpha and with it the pitch moments.
-    def vehicle(x):
-        hh = dataclasses.replace(h0, drag_scale=float(x[0]))
+    # Fitted as z = (drag_scale / ds0, 1 + (rho_ref - rho_k) / 1 kg/m^3), both ~1, so the
+    # relative step test (|dz| < xtol (xtol + |z|)) means 0.2 % of the drag and 0.002 kg/m^3
+    # of density (in raw units the 1000 kg/m^3 would swallow any drag step).
+    rho_k = fp.glider_mass_kg / fp.glider_volume_m3
+
+    def vehicle(z):
+        hh = dataclasses.replace(h0, drag_scale=float(z[0] * ds0))
         return dataclasses.replace(v, hull_hydrodynamics=hh,
-                                   reference_density_kg_m3=float(x[1]))
+                                   reference_density_kg_m3=float(rho_k + z[1] - 1.0))
 
-    def resid(x):
-        return (replay(vehicle(x))["w_up"] - s.w_obs)[win]
+    def resid(z):
+        return (replay(vehicle(z), "drag/density fit")["w_up"] - s.w_obs)[win]
 
-    x0 = np.array([h0.drag_scale, v.reference_density_kg_m3])
-    # Relative steps of 1e-2 (1e-5 on the density) stay well above the integrator's noise.
-    res = least_squares(resid, x0, x_scale=[0.2, 0.05], diff_step=[1e-2, 1e-5],
-                        bounds=([0.05, 950.0], [20.0, 1090.0]), max_nfev=max_nfev)
+    lo = [bounds.drag_scale[0], 1.0 - bounds.density_kg_m3]
+    hi = [bounds.drag_scale[1], 1.0 + bounds.density_kg_m3]
+    z0 = np.clip([h0.drag_scale / ds0, 1.0 + v.reference_density_kg_m3 - rho_k], lo, hi)
+    # Steps of 1 % of the drag and 0.01 kg/m^3 stay well above the integrator's noise.
+    res = least_squares(resid, z0, diff_step=[1e-2, 1e-2], bounds=(lo, hi), xtol=xtol,
+                        ftol=1e-6, gtol=1e-8, max_nfev=max_nfev)
+    if res.status == 0:
+        notes.append(f"drag/density fit stopped at its guard of {max_nfev} evaluations "
+                     "without meeting the stopping test")
+    at_bound = [n for n, x, a, b in zip(("drag_scale", "reference_density_kg_m3"), res.x,
+                                        lo, hi) if min(x - a, b - x) < 1e-6]
+    if at_bound:
+        notes.append(f"at a bound (DynamicBounds): {', '.join(at_bound)}")
     v = vehicle(res.x)
-    sim = replay(v)
+    if turn:
+        v, turn_note = fit_yaw_damping(s, v, win, data.path)
+        if turn_note:
+            notes.append(turn_note)
+    sim = replay(v, "final replay")
     pb = float(np.degrees(np.nanmean(sim["theta"][win] - s.theta[win])))
     r = (sim["w_up"] - s.w_obs)[win]
     hh = v.hull_hydrodynamics
@@ -423,4 +516,50 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "cg_below_cb_m": v.mass.cg_below_cb_m,
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
-                       "nfev": int(res.nfev)}, pb)
+                       "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
+                       "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
+                       "nfev": int(res.nfev), "replays": replay.count}, pb,
+                      notes + [f"drag/density fit: {res.message}"])
+
+
+# Yaw damping N_r range (N m s/rad): the spec (glider-model.md 2.5) leaves N_r open ("choose
+# physically sensible values"; the field vehicle has -12); two orders of magnitude around it.
+YAW_DAMPING_RANGE = (-200.0, -2.0)
+
+
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=4, tol=0.03,
+                    min_casts=6):
+    """The 6-DOF turn calibrated from heading: the yaw damping N_r scaled until the full
+    replay's per-cast turn rates match the measured ones in least squares. The steady turn
+    rate is the fin's yaw moment over the yaw damping, so with c the least-squares factor
+    from modelled to measured rates N_r <- N_r / c, repeated until |c - 1| < tol.
+    Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
+    too few casts, or the model turning against the measurement)."""
+    fin_s = running_mean(s.fin, s.t, 30.0)
+    if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
+        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping not "
+                   "identifiable, base vehicle's value kept")
+    psi_obs = np.unwrap(s.data.heading)
+    casts = find_casts(s)
+    for i in range(iters):
+        try:
+            sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
+        except (RuntimeError, ArithmeticError) as e:
+            raise InputError(f"6-DOF calibration failed in the yaw-damping fit ({_trial(v)}, "
+                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
+                             file=file) from None
+        rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
+            s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
+        if len(rates) < min_casts:
+            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping not "
+                       "identifiable, base vehicle's value kept")
+        ro, rm = np.array(rates).T
+        c = float(np.dot(rm, ro) / np.dot(rm, rm))
+        if c <= 0:
+            return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
+                       "not identifiable, base vehicle's value kept")
+        n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
+        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r))
+        if abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE:
+            break
+    return v, ""

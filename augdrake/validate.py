@@ -3,124 +3,20 @@
 Both modes are driven by the measured actuator histories (battery, pumped volume, fin) and
 the measured in-situ density and pressure; nothing measured about the glider's own motion
 (pitch, depth rate) goes in. Reported: vertical-velocity RMS raw and after a 60 s running
-mean, speed through water against the DVL where present, pitch RMS, per-cast medians.
+mean, speed through water against the DVL where present, pitch RMS, per-cast medians, and
+turning (turn-rate error on dives and climbs apart, heading RMS within casts).
 """
 
 from __future__ import annotations
 
-import bisect
+
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .calibrate import Series, depth_window, modelled_pitch, prepare, running_mean, \
-    steady_segments
-from .physics import flight_model as fm
-from .physics import glider as phys
-from .physics.scalar import FLOAT
+from .flightseries import Series, cast_turn_rates, depth_window, find_casts, prepare, \
+    replay_dynamic, replay_kinematic, running_mean, steady_segments
 from .vehicles.params import VehicleParams
-
-
-def replay_kinematic(s: Series, v: VehicleParams) -> dict:
-    """Kinematic mode: pitch from the trim relation with its lag, speed from the steady glide
-    at that pitch, then the short velocity lag of flight_derivatives (exact first-order
-    filters between samples; the same model GliderFlightModel integrates)."""
-    k = fm.FlightConstants.from_params(v.flight_model, v.gravity_m_s2)
-    th = modelled_pitch(k, s)
-    al, U, w, _ = fm.steady_glide(fm.NUMPY, k, th, s.dV, s.p, s.rho)
-    a = np.exp(-np.diff(s.t) / k.tau_v)
-    return {"theta": th, "alpha": al, "U": _lag(U, a), "w_up": _lag(w, a)}
-
-
-def _lag(x, a):
-    """First-order lag y' = (x - y)/tau sampled exactly for x linear between samples
-    (a = exp(-dt/tau))."""
-    y = np.empty_like(x)
-    y[0] = x[0]
-    b = np.where(a < 1.0, (1.0 - a) / np.maximum(-np.log(np.maximum(a, 1e-300)), 1e-300), 1.0)
-    for i in range(1, len(x)):
-        # exact for a ramp: y1 = a y0 + (1-a) x0 + (1 - b) (x1 - x0), b = (1-a)/(dt/tau)
-        y[i] = a[i - 1] * y[i - 1] + (1.0 - a[i - 1]) * x[i - 1] + (1.0 - b[i - 1]) * (
-            x[i] - x[i - 1])
-    return y
-
-
-class _Inputs:
-    """Linear interpolation of the measured actuator histories at any time."""
-
-    def __init__(self, t, *cols):
-        self.t = t.tolist()
-        self.cols = [np.asarray(c, dtype=float).tolist() for c in cols]
-        self.n = len(self.t)
-
-    def __call__(self, tq):
-        i = min(max(bisect.bisect_right(self.t, tq) - 1, 0), self.n - 2)
-        t0, t1 = self.t[i], self.t[i + 1]
-        f = min(max((tq - t0) / (t1 - t0), 0.0), 1.0)
-        return [c[i] + f * (c[i + 1] - c[i]) for c in self.cols]
-
-
-def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
-                   input_step_s=None) -> dict:
-    """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped)
-    and fin, with the measured density (times 1 - eps p for the hull compression, which the
-    6-DOF model has no term for), started at rest at the first pitch.
-
-    lateral=False integrates the exact vertical-plane subsystem (x, z, theta, u, w, q with
-    the lateral states at zero and the fin neutral): the roll mode makes the full model stiff
-    (~10x the cost) and the fin moves heading, not the vertical flight, so calibration uses it.
-    """
-    c = phys.GliderConstants.from_params(v)
-    eps = v.flight_model.compressibility_per_pa
-    ballast = -s.dV
-    # Hull compression scales the displaced volume: the buoyancy rho g V0 (1 - eps p) is the
-    # 6-DOF buoyancy at density rho (1 - eps p). (As ballast it would sit at the tank, ahead
-    # of the CB, and pitch the glider nose-down with depth.) The 1e-4 relative change of
-    # the water mass and the dynamic pressure this also implies is negligible.
-    rho_eff = s.rho * (1.0 - eps * s.p)
-    fin_series = s.fin if lateral else np.zeros_like(s.fin)
-    if input_step_s:
-        # Calibration speed-up: actuator histories resampled to a coarser step (fewer input
-        # kinks for the error control); outputs stay on the data time base.
-        tt = np.arange(s.t[0], s.t[-1] + input_step_s, input_step_s)
-        inp = _Inputs(tt, *(np.interp(tt, s.t, c_) for c_ in (s.d_b, ballast, fin_series,
-                                                                rho_eff)))
-    else:
-        inp = _Inputs(s.t, s.d_b, ballast, fin_series, rho_eff)
-    zero = (0.0, 0.0, 0.0)
-    th0 = float(s.theta[0]) if np.isfinite(s.theta[0]) else 0.0
-    x0 = np.zeros(12)
-    x0[2] = s.z[0]
-    x0[4] = th0
-    if lateral:
-        def rhs(t, x):
-            db, vb, fin, rho = inp(t)
-            return phys.glider_derivatives(FLOAT, c, x.tolist(), db, vb, fin, 0.0, zero, rho)
-        y0, method = x0, "LSODA"
-    else:
-        idx = (0, 2, 4, 6, 8, 10)
-
-        def rhs(t, y):
-            db, vb, fin, rho = inp(t)
-            x = [y[0], 0.0, y[1], 0.0, y[2], 0.0, y[3], 0.0, y[4], 0.0, y[5], 0.0]
-            d = phys.glider_derivatives(FLOAT, c, x, db, vb, 0.0, 0.0, zero, rho)
-            return [d[i] for i in idx]
-        y0, method = x0[list(idx)], "RK45"
-    sol = solve_ivp(rhs, (s.t[0], s.t[-1]), y0, t_eval=s.t, rtol=rtol, atol=1e-7,
-                    max_step=10.0, method=method)
-    if not sol.success:
-        raise RuntimeError(f"6-DOF replay failed: {sol.message}")
-    if lateral:
-        X = sol.y
-    else:
-        X = np.zeros((12, sol.y.shape[1]))
-        X[list(idx)] = sol.y
-    phi, th = X[3], X[4]
-    u, vv, w = X[6], X[7], X[8]
-    zdot = -np.sin(th) * u + np.cos(th) * np.sin(phi) * vv + np.cos(th) * np.cos(phi) * w
-    return {"theta": th, "alpha": -np.arctan2(w, u), "U": np.sqrt(u * u + vv * vv + w * w),
-            "w_up": -zdot, "state": X}
 
 
 def replay(s: Series, v: VehicleParams, mode: str) -> dict:
@@ -165,6 +61,48 @@ def metrics(s: Series, sim: dict, *, zmin=10.0, zmax=None, casts=None) -> dict:
     out["pitch_n"] = int(steady.sum())
     if casts is not None:
         out["casts"] = per_cast(s, sim, casts, win)
+        out.update(turn_metrics(s, sim, casts, win))
+    return out
+
+
+def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
+    """Turning, cast by cast in the window: the mean turn rate (slope of the unwrapped
+    heading, deg/s, + to starboard) measured and modelled, the RMS of their difference on
+    dives and on climbs apart, and the heading RMS with the model re-anchored to the measured
+    heading at each cast's first window sample (the heading error a cast accrues; a whole
+    record's integrated heading drifts without bound); and the median roll measured and
+    modelled on dives and climbs in the window."""
+    hd = s.data.heading
+    keys = ("turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
+            "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s",
+            "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts", "roll_obs_dive_deg",
+            "roll_model_dive_deg", "roll_obs_climb_deg", "roll_model_climb_deg")
+    out = dict.fromkeys(keys)
+    if "psi" not in sim or not np.isfinite(hd).any():
+        return out
+    psi_obs = np.unwrap(np.nan_to_num(hd))
+    psi_mod = np.unwrap(sim["psi"])
+    rates = {1: [], -1: []}
+    herr = []
+    for direction, sel, r_obs, r_mod in cast_turn_rates(s, (psi_obs, psi_mod), casts, win,
+                                                       min_samples):
+        rates[direction].append((r_obs, r_mod))
+        herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
+    for d, name in ((1, "dive"), (-1, "climb")):
+        # Roll: the fin's roll is what turns the lift (the kinematic model has none).
+        sel = win & (np.sign(-s.theta) == d)
+        if sel.any():
+            out[f"roll_obs_{name}_deg"] = float(np.degrees(np.nanmedian(s.data.roll[sel])))
+            if "roll" in sim:
+                out[f"roll_model_{name}_deg"] = float(np.degrees(np.median(sim["roll"][sel])))
+        if rates[d]:
+            r = np.degrees(np.array(rates[d]))
+            out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])
+            out[f"turn_rate_obs_{name}_deg_s"] = float(np.mean(r[:, 0]))
+            out[f"turn_rate_model_{name}_deg_s"] = float(np.mean(r[:, 1]))
+    if herr:
+        out["heading_rms_deg"] = math.degrees(_rms(np.concatenate(herr)))
+    out["turn_casts"] = len(rates[1]) + len(rates[-1])
     return out
 
 
@@ -183,28 +121,6 @@ def per_cast(s: Series, sim: dict, casts, win) -> list:
             "U_model_median_cm_s": 100 * float(np.median(sim["U"][sel])),
         })
     return rows
-
-
-def find_casts(s: Series, min_range_m=8.0, reversal_m=3.0):
-    """Monotonic dives/climbs from the pressure depth, ending where the depth reverses by
-    more than reversal_m: list of (t_start, t_end, direction +1 dive / -1 climb)."""
-    z = np.nan_to_num(s.z)
-    turns, ext, dirn = [0], 0, 0
-    for i in range(1, len(z)):
-        if dirn == 0:
-            if abs(z[i] - z[0]) > reversal_m:
-                dirn, ext = (1 if z[i] > z[0] else -1), i
-        elif dirn * (z[i] - z[ext]) > 0:
-            ext = i
-        elif dirn * (z[ext] - z[i]) > reversal_m:
-            turns.append(ext)
-            dirn, ext = -dirn, i
-    turns.append(len(z) - 1)
-    out = []
-    for a, b in zip(turns[:-1], turns[1:]):
-        if abs(z[b] - z[a]) >= min_range_m:
-            out.append((float(s.t[a]), float(s.t[b]), 1 if z[b] > z[a] else -1))
-    return out
 
 
 def validate(data, v: VehicleParams, mode: str, *, zmin=10.0, zmax=None, rho0=None):

@@ -94,16 +94,21 @@ def run(args) -> int:
              f"trim: T1={p.pitch_t1_per_m3:.0f}/m3 T2={p.pitch_t2_per_m:.2f}/m "
              f"T3={p.pitch_t3:.4f} T4={p.pitch_t4_per_pa:.3g}/Pa rms={kf.trim_rms_deg:.2f} deg "
              f"(n={kf.trim_n}); lag tau={p.pitch_time_constant_s:.1f} s "
-             f"(rms {kf.lag_rms_deg:.2f} deg); turn K={p.turn_gain_per_m:.3f} "
-             f"fin0={p.fin_neutral_rad:.4f} r={kf.turn_r}"]
-    if kf.trim_note:
-        lines.append("note: " + kf.trim_note)
+             f"(rms {kf.lag_rms_deg:.2f} deg)",
+             f"turn: K={p.turn_gain_per_m:.3f}/m K_a={p.turn_gain_alpha_per_m_rad:.3f}/m/rad "
+             f"fin0={p.fin_neutral_rad:.4f} rad"
+             + (f" r={kf.turn.r:.2f}" if kf.turn.r is not None else "")]
+    for note in (kf.trim_note, kf.turn.note):
+        if note:
+            lines.append("note: " + note)
     vehicle = dataclasses.replace(base, flight_model=p, model="kinematic")
     if args.mode == "dynamic":
-        df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0)
+        df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0,
+                               t2_identified=not kf.trim_note)
         vehicle = df.vehicle
         lines.append("dynamic: " + " ".join(f"{k}={v:.5g}" for k, v in df.fitted.items())
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")
+        lines.extend("note: " + n for n in df.notes)
     from pathlib import Path
     vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
                                   description=f"{args.mode} flight model calibrated on "
@@ -112,7 +117,12 @@ def run(args) -> int:
     argv = [Path(a).name if a in (args.data, args.out) else a for a in sys.argv[1:]]
     if not argv or argv[0] != "calibrate":  # called as a library, not from the shell
         argv = ["calibrate", Path(args.data).name]
-    header = "".join(f"# {ln}\n" for ln in [f"augdrake {' '.join(argv)}"] + lines)
+    import numpy as np
+    rho = data.density[np.isfinite(data.density)]
+    fitted_on = (f"fitted on {Path(args.data).name}: {len(data)} samples, in-situ density "
+                 f"{np.median(rho):.1f} kg/m^3 (median; {rho.min():.1f}-{rho.max():.1f})"
+                 + (f", depth rate from rho0 = {args.rho0:g} kg/m^3" if args.rho0 else ""))
+    header = "".join(f"# {ln}\n" for ln in [f"augdrake {' '.join(argv)}", fitted_on] + lines)
     with open(args.out, "w") as f:
         f.write(header)
         yaml.safe_dump(config.to_dict(vehicle), f, sort_keys=False)

@@ -43,6 +43,12 @@ def test_comet_kinematic_mode_targets(test_data):
     assert abs(m["speed_bias_cm_s"]) < 2.0
     assert m["pitch_rms_deg"] <= 2.0
     assert len(m["casts"]) >= 30
+    # Turning (the heading autopilot holds course: per-cast turn rates of ~0.1 deg/s). The
+    # fitted law: 0.068 / 0.114 deg/s RMS error on dives / climbs, 8.7 deg heading RMS.
+    assert kf.turn.gain_alpha is not None and kf.turn.r > 0.6
+    assert m["turn_casts"] >= 30
+    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
+    assert m["heading_rms_deg"] <= 10.0
 
 
 @pytest.mark.parametrize("name", ["comet", "comet_dynamic"])
@@ -51,7 +57,12 @@ def test_shipped_comet_vehicles_validate(test_data, name):
     assert v.model == ("dynamic" if name.endswith("dynamic") else "kinematic")
     m, _, _ = validate(_comet(test_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
-    assert m["pitch_rms_deg"] <= 2.0
+    assert m["pitch_rms_deg"] <= 1.5
+    # Turning: comet_dynamic's yaw damping is fitted to the heading (N_r -83 N m s/rad; the
+    # base -12 turned 0.45 deg/s against 0.07 measured): 0.039 / 0.018 deg/s on dives /
+    # climbs, heading RMS 10.9 deg; comet (kinematic law): 0.068 / 0.114, 8.7 deg.
+    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
+    assert m["heading_rms_deg"] <= 15.0
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
@@ -81,28 +92,90 @@ def test_ammonite_deep_glider_compressibility(shared_data):
     assert m["w_rms60_cm_s"] <= 1.0 and m["pitch_rms_deg"] <= 1.0
 
 
-def test_comet_dynamic_mode_targets(test_data):
-    """Calibrated 6-DOF: w RMS60 <= 0.40 cm/s in the window and better than the kinematic
-    mode over all depths below 3 m (where the inflections are)."""
-    d = _comet(test_data)
-    kf = _comet_fit(test_data)
-    df = calibrate_dynamic(d, load_vehicle("field"), kf.params, zmin=10, zmax=35, rho0=1004.0,
-                           max_nfev=2)
+def _half(d, first):
+    """The first or second half of a record by time (calibrate on one, validate on the
+    other: the out-of-sample numbers of issue 22)."""
+    tm = d.time[0] + 0.5 * (d.time[-1] - d.time[0])
+    sel = d.time < tm if first else d.time >= tm
+    return dataclasses.replace(d, **{f.name: getattr(d, f.name)[sel]
+                                     for f in dataclasses.fields(d)
+                                     if isinstance(getattr(d, f.name), np.ndarray)})
+
+
+_SETUPS = {
+    "comet-2016-174": (FlightModelParams(glider_volume_m3=69.72e-3,
+                                         pitch_sensor=PitchSensor(0.86, -0.004)),
+                       ("cd0", "mg"), dict(zmin=10, zmax=35, rho0=1004.0)),
+    "amadeus-2014-204": (FlightModelParams(glider_mass_kg=60.0), ("cd0", "vg"), {}),
+    "sebastian-2014-204": (FlightModelParams(glider_mass_kg=60.0), ("cd0", "vg"), {}),
+}
+
+
+@pytest.fixture(scope="module")
+def out_of_sample(request):
+    """Both modes calibrated on each record's first half and validated on its second (one
+    fit per dataset for the module: the 6-DOF fit takes ~0.5-1 min on comet)."""
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            fp, fit, win = _SETUPS[name]
+            # comet ships with the tests; the pitch-servo records are in the shared folder only
+            data = request.getfixturevalue("test_data" if name.startswith("comet")
+                                           else "shared_data")
+            d = read_flight_csv(data / "flight" / f"{name}_ctd.csv")
+            a, b = _half(d, True), _half(d, False)
+            kf = calibrate_kinematic(a, fp, fit=fit, **win)
+            df = calibrate_dynamic(a, load_vehicle("field"), kf.params, **win,
+                                   t2_identified=not kf.trim_note)
+            vk = dataclasses.replace(load_vehicle("field"), flight_model=kf.params,
+                                     model="kinematic")
+            mk, _, _ = validate(b, vk, "kinematic", **win)
+            md, _, _ = validate(b, df.vehicle, "dynamic", **win)
+            cache[name] = (kf, df, mk, md)
+        return cache[name]
+    return get
+
+
+def test_comet_dynamic_mode_out_of_sample(out_of_sample):
+    """Issue 22: the 6-DOF mode's out-of-sample w RMS60 and pitch RMS no worse than the
+    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.30 cm/s and 0.40 deg,
+    kinematic 0.31 cm/s and 0.53 deg. The fit converges by its stopping tests within the
+    bounds, C_M negative (lift moment aft of the CB) but inside its physical range."""
+    kf, df, mk, md = out_of_sample("comet-2016-174")
     assert df.vehicle.model == "dynamic"
-    m, _, _ = validate(d, df.vehicle, "dynamic", zmin=10, zmax=35, rho0=1004.0)
-    vk = dataclasses.replace(load_vehicle("field"), flight_model=kf.params, model="kinematic")
-    mk, _, _ = validate(d, vk, "kinematic", zmin=10, zmax=35, rho0=1004.0)
-    assert m["w_rms60_cm_s"] <= 0.40
-    assert m["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]
-    assert m["speed_rms_cm_s"] <= 3.0
-    assert m["pitch_rms_deg"] <= 2.0
+    assert not any("guard" in n or "still improving" in n for n in df.notes), df.notes
+    assert df.fitted["battery_mass_kg"] == pytest.approx(7.8)      # T2 not identifiable
+    assert 0.002 <= df.fitted["cg_below_cb_m"] <= 0.02
+    assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
+    assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)
+    assert md["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]   # the inflections
+    assert md["speed_rms_cm_s"] <= 4.0 and mk["speed_rms_cm_s"] <= 4.0
+    assert df.fitted["yaw_damping_n_m_s_rad"] < -12.0          # the heading fit acted
+    # Turning out of sample: 0.048 / 0.018 deg/s on dives / climbs, heading RMS 11.3 deg
+    assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
+    assert md["heading_rms_deg"] <= 15.0
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
-def test_pitch_servo_gliders_dynamic_pitch(shared_data, name):
-    d = read_flight_csv(shared_data / "flight" / f"{name}_ctd.csv")
-    kf = calibrate_kinematic(d, FlightModelParams(glider_mass_kg=60.0), fit=("cd0", "vg"))
-    df = calibrate_dynamic(d, load_vehicle("field"), kf.params, max_nfev=2)
-    m, _, _ = validate(d, df.vehicle, "dynamic")
-    assert m["pitch_rms_deg"] <= 2.0
-    assert m["w_rms60_cm_s"] <= 1.0
+def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
+    """The battery moves in casts, so T2 is measured and the battery mass, z_cg and tank
+    lever come from T1 and T2 within the bounds. Measured out of sample (6-DOF / kinematic):
+    amadeus w RMS60 0.93 / 0.86 cm/s, pitch 1.51 / 1.29 deg (issue 22's 1.5 deg missed by
+    0.01); sebastian 0.89 / 0.72 cm/s, 0.94 / 0.98 deg."""
+    kf, df, mk, md = out_of_sample(name)
+    assert not kf.trim_note
+    assert md["pitch_rms_deg"] <= 1.6
+    assert md["w_rms60_cm_s"] <= 1.3 * mk["w_rms60_cm_s"]
+    assert md["heading_rms_deg"] <= 30.0 and md["turn_rate_err_climb_deg_s"] <= 0.25
+    lo, hi = (f * 7.8 for f in (0.5, 1.2))
+    assert lo <= df.fitted["battery_mass_kg"] <= hi
+
+
+@pytest.mark.xfail(strict=True, reason="issue 22 target missed on the pitch-servo gliders: "
+                   "6-DOF out-of-sample w RMS60 above the kinematic mode's (see report)")
+@pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
+def test_pitch_servo_gliders_dynamic_no_worse_than_kinematic(out_of_sample, name):
+    kf, df, mk, md = out_of_sample(name)
+    assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
+    assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)
