@@ -671,8 +671,15 @@ def _check_resolved_goto_wpt(ctx: _Ctx, b: BehaviorSpec, resolved: dict) -> None
         av = b.args[k]
         return av.file or b.file, av.line or b.line, k, ""
 
-    w = Waypoint(value("wpt_x"), value("wpt_y"), int(b.args["wpt_units"].value),
-                 utm_zd=int(b.args["utm_zd"].value), utm_zc=int(b.args["utm_zc"].value))
+    def known(k):       # None: a reference the mission does not set (a backseat will)
+        return resolved[k][0] if k in resolved else (None if b.args[k].ref else
+                                                     b.args[k].value)
+
+    units, zd, zc = known("wpt_units"), known("utm_zd"), known("utm_zc")
+    if units is None or (units == 1 and (zd is None or zc is None)):
+        return          # what the units are is known only in flight: checked there (engine)
+    w = Waypoint(value("wpt_x"), value("wpt_y"), int(units), utm_zd=int(zd or 0),
+                 utm_zc=int(zc or 0))
     for k in ("wpt_x", "wpt_y"):
         problem = waypoint_problem(w, "x" if k == "wpt_x" else "y")
         if problem:

@@ -143,7 +143,10 @@ def test_dive_target_above_the_surface_warns(card):
     assert "3 .. 1000" in notes[0].message
     # a dive target equal to the climb target is the same fault
     edit(card / "mafiles" / "yo20.ma", "d_target_depth(m)         -11", "d_target_depth(m) 2")
-    assert [d.field for d in parse_mission(card / MI).warnings] == ["d_target_depth"]
+    ws = parse_mission(card / MI).warnings
+    assert [d.field for d in ws] == ["d_target_depth", "d_target_altitude"]
+    # and a 2 m dive never reaches u_alt_min_depth, so its altitude target cannot act
+    assert "u_alt_min_depth" in ws[1].message
 
 
 def test_unit_label_that_is_not_the_arguments_unit_is_refused(card):
