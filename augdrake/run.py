@@ -146,6 +146,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                          f"{after!r}", field="after_mission")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    for w in scenario.pump_authority_warnings():
+        print(f"augdrake: warning: {w}", file=sys.stderr, flush=True)
     run = _Run(scenario, out, duration)
     run.on_sample = on_sample
     run.add_views(meshcat, record_html)

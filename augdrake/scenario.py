@@ -21,6 +21,7 @@ from .environment.currents import CurrentConfig, resolve_paths
 from .environment.density import WaterConfig
 from .environment.dem import DemConfig
 from .errors import InputError
+from .vehicles.ballast import Ballasting, pump_authority, reballast
 from .vehicles.params import SHIPPED, VehicleParams, load_vehicle
 
 def _missions_dir() -> Path:
@@ -164,6 +165,9 @@ class VehicleEntry:
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     slocum_state: Optional[SlocumState] = None
+    # Trim the vehicle for this deployment's water (lead added or removed, augdrake.vehicles.
+    # ballast), e.g. {neutral_density_kg_m3: 1024} or {neutral_at_depth_m: 20}.
+    ballast: Optional[Ballasting] = None
 
     def validate(self):
         if self.slocum_state is not None and self.mission.slocum is None:
@@ -270,7 +274,40 @@ class Scenario:
         import dataclasses
         p = load_vehicle(entry.vehicle if entry.vehicle in SHIPPED else
                          self.base_dir / entry.vehicle)
-        return dataclasses.replace(p, model=entry.model) if entry.model else p
+        p = dataclasses.replace(p, model=entry.model) if entry.model else p
+        b = entry.ballast
+        if b is None:
+            return p
+        if b.neutral_density_kg_m3 is not None:
+            return reballast(p, b.neutral_density_kg_m3)
+        rho = self.water_density_at(p.reference_density_kg_m3)(b.neutral_at_depth_m)
+        return reballast(p, rho, b.neutral_at_depth_m)
+
+    def water_density_at(self, reference_density: float):
+        """depth (m) -> the scenario's water density (kg/m3) at the origin and start time, for
+        a vehicle of this reference density (the water when the scenario gives none)."""
+        env = self.environment
+        if env.water is None:
+            rho = env.water_density_kg_m3 or reference_density
+            return lambda depth_m: rho
+        from .environment.density import make_water_properties
+        from .geo import LocalFrame
+        water = make_water_properties(env.water, LocalFrame(self.origin.lat_deg,
+                                                            self.origin.lon_deg))
+        return lambda depth_m: float(water.density(0.0, 0.0, 0.0, depth_m))
+
+    def pump_authority_warnings(self) -> list[str]:
+        """'vehicle NAME cannot dive/climb ...' for every glider whose pump cannot take it
+        down to its mission's deepest dive target, or back up, in this scenario's water."""
+        out = []
+        for entry in self.vehicles:
+            p = self.vehicle_params(entry)
+            depth = mission_dive_depth(entry)
+            for msg in pump_authority(p, self.water_density_at(p.reference_density_kg_m3),
+                                      depth):
+                out.append(f"vehicle {entry.name} ({p.name}, {p.model}, dive target "
+                           f"{depth:g} m) {msg}")
+        return out
 
     def path(self, p) -> Path:
         """A path from the scenario file, resolved against the scenario's folder."""
@@ -280,6 +317,26 @@ class Scenario:
     def vehicle_seed(self, index: int) -> int:
         import numpy as np
         return int(np.random.SeedSequence([self.seed, index]).generate_state(1)[0])
+
+
+# Slocum yo defaults (spec slocum.md 11.5 d_target_depth 12 m, 11.6 dive_to target_depth 10 m).
+_DIVE_TARGET_ARGS = {"yo": ("d_target_depth", 12.0), "dive_to": ("target_depth", 10.0)}
+
+
+def mission_dive_depth(entry: VehicleEntry) -> float:
+    """The deepest dive target of a vehicle's mission (m): the open-loop yo's dive_to_m, or
+    the deepest yo / dive_to target of a Slocum mission (u_mission_param references, >= 1e6,
+    are skipped: the value is only known in flight)."""
+    if entry.mission.yo is not None:
+        return entry.mission.yo.dive_to_m
+    depths = []
+    for b in load_slocum_mission(entry.mission.slocum).behaviors:
+        if b.name in _DIVE_TARGET_ARGS:
+            arg, default = _DIVE_TARGET_ARGS[b.name]
+            v = b.value(arg) if arg in b.args else default
+            if 0.0 < v < 11000.0:
+                depths.append(v)
+    return max(depths, default=_DIVE_TARGET_ARGS["yo"][1])
 
 
 def start_time(text: str) -> dt.datetime:

@@ -245,7 +245,14 @@ class Abend(Behavior):
         if ot >= 0 and s["m_present_secs_into_mission"] > ot:
             return eng.abort(MS_ABORT_OVERTIME,
                              f"{s['m_present_secs_into_mission']:.0f} s > {ot:g} s")
-        at_surface = depth <= s["u_reqd_depth_at_surface"]
+        # samedepth_for / stalled_for (spec 11.1: depth unchanged, or no speed, for that long;
+        # codes 10 and 27, spec 13.3) rest while the glider sits at the surface on purpose
+        # (surfacing, waiting for GPS, before the first dive). Project rule: not while dynamic
+        # control is diving it (spec 12.3 direction): a glider too buoyant to leave the
+        # surface, pump at full, then aborts with MS_ABORT_SAMEDEPTH_FOR after samedepth_for
+        # s, as the vendor's missions expect it to be caught (the stock breadcr.mi / recov.mi
+        # comments on samedepth_for), instead of floating for the rest of the run.
+        at_surface = depth <= s["u_reqd_depth_at_surface"] and eng.dir != DS_DIVING
         sd = self.arg(eng, "samedepth_for")
         if sd > 0:
             if at_surface:
