@@ -204,7 +204,10 @@ class VehicleParams:
 
 DATA_DIR = Path(__file__).parent / "data"
 SHIPPED = {"verification": "verification.yaml", "field": "field.yaml",
-           # Calibrated on the real comet-2016-174 Slocum data (augdrake calibrate).
+           # The glider classes a new user picks (sources cited in each file).
+           "slocum_shallow": "slocum_shallow.yaml", "slocum_deep": "slocum_deep.yaml",
+           # Calibrated on the real comet-2016-174 Slocum data (augdrake calibrate), in the
+           # Bornholm Basin's 1005-1007 kg/m3 water: re-ballast them for other water.
            "comet": "comet.yaml", "comet_dynamic": "comet_dynamic.yaml"}
 
 
