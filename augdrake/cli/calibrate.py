@@ -105,6 +105,9 @@ def run(args) -> int:
         lines.append("dynamic: " + " ".join(f"{k}={v:.5g}" for k, v in df.fitted.items())
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")
     from pathlib import Path
+    from ..vehicles.ballast import fit_record
+    vehicle = dataclasses.replace(vehicle, fitted_on=fit_record(vehicle, data, Path(args.data).name,
+                                                                zmin, zmax))
     vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
                                   description=f"{args.mode} flight model calibrated on "
                                               f"{Path(args.data).name}")

@@ -21,7 +21,7 @@ from typing import Callable, Optional
 
 from ..config import check
 from ..errors import InputError
-from .params import VehicleParams
+from .params import FitRecord, VehicleParams
 
 GRAVITY = 9.81
 
@@ -111,3 +111,17 @@ def pump_authority(p: VehicleParams, density_at: Callable[[float], float],
                            f"ballast: {{neutral_density_kg_m3: {density_at(0.0):.1f}}}")
                 break
     return out
+
+
+def fit_record(p: VehicleParams, data, name: str, zmin: float, zmax) -> FitRecord:
+    """The record a calibrated vehicle file keeps of the water it was fitted in: the median
+    in-situ density of ``data`` (a FlightData) between ``zmin`` and ``zmax`` m (None: 5 m
+    above the deepest point, as augdrake.calibrate.depth_window)."""
+    import numpy as np
+    if zmax is None:
+        zmax = float(np.nanmax(data.depth)) - 5.0
+    sel = (data.depth >= zmin) & (data.depth <= zmax)
+    rho = float(np.median(data.density[sel] if sel.any() else data.density))
+    return FitRecord(data=name, water_density_kg_m3=round(rho, 2),
+                     neutral_density_kg_m3=round(neutral_density(p), 2),
+                     depth_window_m=(float(zmin), float(zmax)))

@@ -175,6 +175,18 @@ class SlocumSettings:
 
 
 @dataclass
+class FitRecord:
+    """What a calibrated vehicle was fitted on: the data file, the water it flew in there
+    (median in-situ density of the fitted depth window) and the density in which the fit made it
+    neutral with the pump at zero. Flying it in other water needs re-ballasting (a scenario
+    vehicle's ``ballast:``, augdrake/vehicles/ballast.py)."""
+    data: str
+    water_density_kg_m3: float = field(metadata=check(gt=900, lt=1100))
+    neutral_density_kg_m3: float = field(metadata=check(gt=900, lt=1100))
+    depth_window_m: Optional[tuple[float, float]] = None
+
+
+@dataclass
 class VehicleParams:
     name: str
     mass: MassProperties
@@ -196,6 +208,8 @@ class VehicleParams:
     description: str = ""
     flight_model: FlightModelParams = field(default_factory=FlightModelParams)
     slocum: SlocumSettings = field(default_factory=SlocumSettings)
+    # Set by ``augdrake calibrate``: the data and water the vehicle was fitted in.
+    fitted_on: Optional[FitRecord] = None
 
     def slocum_sensors(self) -> dict[str, float]:
         """This glider's Slocum settings (``SlocumSettings``) by firmware sensor name."""

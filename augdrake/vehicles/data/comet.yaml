@@ -2,6 +2,12 @@
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
+# Fitted on: HZG Slocum G2 shallow glider comet, comet-2016-174 (Baltic, Bornholm Basin,
+# 2016-06-23, 0-42 m), gliderflight's data via the shared data README; 10-35 m window, in-situ
+# water 1005.1-1006.7 kg/m3 (median 1005.8). The fit leaves it neutral with the pump at zero
+# in 1005.47 kg/m3: in ordinary sea water (1024-1028) it cannot dive (about 1 kg too
+# buoyant at full pump). Fly it elsewhere re-ballasted: the scenario vehicle's
+# ballast: {neutral_density_kg_m3: ...} or {neutral_at_depth_m: ...}; new users: slocum_shallow.
 name: comet
 mass:
   hull_mass_kg: 43.8
@@ -73,7 +79,7 @@ fin:
   cd0: 0.01
   x_m: -0.7
   z_m: -0.1
-reference_density_kg_m3: 1025.0
+reference_density_kg_m3: 1005.47
 gravity_m_s2: 9.81
 free_surface: true
 description: kinematic flight model calibrated on comet-2016-174_ctd.csv
@@ -98,3 +104,8 @@ flight_model:
   pitch_sensor:
     gain: 0.86
     offset_rad: -0.004
+fitted_on:
+  data: comet-2016-174_ctd.csv
+  water_density_kg_m3: 1005.81
+  neutral_density_kg_m3: 1005.47
+  depth_window_m: [10.0, 35.0]

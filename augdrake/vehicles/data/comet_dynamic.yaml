@@ -3,6 +3,12 @@
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg); turn K=0.151 fin0=0.0083 r=0.7860179878064002
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 # dynamic: drag_scale=2.0826 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.3288 reference_density_kg_m3=1005.4 cg_below_cb_m=0.008487 battery_mass_kg=14.015 trim_offset_x_m=-0.0011472 nfev=4 rms_raw=3.91 cm/s
+# Fitted on: HZG Slocum G2 shallow glider comet, comet-2016-174 (Baltic, Bornholm Basin,
+# 2016-06-23, 0-42 m), gliderflight's data via the shared data README; 10-35 m window, in-situ
+# water 1005.1-1006.7 kg/m3 (median 1005.8). The fit leaves it neutral with the pump at zero
+# in 1005.44 kg/m3: in ordinary sea water (1024-1028) it cannot dive (about 1 kg too
+# buoyant at full pump). Fly it elsewhere re-ballasted: the scenario vehicle's
+# ballast: {neutral_density_kg_m3: ...} or {neutral_at_depth_m: ...}; new users: slocum_shallow.
 name: comet_dynamic
 mass:
   hull_mass_kg: 56.08628709596943
@@ -103,3 +109,8 @@ flight_model:
 # mission): a shallow (200 m) glider; the battery limit follows actuators.battery_position_m.
 slocum:
   glider_class: shallow
+fitted_on:
+  data: comet-2016-174_ctd.csv
+  water_density_kg_m3: 1005.81
+  neutral_density_kg_m3: 1005.44
+  depth_window_m: [10.0, 35.0]
