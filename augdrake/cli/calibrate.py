@@ -110,6 +110,9 @@ def run(args) -> int:
                      + f" rms_raw={100 * df.mse ** 0.5:.2f} cm/s")
         lines.extend("note: " + n for n in df.notes)
     from pathlib import Path
+    from ..vehicles.ballast import fit_record
+    vehicle = dataclasses.replace(vehicle, fitted_on=fit_record(vehicle, data, Path(args.data).name,
+                                                                zmin, zmax))
     vehicle = dataclasses.replace(vehicle, name=Path(args.out).stem,
                                   description=f"{args.mode} flight model calibrated on "
                                               f"{Path(args.data).name}")
