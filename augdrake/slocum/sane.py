@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from .mission import check_ddmm
+from .mission import Waypoint, waypoint_problem
 
 # |value| limits by unit label (masterdata units). Anything else: GENERIC.
 GENERIC = 1.0e10                 # above every epoch time in s (1.8e9 in 2027) and every mask
@@ -63,14 +63,11 @@ def _check_waypoint(b, arg: str, value: float, sensors: dict, units=None) -> str
                 return f"with wpt_units {value:g}, {xy} {why}"
         return None
     units = int(round(_arg_now(b, "wpt_units", sensors))) if units is None else units
-    if units == 2:
-        return check_ddmm(value, "longitude" if arg == "wpt_x" else "latitude")
-    if units == 1:
-        hi = 1.0e6 if arg == "wpt_x" else 1.0e7       # UTM easting / northing (m)
-        if not 0.0 <= value <= hi:
-            return f"UTM {'easting' if arg == 'wpt_x' else 'northing'} {value:g} outside " \
-                   f"0..{hi:g} m"
-    return None
+    if units not in (0, 1, 2):
+        return None         # the code itself is checked against the table's choices
+    # one coordinate, by the rule the engine applies to a target in flight
+    axis = "x" if arg == "wpt_x" else "y"
+    return waypoint_problem(Waypoint(value, value, units), axis)
 
 
 def _check_angle(b, arg: str, value: float, sensors: dict) -> str | None:
