@@ -59,7 +59,7 @@ vehicles:
   bathymetry: {bathymetry}
 outputs: {{plots: false, netcdf: false, sample_period_s: 4.0}}
 """
-ALTIMETER = "    sensors:\n      altimeter: {period_s: 4.0, max_range_m: 60.0}\n"
+ALTIMETER = "    sensors:\n      altimeter: {{period_s: 4.0, max_range_m: 60.0{extra}}}\n"
 WOODS_HOLE = (41.545, -70.69)         # the default scenario's origin: 13-16 m of water
 
 
@@ -74,9 +74,14 @@ def write_card(root: Path, *, dive=12, alt=3, yo="", abend="", sensors_in="") ->
 def write_scenario(tmp_path: Path, mission: Path, *, bathymetry="{flat_depth_m: 10}",
                    duration=1200, origin=WOODS_HOLE, vehicle="field", kinematic=False,
                    altimeter=True) -> Path:
+    """``altimeter``: False for none, True for the default one, or a dict of settings added to
+    it (e.g. ``{"dropout": 0.0}``)."""
+    extra = "".join(f", {k}: {v}" for k, v in altimeter.items()) if isinstance(altimeter, dict) \
+        else ""
+    sensors = ALTIMETER.format(extra=extra) if altimeter else ""
     text = SCENARIO.format(name="seafloor", lat=origin[0], lon=origin[1], duration=duration,
                            vehicle=vehicle, model="    model: kinematic\n" if kinematic else "",
-                           mission=mission, sensors=ALTIMETER if altimeter else "",
+                           mission=mission, sensors=sensors,
                            bathymetry=bathymetry)
     scn_path = tmp_path / "scenario.yaml"
     scn_path.write_text(text)

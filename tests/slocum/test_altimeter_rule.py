@@ -141,18 +141,31 @@ def _stock_card(shared_data, tmp_path, waypoints=None):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known defect, open in issue 21: since the vehicle's own battery travel lets the glider "
-    "reach the commanded -26 deg dive pitch (0.2 m/s down), two of six dives get a ping with "
-    "no return at ~3 m altitude (one at 672 s), which breaks the 3-good-in-a-row count, and "
-    "land on the 10 m bottom (2 contacts, 392 s resting) before the hover timeout ends them"))
+    "open in issue 21, not a sensor-model defect: at the commanded -26 deg dive pitch (0.2 m/s "
+    "down, ~0.8 m a 4 s ping) only ~3 pings lie between ~4 m altitude and the 2 m minimum "
+    "range, and the firmware needs 3 good in a row; this seed's 2 % dropout draws hit two of "
+    "them (Philox key 2638069897: ping 168 at 672 s draws 0.0051, ping 249 at 996 s 0.0077), "
+    "so dives 2 and 3 rest on the 10 m bottom (2 contacts, clearance -0.9 mm, never through) "
+    "until the hover timeout; with dropout 0 the same flight passes, see the test below"))
 def test_stock_yo_mission_over_flat_bottom(shared_data, tmp_path):
+    _stock_yo_over_flat_bottom(shared_data, tmp_path, altimeter=True)
+
+
+def test_stock_yo_mission_over_flat_bottom_turns_every_dive_without_dropouts(shared_data,
+                                                                             tmp_path):
+    # The same flight with the altimeter's 2 % dropout off: every dive turns on its altitude,
+    # so the landings above come from dropped pings alone (no geometry, render or range gap).
+    _stock_yo_over_flat_bottom(shared_data, tmp_path, altimeter={"dropout": 0.0})
+
+
+def _stock_yo_over_flat_bottom(shared_data, tmp_path, altimeter):
     mi = _stock_card(shared_data, tmp_path)
     m = load_mission(mi)
     yo = next(b for b in m.behaviors if b.name == "yo")
     assert (yo.value("d_target_depth"), yo.value("d_target_altitude")) == (12, 3)
     assert not any(b.name == "sensors_in" and "c_alt_time" in b.args and
                    b.args["c_alt_time"].origin != "default" for b in m.behaviors)
-    v, cols, log, out = fly(tmp_path, mi, duration=1800, origin=ASHUMET)
+    v, cols, log, out = fly(tmp_path, mi, duration=1800, origin=ASHUMET, altimeter=altimeter)
     turns = dive_inflections(log)
     assert len(turns) >= 5 and all(6.3 <= d <= 7.9 for d in turns), turns
     assert v["seafloor_contacts"] == 0 and v["max_depth_m"] < 9.3
