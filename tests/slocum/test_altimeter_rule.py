@@ -140,15 +140,28 @@ def _stock_card(shared_data, tmp_path, waypoints=None):
     return card / "missions" / "stock.mi"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "open in issue 21, not a sensor-model defect: at the commanded -26 deg dive pitch (0.2 m/s "
-    "down, ~0.8 m a 4 s ping) only ~3 pings lie between ~4 m altitude and the 2 m minimum "
-    "range, and the firmware needs 3 good in a row; this seed's 2 % dropout draws hit two of "
-    "them (Philox key 2638069897: ping 168 at 672 s draws 0.0051, ping 249 at 996 s 0.0077), "
-    "so dives 2 and 3 rest on the 10 m bottom (2 contacts, clearance -0.9 mm, never through) "
-    "until the hover timeout; with dropout 0 the same flight passes, see the test below"))
 def test_stock_yo_mission_over_flat_bottom(shared_data, tmp_path):
-    _stock_yo_over_flat_bottom(shared_data, tmp_path, altimeter=True)
+    """As shipped (2 % ping dropout). At the commanded -26 deg dive pitch (0.2 m/s down, ~0.8 m
+    a 4 s ping) only ~3 pings lie between ~4 m altitude and the altimeter's 2 m minimum range,
+    and the firmware needs 3 good in a row: a dropped ping there (this seed: ping 168 at 672 s,
+    ping 249 at 996 s) leaves the dive to the bottom, where the glider rests (never through)
+    until the hover timeout climbs it off. Every other dive turns on its altitude."""
+    mi = _stock_card(shared_data, tmp_path)
+    v, cols, log, out = fly(tmp_path, mi, duration=1800, origin=ASHUMET)
+    bottom = 10.0
+    turns = dive_inflections(log)
+    landed = [d for d in turns if d > 9.3]
+    assert len(turns) >= 5 and all(6.3 <= d <= 7.9 or d > 9.3 for d in turns), turns
+    assert len(landed) <= 2 and v["seafloor_contacts"] == len(landed)
+    assert v["min_bottom_clearance_m"] > -0.02            # rests on the bottom, never through
+    # each landing follows a dropped ping within its last pings before the 2 m minimum range
+    # (2-6 m above the bottom: ~5 pings at 0.8 m a ping), where a return was due
+    pings = altimeter_pings(out)
+    depth_at = np.interp(pings[:, 0], cols["t"], cols["m_depth"])
+    dropped = pings[(pings[:, 2] == 0) & (bottom - depth_at >= 2.0) &
+                    (bottom - depth_at <= 6.0), 0]
+    assert len(dropped) >= len(landed), (dropped, turns)
+    assert pings[:, 2].sum() >= 20
 
 
 def test_stock_yo_mission_over_flat_bottom_turns_every_dive_without_dropouts(shared_data,
