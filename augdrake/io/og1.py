@@ -125,6 +125,13 @@ def dba_to_og1(dba_path, nc_path=None, *, platform_serial: str | None = None,
     dba_path = Path(dba_path)
     tags, names, units, data = read_dba(dba_path, columns=_COLUMNS)
     col = {n: i for i, n in enumerate(names)}
+    if "m_present_time" in col:
+        # A row with no time cannot be placed on OG1's TIME axis (nor name the file)
+        timed = np.isfinite(data[:, col["m_present_time"]])
+        if data.shape[0] and not timed.any():
+            raise InputError("no row has a time (m_present_time is NaN throughout)",
+                             file=str(dba_path), field="m_present_time")
+        data = data[timed]
 
     def get(name, required=False):
         if name in col:

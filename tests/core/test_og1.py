@@ -368,3 +368,19 @@ def test_og1_attributes_in_a_scenario_are_strings_with_a_line(tmp_path, yo_scena
     p.write_text(text.replace("6801706", '"6801706"'))
     assert load_scenario(p).outputs.og1_attributes == {"institution": "WHOI",
                                                        "wmo_id": "6801706"}
+
+
+def test_all_nan_rows_are_an_error_and_untimed_rows_are_dropped(tmp_path, capsys):
+    """og1 on all-NaN data was a traceback (NaN into the file name's time stamp)."""
+    from augdrake.cli.main import main
+    rows, _ = _profile()
+    p = _write(tmp_path / "nan.dba", np.full_like(rows, np.nan))
+    assert main(["og1", str(p), "-o", str(tmp_path / "nan.nc")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "nan.dba: m_present_time: no row has a time" in err
+    assert not (tmp_path / "nan.nc").exists()
+    part = rows.copy()
+    part[5:9, :] = np.nan                     # four cycles lost whole: the rest is written
+    with netCDF4.Dataset(dba_to_og1(_write(tmp_path / "part.dba", part), tmp_path / "p.nc")) as nc:
+        assert len(nc["TIME"][:]) == len(rows) - 4
+        assert np.all(np.diff(np.asarray(nc["TIME"][:])) > 0)
