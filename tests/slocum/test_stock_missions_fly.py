@@ -1,6 +1,6 @@
 """Issue 21, Done-when 1: the stock release-10.5 missions that fly, flown as shipped for 2 h of
 simulated time (kinematic slocum_shallow, 200 m flat bottom, at Ashumet next to the stock
-goto_l10.ma waypoints), each with the outcome its own file is written for: yo counts, waypoints
+goto_l10.ma waypoints; the two word-for-word twins of other missions for 10 min), each with the outcome its own file is written for: yo counts, waypoints
 and surfacings for the flight missions, the named abort or the normal end where the mission is
 built to end (its abend overtime, surface end_action 0, nocop's cop-tickle test).
 
@@ -41,21 +41,17 @@ FLY = {
     # recov.mi: goto_list goto_l98.ma with a 3-90 m yo (20 m altitude over 200 m of water)
     "recov": dict(end="duration", min_inflections=2, waypoints=5, surfacings=4,
                   depth=(85.0, 93.0)),
-    # hold.mi / lastgasp.mi (same mission): watch circle 10 m / 100 m round the start, overtime
+    # hold.mi (lastgasp.mi is its twin): watch circle 10 m / 100 m round the start, overtime
     # off: drift out at the surface, goto_wpt back with a 3-20 m yo, surface inside
     "hold": dict(end="duration", min_inflections=2, waypoints=0, surfacings=2,
                  depth=(18.0, 23.0)),
-    "lastgasp": dict(end="duration", min_inflections=2, waypoints=0, surfacings=2,
-                     depth=(18.0, 23.0)),
     # nofly.mi: "Leaves the glider on the surface with periodic GPS checks ... does not dive"
     "nofly": dict(end="duration", min_inflections=0, waypoints=0, surfacings=3,
                   depth=(0.0, SURFACE)),
-    # initial.mi / pausehld.mi (same mission): waits at the surface inside the 100 m outer watch
+    # initial.mi (pausehld.mi is its twin): waits at the surface inside the 100 m outer watch
     # circle round the start (no current here to carry it out) until its abend overtime 3600 s
     "initial": dict(end=("MS_ABORT_OVERTIME", 3600, 3700), min_inflections=0, waypoints=0,
                     surfacings=1, depth=(0.0, SURFACE)),
-    "pausehld": dict(end=("MS_ABORT_OVERTIME", 3600, 3700), min_inflections=0, waypoints=0,
-                     surfacings=1, depth=(0.0, SURFACE)),
     # attcal.mi: compass_cal, then yo; abend overtime 4200 s ends it
     "attcal": dict(end=("MS_ABORT_OVERTIME", 4200, 4400), min_inflections=16, waypoints=0,
                    surfacings=1, depth=(25.0, 34.0)),
@@ -74,6 +70,13 @@ FLY = {
     "status": dict(end=("MS_COMPLETED_NORMALLY", 60, 360), min_inflections=0, waypoints=0,
                    surfacings=1, depth=(0.0, SURFACE)),
 }
+# Two stock missions are the same flight as another one, word for word once comments are
+# stripped (test_twins_are_the_same_flight): flown for 10 min only, to keep the suite short,
+# and there they sit at the surface (the twin's first hour is drifting out of the watch circle).
+TWINS = {"lastgasp": "hold", "pausehld": "initial"}
+TEN_MIN = 600.0
+AT_SURFACE = dict(end="duration", min_inflections=0, waypoints=0, surfacings=1,
+                  depth=(0.0, SURFACE))
 # astock.mi is stock.mi with autoballast (yo14.ma: d/c_use_bpump 0, d_bpump_value 300 "Total amt
 # of ballast, stored as C_AUTOBALLAST_VOLUME"): it should yo 7-30 m round goto_l10.ma.
 ASTOCK = dict(end="duration", min_inflections=10, waypoints=2, surfacings=2, depth=(25.0, 32.0))
@@ -85,6 +88,7 @@ AUTOBALLAST_BUG = (
 
 def _params():
     out = [pytest.param(n, want, id=n) for n, want in FLY.items()]
+    out += [pytest.param(n, AT_SURFACE, id=n) for n in TWINS]
     out.append(pytest.param("astock", ASTOCK, id="astock", marks=pytest.mark.xfail(
         strict=True, reason=AUTOBALLAST_BUG)))
     return out
@@ -101,13 +105,14 @@ def _end(log):
 def test_stock_mission_flies_two_hours(shared_data, tmp_path, name, want):
     mi = shared_data / CARD / "missions" / f"{name}.mi"
     load_mission(mi, shared_data / CARD / "mafiles").require_behaviors()
-    v, cols, log, _ = fly(tmp_path, mi, duration=TWO_HOURS, origin=ASHUMET,
+    duration = TEN_MIN if name in TWINS else TWO_HOURS
+    v, cols, log, _ = fly(tmp_path, mi, duration=duration, origin=ASHUMET,
                           vehicle="slocum_shallow", kinematic=True,
                           bathymetry="{flat_depth_m: 200}")
     end, t_end = _end(log)
     if want["end"] == "duration":
         assert end is None and v["aborts"] == 0, (end, t_end)
-        assert cols["t"][-1] >= TWO_HOURS - 10.0
+        assert cols["t"][-1] >= duration - 10.0
     else:
         status, lo, hi = want["end"]
         assert (end, v["aborts"]) == (status, int(status != "MS_COMPLETED_NORMALLY")), end
@@ -132,6 +137,17 @@ def test_flying_set_is_every_stock_mission_with_behaviors(shared_data):
             flying.add(mi.stem)
         except InputError as e:
             rest[mi.stem] = str(e)
-    assert flying == set(FLY) | {"astock"}
+    assert flying == set(FLY) | set(TWINS) | {"astock"}
     assert len(rest) == 10
     assert "goto_l99.ma, which the glider writes itself" in rest["breadcr"]
+
+
+def _flight_text(path: Path) -> list[str]:
+    lines = (re.sub(r"#.*", "", ln).split() for ln in path.read_text().splitlines())
+    return [" ".join(w) for w in lines if w]
+
+
+@pytest.mark.parametrize("name,twin", TWINS.items())
+def test_twins_are_the_same_flight(shared_data, name, twin):
+    d = shared_data / CARD / "missions"
+    assert _flight_text(d / f"{name}.mi") == _flight_text(d / f"{twin}.mi")
