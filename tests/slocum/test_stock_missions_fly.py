@@ -1,8 +1,9 @@
 """Issue 21, Done-when 1: the stock release-10.5 missions that fly, flown as shipped for 2 h of
 simulated time (kinematic slocum_shallow, 200 m flat bottom, at Ashumet next to the stock
-goto_l10.ma waypoints; the two word-for-word twins of other missions for 10 min), each with the outcome its own file is written for: yo counts, waypoints
-and surfacings for the flight missions, the named abort or the normal end where the mission is
-built to end (its abend overtime, surface end_action 0, nocop's cop-tickle test).
+goto_l10.ma waypoints; the two word-for-word twins of other missions for 10 min), each with the
+outcome its own file is written for: yo counts, waypoints and surfacings for the flight
+missions, the named abort or the normal end where the mission is built to end (its abend
+overtime, surface end_action 0, nocop's cop-tickle test).
 
 The nine loadmission files (no behaviors) set sensors only and do not fly; breadcr.mi is refused
 by the parser (it reads goto_l99.ma/yo99.ma, which the glider writes at the under-ice abort);
