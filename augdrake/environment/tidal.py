@@ -436,6 +436,13 @@ def load_harmonic_stations(path: str | Path, *, nodal: str = "computed",
             for value, what in ((amp, "amplitude"), (_kp, "kappa_prime"),
                                 (g, "greenwich_phase"), (speed, "speed")):
                 _finite_number(value, f, ln, f"{where}.{name}.{what}")
+            top = MAX_TIDAL_SPEED_MPS / KNOT * (MAX_TIDAL_SPEED_MPS / KNOT
+                                                if units == "knots^2" else 1.0)
+            if abs(amp) > top:
+                # a unit slip, and predictions of 300-digit speeds
+                raise InputError(f"amplitude {amp:g} {units} is not a tidal current (at most "
+                                 f"{top:.0f} {units})", file=f, line=ln,
+                                 field=f"{where}.{name}.amplitude")
             known_file = tables is not None and name in tables.get("constituents", {})
             if nodal == "auto" and name not in KNOWN_CONSTITUENTS and not known_file:
                 raise InputError(f"unknown constituent {name!r}: neither the astronomy (known: "

@@ -349,3 +349,16 @@ def test_new_year_blend_is_smooth(stations_file):
     d2 = np.abs(np.diff(u, 2))
     far = np.abs(ts[1:-1] - ny) > 3700.0               # outside the blend: the tide alone
     assert d2.max() < 1.5 * d2[far].max() + 1e-6
+
+
+def test_an_amplitude_no_tide_has_is_an_error(stations_file, tmp_path):
+    """An amplitude of 1e300 knots passed as finite and predicted 300-digit speeds."""
+    bad = tmp_path / "bad.yaml"
+    lines = stations_file.read_text().splitlines(keepends=True)
+    ln = next(i for i, s in enumerate(lines) if '["M2", 1.8180, 177.40, 322.32' in s)
+    lines[ln] = lines[ln].replace('["M2", 1.8180,', '["M2", 1.0e300,')
+    bad.write_text("".join(lines))
+    with pytest.raises(InputError, match=r"amplitude 1e\+300 knots is not a tidal current "
+                                         r"\(at most 23 knots\)") as e:
+        T.load_harmonic_stations(bad)
+    assert e.value.line == ln + 1
