@@ -673,6 +673,12 @@ class SlocumEngine:
             if bm in (0, 1):
                 self._warn_once(f"bpump{bm}", f"bpump mode {bm} not implemented: flown as "
                                 "absolute (mode 2)")
+            if bm == 0:
+                # Autoballast's value is the *total* ballast swing (masterdata:
+                # c_autoballast_volume "stores the user specified total amt of ballast",
+                # converged when c_climb_bpump - c_dive_bpump reaches it): its fallback (spec
+                # 12.1) starts from that total split evenly, -half diving, +half climbing.
+                bv = abs(bv) / 2.0 * (-1.0 if ds == DS_DIVING else 1.0)
             self.dc_pump = self._clip_pump(bv)
         elif bm == 5:
             self._warn_once("bpump5", "bpump mode 5 (speed) not implemented: holding")

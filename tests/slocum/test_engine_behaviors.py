@@ -347,3 +347,36 @@ def test_final_gps_fix_times_out_without_a_fix(tmp_path):
     t13 = next(t for t, a, b in subs if a == 10)
     assert 60.0 <= t13 - t10 < 60.0 + eng.cycle_time        # gps_postfix_wait_time
     assert any("no final GPS fix after" in e for _, e in events)
+
+
+def test_autoballast_falls_back_to_half_the_total_ballast_each_way(tmp_path):
+    """use_bpump 0: bpump_value is the total ballast swing (masterdata c_autoballast_volume);
+    until autoballast adapts (not simulated, spec 12.1) the glider dives at -half and climbs at
+    +half, not at +300 cc on both halves (which never left the surface)."""
+    m = card(tmp_path, """behavior: abend
+    b_arg: samedepth_for(sec) -1
+    b_arg: stalled_for(sec) -1
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 0
+behavior: yo
+    b_arg: start_when(enum) 0
+    b_arg: num_half_cycles_to_do(nodim) 4
+    b_arg: d_target_depth(m) 20
+    b_arg: c_target_depth(m) 4
+    b_arg: d_use_bpump(enum) 0
+    b_arg: d_bpump_value(X) 300
+    b_arg: c_use_bpump(enum) 0
+    b_arg: c_bpump_value(X) 300
+    b_arg: end_action(enum) 0
+""")
+    eng = SlocumEngine(m)
+    plant = CrudePlant(LAT0, LON0, water_depth=60.0)
+    _, rows = fly(eng, plant, 2000, record=["m_depth", "c_ballast_pumped"])
+    # while the yo flies: from its first dive to the end of its four half cycles, after which
+    # the mission ends and the glider surfaces with the pump full (226 cc)
+    start = next(i for i, r in enumerate(rows) if r["m_depth"] > 2.0)
+    end = next(i for i, r in enumerate(rows) if i > start and r["c_ballast_pumped"] > 200)
+    pumps = {round(r["c_ballast_pumped"]) for r in rows[start:end]}
+    assert pumps == {-150, 150}, pumps
+    assert max(r["m_depth"] for r in rows) > 18.0           # it dives

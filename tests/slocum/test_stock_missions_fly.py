@@ -81,17 +81,12 @@ AT_SURFACE = dict(end="duration", min_inflections=0, waypoints=0, surfacings=1,
 # astock.mi is stock.mi with autoballast (yo14.ma: d/c_use_bpump 0, d_bpump_value 300 "Total amt
 # of ballast, stored as C_AUTOBALLAST_VOLUME"): it should yo 7-30 m round goto_l10.ma.
 ASTOCK = dict(end="duration", min_inflections=10, waypoints=2, surfacings=2, depth=(25.0, 32.0))
-AUTOBALLAST_BUG = (
-    "engine._dynamic_control flies bpump mode 0 (autoballast) as mode 2 with the mode-0 value, "
-    "which is the TOTAL ballast (masterdata c_autoballast_volume): +300 cc on the dive, so the "
-    "glider never leaves the surface and aborts MS_ABORT_SAMEDEPTH_FOR at 2304 s")
 
 
 def _params():
     out = [pytest.param(n, want, id=n) for n, want in FLY.items()]
     out += [pytest.param(n, AT_SURFACE, id=n) for n in TWINS]
-    out.append(pytest.param("astock", ASTOCK, id="astock", marks=pytest.mark.xfail(
-        strict=True, reason=AUTOBALLAST_BUG)))
+    out.append(pytest.param("astock", ASTOCK, id="astock"))
     return out
 
 
