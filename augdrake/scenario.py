@@ -377,7 +377,7 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
             sl.file = scn.path(sl.file)
             if not sl.file.exists():
                 raise InputError(f"mission file not found: {sl.file}", file=str(path),
-                                 line=_key_line(data, "vehicles", i, "mission", "slocum",
+                                 line=key_line(data, "vehicles", i, "mission", "slocum",
                                                 "file"),
                                  field=f"vehicles[{i}].mission.slocum.file")
             for k in ("mafiles", "autoexec", "masterdata", "extctl_ini"):
@@ -387,26 +387,26 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
             if sl.profile not in PROFILE_NAMES:
                 raise InputError(f"unknown firmware profile '{sl.profile}' (one of "
                                  f"{', '.join(PROFILE_NAMES)})", file=str(path),
-                                 line=_key_line(data, "vehicles", i, "mission", "slocum",
+                                 line=key_line(data, "vehicles", i, "mission", "slocum",
                                                 "profile"),
                                  field=f"vehicles[{i}].mission.slocum.profile")
             if sl.extctl_ini is not None and not sl.extctl_ini.is_file():
                 raise InputError(f"extctl.ini not found: {sl.extctl_ini}", file=str(path),
-                                 line=_key_line(data, "vehicles", i, "mission", "slocum",
+                                 line=key_line(data, "vehicles", i, "mission", "slocum",
                                                 "extctl_ini"),
                                  field=f"vehicles[{i}].mission.slocum.extctl_ini")
             load_slocum_mission(sl)
         if (v.sensors.altimeter or v.sensors.dvl or v.sensors.multibeam) and \
                 env.bathymetry is None:
             raise InputError("range sensors need environment.bathymetry", file=str(path),
-                             line=_key_line(data, "vehicles", i, "sensors"),
+                             line=key_line(data, "vehicles", i, "sensors"),
                              field=f"vehicles[{i}].sensors")
     from .simconfig import simulator_config_from_dict
     simulator_config_from_dict(scn.simulator, file=str(path), line=lines.get("simulator"))
     return scn
 
 
-def _key_line(data, *keys) -> int | None:
+def key_line(data, *keys) -> int | None:
     """The line of the last key of a path through the loaded YAML (names and list indices):
     the deepest line known when a level is missing or has no lines."""
     line = None

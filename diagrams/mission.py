@@ -133,6 +133,13 @@ def in_scenario(scenario: Scenario, e):
         if head == "bathymetry":        # a flat section: the line of the key itself
             section = (data.get("environment") or {}).get("bathymetry")
             line = getattr(section, "key_lines", {}).get(key, line)
+        elif "[" in head:               # a vehicle's field, vehicles[1].start: its own line
+            from augdrake.scenario import key_line
+            path = []
+            for part in e.field.split("."):
+                name, _, index = part.partition("[")
+                path += [name] + ([int(index.rstrip("]"))] if index else [])
+            line = key_line(data, *path) or line
     return InputError(e.message, file=scenario.source, line=line, field=e.field)
 
 
@@ -275,12 +282,8 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                 check_start_in_water(bathy.dem, f"the start of {v.name}", *starts[v.name],
                                      v.start.depth_m)
             except InputError as e:
-                from augdrake.config import load_yaml
-                from augdrake.scenario import _key_line
-                line = _key_line(load_yaml(scenario.source), "vehicles", i, "start") \
-                    if scenario.source else None
-                raise InputError(e.message, file=scenario.source, line=line,
-                                 field=f"vehicles[{i}].start") from None
+                raise in_scenario(scenario, InputError(
+                    e.message, field=f"vehicles[{i}].start")) from None
 
     handles = {}
     for i, entry in enumerate(scenario.vehicles):
