@@ -146,7 +146,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str = "augdrake-out",
                          f"{after!r}", field="after_mission")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for w in scenario.pump_authority_warnings():
+    for w in scenario.pump_authority_warnings() + scenario.actuator_limit_warnings():
         print(f"augdrake: warning: {w}", file=sys.stderr, flush=True)
     run = _Run(scenario, out, duration)
     run.on_sample = on_sample

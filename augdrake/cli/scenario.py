@@ -43,7 +43,7 @@ def run_check(args) -> int:
             f"open-loop yo {m.yo.climb_to_m}-{m.yo.dive_to_m} m"
         print(f"  vehicle {name}: {h.glider.params.name} ({h.glider.params.model}), {what}, "
               f"range sensors: {sensors}, start N {h.start_ne[0]:.0f} m E {h.start_ne[1]:.0f} m")
-    for w in scn.pump_authority_warnings():
+    for w in scn.pump_authority_warnings() + scn.actuator_limit_warnings():
         print(f"  WARNING: {w}")
     print(f"  simulator: {sim.integration_scheme}, accuracy {sim.accuracy}, max step "
           f"{sim.max_step_size:.4g} s; diagram has {diagram.num_continuous_states()} continuous "

@@ -155,8 +155,12 @@ class SlocumSettings:
     sensor lines. From ``glider_class``: ``f_max_working_depth`` and ``f_crush_depth``; from the
     battery actuator: ``f_battpos_safety_max`` (its travel in inches) and
     ``f_battpos_deadzone_width`` 0.05 in, so the firmware's battery limit ``x_battpos_max`` is
-    the hardware's (the surface posture puts the battery there); ``sensors``: any other
-    ``f_``/``u_`` setting, or one of those, by its firmware name and in its Slocum unit."""
+    the hardware's (the surface posture puts the battery there); from the pump likewise
+    ``f_ballast_pumped_safety_max`` / ``f_de_oil_vol_safety_max`` (its travel in cc) with a
+    5 cc dead zone, so ``x_ballast_pumped_max`` / ``x_de_oil_vol_max`` (masterdata: "sets x_
+    limit", lines 1804 and 2054), which clip every pump command, lie inside what the pump
+    reaches; ``sensors``: any other ``f_``/``u_`` setting, or one of those, by its firmware
+    name and in its Slocum unit."""
     glider_class: Literal["shallow", "deep"] = "shallow"
     sensors: dict[str, float] = field(default_factory=dict)
 
@@ -166,10 +170,21 @@ class SlocumSettings:
                 raise InputError(f"{name!r} is not a glider setting (f_* or u_* sensor, lower "
                                  "case)", field=f"sensors.{name}")
 
-    def values(self, battery: "ServoLimits") -> dict[str, float]:
+    def values(self, battery: "ServoLimits", pump: "ServoLimits | None" = None
+               ) -> dict[str, float]:
         travel_in = min(-battery.min, battery.max) / INCH_M
         out = dict(GLIDER_CLASSES[self.glider_class])
         out.update(f_battpos_safety_max=round(travel_in, 4), f_battpos_deadzone_width=0.05)
+        if pump is not None:
+            # Masterdata's limits (268 - 42 = 226 cc shallow, 290 - 30 = 260 cc deep) are one
+            # hull's. A pump command beyond the vehicle's own travel is never reached, so an
+            # inflection would wait out its 900 s pump timeout with x_inflecting set, blind to
+            # the altimeter (measured: a 260 cc dive on the 230 cc field glider went 40 m
+            # to the bottom of 40 m water).
+            travel_cc = round(min(-pump.min, pump.max) * 1e6, 3)
+            for pumped in ("ballast_pumped", "de_oil_vol"):
+                out[f"f_{pumped}_safety_max"] = travel_cc
+                out[f"f_{pumped}_deadz_width"] = 5.0
         out.update({k: float(v) for k, v in self.sensors.items()})
         return out
 
@@ -213,7 +228,8 @@ class VehicleParams:
 
     def slocum_sensors(self) -> dict[str, float]:
         """This glider's Slocum settings (``SlocumSettings``) by firmware sensor name."""
-        return self.slocum.values(self.actuators.battery_position_m)
+        return self.slocum.values(self.actuators.battery_position_m,
+                                  self.actuators.ballast_volume_m3)
 
 
 DATA_DIR = Path(__file__).parent / "data"

@@ -191,3 +191,26 @@ def test_shipped_classes_fly_the_default_yo(tmp_path, vehicle, min_inflections):
     assert v["inflections"] >= min_inflections
     sl = load_vehicle(vehicle).slocum_sensors()
     assert sl["f_max_working_depth"] == (200.0 if vehicle == "slocum_shallow" else 1000.0)
+
+
+def test_autoexec_pump_limit_beyond_the_vehicle_is_flagged(tmp_path):
+    """A deep glider's autoexec.mi letting the firmware command 260 cc on a 230 cc pump: every
+    inflection would wait out its 900 s pump timeout, blind to the altimeter (it went to the
+    bottom of 40 m water). The shipped benchmark card now matches its vehicle; a copy of it
+    with the old 290 cc safety maximum is flagged, naming the autoexec lines."""
+    import shutil
+    from pathlib import Path
+    bench = Path(__file__).resolve().parents[2] / "benchmarks" / "scenarios"
+    assert load_scenario(bench / "b_shelf_40.yaml").actuator_limit_warnings() == []
+    shutil.copytree(bench / "flightcard", tmp_path / "flightcard")
+    shutil.copy(bench / "b_shelf_40.yaml", tmp_path / "b.yaml")
+    auto = tmp_path / "flightcard" / "config" / "autoexec.mi"
+    auto.write_text(auto.read_text().replace("f_de_oil_vol_safety_max(cc)  260",
+                                             "f_de_oil_vol_safety_max(cc)  290"))
+    tide = bench.parent.parent / "missions" / "buzzards_bay" / "data"
+    text = (tmp_path / "b.yaml").read_text().replace(
+        "../../missions/buzzards_bay/data/ACT1951_1_Annual_2021.csv",
+        str(tide / "ACT1951_1_Annual_2021.csv"))
+    (tmp_path / "b.yaml").write_text(text)
+    (w,) = load_scenario(tmp_path / "b.yaml").actuator_limit_warnings()
+    assert "x_de_oil_vol_max 260 cc" in w and "autoexec.mi:6" in w and "230 cc" in w

@@ -486,7 +486,7 @@ def test_deep_mission_24h_deep_pump(tmp_path):
     m = load_mission(REPO / "missions" / "deep_1000" / "missions" / "deep.mi")
     eng = SlocumEngine(m)
     assert eng.pump_c == "c_de_oil_vol"
-    plant = CrudePlant(39.82, -70.62, water_depth=1000.0, pump_rate=4.0, pump_full=260.0,
+    plant = CrudePlant(39.82, -70.62, water_depth=1000.0, pump_rate=4.0, pump_full=230.0,
                        w_full=0.18, magvar=m.sensor("m_gps_mag_var"))
     events, rows = fly(eng, plant, 86400.0, record=["m_depth"])
     assert eng.status == "running" and eng.abort_code is None
