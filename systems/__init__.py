@@ -22,3 +22,26 @@ port                       size  meaning
 
 Systems are named ``<vehicle>/<system>`` in diagrams so several vehicles coexist.
 """
+
+
+def _cheap_template_scope():
+    """pydrake finds the module a TemplateSystem (and each of its scalar-conversion methods)
+    is defined in with ``inspect.stack()``, which reads the source lines of every frame on the
+    stack: ~80 ms a call and ~1 s of every diagram build here (17 calls, measured with cProfile
+    on ``augdrake simulate``). The frame's own globals name the same module."""
+    import inspect
+    import sys
+
+    from pydrake.common import cpp_template
+    from pydrake.systems import scalar_conversion
+
+    def module_of_caller(frame=2):
+        f = sys._getframe(frame)        # index 0 is this frame, as inspect.stack()[0] is
+        return sys.modules.get(f.f_globals.get("__name__")) or inspect.getmodule(f)
+
+    for mod in (cpp_template, scalar_conversion):
+        if hasattr(mod, "_get_module_from_stack"):
+            mod._get_module_from_stack = module_of_caller
+
+
+_cheap_template_scope()

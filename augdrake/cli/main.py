@@ -10,23 +10,30 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 
 from ..errors import InputError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The whole parser, or (``argv`` naming a command) only that command's: each subcommand
+    is the module of its name, and importing them all costs ~2 s (``linearize`` alone pulls in
+    scipy.optimize) that ``simulate`` does not need."""
     parser = argparse.ArgumentParser(
         prog="augdrake",
         description="Faster-than-real-time hybrid underwater glider simulator (Drake).")
     parser.add_argument("--version", action="version", version=f"augdrake {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     from .. import cli as pkg
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
-        if info.name.startswith("_") or info.name == "main":
-            continue
-        mod = importlib.import_module(f"{pkg.__name__}.{info.name}")
+    names = [i.name for i in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name)
+             if not i.name.startswith("_") and i.name != "main"]
+    command = next((a for a in (argv or []) if not a.startswith("-")), None)
+    if command in names and "--version" not in (argv or []):
+        names = [command]
+    for name in names:
+        mod = importlib.import_module(f"{pkg.__name__}.{name}")
         if hasattr(mod, "register"):
             mod.register(sub)
     return parser
@@ -44,7 +51,9 @@ def version() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    if argv is None:
+        argv = sys.argv[1:]
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
@@ -65,5 +74,20 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def console() -> None:
+    """The ``augdrake`` command: :func:`main`, then exit without tearing the interpreter down.
+    Every output is written and closed when ``main`` returns; what is left is freeing the
+    diagram, pydrake's and numba's objects one by one, 0.5-1.5 s of a one-minute ``simulate``
+    (measured here) for nothing. ``batch`` is left to exit normally: Dask's exit handlers close
+    its cluster."""
+    argv = sys.argv[1:]
+    rc = main(argv)
+    if "batch" in argv:
+        sys.exit(rc)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(rc)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

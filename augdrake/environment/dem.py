@@ -20,8 +20,11 @@ optional extra ``augdrake[geotiff]``), XYZ ASCII grids and NumPy ``.npz``/``.npy
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import json
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 from importlib import resources
@@ -872,6 +875,16 @@ def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
     only the source within ``cfg.window_margin_m`` of their bounding box is read."""
     if cfg.flat_depth_m is not None:
         return flat_dem(cfg.flat_depth_m)
+    cache = _dem_cache_path(cfg, frame, mission_points_ne)
+    dem = _read_cached_dem(cache)
+    if dem is None:
+        dem = _project(cfg, frame, mission_points_ne)
+        _write_cached_dem(cache, dem)
+    _warn_if_steep(dem)
+    return dem
+
+
+def _project(cfg: DemConfig, frame, mission_points_ne) -> LocalDem:
     window = None
     if mission_points_ne is not None and len(mission_points_ne):
         def window(geographic, crs):
@@ -886,8 +899,60 @@ def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
     if not np.isfinite(dem.depth).any():
         raise InputError("DEM does not overlap the mission frame (no valid node after "
                          "projection)", file=src.source)
-    _warn_if_steep(dem)
     return dem
+
+
+# Reading, hole-filling and resampling a DEM into the frame is ~1 s of every run's set-up on
+# the shipped Woods Hole grid (measured with cProfile on `augdrake simulate`: read 0.5 s,
+# fill 0.5 s, resample 1.1 s under the profiler), the same every time for the same file,
+# section and frame. The result is kept beside the tile meshes, keyed by all of its inputs
+# (the file's size and modification time, every field of the section, the frame's origin and
+# the mission points that choose the read window), so a cached grid is the computed one bit
+# for bit. AUGDRAKE_NO_DEM_CACHE=1 turns it off. Bump when the processing changes.
+_DEM_CACHE_VERSION = 1
+
+
+def _dem_cache_path(cfg: DemConfig, frame, mission_points_ne) -> Path | None:
+    if os.environ.get("AUGDRAKE_NO_DEM_CACHE"):
+        return None
+    path = Path(cfg.file) if cfg.file is not None else default_dem_path()
+    try:
+        st = path.stat()
+    except OSError:
+        return None                     # read_source reports it
+    points = None if mission_points_ne is None else \
+        [[float(n), float(e)] for n, e in mission_points_ne]
+    key = json.dumps([_DEM_CACHE_VERSION, str(path.resolve()), st.st_size, st.st_mtime_ns,
+                      {k: str(v) for k, v in dataclasses.asdict(cfg).items()},
+                      float(frame.lat0_deg), float(frame.lon0_deg), points])
+    from .tiles import default_cache_dir
+    base = Path(cfg.cache_dir).parent if cfg.cache_dir is not None else \
+        default_cache_dir().parent
+    return base / "dem" / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".npz")
+
+
+def _read_cached_dem(path: Path | None) -> LocalDem | None:
+    if path is None or not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return LocalDem(float(z["north0"]), float(z["east0"]), float(z["res"]),
+                            np.array(z["depth"]), str(z["source"]), str(z["checksum"]))
+    except (OSError, KeyError, ValueError):
+        return None                     # a damaged entry is recomputed (and rewritten)
+
+
+def _write_cached_dem(path: Path | None, dem: LocalDem) -> None:
+    if path is None:
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+        np.savez(tmp, north0=dem.north0, east0=dem.east0, res=dem.res, depth=dem.depth,
+                 source=dem.source, checksum=dem.checksum)
+        os.replace(tmp, path)           # atomic: a parallel run never reads half a file
+    except OSError:
+        pass                            # a read-only cache only costs the recomputation
 
 
 def _warn_if_steep(dem: LocalDem) -> None:

@@ -110,7 +110,9 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
     ax.set_aspect("equal")
-    ax.legend(loc="best")
+    # Below the map, never over the track. loc="best" scores every position against every
+    # artist's paths, the depth contours' too: ~2 s of a one-minute `simulate` (measured).
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=8)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
