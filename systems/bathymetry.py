@@ -459,9 +459,9 @@ class SeafloorDepth(LeafSystem):
         vn = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
         ve = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
         h = self.period
-        d = self.dem.depth_at(np.array([n, n + h * vn]), np.array([e, e + h * ve]))
-        d = d[np.isfinite(d)]
-        return float(d.min()) if len(d) else self._none
+        d = [z for z in (self.dem.depth_at_point(n, e),
+                         self.dem.depth_at_point(n + h * vn, e + h * ve)) if math.isfinite(z)]
+        return float(min(d)) if d else self._none
 
     def _update(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._xd).SetAtIndex(

@@ -725,6 +725,23 @@ class LocalDem:
              + a * ((1 - b) * D[i0 + 1, j0] + b * D[i0 + 1, j0 + 1]))
         return np.where(inside, z, np.nan)
 
+    def depth_at_point(self, n: float, e: float) -> float:
+        """:meth:`depth_at` of one point in Python floats: the same operations in the same
+        order, so bit for bit the same value, in ~2 us instead of ~30 us of numpy calls on
+        scalars (the seafloor under each vehicle is looked up every 4 s of a run)."""
+        fi = (n - self.north0) / self.res
+        fj = (e - self.east0) / self.res
+        H, W = self.depth.shape
+        if not (fi >= 0 and fi <= H - 1 and fj >= 0 and fj <= W - 1):
+            return math.nan
+        i0 = min(max(math.floor(fi), 0), H - 2)
+        j0 = min(max(math.floor(fj), 0), W - 2)
+        a = fi - i0
+        b = fj - j0
+        item = self.depth.item
+        return ((1 - a) * ((1 - b) * item(i0, j0) + b * item(i0, j0 + 1))
+                + a * ((1 - b) * item(i0 + 1, j0) + b * item(i0 + 1, j0 + 1)))
+
     def normal_at(self, n, e):
         """Unit seafloor normal pointing up into the water, in NED (n, e, d) (from the gradient)."""
         h = 0.5 * self.res

@@ -1,13 +1,13 @@
-"""The processed-DEM cache (augdrake.environment.dem.load_dem): a cached grid is the computed
-one bit for bit, and any change of its inputs (the file, the section, the mission points)
-computes it afresh."""
+"""The DEM's fast paths give exactly what the slow ones give: the processed-DEM cache
+(load_dem: a cached grid is the computed one bit for bit, and any change of its inputs, the
+file, the section or the mission points, computes it afresh) and the one-point depth lookup."""
 
 import os
 
 import numpy as np
 
 from augdrake.environment import dem as D
-from augdrake.environment.dem import DemConfig, load_dem
+from augdrake.environment.dem import DemConfig, LocalDem, load_dem
 
 from .test_dem_window import FRAME, POINTS, regional_nc
 
@@ -43,3 +43,18 @@ def test_cached_grid_equals_the_computed_one_and_follows_its_inputs(tmp_path, mo
     monkeypatch.setenv("AUGDRAKE_NO_DEM_CACHE", "1")
     load_dem(cfg, FRAME, POINTS)
     assert len(calls) == 5
+
+
+def test_one_point_depth_is_the_bilinear_depth_bit_for_bit():
+    rng = np.random.default_rng(7)
+    depth = rng.uniform(10.0, 50.0, (120, 90))
+    depth[5, 5] = depth[60, 70] = np.nan
+    dem = LocalDem(-500.0, -700.0, 7.3, depth)
+    pts = rng.uniform(-600.0, 700.0, (20000, 2))
+    # the grid's corners and edges exactly, where the cell index is clipped
+    pts[:4] = [(dem.north0, dem.east0), (dem.north_max, dem.east_max),
+               (dem.north_max, dem.east0), (dem.north0 + 3.1, dem.east_max)]
+    many = dem.depth_at(pts[:, 0], pts[:, 1])
+    one = np.array([dem.depth_at_point(float(n), float(e)) for n, e in pts])
+    assert np.array_equal(many, one, equal_nan=True)
+    assert 1000 < np.isnan(one).sum() < 19000 and np.isfinite(one[:4]).all()
