@@ -227,10 +227,14 @@ class BathymetryTiles(LeafSystem):
             gid = self._gids.pop(k, None)
             if gid is not None:
                 sg.RemoveGeometry(sgc, self.source_id, gid)
+            self.grid.drop_chunk_surface(k)
         for k in load:
             path = self.grid.chunk_mesh_path(k)
             if path is None:   # the chunk is all unknown bottom: nothing to render
                 continue
+            # The same mesh's triangles, for the ray-cast altimeter and DVL, held while the
+            # chunk is registered.
+            self.grid.chunk_surface(k)
             gi = GeometryInstance(RigidTransform(), Mesh(str(path)), tile_name(k))
             gi.set_perception_properties(_perception_props(self.renderer))
             if self.illustration:

@@ -5,18 +5,27 @@ Each sensor is a small LeafSystem with inputs ``query_object`` (connect
 discrete update (its ping period) and outputs read from its discrete state (so no direct
 feedthrough: downstream systems see the last ping, held).
 
-How a ping is measured. SceneGraph has no ray-cast query, and its distance/penetration queries
-treat a mesh as its convex hull; depth rendering through the VTK engine sees the real mesh. Each
-ping renders one tiny depth image whose pixel rays *are* the beams: a pinhole camera's pixel
-(u, v) looks along ``((u + 0.5 - W/2) / f, (v + 0.5 - H/2) / f, 1)`` in the camera frame, and the
-rendered depth is the z-distance along the optical axis, so a beam's slant range is
-``depth * |ray|``. Altimeter and DVL use 3 x 3 images (centre and the four edge pixels), the
-multibeam one 1 x N row. Before rendering, a cheap bound from the DEM (the shallowest seafloor
-under the footprint disc, and how steeply the beams descend at the current attitude) proves "no
-bottom within range" in deep water and skips the render; a skipped ping is one whose every beam
-would have rendered empty, so outputs do not depend on it. Every tile under the footprint must
-be registered in SceneGraph, else the ping raises (a missing tile is never reported as "no
-bottom").
+How a ping is measured. Each beam is a ray from the sensor (vehicle origin + lever arm) along
+a fixed body direction. The altimeter's and the DVL's beams are ray-cast, in compiled code
+(``augdrake.environment.raycast``), against the triangles of the seafloor chunks registered in
+SceneGraph: the sensor reads its ``query_object`` input, asks the inspector which chunks under
+its footprint are registered and intersects its beams with exactly those chunks' meshes (the
+triangles of the OBJ files SceneGraph loaded, ``TileGrid.chunk_surface``), walking only the grid
+cells each beam crosses (a few microseconds per ping). The multibeam swath renders, and so can
+any sensor (``ranging="render"``, or ``rendered_ranges``): SceneGraph has no ray-cast query,
+and its distance/penetration queries treat a mesh as its convex hull, but depth rendering
+through the VTK engine sees the real mesh. A rendered ping draws one tiny depth image whose
+pixel rays *are* the beams: a pinhole camera's pixel (u, v) looks along
+``((u + 0.5 - W/2) / f, (v + 0.5 - H/2) / f, 1)`` in the camera frame, and the rendered depth
+is the z-distance along the optical axis, so a beam's slant range is ``depth * |ray|``.
+Altimeter and DVL use 3 x 3 images (centre and the four edge pixels), the multibeam one 1 x N
+row; their pixel rays are the ray-cast beams too, so the two differ only by the render's
+float32 quantization (measured: at most ~1 mm). Before measuring, a cheap bound from the DEM
+(the shallowest seafloor under the footprint disc, and how steeply the beams descend at the
+current attitude) proves "no bottom within range" in deep water and skips the ping; a skipped
+ping is one whose every beam would have come back empty, so outputs do not depend on it. Every
+tile under the footprint must be registered in SceneGraph, else the ping raises (a missing tile
+is never reported as "no bottom").
 
 With the ``query_object`` port left unconnected (a kinematic run without SceneGraph) and a
 TileGrid given, a sensor ray-casts the DEM grid instead (``LocalDem.raycast``, the reference
@@ -48,6 +57,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.sensors import CameraInfo
 
 from augdrake.config import check
+from augdrake.environment import raycast
 from augdrake.environment.tiles import TileGrid
 from augdrake.sensors import STREAM_DVL_RANGE, STREAM_DVL_VELOCITY, NoiseStream
 
@@ -146,10 +156,15 @@ class _RangeSensor(LeafSystem):
     """Common ports, footprint bound and tile check."""
 
     def __init__(self, name, grid: TileGrid | None, period, max_range, renderer,
-                 p_BS=(0.0, 0.0, 0.0)):
+                 p_BS=(0.0, 0.0, 0.0), ranging="raycast"):
         super().__init__()
+        if ranging not in ("raycast", "render"):
+            raise ValueError(f"{name}: ranging must be 'raycast' or 'render', not {ranging!r}")
         self.set_name(name)
         self.grid = grid
+        # "raycast": beams intersected with the registered chunks' triangles (needs the
+        # TileGrid that made them); "render": a depth image through SceneGraph's renderer.
+        self.ranging = ranging
         self.period = float(period)
         self.p_BS = np.asarray(p_BS, float)
         # Footprint discs are centred on the vehicle: widen them by the lever arm.
@@ -159,16 +174,19 @@ class _RangeSensor(LeafSystem):
         self._query = self.DeclareAbstractInputPort("query_object",
                                                     AbstractValue.Make(QueryObject()))
         self._state = self.DeclareVectorInputPort("state", 12)
-        self.renders = 0
-        self.skips = 0            # provably out of range: no render
-        self.dropped = 0          # altimeter dropouts drawn before rendering: no render
+        self.renders = 0          # pings measured (ray-cast or rendered)
+        self.skips = 0            # provably out of range: nothing measured
+        self.dropped = 0          # altimeter dropouts drawn before measuring
         self._lever = float(np.linalg.norm(self.p_BS))
         # Slack of the attitude-aware bound over the rendering's own error (measured <= 0.03 mm;
         # this is the sensors' accuracy target, 0.5 % of range + 0.1 m).
         self._bound_margin = 0.1 + 0.005 * self.max_range
         self._gen = None            # (seed, Generator, reusable Philox state dict, its counter)
         self._down_b = np.empty(3)
-        self._tiles_ok = None       # (geometry version, chunk rectangle) last verified
+        # (geometry version, chunk rectangle, all registered?, packed meshes of the
+        # registered chunks there) last verified
+        self._tiles_ok = None
+        self._cast = None           # the compiled ray-cast kernel, on the first cast
         self._ping_hooks = []
 
     def add_ping_hook(self, hook) -> None:
@@ -212,11 +230,18 @@ class _RangeSensor(LeafSystem):
     def beam_ranges(self, query, state) -> np.ndarray:
         """Noiseless slant ranges of every beam (NaN = no return in range).
 
-        With a QueryObject: rendered against the SceneGraph mesh. With ``query=None`` (the
+        With a QueryObject: measured against the seafloor meshes registered in SceneGraph
+        (ray-cast, or rendered with ``ranging="render"``). With ``query=None`` (the
         ``query_object`` port left unconnected, e.g. a kinematic run without SceneGraph): the
-        grid ray cast on the DEM, which is the reference the rendering is tested against."""
+        grid ray cast on the DEM's bilinear surface (``LocalDem.raycast``)."""
         r = self._measured(state, lambda: query)
         return np.full(len(self.beams.scale), np.nan) if r is None else r
+
+    def rendered_ranges(self, query, state) -> np.ndarray:
+        """The beams' ranges from a depth render of the registered meshes, whatever
+        ``ranging`` says (the reference the ray cast is tested against); no out-of-range skip."""
+        self.check_tiles(query, state)
+        return self.beams.ranges(query, vehicle_world_pose(state))
 
     def _measured(self, state, get_query):
         """Beam ranges, or None when the ping is provably out of range. ``get_query()`` is only
@@ -225,9 +250,10 @@ class _RangeSensor(LeafSystem):
         if self.provably_out_of_range(state):
             self.skips += 1
             return None
-        return self._render(state, get_query)
+        return self._echo(state, get_query)
 
-    def _render(self, state, get_query) -> np.ndarray:
+    def _echo(self, state, get_query) -> np.ndarray:
+        """Measure every beam now (no out-of-range bound): NaN where no return in range."""
         beams = self.beams
         self.renders += 1
         query = get_query()
@@ -240,8 +266,22 @@ class _RangeSensor(LeafSystem):
                                       beams.max_range)
             r[r < beams.min_range] = np.nan
             return r
-        self.check_tiles(query, state)
-        return beams.ranges(query, vehicle_world_pose(state))
+        meshes = self.check_tiles(query, state)
+        if self.ranging == "render" or meshes is None:
+            return beams.ranges(query, vehicle_world_pose(state))
+        return self.cast_ranges(state, meshes)
+
+    def cast_ranges(self, state, meshes) -> np.ndarray:
+        """The beams ray-cast against ``meshes`` (``raycast.pack_surfaces``), with the
+        rendering's range gate: NaN outside [min_range, max_range]."""
+        if self._cast is None:
+            self._cast = raycast.kernels()["cast_beams"]
+        beams = self.beams
+        r = np.empty(len(beams.scale))
+        self._cast(np.asarray(state, dtype=np.float64), beams.dirs_b, self.p_BS,
+                   beams.max_range, meshes[0], meshes[1], r)
+        r[r < beams.min_range] = np.nan
+        return r
 
     def origin_ned(self, state, R_NB=None) -> np.ndarray:
         """NED position of the sensor (vehicle origin + lever arm)."""
@@ -260,8 +300,11 @@ class _RangeSensor(LeafSystem):
         return self._measured(state, lambda: self._query_or_none(context))
 
     def check_tiles(self, query, state):
+        """Raise unless every chunk under the footprint disc that has a mesh is registered in
+        SceneGraph. Returns the packed meshes of the registered chunks of the footprint's chunk
+        rectangle (what the ray cast intersects), or None without a TileGrid."""
         if self.grid is None:
-            return
+            return None
         insp = query.inspector()
         n, e = float(state[0]), float(state[1])
         # Registrations change SceneGraph's perception geometry version. Once every chunk of the
@@ -273,16 +316,24 @@ class _RangeSensor(LeafSystem):
         version = insp.geometry_version()      # a view of the live version: copy to keep
         ok = self._tiles_ok
         if ok is not None and ok[1] == rect and ok[0].IsSameAs(version, Role.kPerception):
-            return
-        self._tiles_ok = None
+            if ok[2]:
+                return ok[3]
+        else:
+            ok = None
         for k in self.grid.chunk_keys_in_disc(n, e, self.reach):
             if not is_tile_registered(insp, k) and self.grid.chunk_mesh_path(k) is not None:
                 raise RuntimeError(
                     f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
                     f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "
                     "or shorten bathymetry.update_period_s)")
-        if all(is_tile_registered(insp, k) for k in self.grid.chunk_keys_in_rect(*rect)):
-            self._tiles_ok = (GeometryVersion(version), rect)
+        if ok is None:
+            keys = self.grid.chunk_keys_in_rect(*rect)
+            registered = [k for k in keys if is_tile_registered(insp, k)]
+            meshes = raycast.pack_surfaces(self.grid.chunk_surface(k) for k in registered) \
+                if self.ranging == "raycast" else None
+            ok = self._tiles_ok = (GeometryVersion(version), rect,
+                                   len(registered) == len(keys), meshes)
+        return ok[3]
 
     def _rng(self, seed, t):
         """The Generator of the ping at time t: Philox(key=seed, counter=ping index), fresh.
@@ -320,8 +371,9 @@ class Altimeter(_RangeSensor):
     """
 
     def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
-                 name="glider/altimeter", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
+                 name="glider/altimeter", renderer=RENDERER, ranging="raycast"):
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m,
+                         ranging)
         self.cfg = cfg
         tilt = math.radians(cfg.tilt_forward_deg)
         z_b = [math.sin(tilt), 0.0, math.cos(tilt)]        # forward of body-down
@@ -376,11 +428,11 @@ class Altimeter(_RangeSensor):
             self.skips += 1
         else:
             # Each ping has its own generator (Philox counter = ping index) whose first draw is
-            # the dropout: drawn before the render, a dropped ping needs no render, and the
+            # the dropout: drawn before measuring, a dropped ping measures nothing, and the
             # readings are those of drawing it after a return.
             g = self._rng(c.seed, t)
             if g.random() >= c.dropout:
-                r = self._cone_range(self._render(state, lambda: self._query_or_none(context)))
+                r = self._cone_range(self._echo(state, lambda: self._query_or_none(context)))
                 if math.isfinite(r):
                     r = r + g.standard_normal() * (c.sigma_m + c.sigma_fraction * r)
                     valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
@@ -406,8 +458,9 @@ class Dvl(_RangeSensor):
     """
 
     def __init__(self, cfg: DvlConfig = DvlConfig(), grid: TileGrid | None = None,
-                 name="glider/dvl", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
+                 name="glider/dvl", renderer=RENDERER, ranging="raycast"):
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m,
+                         ranging)
         self.cfg = cfg
         yaw = math.radians(cfg.mount_yaw_deg)
         R_BC = _frame_from_axis([0.0, 0.0, 1.0], [math.cos(yaw), math.sin(yaw), 0.0])
@@ -524,7 +577,9 @@ class Multibeam(_RangeSensor):
 
     def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
                  name="glider/multibeam", renderer=RENDERER):
-        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m)
+        # A swath is image-like (128 beams): one render beats 128 ray casts' Python setup.
+        super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m,
+                         "render")
         self.cfg = cfg
         N = cfg.beams
         R_BC = _frame_from_axis([0.0, 0.0, 1.0], [0.0, 1.0, 0.0])   # image row -> starboard

@@ -61,6 +61,7 @@ class TileGrid:
         self._tiles: dict = {}
         self._paths: dict = {}
         self._cpaths: dict = {}
+        self._csurf: dict = {}      # chunk key -> MeshSurface of a registered chunk
         # Coarse min/max-depth pyramid (one level) for "provably out of range" tests.
         b = int(block_cells)
         self._b = b
@@ -164,6 +165,8 @@ class TileGrid:
         self._paths.pop(key, None)
         for ck in [c for c in self._cpaths if self.chunk_tile(c) == key]:
             del self._cpaths[ck]
+        for ck in [c for c in self._csurf if self.chunk_tile(c) == key]:
+            del self._csurf[ck]
 
     # ---- depth bounds under a footprint
 
@@ -206,10 +209,24 @@ class TileGrid:
         share their boundary cells, so the surface is watertight). None if all unknown bottom."""
         if ckey in self._cpaths:
             return self._cpaths[ckey]
+        return self._mesh_file(ckey, self._cpaths, self._chunk_sub(ckey), "chunk")
+
+    def _chunk_sub(self, ckey) -> LocalDem:
         i, j = ckey
         C = self.C
-        sub = self._sub(i * C, (i + 1) * C, j * C, (j + 1) * C)
-        return self._mesh_file(ckey, self._cpaths, sub, "chunk")
+        return self._sub(i * C, (i + 1) * C, j * C, (j + 1) * C)
+
+    def chunk_surface(self, ckey) -> MeshSurface | None:
+        """The triangles of ``chunk_mesh_path(ckey)``'s mesh (for the ray-cast range sensors),
+        kept until ``drop_chunk_surface``: ``BathymetryTiles`` builds them when it registers
+        the chunk in SceneGraph and drops them when it removes it. None: no mesh."""
+        s = self._csurf.get(ckey, False)
+        if s is False:
+            s = self._csurf[ckey] = mesh_surface(self._chunk_sub(ckey))
+        return s
+
+    def drop_chunk_surface(self, ckey) -> None:
+        self._csurf.pop(ckey, None)
 
     def _mesh_file(self, key, memo, sub: LocalDem, kind: str) -> Path | None:
         """Mesh ``sub`` to an OBJ file, built once and cached on disk by a hash of its exact
@@ -277,17 +294,52 @@ def mesh_arrays(dem: LocalDem):
     return verts, nrm, tris
 
 
+def _written(values) -> list:
+    """Coordinates as the OBJ file writes them (mm). SceneGraph parses these digits, so the
+    ray cast's triangles (``mesh_surface``) are read back from the same text."""
+    return [f"{v:.3f}" for v in values]
+
+
 def mesh_obj_text(dem: LocalDem) -> str | None:
     m = mesh_arrays(dem)
     if m is None:
         return None
     verts, nrm, tris = m
     lines = ["# augdrake seafloor tile, Drake world frame (ENU: x east, y north, z up), metres"]
-    lines += [f"v {x:.3f} {y:.3f} {z:.3f}" for x, y, z in verts]
+    lines += [f"v {x} {y} {z}" for x, y, z in zip(*(_written(c) for c in verts.T))]
     lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in nrm]
     t1 = tris + 1
     lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in t1]
     return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class MeshSurface:
+    """The triangles of ``mesh_obj_text(dem)`` as a grid, in the coordinates the OBJ file gives
+    SceneGraph: node (i, j) at ``(x[j], y[i], z[i, j])`` (ENU; z NaN where the DEM has no
+    node), each cell with four finite corners split into triangles (a, b, d) and (a, d, c) as
+    in ``mesh_arrays``. What ``augdrake.environment.raycast`` intersects the beams with."""
+    x: np.ndarray        # [W] east of node column j (m)
+    y: np.ndarray        # [H] north of node row i (m)
+    z: np.ndarray        # [H, W] up = -depth (m)
+
+
+def mesh_surface(dem: LocalDem) -> MeshSurface | None:
+    """``mesh_obj_text(dem)``'s triangles (None when it writes no mesh). A vertex's x is its
+    column's east and y its row's north (``mesh_arrays``), written digit for digit like the
+    file's, so the surface is exactly the registered mesh."""
+    D = dem.depth
+    H, W = D.shape
+    valid = np.isfinite(D)
+    if not (valid[:-1, :-1] & valid[1:, :-1] & valid[:-1, 1:] & valid[1:, 1:]).any():
+        return None
+    x = np.array(_written(dem.east0 + dem.res * np.arange(W)), dtype=float)
+    y = np.array(_written(dem.north0 + dem.res * np.arange(H)), dtype=float)
+    z = np.full(D.shape, np.nan)
+    z[valid] = np.array(_written(-D[valid]), dtype=float)
+    for a in (x, y, z):
+        a.setflags(write=False)
+    return MeshSurface(x, y, z)
 
 
 class TileManager:
