@@ -363,8 +363,8 @@ def test_unknown_bottom_and_off_dem_give_no_echo(tmp_path):
 
 
 def test_attitude_bound_skips_only_pings_that_render_empty(tmp_path):
-    """The out-of-range bound with the attitude skips a ping only when every beam rendered
-    would come back empty; near the range limit it skips pings the attitude-free bound would
+    """The out-of-range bound with the attitude skips a ping only when every beam measured (and
+    rendered) would come back empty; near the range limit it skips pings the attitude-free bound would
     render (a DVL beam 30 deg off vertical reaches ~78 m down at 90 m range)."""
     depth = 300.0
     dem = grid_dem(lambda N, E: depth + 0.01 * N)           # gently sloped
@@ -381,9 +381,10 @@ def test_attitude_bound_skips_only_pings_that_render_empty(tmp_path):
             x[2] = depth - rng.uniform(0.3, 1.1) * s.max_range     # around the range limit
             x[3:6] = rng.uniform(-0.5, 0.5), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
             skip = s.provably_out_of_range(x)
-            rendered = s._render(x, lambda: q)
+            measured = s._echo(x, lambda: q)          # ray-cast (altimeter, DVL) or rendered
             if skip:
-                assert np.isnan(rendered).all(), (s.get_name(), x[2:6])
+                assert np.isnan(measured).all(), (s.get_name(), x[2:6])
+                assert np.isnan(s.rendered_ranges(q, x)).all(), (s.get_name(), x[2:6])
                 gap = s.grid.min_depth_in_disc(x[0], x[1], s.reach) - x[2]
                 extra_skips += gap <= s.reach         # the attitude-free bound would render
     assert extra_skips >= 10
