@@ -1,6 +1,7 @@
 """Range-sensor and tile benchmarks (issue 3).
 
-  python benchmarks/range_sensors.py ping     cost per ping: altimeter, DVL, 128-beam multibeam
+  python benchmarks/range_sensors.py ping     cost per ping: altimeter and DVL ray-cast and
+                                             rendered, 128-beam multibeam (rendered)
   python benchmarks/range_sensors.py flight   10 km across 1500 m tiles: continuity, swaps, RSS
   python benchmarks/range_sensors.py mission  24 h yo mission in 1000 m water, altimeter at 4 s
   python benchmarks/range_sensors.py mission_plant   the same with the 6-DOF plant (with/without)
@@ -73,7 +74,9 @@ def rig(dem, fn, sensors, cfg, max_range=150.0):
 
 def case_ping(args):
     """Per-ping cost on the real Woods Hole DEM (1500 m tiles, 9 m mesh), vehicle at 3 m depth
-    over ~15-25 m of water, plus the skipped-ping cost in deep water."""
+    over ~15-25 m of water: the altimeter and the DVL ray-cast (default) and rendered
+    (``ranging="render"``, the path before), the multibeam rendered; plus the skipped-ping
+    cost in deep water. Times in microseconds."""
     frame = LocalFrame(*DEFAULT_ORIGIN)
     cfg = DemConfig(cache_dir=args.cache)
     dem = load_dem(cfg, frame)
@@ -82,40 +85,48 @@ def case_ping(args):
     x[4] = math.radians(-26)
     x[6] = 0.5
     fn = lambda t: x
-    alt = Altimeter(AltimeterConfig(dropout=0), None, name="alt")   # every ping renders
-    dvl = Dvl(DvlConfig(), None, name="dvl")
-    mb = Multibeam(MultibeamConfig(beams=128), None, name="mb")
-    sim, h, (alt, dvl, mb), t_install = rig(dem, fn, [alt, dvl, mb], cfg)
-    for s in (alt, dvl, mb):
+    sensors = {"altimeter_raycast": Altimeter(AltimeterConfig(dropout=0), None, name="alt"),
+               "altimeter_render": Altimeter(AltimeterConfig(dropout=0), None, name="alt_r",
+                                             ranging="render"),
+               "dvl_raycast": Dvl(DvlConfig(), None, name="dvl"),
+               "dvl_render": Dvl(DvlConfig(), None, name="dvl_r", ranging="render"),
+               "multibeam128": Multibeam(MultibeamConfig(beams=128), None, name="mb")}
+    sim, h, built, t_install = rig(dem, fn, list(sensors.values()), cfg)
+    for s in built:
         s.grid = h.grid
     root = sim.get_context()
     res = {"dem": "woods_hole_buzzbay_9m", "tiles_loaded": len(h.tiles.loaded_keys),
            "install_s": round(t_install, 3)}
     N = args.n
-    for s, key in ((alt, "altimeter"), (dvl, "dvl"), (mb, "multibeam128")):
+    for s, key in zip(built, sensors):
         ctx = s.GetMyContextFromRoot(root)
         q = s.GetInputPort("query_object").Eval(ctx)
         measure = s.measure if hasattr(s, "measure") else s.measure_ranges
-        r = measure(q, x)                       # warm the render pipeline
+        r = measure(q, x)                       # warm the render pipeline / compile the cast
         st = s.AllocateDiscreteVariables()
-        # Blocks of N/5: the machine is shared, so the fastest block is the cost and the median
+        n = max(N // 5, 1) * (20 if s.ranging == "raycast" else 1)
+        # Blocks of n: the machine is shared, so the fastest block is the cost and the median
         # shows the contention.
         blocks, full = [], []
         for _ in range(5):
             t = time.perf_counter()
-            for _ in range(max(N // 5, 1)):
+            for _ in range(n):
                 measure(q, x)
-            blocks.append((time.perf_counter() - t) / max(N // 5, 1) * 1e3)
-            # Whole ping (the periodic discrete update: inputs, bound, render, noise, state).
+            blocks.append((time.perf_counter() - t) / n * 1e6)
+            # Whole ping (the periodic discrete update: inputs, bound, measure, noise, state).
             t = time.perf_counter()
-            for _ in range(max(N // 5, 1)):
+            for _ in range(n):
                 s._ping(ctx, st)
-            full.append((time.perf_counter() - t) / max(N // 5, 1) * 1e3)
-        res[key] = {"measure_ms_min": round(min(blocks), 3),
-                    "measure_ms_median": round(float(np.median(blocks)), 3),
-                    "ping_ms_min": round(min(full), 3),
-                    "ping_ms_median": round(float(np.median(full)), 3),
+            full.append((time.perf_counter() - t) / n * 1e6)
+        res[key] = {"measure_us_min": round(min(blocks), 1),
+                    "measure_us_median": round(float(np.median(blocks)), 1),
+                    "ping_us_min": round(min(full), 1),
+                    "ping_us_median": round(float(np.median(full)), 1),
                     "valid_beams": int(np.isfinite(np.atleast_1d(r)).sum())}
+    for kind in ("altimeter", "dvl"):
+        res[f"{kind}_render_over_raycast"] = round(
+            res[f"{kind}_render"]["measure_us_min"] / res[f"{kind}_raycast"]["measure_us_min"], 1)
+    alt = built[0]
     # Skipped ping: deep water proves no bottom without rendering.
     deep = sine_dem((-3000, 3000), (-3000, 3000), 50.0, 1000.0, 20.0, 800.0)
     g = type(h.grid)(deep, 1500.0, 50.0, args.cache)
@@ -192,7 +203,7 @@ def case_flight(args):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
-        ax[0].plot(rows[:, 0] / 1000, rows[:, 1], ".", ms=2, label="altimeter (rendered)")
+        ax[0].plot(rows[:, 0] / 1000, rows[:, 1], ".", ms=2, label="altimeter (ray cast on the meshes)")
         ax[0].plot(rows[:, 0] / 1000, ref, "-", lw=0.8, label="grid ray cast")
         ax[0].plot(rows[:, 0] / 1000, rows[:, 2], ",", label="DVL altitude")
         for k in range(0, 8):
@@ -201,7 +212,7 @@ def case_flight(args):
         ax[0].set_ylabel("range (m)")
         ax[0].legend(fontsize=7)
         ax[1].plot(rows[:, 0] / 1000, rows[:, 1] - ref, ".", ms=2)
-        ax[1].set_ylabel("rendered - ref (m)")
+        ax[1].set_ylabel("altimeter - ref (m)")
         ax[1].set_xlabel("east (km); grey lines = tile edges")
         fig.tight_layout()
         fig.savefig(args.plot, dpi=110)
@@ -234,7 +245,7 @@ def case_mission(args):
     sim.AdvanceTo(T)
     wall = time.perf_counter() - t0
     return {"sim_hours": args.hours, "wall_s": round(wall, 2), "realtime_factor": round(T / wall),
-            "pings": alt.renders + alt.skips, "rendered": alt.renders, "skipped": alt.skips,
+            "pings": alt.renders + alt.skips, "measured": alt.renders, "skipped": alt.skips,
             "chunk_registrations": h.manager.loads, "install_s": round(t_install, 2),
             "peak_rss_mb": round(peak_rss_mb(), 1)}
 
@@ -287,7 +298,7 @@ def case_mission_plant(args):
                     "steps": sim.get_num_steps_taken(), "final_depth_m": round(float(x[2]), 1),
                     "east_m": round(float(x[1]), 0)}
         if alt is not None:
-            out[key].update(rendered=alt.renders, skipped=alt.skips,
+            out[key].update(measured=alt.renders, skipped=alt.skips,
                             chunk_registrations=h.manager.loads)
     out["peak_rss_mb"] = round(peak_rss_mb(), 1)
     return out

@@ -279,8 +279,7 @@ class _RangeSensor(LeafSystem):
         beams = self.beams
         r = np.empty(len(beams.scale))
         self._cast(np.asarray(state, dtype=np.float64), beams.dirs_b, self.p_BS,
-                   beams.max_range, meshes[0], meshes[1], r)
-        r[r < beams.min_range] = np.nan
+                   beams.min_range, beams.max_range, meshes[0], meshes[1], r)
         return r
 
     def origin_ned(self, state, R_NB=None) -> np.ndarray:
@@ -407,9 +406,8 @@ class Altimeter(_RangeSensor):
 
     @staticmethod
     def _cone_range(r) -> float:
-        if r is None or not np.isfinite(r).any():
-            return math.nan
-        return float(np.nanmin(r))
+        # fmin ignores NaN (NaN only when every ray is): nanmin's value in one ufunc call
+        return math.nan if r is None else float(np.fmin.reduce(r))
 
     def _ping(self, context, discrete_state):
         t = context.get_time()

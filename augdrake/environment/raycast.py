@@ -181,7 +181,8 @@ def mesh_hit(ox, oy, oz, dx, dy, dz, t_max, data, H, W, off):
 
 
 def cast_ray(ox, oy, oz, dx, dy, dz, t_max, hdr, data):
-    """Nearest hit with t in [0, t_max] over every packed mesh (NaN for none)."""
+    """Nearest hit with t in [0, t_max] over every packed mesh (NaN for none); (ox, oy, oz) and
+    the unit direction (dx, dy, dz) in the meshes' ENU coordinates."""
     best = NO_HIT
     for k in range(hdr.shape[0]):
         t = mesh_hit(ox, oy, oz, dx, dy, dz, t_max, data, hdr[k, 0], hdr[k, 1], hdr[k, 2])
@@ -192,10 +193,11 @@ def cast_ray(ox, oy, oz, dx, dy, dz, t_max, hdr, data):
     return best
 
 
-def cast_beams(state, dirs_b, p_bs, t_max, hdr, data, out):
+def cast_beams(state, dirs_b, p_bs, t_min, t_max, hdr, data, out):
     """Slant ranges of the beams ``dirs_b`` [k, 3] (unit, body FRD) of a sensor at lever arm
     ``p_bs`` (body FRD) on a vehicle at plant ``state`` (NED position, Z-Y-X Euler angles) into
-    ``out`` [k] (NaN: no hit within t_max). NED (n, e, d) is ENU (e, n, -d) in the meshes."""
+    ``out`` [k]: the nearest hit, NaN when it is nearer than t_min or there is none within
+    t_max (a sensor's range gate). NED (n, e, d) is ENU (e, n, -d) in the meshes."""
     cf, sf = math.cos(state[3]), math.sin(state[3])
     ct, st = math.cos(state[4]), math.sin(state[4])
     cp, sp = math.cos(state[5]), math.sin(state[5])
@@ -211,7 +213,8 @@ def cast_beams(state, dirs_b, p_bs, t_max, hdr, data, out):
         dn = r00 * u + r01 * v + r02 * w
         de = r10 * u + r11 * v + r12 * w
         dd = r20 * u + r21 * v + r22 * w
-        out[b] = cast_ray(oe, on, -od, de, dn, -dd, t_max, hdr, data)
+        t = cast_ray(oe, on, -od, de, dn, -dd, t_max, hdr, data)
+        out[b] = math.nan if t < t_min else t
 
 
 _KERNELS: dict = {}

@@ -284,8 +284,8 @@ def test_compiled_kernel_equals_python():
         x = random_state(rng, 0.0, 0.0, 100.0, 250.0, spread=120.0)
         p = rng.uniform(-1, 1, 3)
         a, b = np.empty(64), np.empty(64)
-        fast(x, dirs, p, 300.0, hdr, data, a)
-        slow(x, dirs, p, 300.0, hdr, data, b)
+        fast(x, dirs, p, 1.0, 300.0, hdr, data, a)
+        slow(x, dirs, p, 1.0, 300.0, hdr, data, b)
         assert np.array_equal(np.isnan(a), np.isnan(b))
         assert np.max(np.abs(a - b), initial=0.0, where=np.isfinite(a)) <= 1e-12
         n_hits += int(np.isfinite(a).sum())
