@@ -161,8 +161,10 @@ class BathymetryTiles(LeafSystem):
     Inputs: ``<vehicle>_state`` (12) for each name in ``vehicles`` (only the NED position is
     used). Call :meth:`install` on the Simulator before ``Initialize()``/``AdvanceTo()``; the
     swaps happen between steps (see the module docstring), at most every ``update_period_s`` of
-    simulated time. Tiles get a perception role (for the range sensors' depth rendering) and,
-    with ``illustration=True``, an illustration role (Meshcat).
+    simulated time. Tiles get a perception role (for depth rendering: multibeam, camera) and,
+    with ``illustration=True``, an illustration role (Meshcat). While a chunk is registered its
+    mesh's triangles are held too (``TileGrid.chunk_surface``): the altimeter and the DVL
+    ray-cast those.
     """
 
     def __init__(self, scene_graph: SceneGraph, grid: TileGrid, manager: TileManager,
