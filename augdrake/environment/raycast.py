@@ -118,51 +118,47 @@ def locate(data, off, n, v):
     return k
 
 
+def slab(o, d, lo, hi, t0, t1):
+    """[t0, t1] narrowed to where o + t d lies in [lo, hi] (empty: t0 > t1)."""
+    if d == 0.0:
+        if o < lo or o > hi:
+            return 1.0, 0.0
+        return t0, t1
+    ta, tb = (lo - o) / d, (hi - o) / d
+    return max(t0, min(ta, tb)), min(t1, max(ta, tb))
+
+
+def next_crossing(data, off, k, o, d):
+    """Ray parameter where o + t d leaves the interval [a[k], a[k + 1]] of the node
+    coordinates ``a = data[off:]`` (NO_HIT when it never does)."""
+    if d > 0.0:
+        return (data[off + k + 1] - o) / d
+    if d < 0.0:
+        return (data[off + k] - o) / d
+    return NO_HIT
+
+
 def mesh_hit(ox, oy, oz, dx, dy, dz, t_max, data, H, W, off):
     """Nearest hit with t in [0, t_max] on one packed mesh, or NO_HIT: clip the beam's track to
     the mesh's extent, then visit the cells it crosses in order until one holds a hit."""
-    xo, yo = off, off + W
-    zo = off + W + H
     if H < 2 or W < 2:
         return NO_HIT
-    t0, t1 = 0.0, t_max
-    lo, hi = data[xo], data[xo + W - 1]
-    if dx == 0.0:
-        if ox < lo or ox > hi:
-            return NO_HIT
-    else:
-        ta, tb = (lo - ox) / dx, (hi - ox) / dx
-        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-    lo, hi = data[yo], data[yo + H - 1]
-    if dy == 0.0:
-        if oy < lo or oy > hi:
-            return NO_HIT
-    else:
-        ta, tb = (lo - oy) / dy, (hi - oy) / dy
-        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+    xo, yo = off, off + W
+    zo = off + W + H
+    t0, t1 = slab(ox, dx, data[xo], data[xo + W - 1], 0.0, t_max)
+    t0, t1 = slab(oy, dy, data[yo], data[yo + H - 1], t0, t1)
     if t0 > t1:
         return NO_HIT
-    # The cell holding the track's point half-way into the first cell crossing would be ideal;
-    # the entry point itself may sit on a boundary, where either neighbour is a valid start
-    # (the next step leaves the wrong one at once, with a zero-length visit).
+    # The entry point may sit on a cell boundary, where either neighbour is a valid start: the
+    # walk leaves the wrong one at once (a zero-length visit that finds nothing).
     j = locate(data, xo, W, ox + t0 * dx)
     i = locate(data, yo, H, oy + t0 * dy)
     sj = 1 if dx > 0.0 else -1
     si = 1 if dy > 0.0 else -1
     t_in = t0
     while True:
-        if dx > 0.0:
-            tx = (data[xo + j + 1] - ox) / dx
-        elif dx < 0.0:
-            tx = (data[xo + j] - ox) / dx
-        else:
-            tx = NO_HIT
-        if dy > 0.0:
-            ty = (data[yo + i + 1] - oy) / dy
-        elif dy < 0.0:
-            ty = (data[yo + i] - oy) / dy
-        else:
-            ty = NO_HIT
+        tx = next_crossing(data, xo, j, ox, dx)
+        ty = next_crossing(data, yo, i, oy, dy)
         t_out = min(tx, ty, t1)
         t = cell_hit(ox, oy, oz, dx, dy, dz, t_in, t_out, data, xo, yo, zo, W, i, j)
         if t <= t_max:
