@@ -287,6 +287,7 @@ def test_compiled_kernel_equals_python():
         fast(x, dirs, p, 1.0, 300.0, hdr, data, a)
         slow(x, dirs, p, 1.0, 300.0, hdr, data, b)
         assert np.array_equal(np.isnan(a), np.isnan(b))
+        # measured: bit-identical (numba keeps IEEE order, no fastmath); 1e-12 allows a libm ulp
         assert np.max(np.abs(a - b), initial=0.0, where=np.isfinite(a)) <= 1e-12
         n_hits += int(np.isfinite(a).sum())
     assert n_hits > 1000
