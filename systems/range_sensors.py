@@ -20,7 +20,9 @@ pixel rays *are* the beams: a pinhole camera's pixel (u, v) looks along
 is the z-distance along the optical axis, so a beam's slant range is ``depth * |ray|``.
 Altimeter and DVL use 3 x 3 images (centre and the four edge pixels), the multibeam one 1 x N
 row; their pixel rays are the ray-cast beams too, so the two differ only by the render's
-float32 quantization (measured: at most ~1 mm). Before measuring, a cheap bound from the DEM
+float32 quantization (measured: 0.03 mm on the Woods Hole DEM, 3 mm on a rough 35 deg cone;
+where a beam grazes a slope, 1/sin(grazing angle) stretches the render's error along the
+beam: 10 cm at 3 deg). Before measuring, a cheap bound from the DEM
 (the shallowest seafloor under the footprint disc, and how steeply the beams descend at the
 current attitude) proves "no bottom within range" in deep water and skips the ping; a skipped
 ping is one whose every beam would have come back empty, so outputs do not depend on it. Every
@@ -575,7 +577,8 @@ class Multibeam(_RangeSensor):
 
     def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
                  name="glider/multibeam", renderer=RENDERER):
-        # A swath is image-like (128 beams): one render beats 128 ray casts' Python setup.
+        # The swath is an image-like sensor: it stays rendered (issue 24's design); the ray
+        # cast would serve it too (its pixel rays are its beams).
         super().__init__(name, grid, cfg.period_s, cfg.max_range_m, renderer, cfg.mount_offset_m,
                          "render")
         self.cfg = cfg
