@@ -317,3 +317,50 @@ def test_vertices_edges_and_sloped_plane_exactly():
             assert got == pytest.approx(t, abs=1e-9, nan_ok=True), (o, d)
             n_hits += math.isfinite(got)
     assert n_hits >= 20
+
+
+def test_noisy_pings_raycast_and_render_agree_through_the_systems(tmp_path):
+    """The same seeded altimeter and DVL, ray-cast and rendered (``ranging="render"``), flown
+    over Buzzards Bay: equal noise, validity, dropouts and modes; readings within 1 cm."""
+    cfg = DemConfig(cache_dir=tmp_path)
+    dem = load_dem(cfg, FRAME)
+    fn = straight_track([1200.0, -1300.0, 3.0], math.radians(315), 2.0, math.radians(-20))
+    b = DiagramBuilder()
+    sg = b.AddSystem(SceneGraph())
+    h = add_bathymetry(b, sg, cfg, FRAME, dem=dem, max_sensor_range_m=100.0)
+    src = b.AddSystem(ReplayedState(fn))
+    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
+    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
+    pairs = []
+    for cls, c in ((Altimeter, AltimeterConfig(period_s=2.0, seed=3, dropout=0.1)),
+                   (Dvl, DvlConfig(period_s=2.0, seed=4, sigma_range_m=0.02))):
+        pair = []
+        for ranging in ("raycast", "render"):
+            s = b.AddSystem(cls(c, h.grid, name=f"{cls.__name__}_{ranging}", ranging=ranging))
+            b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
+            b.Connect(src.get_output_port(), s.GetInputPort("state"))
+            pair.append(s)
+        pairs.append(pair)
+    sim = Simulator(b.Build())
+    h.tiles.install(sim)
+    ports = (("altitude_m", "altitude_valid"),
+             ("dvl_ranges_m", "dvl_velocity_body", "dvl_valid", "dvl_mode", "dvl_altitude_m"))
+    worst, valid = 0.0, 0
+    for k in range(60):
+        sim.AdvanceTo(2.0 * k + 0.1)
+        root = sim.get_context()
+        for (cast, ren), names in zip(pairs, ports):
+            for name in names:
+                a = cast.GetOutputPort(name).Eval(cast.GetMyContextFromRoot(root))
+                r = ren.GetOutputPort(name).Eval(ren.GetMyContextFromRoot(root))
+                assert np.array_equal(np.isnan(a), np.isnan(r)), (k, name, a, r)
+                ok = np.isfinite(a)
+                if name.endswith(("valid", "mode")):
+                    assert np.array_equal(a, r)
+                    valid += int(a[0])
+                elif name != "dvl_velocity_body":  # the bottom-track solve uses no ranges
+                    worst = max(worst, float(np.max(np.abs(a[ok] - r[ok]), initial=0.0)))
+                else:
+                    assert np.array_equal(a, r)
+    assert pairs[0][0].dropped == pairs[0][1].dropped >= 1
+    assert valid > 150 and worst < 0.01
