@@ -188,7 +188,7 @@ class _RangeSensor(LeafSystem):
         # (geometry version, chunk rectangle, all registered?, packed meshes of the
         # registered chunks there) last verified
         self._tiles_ok = None
-        self._cast = None           # the compiled ray-cast kernel, on the first cast
+        self._cast = None           # the compiled ray-cast kernel (see _load_cast)
         self._ping_hooks = []
 
     def add_ping_hook(self, hook) -> None:
@@ -273,11 +273,19 @@ class _RangeSensor(LeafSystem):
             return beams.ranges(query, vehicle_world_pose(state))
         return self.cast_ranges(state, meshes)
 
+    def _load_cast(self):
+        """Load (or compile) the ray-cast machine code now, while the diagram is built, not
+        inside the first ping of a run (as the plant does with its derivatives)."""
+        self._cast = raycast.kernels()["cast_beams"]
+        hdr, data = raycast.pack_surfaces([])
+        self._cast(np.zeros(12), self.beams.dirs_b, self.p_BS, self.beams.min_range,
+                   self.beams.max_range, hdr, data, np.empty(len(self.beams.scale)))
+
     def cast_ranges(self, state, meshes) -> np.ndarray:
         """The beams ray-cast against ``meshes`` (``raycast.pack_surfaces``), with the
         rendering's range gate: NaN outside [min_range, max_range]."""
         if self._cast is None:
-            self._cast = raycast.kernels()["cast_beams"]
+            self._load_cast()
         beams = self.beams
         r = np.empty(len(beams.scale))
         self._cast(np.asarray(state, dtype=np.float64), beams.dirs_b, self.p_BS,
@@ -384,6 +392,8 @@ class Altimeter(_RangeSensor):
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
                                  [(1, 1), (2, 1), (0, 1), (1, 2), (1, 0)], self.p_BS)
         self.beam_dir_body = np.array(z_b)
+        if self.ranging == "raycast":
+            self._load_cast()
         self._interval = self.DeclareVectorInputPort("ping_interval_s", 1)
         # [altitude, valid, time of the last ping]
         self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0, -np.inf]))
@@ -467,6 +477,8 @@ class Dvl(_RangeSensor):
         f = 1.0 / math.tan(math.radians(cfg.beam_angle_deg))
         self.beams = _DepthBeams(renderer, 3, 3, f, f, R_BC, cfg.min_range_m, cfg.max_range_m,
                                  [(2, 1), (1, 2), (0, 1), (1, 0)], self.p_BS)
+        if self.ranging == "raycast":
+            self._load_cast()
         self._current = self.DeclareVectorInputPort("current_velocity_ned", 3)
         # Counter-based noise (ping index k = t / period), like the navigation sensors: a
         # deep-water ping costs a few us of Python floats instead of a reseeded numpy Generator
