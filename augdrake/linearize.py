@@ -3,9 +3,16 @@
 A steady glide is not an equilibrium of the full 12-state: x, y, z keep growing and the yaw
 angle psi has no restoring moment. None of them feeds back into the rest (density is an input,
 the current is zero), so they are removed exactly, leaving the reduced state
-[phi, theta, u, v, w, p, q, r] whose trim *is* an equilibrium. The Jacobians come from Drake's
-FirstOrderTaylorApproximation on the AutoDiffXd-converted GliderDynamics: exact, not finite
-differences.
+[phi, theta, u, v, w, p, q, r] whose trim *is* an equilibrium. The Jacobians are AutoDiffXd
+derivatives of the plant's own right-hand side (augdrake.physics.glider.glider_derivatives,
+which GliderDynamics integrates): exact, not finite differences.
+
+The inputs are the actuators' positions and the thrust, held at the trim. The plant system
+also integrates its actuators (rate-limited first-order servos and the thruster's spin-up,
+augdrake.physics.plant); they are not in this model: at a trim each servo is a first-order
+lag, d/dt(position) = (command - position)/tau, far from its rate limit, and the thrust of an
+actuator disk has no derivative at zero power, so the linear model takes the positions
+themselves as its inputs, as a controller design on it would.
 """
 
 from __future__ import annotations
@@ -13,11 +20,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer,
-                                        FirstOrderTaylorApproximation, LinearSystem)
+from pydrake.systems.primitives import LinearSystem
 
-from .physics.glider import STATE_NAMES, GliderConstants
+from .physics.glider import STATE_NAMES, GliderConstants, glider_derivatives
+from .physics.scalar import GENERIC
 from .physics.trim import Trim, solve_trim
 from .vehicles.params import VehicleParams
 
@@ -60,33 +66,25 @@ class GlideLinearization:
         return labels
 
 
-def _plant_with_vector_input(params: VehicleParams, rho: float):
-    from augdrake.systems.glider_dynamics import GliderDynamics
-    b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", GliderDynamics(params))
-    demux = b.AddSystem(Demultiplexer(4, 1))
-    for i, name in enumerate(INPUT_NAMES):
-        b.Connect(demux.get_output_port(i), plant.GetInputPort(name))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.0, 0.0, 0.0])).get_output_port(),
-              plant.GetInputPort("current_velocity_ned"))
-    b.Connect(b.AddSystem(ConstantVectorSource([rho])).get_output_port(),
-              plant.GetInputPort("water_density_kg_m3"))
-    b.ExportInput(demux.get_input_port(), "inputs")
-    b.ExportOutput(plant.GetOutputPort("state"), "state")
-    return b.Build()
+def _jacobians(params: VehicleParams, trim: Trim):
+    """(f0, df/dx, df/du) of the rigid-body right-hand side at the trim, with x the 12 states
+    and u = INPUT_NAMES (the actuators' positions and the thrust, held)."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+    c = GliderConstants.from_params(params)
+    z = InitializeAutoDiff(np.concatenate([trim.state(), trim.inputs()])).ravel()
+    x, u = z[:12], z[12:]
+    xdot = np.array(glider_derivatives(GENERIC, c, x, u[0], u[1], u[2], u[3], (0.0, 0.0, 0.0),
+                                       trim.density_kg_m3))
+    J = ExtractGradient(xdot)
+    return ExtractValue(xdot).ravel(), J[:, :12], J[:, 12:]
 
 
 def linearize_glide(params: VehicleParams, trim: Trim) -> GlideLinearization:
-    diagram = _plant_with_vector_input(params, trim.density_kg_m3)
-    ctx = diagram.CreateDefaultContext()
-    ctx.SetContinuousState(trim.state())
-    diagram.get_input_port(0).FixValue(ctx, trim.inputs())
-    affine = FirstOrderTaylorApproximation(diagram, ctx)  # the only input and first output
+    f0, A_full, B_full = _jacobians(params, trim)
     idx = np.array(REDUCED)
-    A = affine.A()[np.ix_(idx, idx)]
-    B = affine.B()[idx, :]
-    residual = float(np.max(np.abs(affine.f0()[idx] + affine.A()[idx] @ trim.state()
-                                   + affine.B()[idx] @ trim.inputs())))
+    A = A_full[np.ix_(idx, idx)]
+    B = B_full[idx, :]
+    residual = float(np.max(np.abs(f0[idx])))
     n = len(idx)
     return GlideLinearization(trim, LinearSystem(A, B, np.eye(n), np.zeros((n, 4))), residual)
 

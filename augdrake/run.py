@@ -188,9 +188,7 @@ class _Run:
                                                   latlon=frame.to_latlon)
             g = h.glider
             self._ctxs[name] = (g.plant.GetMyContextFromRoot(root),
-                                g.servos.GetMyContextFromRoot(root),
-                                g.thruster.GetMyContextFromRoot(root),
-                                g.plant.GetInputPort("current_velocity_ned"))
+                                g.plant.GetInputPort("water_at_vehicle"))
         self.surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
                              for name, sh in self.mh.surface_vehicles.items()}
         # An open-loop yo has no end; a surface vehicle follows or sails its waypoints for
@@ -210,20 +208,20 @@ class _Run:
         self.last_logged = t
         for name, h in self.handles.items():
             g = h.glider
-            cp, cs, ct, current = self._ctxs[name]
-            x = g.state.Eval(cp)
+            cp, water = self._ctxs[name]
+            x = g.plant.GetOutputPort("state").Eval(cp)
             vned = g.velocity_ned.Eval(cp)
             # surge/sway/heave through the water (what a DVL water track or a flow model
             # means by them); the state's nu is over ground and includes the current
-            ur, vr, wr, _ = relative_velocity(math, x, current.Eval(cp))
+            ur, vr, wr, _ = relative_velocity(math, x, water.Eval(cp)[:3])
             self.writers[name].write((  # lat/lon: filled from north/east when the writer flushes
                 t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(x[3]),
                 math.degrees(x[4]), math.degrees(x[5]) % 360.0, ur, vr, wr, -vned[2],
                 g.speed_through_water_m_s.Eval(cp)[0],
                 math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
-                g.battery_position_m.Eval(cs)[0], g.ballast_volume_m3.Eval(cs)[0],
-                math.degrees(g.fin_angle_rad.Eval(cs)[0]), g.thrust_n.Eval(ct)[0],
-                drawn_power_w(g.electrical_power_w.Eval(ct)[0])))
+                g.battery_position_m.Eval(cp)[0], g.ballast_volume_m3.Eval(cp)[0],
+                math.degrees(g.fin_angle_rad.Eval(cp)[0]), g.thrust_n.Eval(cp)[0],
+                drawn_power_w(g.electrical_power_w.Eval(cp)[0])))
         for slog in self.surface_logs.values():
             slog.write(t)
 

@@ -1,36 +1,42 @@
-"""Builder for one glider: plant + actuators, wired and named ``<vehicle>/<system>``."""
+"""Builder for one glider: its plant (with the actuators), wired and named
+``<vehicle>/<system>``."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
 
-from augdrake.systems.actuators import SERVOS, Servos, Thruster
-from augdrake.systems.glider_dynamics import GliderDynamics
+from augdrake.layouts import ACTUATOR_COMMANDS_SIZE
+from augdrake.physics import plant as pp
+from augdrake.physics.glider import NO_BOTTOM
+from augdrake.systems.glider_dynamics import GliderDynamics, set_rigid_state
 from augdrake.vehicles.params import VehicleParams
+
+# GliderPorts' scalar command inputs, in augdrake.layouts.ACTUATOR_COMMAND_FIELDS order.
+COMMAND_PORTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
+                 "thruster_cmd")
 
 
 @dataclass
 class GliderPorts:
-    """Handles to one glider's systems and the ports other builders connect to."""
+    """Handles to one glider's systems and the ports other builders connect to.
+
+    Commands: connect a controller's ``actuator_commands`` vector to ``actuator_commands``;
+    or the four scalar inputs (``battery_position_cmd_m`` ...), which are the inputs of a
+    C++ Multiplexer added the first time one of them is asked for (then
+    ``actuator_commands`` is taken)."""
     name: str
     params: VehicleParams
     plant: object
-    servos: object      # the Diagram of the three servos (its context evaluates their ports)
-    battery: object     # its leaves (set_servo_position, their state)
-    pump: object
-    fin: object
-    thruster: object
-    # Command inputs (connect a controller here).
-    battery_position_cmd_m: InputPort
-    ballast_volume_cmd_m3: InputPort
-    fin_angle_cmd_rad: InputPort
-    thruster_cmd: InputPort
+    builder: DiagramBuilder
+    actuator_commands: InputPort      # the plant's (4, augdrake.layouts)
+    water_at_vehicle: InputPort       # the plant's (5); connected unless exposed
     # Outputs.
-    state: OutputPort
+    state: OutputPort                 # [eta, nu] (12), sliced off the plant's state in C++
+    actuator_state: OutputPort        # (5, augdrake.layouts.ACTUATOR_STATE_FIELDS)
     position_ned: OutputPort
     velocity_ned: OutputPort
     angle_of_attack_rad: OutputPort
@@ -40,15 +46,41 @@ class GliderPorts:
     fin_angle_rad: OutputPort
     thrust_n: OutputPort
     electrical_power_w: OutputPort
-    # Environment inputs of the plant, exposed only when the caller said it will connect them.
+    # The pieces of the water vector, exposed only when the caller said it will connect them
+    # (inputs of the water Multiplexer; None when the plant's own input is exposed whole).
     current_velocity_ned: InputPort | None = None
     water_density_kg_m3: InputPort | None = None
-    seafloor_depth_m: InputPort | None = None     # the plant's; unconnected = no bottom
+    seafloor_depth_m: InputPort | None = None
+    _command_mux: object = field(default=None, repr=False)
+
+    def _command_input(self, i: int) -> InputPort:
+        if self._command_mux is None:
+            self._command_mux = self.builder.AddNamedSystem(
+                f"{self.name}/commands", Multiplexer([1] * ACTUATOR_COMMANDS_SIZE))
+            self.builder.Connect(self._command_mux.get_output_port(0), self.actuator_commands)
+        return self._command_mux.get_input_port(i)
+
+    battery_position_cmd_m = property(lambda self: self._command_input(0))
+    ballast_volume_cmd_m3 = property(lambda self: self._command_input(1))
+    fin_angle_cmd_rad = property(lambda self: self._command_input(2))
+    thruster_cmd = property(lambda self: self._command_input(3))
 
     def set_initial_state(self, root_context, x0):
-        """Set the plant's [eta, nu] in a root (diagram) context."""
-        self.plant.GetMyMutableContextFromRoot(root_context).SetContinuousState(
-            np.asarray(x0, dtype=float))
+        """Set the plant's [eta, nu] (12) in a root (diagram) context; the actuators keep
+        theirs (0, or what ``set_actuator_state`` set)."""
+        set_rigid_state(self.plant.GetMyMutableContextFromRoot(root_context), x0)
+
+    def set_actuator_state(self, root_context, *, battery_position_m=None,
+                           ballast_volume_m3=None, fin_angle_rad=None,
+                           electrical_power_w=None):
+        """Set actuator positions (e.g. to start a glider mid-mission or at a trim)."""
+        ctx = self.plant.GetMyMutableContextFromRoot(root_context)
+        x = ctx.get_continuous_state_vector().CopyToVector()
+        for i, v in ((pp.X_BATTERY_M, battery_position_m), (pp.X_BALLAST_M3, ballast_volume_m3),
+                     (pp.X_FIN_RAD, fin_angle_rad), (pp.X_POWER_W, electrical_power_w)):
+            if v is not None:
+                x[i] = v
+        ctx.SetContinuousState(x)
 
 
 def make_plant(params: VehicleParams):
@@ -61,63 +93,67 @@ def make_plant(params: VehicleParams):
 
 def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None = None, *,
                current: OutputPort | str = "still", density: OutputPort | str = "reference",
-               ) -> GliderPorts:
+               seafloor: OutputPort | str | None = None) -> GliderPorts:
     """Add a glider to ``builder``.
 
     ``current``: an OutputPort of NED water velocity (3), ``"still"`` to wire an explicit
-    zero-current source (named ``<name>/still_water``), or ``"external"`` to leave the plant's
-    input exposed in the returned ports for the caller to connect. ``density`` likewise: an
-    OutputPort, ``"reference"`` (constant at the vehicle's reference density) or ``"external"``.
+    zero-current source, or ``"external"`` to leave it to the caller. ``density`` likewise:
+    an OutputPort, ``"reference"`` (constant at the vehicle's reference density) or
+    ``"external"``; ``seafloor``: an OutputPort of the depth of the bottom under the glider,
+    None (no bottom) or ``"external"``. The plant's ``water_at_vehicle`` vector is built from
+    the pieces by a C++ Multiplexer (``<name>/water_at_vehicle``), whose ``"external"`` inputs the
+    returned ports expose; with both ``current`` and ``density`` ``"external"`` the plant's
+    own ``water_at_vehicle`` input is exposed instead (connect a vector, e.g. the ocean's).
     """
     name = name or params.name
-    act = params.actuators
     plant = builder.AddNamedSystem(f"{name}/plant", make_plant(params))
-    servos = builder.AddNamedSystem(f"{name}/servos", Servos(act))
-    battery, pump, fin = (servos.GetSubsystemByName(leaf) for leaf, *_ in SERVOS)
-    thruster = builder.AddNamedSystem(
-        f"{name}/thruster", Thruster(act.thruster, params.reference_density_kg_m3))
-
-    for port in ("battery_position_m", "ballast_volume_m3", "fin_angle_rad"):
-        builder.Connect(servos.GetOutputPort(port), plant.GetInputPort(port))
-    builder.Connect(thruster.GetOutputPort("thrust_n"), plant.GetInputPort("thrust_n"))
-    builder.Connect(plant.GetOutputPort("speed_through_water_m_s"),
-                    thruster.GetInputPort("speed_through_water_m_s"))
-
+    # The rigid-body 12 of the 16 states for every other system, in C++ (a Python output
+    # port would cost a trampoline and three binding calls at each derivative evaluation
+    # that reads the pose, e.g. the seafloor under the glider).
+    split = builder.AddNamedSystem(f"{name}/state", Demultiplexer(
+        [pp.RIGID_STATES, pp.NUM_PLANT_STATES - pp.RIGID_STATES]))
+    builder.Connect(plant.GetOutputPort("full_state"), split.get_input_port(0))
+    water_in = plant.GetInputPort("water_at_vehicle")
     exposed = {}
-    for port_name, source, default_value, default_label in (
+    if not (current == "external" and density == "external"):
+        exposed = _water_mux(builder, name, water_in, params, current, density, seafloor)
+    elif seafloor is not None:
+        raise ValueError("seafloor: with current and density 'external' the caller connects "
+                         "the whole water_at_vehicle vector")
+    out = plant.GetOutputPort
+    return GliderPorts(
+        name=name, params=params, plant=plant, builder=builder,
+        actuator_commands=plant.GetInputPort("actuator_commands"), water_at_vehicle=water_in,
+        state=split.get_output_port(0), actuator_state=out("actuator_state"),
+        position_ned=out("position_ned"), velocity_ned=out("velocity_ned"),
+        angle_of_attack_rad=out("angle_of_attack_rad"),
+        speed_through_water_m_s=out("speed_through_water_m_s"),
+        battery_position_m=out("battery_position_m"), ballast_volume_m3=out("ballast_volume_m3"),
+        fin_angle_rad=out("fin_angle_rad"), thrust_n=out("thrust_n"),
+        electrical_power_w=out("electrical_power_w"), **exposed)
+
+
+def _water_mux(builder, name, water_in, params, current, density, seafloor) -> dict:
+    """The water vector from its pieces: current (3), density, seafloor depth."""
+    mux = builder.AddNamedSystem(f"{name}/water_at_vehicle", Multiplexer([3, 1, 1]))
+    builder.Connect(mux.get_output_port(0), water_in)
+    exposed = {}
+    for i, (port_name, source, default_value, default_label) in enumerate((
             ("current_velocity_ned", current, [0.0, 0.0, 0.0], "still"),
-            ("water_density_kg_m3", density, [params.reference_density_kg_m3], "reference")):
-        port = plant.GetInputPort(port_name)
+            ("water_density_kg_m3", density, [params.reference_density_kg_m3], "reference"),
+            ("seafloor_depth_m", "none" if seafloor is None else seafloor, [NO_BOTTOM],
+             "none"))):
+        port = mux.get_input_port(i)
         if isinstance(source, OutputPort):
             builder.Connect(source, port)
         elif source == default_label:
-            src = builder.AddNamedSystem(f"{name}/{default_label}_{port_name}",
-                                         ConstantVectorSource(default_value))
+            label = "no_bottom" if default_label == "none" else f"{default_label}_{port_name}"
+            src = builder.AddNamedSystem(f"{name}/{label}", ConstantVectorSource(default_value))
             builder.Connect(src.get_output_port(), port)
         elif source == "external":
             exposed[port_name] = port
         else:
-            raise ValueError(f"{port_name}: expected an OutputPort, '{default_label}' or "
-                             f"'external', got {source!r}")
-
-    return GliderPorts(
-        name=name, params=params, plant=plant, servos=servos, battery=battery, pump=pump,
-        fin=fin, thruster=thruster,
-        battery_position_cmd_m=servos.GetInputPort("battery_position_cmd_m"),
-        ballast_volume_cmd_m3=servos.GetInputPort("ballast_volume_cmd_m3"),
-        fin_angle_cmd_rad=servos.GetInputPort("fin_angle_cmd_rad"),
-        thruster_cmd=thruster.GetInputPort("thruster_cmd"),
-        state=plant.GetOutputPort("state"),
-        position_ned=plant.GetOutputPort("position_ned"),
-        velocity_ned=plant.GetOutputPort("velocity_ned"),
-        angle_of_attack_rad=plant.GetOutputPort("angle_of_attack_rad"),
-        speed_through_water_m_s=plant.GetOutputPort("speed_through_water_m_s"),
-        battery_position_m=servos.GetOutputPort("battery_position_m"),
-        ballast_volume_m3=servos.GetOutputPort("ballast_volume_m3"),
-        fin_angle_rad=servos.GetOutputPort("fin_angle_rad"),
-        thrust_n=thruster.GetOutputPort("thrust_n"),
-        electrical_power_w=thruster.GetOutputPort("electrical_power_w"),
-        current_velocity_ned=exposed.get("current_velocity_ned"),
-        water_density_kg_m3=exposed.get("water_density_kg_m3"),
-        seafloor_depth_m=plant.GetInputPort("seafloor_depth_m"),
-    )
+            raise ValueError(f"{port_name}: expected an OutputPort, "
+                             f"{'None' if default_label == 'none' else repr(default_label)} "
+                             f"or 'external', got {source!r}")
+    return exposed

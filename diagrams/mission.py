@@ -150,9 +150,7 @@ def add_yo_controller(builder: DiagramBuilder, glider: GliderPorts, yo) -> YoCon
         climb=YoCommands(yo.climb.battery_position_m, yo.climb.ballast_volume_m3),
         fin_angle_rad=yo.fin_angle_rad, thruster_cmd=yo.thruster_cmd))
     builder.Connect(glider.state, ctrl.GetInputPort("state"))
-    for port in ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
-                 "thruster_cmd"):
-        builder.Connect(ctrl.GetOutputPort(port), getattr(glider, port))
+    builder.Connect(ctrl.GetOutputPort("actuator_commands"), glider.actuator_commands)
     return ctrl
 
 
@@ -174,13 +172,27 @@ def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict)
 
 
 def add_seafloor_contact(builder: DiagramBuilder, glider: GliderPorts, dem, name: str):
-    """The bottom under the glider (DEM or flat) into its plant, which then cannot pass through
-    it (augdrake.physics.glider.contact_force_ned; the kinematic plant's contact constraint)."""
+    """The bottom under the glider (DEM or flat), for its plant's water vector, so it cannot
+    pass through it (augdrake.physics.glider.contact_force_ned; the kinematic plant's contact
+    constraint)."""
     from augdrake.systems.bathymetry import SeafloorDepth
     sd = builder.AddNamedSystem(f"{name}/seafloor", SeafloorDepth(dem, name=f"{name}/seafloor"))
     builder.Connect(glider.state, sd.get_input_port())
-    builder.Connect(sd.get_output_port(), glider.seafloor_depth_m)
     return sd
+
+
+def _water_vector(builder: DiagramBuilder, glider: GliderPorts, venv, seafloor) -> None:
+    """PLANT-OCEAN BRIDGE, until the per-vehicle ocean system outputs ``water_at_vehicle``
+    itself (systems/ocean.py): the plant's water vector from today's current, density and
+    seafloor outputs through a C++ Multiplexer (no seafloor: NO_BOTTOM)."""
+    from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
+    from augdrake.physics.glider import NO_BOTTOM
+    mux = builder.AddNamedSystem(f"{glider.name}/water_at_vehicle", Multiplexer([3, 1, 1]))
+    floor = seafloor.get_output_port() if seafloor is not None else builder.AddNamedSystem(
+        f"{glider.name}/no_bottom", ConstantVectorSource([NO_BOTTOM])).get_output_port()
+    for i, port in enumerate((venv.current_velocity_ned, venv.water_density_kg_m3, floor)):
+        builder.Connect(port, mux.get_input_port(i))
+    builder.Connect(mux.get_output_port(0), glider.water_at_vehicle)
 
 
 def seafloor_warnings(scenario: Scenario, mh: "MissionHandles") -> list[str]:
@@ -293,17 +305,16 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         glider = add_glider(builder, params, name, current="external", density="external")
         venv = add_vehicle_environment(builder, env, frame, epoch, name, glider.position_ned,
                                        stream=i, reference_density=params.reference_density_kg_m3)
-        builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
         if i == 0 and duration_s is not None:
             # Every vehicle's field comes from the same layers (only random streams differ).
             _check_current_coverage(scenario, points, venv.current_system, duration_s)
-        builder.Connect(venv.water_density_kg_m3, glider.water_density_kg_m3)
         h = VehicleHandles(entry, glider, starts[name], environment=venv)
 
         if bathy is not None:
             builder.Connect(glider.state, bathy.tiles.GetInputPort(f"{name}_state"))
             builder.Connect(glider.state, bathy.poses[name].get_input_port())
             h.seafloor = add_seafloor_contact(builder, glider, bathy.dem, name)
+        _water_vector(builder, glider, venv, h.seafloor)   # PLANT-OCEAN BRIDGE
         sens = entry.sensors
         sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
         for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),

@@ -8,15 +8,14 @@ from augdrake.diagrams.glider import GliderPorts
 from augdrake.slocum.mission import Mission
 from augdrake.systems.slocum_controller import SlocumController
 
-COMMAND_PORTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
-                 "thruster_cmd")
+from augdrake.diagrams.glider import COMMAND_PORTS  # noqa: F401 (re-exported)
 
 
 def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_status: OutputPort,
                           mission: Mission, *, origin_latlon=None, profile: str | None = None,
                           log_dir=None, **engine_options) -> SlocumController:
     """Add ``<glider>/slocum_controller`` reading ``glider_status`` and driving the glider's
-    four actuator command inputs. The thruster command is produced in the vehicle thruster's
+    ``actuator_commands`` input. The thruster command is produced in the vehicle thruster's
     own units (``params.actuators.thruster.command``: volts or watts). The vehicle file's Slocum
     settings (``params.slocum``) are the engine's ``vehicle_sensors`` unless given."""
     thr = glider.params.actuators.thruster
@@ -26,6 +25,5 @@ def add_slocum_controller(builder: DiagramBuilder, glider: GliderPorts, glider_s
         thruster_command_max=thr.command_max, log_dir=log_dir, glider_name=glider.name,
         **engine_options))
     builder.Connect(glider_status, ctrl.GetInputPort("glider_status"))
-    for port in COMMAND_PORTS:
-        builder.Connect(ctrl.GetOutputPort(port), getattr(glider, port))
+    builder.Connect(ctrl.GetOutputPort("actuator_commands"), glider.actuator_commands)
     return ctrl

@@ -1,11 +1,12 @@
-"""GliderDynamics: the 6-DOF hybrid-glider plant (spec glider-model.md section 2).
+"""GliderDynamics: the 6-DOF hybrid-glider plant with its actuators (spec glider-model.md
+sections 2 and 5).
 
-A thin LeafSystem around ``augdrake.physics.glider``: it moves data between ports, the
+A thin LeafSystem around ``augdrake.physics.plant``: it moves data between ports, the
 continuous state and the scalar-generic right-hand side. Defined with TemplateSystem so the
 same model is simulated in float, linearized in AutoDiffXd and inspected symbolically.
 
 ``define_plant`` is shared with the kinematic ``GliderFlightModel``: both plants have exactly
-the same ports and 12-state output, so a vehicle file's ``model:`` swaps them in any diagram.
+the same ports and states, so a vehicle file's ``model:`` swaps them in any diagram.
 """
 
 from __future__ import annotations
@@ -13,35 +14,42 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.symbolic import Expression, uninterpreted_function
 from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from augdrake.layouts import ACTUATOR_COMMANDS_SIZE, ACTUATOR_STATE_SIZE, WATER_SIZE
 from augdrake.physics import compiled
 from augdrake.physics import glider as phys
+from augdrake.physics import plant as pp
 from augdrake.physics.scalar import math_for
 from augdrake.vehicles.params import VehicleParams
 
-PLANT_PORTS_DOC = """Inputs: battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n,
-    current_velocity_ned (3), water_density_kg_m3, seafloor_depth_m (the bottom under the
-    glider, m + down; optional: unconnected = open water, no bottom). Outputs: state (12), position_ned (3),
+PLANT_PORTS_DOC = """Continuous state (16): the 12 rigid-body states [eta, nu] (NED, body
+    FRD), then the actuators: battery position (m), ballast volume (m^3), fin angle (rad),
+    thruster electrical power (W, its first-order spin-up); all actuators start at 0.
+
+    Inputs (each read once per derivative evaluation): ``actuator_commands`` (4,
+    augdrake.layouts.ACTUATOR_COMMAND_FIELDS) and ``water_at_vehicle`` (5, WATER_FIELDS:
+    current NED, density, seafloor depth, augdrake.physics.glider.NO_BOTTOM for none). Both
+    must be connected: an unconnected current or density would be a silent modelling choice.
+
+    Outputs: ``state`` (the 12 rigid-body states), ``full_state`` (all 16: a state output
+    port, read in C++), ``actuator_state`` (5, ACTUATOR_STATE_FIELDS), position_ned (3),
     velocity_ned (3), angle_of_attack_rad (atan2(w_r, u_r), body FRD),
-    speed_through_water_m_s.
-
-    Every other input must be connected (builders connect explicit constant sources): an
-    unconnected current or density would otherwise be a silent modelling choice. Open water
-    without a bottom is a real case (verification, linearization, deep water), so the seafloor
-    may stay unconnected."""
+    speed_through_water_m_s, battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n,
+    electrical_power_w (the spin-up state)."""
 
 
-def define_plant(template_name: str, doc: str, make_constants, derivatives, num_states: int,
-                 physics_module=None):
-    """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants, x,
-    battery, ballast, fin, thrust, current_ned, rho, seafloor)`` for the right-hand side.
+def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust):
+    """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants,
+    actuator_constants, x, commands, water)`` for the right-hand side, ``at_thrust`` the same
+    for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``).
 
-    ``physics_module``: the module defining ``derivatives``; the float plant then runs its
-    compiled version (augdrake.physics.compiled: the same source, ~20x faster, checked equal to
-    the Python float path by tests/core/test_compiled_physics.py). The Euler-singularity check,
-    which raises with a formatted message, stays in Python."""
+    The float plant runs the compiled version of ``derivatives`` (augdrake.physics.compiled:
+    the same source, checked equal to the Python float path by
+    tests/core/test_compiled_physics.py). The Euler-singularity check, which raises with a
+    formatted message, stays in Python."""
 
     @TemplateSystem.define(template_name)
     def Plant_(T):
@@ -52,40 +60,45 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 LeafSystem_[T].__init__(self, converter)
                 self._params = params
                 self._c = make_constants(params)
+                self._a = pp.ActuatorConstants.from_params(params)
                 self._m = math_for(T)
                 self._is_float = T is float
+                self._symbolic = T is Expression
                 self._fast = None
-                if self._is_float and physics_module is not None and compiled.enabled():
+                if self._is_float and compiled.enabled():
                     self._fast = compiled.compile_module(
-                        physics_module, [derivatives.__name__],
-                        stripped=["check_euler"])[derivatives.__name__]
-                    self._record = compiled.as_record(self._c)
+                        pp, [derivatives.__name__], stripped=["check_euler"])[
+                            derivatives.__name__]
+                    self._records = (compiled.as_record(self._c), compiled.as_record(self._a))
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
-                    self._fast(self._record, np.zeros(num_states), 0.0, 0.0, 0.0, 0.0,
-                               np.zeros(3), 1000.0, phys.NO_BOTTOM)
-                self.DeclareContinuousState(num_states)
-                self._u_battery = self.DeclareVectorInputPort("battery_position_m", 1)
-                self._u_ballast = self.DeclareVectorInputPort("ballast_volume_m3", 1)
-                self._u_fin = self.DeclareVectorInputPort("fin_angle_rad", 1)
-                self._u_thrust = self.DeclareVectorInputPort("thrust_n", 1)
-                self._u_current = self.DeclareVectorInputPort("current_velocity_ned", 3)
-                self._u_rho = self.DeclareVectorInputPort("water_density_kg_m3", 1)
-                self._u_floor = self.DeclareVectorInputPort("seafloor_depth_m", 1)
-                self._floor_ctx, self._floor_on = None, False
+                    self._fast(*self._records, np.zeros(pp.NUM_PLANT_STATES),
+                               np.zeros(ACTUATOR_COMMANDS_SIZE),
+                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]))
+                self.DeclareContinuousState(pp.NUM_PLANT_STATES)
+                self._u_cmd = self.DeclareVectorInputPort("actuator_commands",
+                                                          ACTUATOR_COMMANDS_SIZE)
+                self._u_water = self.DeclareVectorInputPort("water_at_vehicle", WATER_SIZE)
                 xc = {self.xc_ticket()}
-                xc_current = {self.xc_ticket(), self._u_current.ticket()}
-                # A state output port: read straight from the Context in C++ (the range
-                # sensors, navigation sensors, tile monitor and logger all read it).
-                self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
-                self.DeclareVectorOutputPort("position_ned", 3, self._calc_position,
-                                             prerequisites_of_calc=xc)
-                self.DeclareVectorOutputPort("velocity_ned", 3, self._calc_velocity_ned,
-                                             prerequisites_of_calc=xc)
-                self.DeclareVectorOutputPort("angle_of_attack_rad", 1, self._calc_alpha,
-                                             prerequisites_of_calc=xc_current)
-                self.DeclareVectorOutputPort("speed_through_water_m_s", 1, self._calc_speed,
-                                             prerequisites_of_calc=xc_current)
+                xc_water = {self.xc_ticket(), self._u_water.ticket()}
+                # All 16 states straight from the Context in C++ (add_glider slices the
+                # rigid-body 12 off it with a C++ Demultiplexer for every other system).
+                self.DeclareStateOutputPort("full_state", ContinuousStateIndex(0))
+                out = self.DeclareVectorOutputPort
+                out("state", pp.RIGID_STATES, self._calc_state, prerequisites_of_calc=xc)
+                out("actuator_state", ACTUATOR_STATE_SIZE, self._calc_actuators,
+                    prerequisites_of_calc=xc_water)
+                out("position_ned", 3, self._calc_position, prerequisites_of_calc=xc)
+                out("velocity_ned", 3, self._calc_velocity_ned, prerequisites_of_calc=xc)
+                out("angle_of_attack_rad", 1, self._calc_alpha, prerequisites_of_calc=xc_water)
+                out("speed_through_water_m_s", 1, self._calc_speed,
+                    prerequisites_of_calc=xc_water)
+                for name, i in (("battery_position_m", pp.X_BATTERY_M),
+                                ("ballast_volume_m3", pp.X_BALLAST_M3),
+                                ("fin_angle_rad", pp.X_FIN_RAD),
+                                ("electrical_power_w", pp.X_POWER_W)):
+                    out(name, 1, self._state_element(i), prerequisites_of_calc=xc)
+                out("thrust_n", 1, self._calc_thrust, prerequisites_of_calc=xc_water)
 
             def _construct_copy(self, other, converter=None):
                 Impl._construct(self, other._params, converter=converter)
@@ -97,38 +110,65 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
             # -- continuous dynamics -----------------------------------------------------------
             def DoCalcTimeDerivatives(self, context, derivatives_out):
                 x = context.get_continuous_state_vector().CopyToVector()
-                # .item(): Python floats (cheaper to read than numpy scalars, and for numba's
-                # argument typing: measured 5.1 -> 4.7 us for the reads and the compiled call)
-                u = (self._u_battery.Eval(context).item(), self._u_ballast.Eval(context).item(),
-                     self._u_fin.Eval(context).item(), self._u_thrust.Eval(context).item(),
-                     self._u_current.Eval(context), self._u_rho.Eval(context).item(),
-                     self._seafloor(context))
+                cmd = self._u_cmd.Eval(context)
+                water = self._u_water.Eval(context)
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
-                    derivatives_out.SetFromVector(np.array(self._fast(self._record, x, *u)))
+                    derivatives_out.SetFromVector(
+                        np.array(self._fast(*self._records, x, cmd, water)))
                     return
                 if self._is_float:
-                    x = x.tolist()
-                xdot = derivatives(self._m, self._c, x, *u)
+                    x, cmd, water = x.tolist(), cmd.tolist(), water.tolist()
+                if self._symbolic:
+                    xdot = at_thrust(self._m, self._c, self._a, x, cmd, water,
+                                     self._thrust(x, water))
+                else:
+                    xdot = derivatives(self._m, self._c, self._a, x, cmd, water)
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
-            def _seafloor(self, context):
-                # Whether the optional port has a value is looked up once per Context, not at
-                # every derivative evaluation (measured ~2 us of ~10 us per call)
-                if context is not self._floor_ctx:
-                    self._floor_ctx = context
-                    self._floor_on = self._u_floor.HasValue(context)
-                return self._u_floor.Eval(context).item() if self._floor_on else phys.NO_BOTTOM
+            def _thrust(self, x, water):
+                current = (water[0], water[1], water[2])
+                if self._symbolic:
+                    # The thrust's fixed-point Newton solve is a deeply nested Expression
+                    # that Drake's feedthrough inspection walks unmemoized at every diagram
+                    # Build (measured 0.7 s when it was a system of its own); a named
+                    # function of power and inflow keeps the dependencies without the tree.
+                    return uninterpreted_function("actuator_disk_thrust_n", [
+                        x[pp.X_POWER_W], pp.speed_through_water(self._m, x, current)])
+                return pp.thrust_at(self._m, self._a, x, current)
 
             # -- outputs -----------------------------------------------------------------------
-            def _calc_position(self, context, output):
-                output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
-
             def _state(self, context):
                 # float: Python floats (numpy scalar arithmetic costs ~5x more per operation)
                 x = context.get_continuous_state_vector().CopyToVector()
                 return x.tolist() if self._is_float else x
+
+            def _water(self, context):
+                w = self._u_water.Eval(context)
+                return w.tolist() if self._is_float else w
+
+            def _calc_state(self, context, output):
+                output.SetFromVector(
+                    context.get_continuous_state_vector().CopyToVector()[:pp.RIGID_STATES])
+
+            def _calc_position(self, context, output):
+                output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
+
+            def _state_element(self, i):
+                def calc(context, output):
+                    output.SetAtIndex(0, context.get_continuous_state_vector().GetAtIndex(i))
+                return calc
+
+            def _calc_actuators(self, context, output):
+                x = self._state(context)
+                output.SetFromVector(_as_vector(
+                    (x[pp.X_BATTERY_M], x[pp.X_BALLAST_M3], x[pp.X_FIN_RAD],
+                     self._thrust(x, self._water(context)), x[pp.X_POWER_W]), T))
+
+            def _calc_thrust(self, context, output):
+                output.SetFromVector(_as_vector(
+                    (self._thrust(self._state(context), self._water(context)),), T))
 
             def _calc_velocity_ned(self, context, output):
                 x = self._state(context)
@@ -139,9 +179,8 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                                                  R[6] * u + R[7] * v + R[8] * w), T))
 
             def _relative(self, context):
-                c = self._u_current.Eval(context)
-                return phys.relative_velocity(self._m, self._state(context),
-                                              c.tolist() if self._is_float else c)
+                w = self._water(context)
+                return phys.relative_velocity(self._m, self._state(context), (w[0], w[1], w[2]))
 
             def _calc_alpha(self, context, output):
                 ur, vr, wr, _ = self._relative(context)
@@ -157,14 +196,29 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, num_
                 return self.GetOutputPort("state")
 
             def set_initial_state(self, context, x0):
-                """Set [eta, nu] (12) in this system's context."""
-                context.SetContinuousState(np.asarray(x0, dtype=float) if self._is_float
-                                           else x0)
+                """Set [eta, nu] (12: the actuators keep their state) or all 16 states in this
+                system's context."""
+                set_rigid_state(context, x0, T)
 
         Impl.__doc__ = doc
         return Impl
 
     return Plant_
+
+
+def set_rigid_state(context, x0, T=float):
+    """Set a plant's [eta, nu] (12) in its own ``context``, keeping the actuators' states; a
+    16-vector sets them too."""
+    x0 = np.asarray(x0, dtype=float) if T is float else np.asarray(x0)
+    if len(x0) == pp.NUM_PLANT_STATES:
+        context.SetContinuousState(x0)
+        return
+    if len(x0) != pp.RIGID_STATES:
+        raise ValueError(f"a plant state has {pp.RIGID_STATES} (or {pp.NUM_PLANT_STATES}) "
+                         f"entries, got {len(x0)}")
+    x = context.get_continuous_state_vector().CopyToVector()
+    x[:pp.RIGID_STATES] = x0
+    context.SetContinuousState(x)
 
 
 def _as_vector(values, T):
@@ -175,9 +229,8 @@ def _as_vector(values, T):
 
 
 GliderDynamics_ = define_plant(
-    "GliderDynamics_", "The 6-DOF glider plant. " + PLANT_PORTS_DOC,
-    phys.GliderConstants.from_params, phys.glider_derivatives, phys.NUM_STATES,
-    physics_module=phys)
+    "GliderDynamics_", "The 6-DOF glider plant with its actuators. " + PLANT_PORTS_DOC,
+    phys.GliderConstants.from_params, pp.glider_plant_derivatives, pp.glider_plant_at_thrust)
 GliderDynamics = GliderDynamics_[None]
 
-__all__ = ["GliderDynamics", "GliderDynamics_", "define_plant"]
+__all__ = ["GliderDynamics", "GliderDynamics_", "define_plant", "set_rigid_state"]

@@ -3,9 +3,9 @@
 A thin LeafSystem around ``augdrake.slocum.engine.SlocumEngine``: one periodic unrestricted
 update every ``u_cycle_time`` (default 4 s) reads ``glider_status``, converts it to the m_*
 sensors the firmware sees, steps the engine, and stores the SI actuator commands in discrete
-state that the four command outputs expose (so the outputs never depend on the input: no
-direct feedthrough, and the actuator targets are held between cycles). One discrete group per
-output, published by state output ports: no Python call when the actuators read them. The
+state that the ``actuator_commands`` vector output exposes (so the outputs never depend on
+the input: no direct feedthrough, and the actuator targets are held between cycles). One
+discrete group published by a state output port: no Python call when the plant reads it. The
 whole engine (behavior stack, autopilot integrators, sequencing, clocks) is an abstract state
 value in the Context, cloned with the Context; the parsed mission and geodetic frame are
 shared, not copied.
@@ -16,6 +16,7 @@ from __future__ import annotations
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from augdrake.layouts import ACTUATOR_COMMANDS_SIZE
 from augdrake.slocum import altimeter
 from augdrake.slocum.engine import (DEFAULT_EPOCH, SlocumEngine, actuator_commands,
                                     sensors_from_status)
@@ -27,10 +28,11 @@ _OUTPUTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_ra
 
 
 class SlocumController(LeafSystem):
-    """Input ``glider_status`` (augdrake/status.py layout). Outputs (size 1 each)
+    """Input ``glider_status`` (augdrake/status.py layout). Outputs ``actuator_commands`` (4,
+    augdrake.layouts.ACTUATOR_COMMAND_FIELDS), the same as size-1 outputs
     ``battery_position_cmd_m`` (+ forward), ``ballast_volume_cmd_m3`` (V_b, + heavier),
     ``fin_angle_cmd_rad`` (+ starboard), ``thruster_cmd`` (volts or watts, see
-    ``actuator_commands``), ``mission_status`` (size 2: x_mission_status, 1 while the
+    ``augdrake.slocum.engine.actuator_commands``), ``mission_status`` (size 2: x_mission_status, 1 while the
     mission runs / 0 once it has ended) and ``altimeter_ping_interval_s`` (the firmware's
     x_alt_time, or the mission's c_alt_time when it sets one >= 0: < 0 off, 0 every ping
     period, N: at most one ping per N s; for the Altimeter's ``ping_interval_s`` input; see
@@ -62,11 +64,16 @@ class SlocumController(LeafSystem):
         self._engine = self.DeclareAbstractState(AbstractValue.Make(engine))
         # the four SI commands, then [x_mission_status, running]; the glider starts on the
         # surface, neutral
-        self._cmds = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in _OUTPUTS]
+        self._cmds = self.DeclareDiscreteState(BasicVector([0.0] * ACTUATOR_COMMANDS_SIZE))
         self._mission = self.DeclareDiscreteState(BasicVector([0.0, 1.0]))
         self._alt_time = self.DeclareDiscreteState(BasicVector([altimeter.ping_interval(engine)]))
-        for name, group in zip(_OUTPUTS, self._cmds):
-            self.DeclareStateOutputPort(name, group)
+        self.DeclareStateOutputPort("actuator_commands", self._cmds)
+        # The scalar outputs cost nothing unless connected (Python, once per cycle then).
+        deps = {self.discrete_state_ticket(self._cmds)}
+        for i, name in enumerate(_OUTPUTS):
+            self.DeclareVectorOutputPort(
+                name, 1, lambda c, o, i=i: o.SetAtIndex(0, c.get_discrete_state(
+                    self._cmds).GetAtIndex(i)), prerequisites_of_calc=deps)
         self.DeclareStateOutputPort("mission_status", self._mission)
         self.DeclareStateOutputPort("altimeter_ping_interval_s", self._alt_time)
         self.DeclarePeriodicUnrestrictedUpdateEvent(self.cycle_time, 0.0, self._cycle)
@@ -109,8 +116,7 @@ class SlocumController(LeafSystem):
                                                   thruster_command_max=self._thr[1])
             # numpy views of the groups: one binding call per write (measured 1.0 -> 0.64 us)
             xd = state.get_mutable_discrete_state()
-            for group, v in zip(self._cmds, (bat, vb, fin, thr)):
-                xd.get_mutable_value(group)[0] = v
+            xd.get_mutable_value(self._cmds)[:] = (bat, vb, fin, thr)
             m = xd.get_mutable_value(self._mission)
             m[0] = eng.s["x_mission_status"]
             m[1] = 1.0 if eng.running else 0.0

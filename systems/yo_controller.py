@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from augdrake.layouts import ACTUATOR_COMMANDS_SIZE
+
 DIVE, CLIMB = 1.0, -1.0
 
 
@@ -23,9 +25,10 @@ class YoCommands:
 
 
 class YoController(LeafSystem):
-    """Input ``state`` (12); outputs ``battery_position_cmd_m``, ``ballast_volume_cmd_m3``,
-    ``fin_angle_cmd_rad``, ``thruster_cmd`` and ``mode`` (+1 dive, -1 climb); they depend on the
-    discrete mode only (no feedthrough from the state)."""
+    """Input ``state`` (12); outputs ``actuator_commands`` (4, augdrake.layouts
+    ACTUATOR_COMMAND_FIELDS), the same as ``battery_position_cmd_m``, ``ballast_volume_cmd_m3``,
+    ``fin_angle_cmd_rad``, ``thruster_cmd``, and ``mode`` (+1 dive, -1 climb); they depend on
+    the discrete mode only (no feedthrough from the state)."""
 
     def __init__(self, *, dive_to_m: float, climb_to_m: float, dive: YoCommands,
                  climb: YoCommands, fin_angle_rad: float = 0.0, thruster_cmd: float = 0.0,
@@ -38,6 +41,9 @@ class YoController(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 12)
         self._mode = self.DeclareDiscreteState(BasicVector([start_mode, 0.0]))  # mode, count
         deps = {self.discrete_state_ticket(self._mode)}
+        self._fin, self._thruster = fin_angle_rad, thruster_cmd
+        self.DeclareVectorOutputPort("actuator_commands", ACTUATOR_COMMANDS_SIZE,
+                                     self._calc_commands, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort(
             "battery_position_cmd_m", 1,
             lambda c, o: o.SetAtIndex(0, self._cmds[self._mode_of(c)].battery_position_m),
@@ -56,6 +62,11 @@ class YoController(LeafSystem):
             "mode", 2, lambda c, o: o.SetFromVector(c.get_discrete_state(self._mode).value()),
             prerequisites_of_calc=deps)
         self.DeclarePeriodicUnrestrictedUpdateEvent(cycle_s, 0.0, self._cycle)
+
+    def _calc_commands(self, context, output):
+        c = self._cmds[self._mode_of(context)]
+        output.SetFromVector([c.battery_position_m, c.ballast_volume_m3, self._fin,
+                              self._thruster])
 
     def _mode_of(self, context) -> float:
         return DIVE if context.get_discrete_state(self._mode).GetAtIndex(0) > 0 else CLIMB

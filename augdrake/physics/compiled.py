@@ -132,12 +132,17 @@ def compile_module(module, entries, stripped=()):
     funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
     consts = {}
     # Functions imported from sibling physics modules (e.g. the flight model uses the 6-DOF
-    # kinematics) are rewritten along with the module's own.
-    for name, obj in vars(module).items():
-        if (inspect.isfunction(obj) and name not in funcs
-                and obj.__module__.startswith(__package__)):
-            funcs[name] = ast.parse(inspect.getsource(obj)).body[0]
-            consts.update(_numbers(obj.__globals__))
+    # kinematics) are rewritten along with the module's own, and so, transitively, are the
+    # functions of theirs they call (the plant with actuators calls both models).
+    todo = [vars(module)]
+    while todo:
+        namespace = todo.pop()
+        for name, obj in list(namespace.items()):
+            if (inspect.isfunction(obj) and name not in funcs
+                    and obj.__module__.startswith(__package__)):
+                funcs[name] = ast.parse(inspect.getsource(obj)).body[0]
+                consts.update(_numbers(obj.__globals__))
+                todo.append(obj.__globals__)
     consts.update(_numbers(vars(module)))
     names = _reachable(funcs, entries)
     takes_m = {n for n, f in funcs.items() if f.args.args and f.args.args[0].arg == "m"}
