@@ -12,14 +12,15 @@ from __future__ import annotations
 
 from augdrake.physics import flight_model as fmp
 from augdrake.physics import plant as pp
-from augdrake.systems.glider_dynamics import PLANT_PORTS_DOC, define_plant
+from augdrake.systems.glider_dynamics import PLANT_PORTS_DOC, RIGID_PORTS_DOC, define_plant
 
 GliderFlightModel_ = define_plant(
     "GliderFlightModel_", "The kinematic flight-model plant with its actuators. "
-    + PLANT_PORTS_DOC,
+    + PLANT_PORTS_DOC + "\n\n    " + RIGID_PORTS_DOC,
     lambda p: fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
         surface_band=p.hull.radius_m if p.free_surface else 0.0, belly=p.hull.radius_m),
-    pp.flight_plant_derivatives, pp.flight_plant_at_thrust)
+    pp.flight_plant_derivatives, pp.flight_plant_at_thrust,
+    fmp.flight_derivatives, fmp)
 GliderFlightModel = GliderFlightModel_[None]
 
 __all__ = ["GliderFlightModel", "GliderFlightModel_"]

@@ -18,7 +18,9 @@ from pydrake.symbolic import Expression, uninterpreted_function
 from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from augdrake.layouts import ACTUATOR_COMMANDS_SIZE, ACTUATOR_STATE_SIZE, WATER_SIZE
+from augdrake.layouts import (A_BALLAST_M3, A_BATTERY_M, A_FIN_RAD, A_THRUST_N,
+                              ACTUATOR_COMMANDS_SIZE, ACTUATOR_STATE_SIZE, W_DENSITY_KG_M3,
+                              W_SEAFLOOR_DEPTH_M, WATER_SIZE)
 from augdrake.physics import compiled
 from augdrake.physics import glider as phys
 from augdrake.physics import plant as pp
@@ -41,10 +43,21 @@ PLANT_PORTS_DOC = """Continuous state (16): the 12 rigid-body states [eta, nu] (
     electrical_power_w (the spin-up state)."""
 
 
-def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust):
+RIGID_PORTS_DOC = """With ``actuators=False`` the rigid body alone: 12 states (``state``: a
+    state output port), inputs ``actuator_state`` (5, ACTUATOR_STATE_FIELDS: positions and
+    thrust imposed as they are; the power is not read) and ``water_at_vehicle``; outputs
+    ``state``, position_ned, velocity_ned, angle_of_attack_rad, speed_through_water_m_s. For
+    model checks that impose the actuators (the paper's verification cases, flight-data
+    replays)."""
+
+
+def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust,
+                 rigid_derivatives, rigid_module):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants,
     actuator_constants, x, commands, water)`` for the right-hand side, ``at_thrust`` the same
-    for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``).
+    for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``);
+    ``rigid_derivatives(m, constants, x, battery, ballast, fin, thrust, current, rho,
+    seafloor)`` (defined in ``rigid_module``) for the plant without actuators.
 
     The float plant runs the compiled version of ``derivatives`` (augdrake.physics.compiled:
     the same source, checked equal to the Python float path by
@@ -56,9 +69,15 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
 
         class Impl(LeafSystem_[T]):
 
-            def _construct(self, params: VehicleParams, converter=None):
+            def _construct(self, params: VehicleParams, actuators: bool = True,
+                           converter=None):
                 LeafSystem_[T].__init__(self, converter)
                 self._params = params
+                self._actuators = actuators
+                if not actuators:
+                    _construct_rigid(self, T, make_constants(params), rigid_derivatives,
+                                     rigid_module)
+                    return
                 self._c = make_constants(params)
                 self._a = pp.ActuatorConstants.from_params(params)
                 self._m = math_for(T)
@@ -101,7 +120,7 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 out("thrust_n", 1, self._calc_thrust, prerequisites_of_calc=xc_water)
 
             def _construct_copy(self, other, converter=None):
-                Impl._construct(self, other._params, converter=converter)
+                Impl._construct(self, other._params, other._actuators, converter=converter)
 
             @property
             def params(self) -> VehicleParams:
@@ -109,6 +128,9 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
 
             # -- continuous dynamics -----------------------------------------------------------
             def DoCalcTimeDerivatives(self, context, derivatives_out):
+                if not self._actuators:
+                    _rigid_derivatives(self, T, context, derivatives_out)
+                    return
                 x = context.get_continuous_state_vector().CopyToVector()
                 cmd = self._u_cmd.Eval(context)
                 water = self._u_water.Eval(context)
@@ -206,6 +228,46 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
     return Plant_
 
 
+def _construct_rigid(self, T, constants, rigid_derivatives, rigid_module):
+    self._c = constants
+    self._m = math_for(T)
+    self._is_float = T is float
+    self._rigid = rigid_derivatives
+    self._fast = None
+    if self._is_float and compiled.enabled():
+        name = rigid_derivatives.__name__
+        self._fast = compiled.compile_module(rigid_module, [name],
+                                             stripped=["check_euler"])[name]
+        self._record = compiled.as_record(constants)
+    self.DeclareContinuousState(pp.RIGID_STATES)
+    self._u_act = self.DeclareVectorInputPort("actuator_state", ACTUATOR_STATE_SIZE)
+    self._u_water = self.DeclareVectorInputPort("water_at_vehicle", WATER_SIZE)
+    xc = {self.xc_ticket()}
+    xc_water = {self.xc_ticket(), self._u_water.ticket()}
+    self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
+    out = self.DeclareVectorOutputPort
+    out("position_ned", 3, self._calc_position, prerequisites_of_calc=xc)
+    out("velocity_ned", 3, self._calc_velocity_ned, prerequisites_of_calc=xc)
+    out("angle_of_attack_rad", 1, self._calc_alpha, prerequisites_of_calc=xc_water)
+    out("speed_through_water_m_s", 1, self._calc_speed, prerequisites_of_calc=xc_water)
+
+
+def _rigid_derivatives(self, T, context, derivatives_out):
+    x = context.get_continuous_state_vector().CopyToVector()
+    a = self._u_act.Eval(context)
+    w = self._u_water.Eval(context)
+    if self._is_float:
+        a, w = a.tolist(), w.tolist()
+    args = (a[A_BATTERY_M], a[A_BALLAST_M3], a[A_FIN_RAD], a[A_THRUST_N], (w[0], w[1], w[2]),
+            w[W_DENSITY_KG_M3], w[W_SEAFLOOR_DEPTH_M])
+    if self._fast is not None:
+        phys.check_euler(self._m, x[4], math.cos(x[4]))
+        derivatives_out.SetFromVector(np.array(self._fast(self._record, x, *args)))
+        return
+    xdot = self._rigid(self._m, self._c, x.tolist() if self._is_float else x, *args)
+    derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
+
+
 def set_rigid_state(context, x0, T=float):
     """Set a plant's [eta, nu] (12) in its own ``context``, keeping the actuators' states; a
     16-vector sets them too."""
@@ -229,8 +291,11 @@ def _as_vector(values, T):
 
 
 GliderDynamics_ = define_plant(
-    "GliderDynamics_", "The 6-DOF glider plant with its actuators. " + PLANT_PORTS_DOC,
-    phys.GliderConstants.from_params, pp.glider_plant_derivatives, pp.glider_plant_at_thrust)
+    "GliderDynamics_", "The 6-DOF glider plant with its actuators. " + PLANT_PORTS_DOC
+    + "\n\n    " + RIGID_PORTS_DOC,
+    phys.GliderConstants.from_params, pp.glider_plant_derivatives, pp.glider_plant_at_thrust,
+    phys.glider_derivatives, phys)
 GliderDynamics = GliderDynamics_[None]
 
-__all__ = ["GliderDynamics", "GliderDynamics_", "define_plant", "set_rigid_state"]
+__all__ = ["GliderDynamics", "GliderDynamics_", "RIGID_PORTS_DOC", "define_plant",
+           "set_rigid_state"]
