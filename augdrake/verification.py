@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Sine
+from pydrake.systems.primitives import Sine
 
 from .simconfig import make_simulator, simulator_config_from_dict
 from .vehicles.params import VehicleParams, load_vehicle
@@ -52,23 +52,17 @@ SAMPLE_S = 0.05
 def run_case(case: Case, params: VehicleParams | None = None, duration=DURATION_S,
              sample=SAMPLE_S):
     """Simulate one case; returns (t, x) with x the 12-state at each sample time."""
+    from augdrake.diagrams.glider import connect_rigid_inputs
     from augdrake.systems.glider_dynamics import GliderDynamics
 
     params = params or load_vehicle("verification")
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", GliderDynamics(params))
-    rho = params.reference_density_kg_m3
-    for port, value in (("ballast_volume_m3", [case.ballast_m3]), ("fin_angle_rad", [0.0]),
-                        ("thrust_n", [THRUST_N]), ("current_velocity_ned", [0.0, 0.0, 0.0]),
-                        ("water_density_kg_m3", [rho])):
-        b.Connect(b.AddSystem(ConstantVectorSource(value)).get_output_port(),
-                  plant.GetInputPort(port))
-    if case.battery_sine_amplitude_m:
-        battery = b.AddSystem(Sine(case.battery_sine_amplitude_m, 0.25, 0.0, 1))
-        b.Connect(battery.get_output_port(0), plant.GetInputPort("battery_position_m"))
-    else:
-        b.Connect(b.AddSystem(ConstantVectorSource([case.battery_m])).get_output_port(),
-                  plant.GetInputPort("battery_position_m"))
+    # The paper's cases impose the actuators' positions and the thrust: the rigid body alone.
+    plant = b.AddNamedSystem("plant", GliderDynamics(params, actuators=False))
+    battery = (b.AddSystem(Sine(case.battery_sine_amplitude_m, 0.25, 0.0, 1)).get_output_port(0)
+               if case.battery_sine_amplitude_m else case.battery_m)
+    connect_rigid_inputs(b, plant, battery_position_m=battery, ballast_volume_m3=case.ballast_m3,
+                         thrust_n=THRUST_N, water_density_kg_m3=params.reference_density_kg_m3)
     diagram = b.Build()
     # Reference-quality integration: the table is a model check, not a speed test.
     sim = make_simulator(diagram, simulator_config_from_dict(

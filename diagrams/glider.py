@@ -157,3 +157,27 @@ def _water_mux(builder, name, water_in, params, current, density, seafloor) -> d
                              f"{'None' if default_label == 'none' else repr(default_label)} "
                              f"or 'external', got {source!r}")
     return exposed
+
+
+def connect_rigid_inputs(builder: DiagramBuilder, plant, *, battery_position_m=0.0,
+                         ballast_volume_m3=0.0, fin_angle_rad=0.0, thrust_n=0.0,
+                         current_velocity_ned=(0.0, 0.0, 0.0), water_density_kg_m3,
+                         seafloor_depth_m=NO_BOTTOM) -> None:
+    """Feed a plant built with ``actuators=False`` (the rigid body with its actuators
+    imposed): each argument an OutputPort or a constant value, gathered into its
+    ``actuator_state`` and ``water_at_vehicle`` vectors by C++ Multiplexers."""
+    def port(value):
+        if isinstance(value, OutputPort):
+            return value
+        return builder.AddSystem(ConstantVectorSource(np.atleast_1d(
+            np.asarray(value, dtype=float)))).get_output_port()
+
+    for name, sizes, pieces in (
+            ("actuator_state", [1] * 5, (battery_position_m, ballast_volume_m3, fin_angle_rad,
+                                         thrust_n, 0.0)),
+            ("water_at_vehicle", [3, 1, 1], (current_velocity_ned, water_density_kg_m3,
+                                             seafloor_depth_m))):
+        mux = builder.AddSystem(Multiplexer(sizes))
+        for i, value in enumerate(pieces):
+            builder.Connect(port(value), mux.get_input_port(i))
+        builder.Connect(mux.get_output_port(0), plant.GetInputPort(name))

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from augdrake.physics import compiled
 from augdrake.physics import flight_model as fmp
@@ -103,18 +102,16 @@ def test_contact_is_scalar_generic():
 def _plant_on_bottom(kind, seconds=300.0):
     """One plant, heavy and nose down, over a 10 m bottom (constant inputs, still water at the
     vehicle's reference density; comet's flight model is calibrated in the Baltic, 1005)."""
-    from augdrake.diagrams.glider import make_plant
+    from augdrake.diagrams.glider import connect_rigid_inputs
+    from augdrake.systems.flight_model import GliderFlightModel
+    from augdrake.systems.glider_dynamics import GliderDynamics
     p = load_vehicle("field" if kind == "dynamic" else "comet")
     b = DiagramBuilder()
-    plant = b.AddSystem(make_plant(p))
-    for name, value in (("battery_position_m", [0.01]), ("ballast_volume_m3", [2.3e-4]),
-                        ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
-                        ("current_velocity_ned", [0.0, 0.0, 0.0]),
-                        ("water_density_kg_m3", [p.reference_density_kg_m3
-                                                 if kind == "dynamic" else 1005.0]),
-                        ("seafloor_depth_m", [10.0])):
-        src = b.AddSystem(ConstantVectorSource(value))
-        b.Connect(src.get_output_port(), plant.GetInputPort(name))
+    cls = GliderDynamics if kind == "dynamic" else GliderFlightModel
+    plant = b.AddSystem(cls(p, actuators=False))
+    connect_rigid_inputs(b, plant, battery_position_m=0.01, ballast_volume_m3=2.3e-4,
+                         water_density_kg_m3=p.reference_density_kg_m3
+                         if kind == "dynamic" else 1005.0, seafloor_depth_m=10.0)
     sim = Simulator(b.Build())
     from augdrake.simconfig import default_simulator_config
     from pydrake.systems.analysis import ApplySimulatorConfig

@@ -1,55 +1,79 @@
-"""Actuators: the C++-primitive servo obeys the documented law; thruster power and thrust."""
+"""Actuators: the laws, and the plant that integrates them (servos, thruster spin-up and
+thrust inside GliderDynamics / GliderFlightModel)."""
 
 import math
 
+import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from augdrake.diagrams.glider import add_glider, make_plant
 from augdrake.physics import actuators as law
+from augdrake.physics import plant as pp
+from augdrake.physics.glider import NO_BOTTOM
 from augdrake.physics.scalar import FLOAT, GENERIC
-from augdrake.systems.actuators import BatteryDrive, Thruster
-from augdrake.vehicles.params import ServoLimits, ThrusterParams
+from augdrake.vehicles.params import load_vehicle
 
-LIM = ServoLimits(min=-0.03, max=0.03, rate_per_s=0.002, time_constant_s=1.0)
-
-
-def servo_derivative(x, cmd):
-    b = DiagramBuilder()
-    s = b.AddSystem(BatteryDrive(LIM))
-    b.Connect(b.AddSystem(ConstantVectorSource([cmd])).get_output_port(), s.get_input_port())
-    d = b.Build()
-    ctx = d.CreateDefaultContext()
-    ctx.SetContinuousState([x])
-    return d.EvalTimeDerivatives(ctx).CopyToVector()[0]
+FIELD = load_vehicle("field")
+LIM = FIELD.actuators.battery_position_m
 
 
-@pytest.mark.parametrize("x,cmd", [(0.0, 0.01), (0.0, -0.5), (0.0291, 0.0295), (0.02, -0.02),
-                                   (-0.0299, 1.0), (0.01, 0.01)])
-def test_servo_matches_law(x, cmd):
+def _plant_context(params, x, commands, water=(0.0, 0.0, 0.0, 1025.0, NO_BOTTOM)):
+    plant = make_plant(params)
+    ctx = plant.CreateDefaultContext()
+    ctx.SetContinuousState(x)
+    plant.GetInputPort("actuator_commands").FixValue(ctx, commands)
+    plant.GetInputPort("water_at_vehicle").FixValue(ctx, list(water))
+    return plant, ctx
+
+
+@pytest.mark.parametrize("model", ["dynamic", "kinematic"])
+@pytest.mark.parametrize("x,cmd", [(0.0, 0.01), (0.0, -0.5), (0.0251, 0.0253), (0.02, -0.02),
+                                   (-0.0253, 1.0), (0.01, 0.01)])
+def test_plant_servo_rate_is_the_law(model, x, cmd):
+    import dataclasses
+    params = dataclasses.replace(FIELD, model=model)
+    s = np.zeros(pp.NUM_PLANT_STATES)
+    s[2], s[6], s[pp.X_BATTERY_M] = 10.0, 0.3, x
+    plant, ctx = _plant_context(params, s, [cmd, 0.0, 0.0, 0.0])
+    got = plant.EvalTimeDerivatives(ctx).CopyToVector()[pp.X_BATTERY_M]
     expected = law.servo_rate(FLOAT, x, cmd, LIM.min, LIM.max, LIM.rate_per_s,
                               LIM.time_constant_s)
-    assert servo_derivative(x, cmd) == pytest.approx(expected, abs=1e-15)
+    assert got == expected
     assert abs(expected) <= LIM.rate_per_s + 1e-15
+
+
+def _glider_with_commands(commands, params=FIELD):
+    b = DiagramBuilder()
+    g = add_glider(b, params, "g")
+    b.Connect(b.AddSystem(ConstantVectorSource(commands)).get_output_port(),
+              g.actuator_commands)
+    return b.Build(), g
 
 
 def test_servo_reaches_clipped_command_at_its_rate():
     from augdrake.simconfig import make_simulator
-    b = DiagramBuilder()
-    s = b.AddSystem(BatteryDrive(LIM))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.5])).get_output_port(), s.get_input_port())
-    d = b.Build()
+    d, g = _glider_with_commands([0.5, 0.0, 0.0, 0.0])
     sim = make_simulator(d)
+    g.set_initial_state(sim.get_mutable_context(), [0, 0, 50, 0, 0, 0, 0, 0, 0, 0, 0, 0])
     sim.AdvanceTo(5.0)
-    x5 = sim.get_context().get_continuous_state_vector()[0]
-    assert x5 == pytest.approx(5.0 * LIM.rate_per_s, rel=1e-3)  # rate-limited ramp
+    ctx = g.plant.GetMyContextFromRoot(sim.get_context())
+    assert g.battery_position_m.Eval(ctx)[0] == pytest.approx(5.0 * LIM.rate_per_s, rel=1e-3)
     sim.AdvanceTo(60.0)
-    assert sim.get_context().get_continuous_state_vector()[0] == pytest.approx(0.03, abs=1e-5)
+    assert g.battery_position_m.Eval(ctx)[0] == pytest.approx(LIM.max, abs=1e-5)
+    assert g.actuator_state.Eval(ctx)[0] == g.battery_position_m.Eval(ctx)[0]
 
 
-def test_servo_converts_scalar_types():
-    s = BatteryDrive(LIM)
-    assert s.ToAutoDiffXd() is not None and s.ToSymbolic() is not None
+def test_set_initial_state_keeps_the_actuators():
+    d, g = _glider_with_commands([0.0, 0.0, 0.0, 0.0])
+    ctx = d.CreateDefaultContext()
+    g.set_actuator_state(ctx, battery_position_m=0.01, ballast_volume_m3=-1e-4)
+    g.set_initial_state(ctx, [1, 2, 3, 0, 0.1, 0, 0, 0, 0, 0, 0, 0])
+    pc = g.plant.GetMyContextFromRoot(ctx)
+    assert list(g.actuator_state.Eval(pc)) == [0.01, -1e-4, 0.0, 0.0, 0.0]
+    split = d.GetSubsystemByName("g/state")
+    assert list(g.state.Eval(split.GetMyContextFromRoot(ctx))[:3]) == [1, 2, 3]
 
 
 def test_actuator_disk_thrust_satisfies_momentum_theory():
@@ -73,27 +97,75 @@ def test_thruster_power_polynomial_and_off():
     assert law.thruster_power_w(FLOAT, -3.0, poly, 15.0) == 0.0
 
 
-def test_thruster_system_spins_up_to_thrust():
+def test_plant_thruster_spins_up_to_thrust_at_its_speed_through_water():
+    """10 V on the field glider's thruster (0.08 x^2 + 0.4 x W: 12 W), held level in the water
+    column by a kinematic model at rest: the power follows the first-order spin-up, the
+    thrust is the actuator disk's at the plant's own speed through the water."""
     from augdrake.simconfig import make_simulator
-    p = ThrusterParams(command="power", power_poly_w=(0.0, 1.0, 0.0), command_max=20.0,
-                       efficiency=0.3, prop_diameter_m=0.1, spin_up_time_s=1.0)
-    b = DiagramBuilder()
-    th = b.AddSystem(Thruster(p, 1025.0))
-    b.Connect(b.AddSystem(ConstantVectorSource([10.0])).get_output_port(),
-              th.GetInputPort("thruster_cmd"))
-    b.Connect(b.AddSystem(ConstantVectorSource([0.5])).get_output_port(),
-              th.GetInputPort("speed_through_water_m_s"))
-    b.ExportOutput(th.GetOutputPort("thrust_n"), "thrust")
-    b.ExportOutput(th.GetOutputPort("electrical_power_w"), "power")
-    d = b.Build()
+    import dataclasses
+    t = FIELD.actuators.thruster
+    params = dataclasses.replace(FIELD, model="kinematic")
+    d, g = _glider_with_commands([0.0, 0.0, 0.0, 10.0], params)
     sim = make_simulator(d)
+    g.set_initial_state(sim.get_mutable_context(), [0, 0, 50, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+    target = law.thruster_power_w(FLOAT, 10.0, t.power_poly_w, t.command_max)
+    assert target == pytest.approx(12.0)
     sim.AdvanceTo(1.0)
-    p1 = d.GetOutputPort("power").Eval(sim.get_context())[0]
-    assert p1 == pytest.approx(10.0 * (1 - math.exp(-1.0)), rel=1e-3)
+    ctx = g.plant.GetMyContextFromRoot(sim.get_context())
+    assert g.electrical_power_w.Eval(ctx)[0] == pytest.approx(
+        target * (1 - math.exp(-1.0 / t.spin_up_time_s)), rel=1e-3)
     sim.AdvanceTo(20.0)
-    T = d.GetOutputPort("thrust").Eval(sim.get_context())[0]
-    assert T == pytest.approx(law.actuator_disk_thrust_n(FLOAT, 3.0, 0.5, 1025.0,
-                                                         law.disk_area(0.1)), rel=1e-4)
-    assert 1.0 < T < 10.0  # newtons, not watts
-    ad = d.ToAutoDiffXd()
-    assert ad.num_continuous_states() == 1
+    T = g.thrust_n.Eval(ctx)[0]
+    V = g.speed_through_water_m_s.Eval(ctx)[0]
+    assert V > 0.1       # the thrust drives it
+    assert T == pytest.approx(law.actuator_disk_thrust_n(
+        FLOAT, t.efficiency * target, V, FIELD.reference_density_kg_m3,
+        law.disk_area(t.prop_diameter_m)), rel=1e-4)
+    assert 1.0 < T < 12.0  # newtons, not watts
+    assert g.actuator_state.Eval(ctx)[3] == T
+
+
+def test_plant_with_actuators_converts_scalar_types():
+    """AutoDiffXd through the whole right-hand side (the thrust's Newton solve included: its
+    gradient matches a finite difference); the symbolic plant names the thrust as a function
+    of power and inflow (its Newton tree would cost Drake's feedthrough inspection ~0.3 s of
+    unmemoized traversal per output)."""
+    from pydrake.autodiffutils import AutoDiffXd
+    from pydrake.symbolic import Expression, Variable
+    plant = make_plant(FIELD)
+    ad = plant.ToAutoDiffXd()
+    ctx = ad.CreateDefaultContext()
+    x = np.zeros(pp.NUM_PLANT_STATES)
+    x[2], x[6], x[pp.X_POWER_W] = 10.0, 0.3, 3.0
+    xs = [AutoDiffXd(v, np.eye(1)[0] if i == pp.X_POWER_W else np.zeros(1))
+          for i, v in enumerate(x)]
+    ctx.SetContinuousState(xs)
+    ad.GetInputPort("actuator_commands").FixValue(ctx, [AutoDiffXd(0.0)] * 4)
+    ad.GetInputPort("water_at_vehicle").FixValue(
+        ctx, [AutoDiffXd(v) for v in (0.0, 0.0, 0.0, 1025.0, NO_BOTTOM)])
+    du_dP = ad.EvalTimeDerivatives(ctx).CopyToVector()[6].derivatives()[0]
+
+    def du(P):
+        x2 = x.copy()
+        x2[pp.X_POWER_W] = P
+        p, c = _plant_context(FIELD, x2, [0.0] * 4)
+        return p.EvalTimeDerivatives(c).CopyToVector()[6]
+    assert du_dP > 0 and du_dP == pytest.approx((du(3.0 + 1e-6) - du(3.0 - 1e-6)) / 2e-6,
+                                                rel=1e-5)
+    # Feedthrough: the thrust depends on the water (its inflow), not on the commands (the
+    # symbolic plant keeps the thrust an opaque function of power and inflow).
+    fresh = make_plant(FIELD)
+    water = fresh.GetInputPort("water_at_vehicle").get_index()
+    commands = fresh.GetInputPort("actuator_commands").get_index()
+    thrust = fresh.GetOutputPort("thrust_n").get_index()
+    assert fresh.HasDirectFeedthrough(water, thrust)
+    assert not fresh.HasDirectFeedthrough(commands, thrust)
+    assert not fresh.HasDirectFeedthrough(water, fresh.GetOutputPort("full_state").get_index())
+    sym = fresh.ToSymbolic()
+    sctx = sym.CreateDefaultContext()
+    sym.GetInputPort("water_at_vehicle").FixValue(sctx, [Expression(Variable(f"w{i}"))
+                                                         for i in range(5)])
+    sym.GetInputPort("actuator_commands").FixValue(sctx, [Expression(0.0)] * 4)
+    thrust_expr = sym.GetOutputPort("thrust_n").Eval(sctx)[0]
+    assert "actuator_disk_thrust_n" in str(thrust_expr)
+    assert {v.get_name() for v in thrust_expr.GetVariables()} == {"w0", "w1", "w2"}

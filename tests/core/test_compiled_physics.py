@@ -12,6 +12,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from augdrake.physics import compiled
 from augdrake.physics import flight_model as fmp
 from augdrake.physics import glider as phys
+from augdrake.physics import plant as pp
 from augdrake.physics.glider import EulerSingularityError
 from augdrake.physics.scalar import FLOAT
 from augdrake.vehicles.params import load_vehicle
@@ -57,24 +58,64 @@ def test_compiled_flight_model_equals_python_float(vehicle):
     assert _worst_relative_difference(fmp, "flight_derivatives", k, 8) <= 1e-10
 
 
+def _plant_cases(rng, n):
+    for x, b, vb, fin, thr, cur, rho in _cases(rng, n):
+        act = [rng.uniform(-.03, .03), rng.uniform(-2.5e-4, 2.5e-4), rng.uniform(-.5, .5),
+               rng.uniform(0, 8) if rng.uniform() < 0.5 else 0.0]
+        commands = np.array([b, vb, fin, rng.uniform(-1, 20) if thr else 0.0])
+        floor = x[2] + rng.uniform(-0.5, 3.0) if rng.uniform() < 0.2 else phys.NO_BOTTOM
+        yield np.concatenate([x, act]), commands, np.array([*cur, rho, floor])
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("name", ["glider_plant_derivatives", "flight_plant_derivatives"])
+def test_compiled_plant_with_actuators_equals_python_float(vehicle, name):
+    """The plants' 16-state right-hand sides (rigid body, servos, thruster spin-up and
+    actuator-disk thrust, seafloor contact), compiled against Python, thrusting or not."""
+    p = load_vehicle(vehicle)
+    if name == "glider_plant_derivatives":
+        c = phys.GliderConstants.from_params(p)
+    else:
+        c = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
+            surface_band=p.hull.radius_m, belly=p.hull.radius_m)
+    a = pp.ActuatorConstants.from_params(p)
+    fast = compiled.compile_module(pp, [name], stripped=["check_euler"])[name]
+    python = getattr(pp, name)
+    rc, ra = compiled.as_record(c), compiled.as_record(a)
+    worst, thrusting = 0.0, 0
+    for x, cmd, water in _plant_cases(np.random.default_rng(11), 300):
+        ref = np.array(python(FLOAT, c, a, x.tolist(), cmd.tolist(), water.tolist()))
+        got = np.array(fast(rc, ra, x, cmd, water))
+        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
+        thrusting += pp.thrust_at(FLOAT, a, x.tolist(), water[:3].tolist()) > 0.1
+    assert thrusting > 50
+    assert worst <= 1e-10
+
+
 def _glide(plant_factory, fast: bool, battery_m, ballast_m3, rho, seconds=600.0):
-    """The plant alone with fixed dive actuators in a cross current, radau3 (the product
-    integrator): the compiled and Python right-hand sides give the same trajectory."""
+    """The plant alone with fixed dive commands in a cross current, the thruster running for
+    the first 100 s, radau3 (the product integrator): the compiled and Python right-hand sides
+    give the same trajectory."""
+    from pydrake.systems.primitives import Multiplexer, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
     b = DiagramBuilder()
     plant = b.AddSystem(plant_factory())
     if not fast:
         plant._fast = None
-    for name, value in (("battery_position_m", [battery_m]), ("ballast_volume_m3", [ballast_m3]),
-                        ("fin_angle_rad", [0.05]), ("thrust_n", [0.0]),
-                        ("current_velocity_ned", [0.05, 0.2, 0.0]),
-                        ("water_density_kg_m3", [rho])):
-        src = b.AddSystem(ConstantVectorSource(value))
-        b.Connect(src.get_output_port(), plant.GetInputPort(name))
+    thruster = b.AddSystem(Multiplexer([3, 1]))
+    b.Connect(b.AddSystem(ConstantVectorSource([battery_m, ballast_m3, 0.05])).get_output_port(),
+              thruster.get_input_port(0))
+    on = b.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
+        [0.0, 100.0, seconds], np.array([[10.0, 0.0, 0.0]]))))   # volts, off after 100 s
+    b.Connect(on.get_output_port(), thruster.get_input_port(1))
+    b.Connect(thruster.get_output_port(), plant.GetInputPort("actuator_commands"))
+    b.Connect(b.AddSystem(ConstantVectorSource([0.05, 0.2, 0.0, rho, phys.NO_BOTTOM]))
+              .get_output_port(), plant.GetInputPort("water_at_vehicle"))
     d = b.Build()
     sim = Simulator(d)
     x0 = np.zeros(12)
     x0[2], x0[4], x0[6] = 5.0, -0.3, 0.3
-    plant.GetMyMutableContextFromRoot(sim.get_mutable_context()).SetContinuousState(x0)
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), x0)
     sim.AdvanceTo(seconds)
     return plant.GetMyContextFromRoot(sim.get_context()).get_continuous_state_vector(
         ).CopyToVector()
@@ -88,21 +129,21 @@ def test_simulation_same_with_and_without_compiled_physics(vehicle, battery_m, b
     a = _glide(lambda: make_plant(params), True, battery_m, ballast_m3, rho)
     b = _glide(lambda: make_plant(params), False, battery_m, ballast_m3, rho)
     assert a[2] > 20.0   # it really dived
+    assert a[pp.X_BATTERY_M] == pytest.approx(battery_m) and a[pp.X_POWER_W] < 1e-6
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
 
 
-def test_compiled_plant_still_fails_loudly_at_the_euler_singularity():
+@pytest.mark.parametrize("actuators", [True, False])
+def test_compiled_plant_still_fails_loudly_at_the_euler_singularity(actuators):
     from augdrake.systems.glider_dynamics import GliderDynamics
-    plant = GliderDynamics(load_vehicle("verification"))
+    plant = GliderDynamics(load_vehicle("verification"), actuators=actuators)
     assert plant._fast is not None
     ctx = plant.CreateDefaultContext()
-    x = np.zeros(12)
+    x = np.zeros(ctx.num_continuous_states())
     x[4] = math.pi / 2
     ctx.SetContinuousState(x)
-    for port, value in (("battery_position_m", [0.0]), ("ballast_volume_m3", [0.0]),
-                        ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
-                        ("current_velocity_ned", [0.0, 0.0, 0.0]),
-                        ("water_density_kg_m3", [1024.0])):
-        plant.GetInputPort(port).FixValue(ctx, value)
+    plant.get_input_port(0).FixValue(ctx, np.zeros(plant.get_input_port(0).size()))
+    plant.GetInputPort("water_at_vehicle").FixValue(ctx, [0.0, 0.0, 0.0, 1024.0,
+                                                          phys.NO_BOTTOM])
     with pytest.raises(EulerSingularityError, match="singular"):
         plant.EvalTimeDerivatives(ctx)

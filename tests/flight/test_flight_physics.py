@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.physics import flight_model as fm
 from augdrake.physics.scalar import FLOAT
+from augdrake.diagrams.glider import connect_rigid_inputs
 from augdrake.systems.flight_model import GliderFlightModel
 from augdrake.vehicles.flight_params import FlightModelParams
 from augdrake.vehicles.params import load_vehicle
@@ -56,13 +56,9 @@ def test_thrust_adds_speed_and_neutral_glider_needs_it():
 
 def _diagram(v, ballast, current=(0.0, 0.0, 0.0)):
     b = DiagramBuilder()
-    g = b.AddSystem(GliderFlightModel(v))
-    for name, val in [("battery_position_m", [0.0]), ("ballast_volume_m3", [ballast]),
-                      ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
-                      ("current_velocity_ned", list(current)),
-                      ("water_density_kg_m3", [1025.0])]:
-        src = b.AddSystem(ConstantVectorSource(val))
-        b.Connect(src.get_output_port(), g.GetInputPort(name))
+    g = b.AddSystem(GliderFlightModel(v, actuators=False))
+    connect_rigid_inputs(b, g, ballast_volume_m3=ballast, current_velocity_ned=current,
+                         water_density_kg_m3=1025.0)
     return b.Build(), g
 
 
@@ -89,17 +85,19 @@ def test_system_settles_on_trim_pitch_and_steady_glide_with_current():
     assert vn[2] == pytest.approx(-w_up, rel=1e-4)
 
 
-def test_no_feedthrough_and_scalar_conversion():
+@pytest.mark.parametrize("actuators,states,outputs", [(True, 16, 12), (False, 12, 5)])
+def test_no_feedthrough_and_scalar_conversion(actuators, states, outputs):
     v = dataclasses.replace(load_vehicle("field"), model="kinematic")
-    g = GliderFlightModel(v)
-    state = g.GetOutputPort("state").get_index()
-    for i in range(g.num_input_ports()):
-        assert not g.HasDirectFeedthrough(i, state)
+    g = GliderFlightModel(v, actuators=actuators)
+    for name in ("state", "position_ned", "velocity_ned") + (
+            ("full_state", "battery_position_m", "electrical_power_w") if actuators else ()):
+        for i in range(g.num_input_ports()):
+            assert not g.HasDirectFeedthrough(i, g.GetOutputPort(name).get_index())
     ad = g.ToAutoDiffXd()
     ctx = ad.CreateDefaultContext()
-    assert ctx.num_continuous_states() == 12
+    assert ctx.num_continuous_states() == states
     sym = g.ToSymbolic()
-    assert sym.num_output_ports() == 5
+    assert sym.num_output_ports() == outputs
 
 
 def _float_kinematic(battery_m, ballast_m3, seconds, z0=5.0, theta0=0.0):
@@ -107,13 +105,9 @@ def _float_kinematic(battery_m, ballast_m3, seconds, z0=5.0, theta0=0.0):
     from augdrake.simconfig import make_simulator
     v = load_vehicle("comet")
     b = DiagramBuilder()
-    plant = b.AddSystem(GliderFlightModel(v))
-    for name, value in (("battery_position_m", [battery_m]), ("ballast_volume_m3", [ballast_m3]),
-                        ("fin_angle_rad", [0.0]), ("thrust_n", [0.0]),
-                        ("current_velocity_ned", [0.0, 0.0, 0.0]),
-                        ("water_density_kg_m3", [1004.0])):
-        b.Connect(b.AddSystem(ConstantVectorSource(value)).get_output_port(),
-                  plant.GetInputPort(name))
+    plant = b.AddSystem(GliderFlightModel(v, actuators=False))
+    connect_rigid_inputs(b, plant, battery_position_m=battery_m, ballast_volume_m3=ballast_m3,
+                         water_density_kg_m3=1004.0)
     d = b.Build()
     sim = make_simulator(d)
     x0 = np.zeros(12)

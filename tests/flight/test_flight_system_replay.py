@@ -5,13 +5,14 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from augdrake.flightseries import prepare, running_mean
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.physics import flight_model as fm
 from augdrake.physics.scalar import FLOAT
+from augdrake.diagrams.glider import connect_rigid_inputs
 from augdrake.systems.flight_model import GliderFlightModel
 from augdrake.flightseries import replay_kinematic
 from augdrake.vehicles.params import DATA_DIR, load_vehicle
@@ -26,15 +27,13 @@ def test_system_matches_replay_on_measured_actuators(test_data):
     n = np.searchsorted(s.t, s.t[0] + 2400.0)
     t = s.t[:n] - s.t[0]
     b = DiagramBuilder()
-    g = b.AddSystem(GliderFlightModel(v))
+    g = b.AddSystem(GliderFlightModel(v, actuators=False))
+    measured = {}
     for name, series in [("battery_position_m", s.d_b), ("ballast_volume_m3", -s.dV),
                          ("fin_angle_rad", s.fin), ("water_density_kg_m3", s.rho)]:
         traj = PiecewisePolynomial.FirstOrderHold(t, series[:n].reshape(1, -1))
-        src = b.AddSystem(TrajectorySource(traj))
-        b.Connect(src.get_output_port(), g.GetInputPort(name))
-    for name, val in [("thrust_n", [0.0]), ("current_velocity_ned", [0.0, 0.0, 0.0])]:
-        b.Connect(b.AddSystem(ConstantVectorSource(val)).get_output_port(),
-                  g.GetInputPort(name))
+        measured[name] = b.AddSystem(TrajectorySource(traj)).get_output_port()
+    connect_rigid_inputs(b, g, **measured)
     diagram = b.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
