@@ -173,8 +173,7 @@ def glider_case(hours, current, *, drift=False, layers=("stratified", "tide_even
     x0 = np.zeros(12)
     x0[2] = 5.0
     g.set_initial_state(ctx, x0 if drift else trim.state())
-    for sys_, v in ((g.battery, batt), (g.pump, ball), (g.fin, 0.0)):
-        sys_.GetMyMutableContextFromRoot(ctx).SetContinuousState([v])
+    g.set_actuator_state(ctx, battery_position_m=batt, ballast_volume_m3=ball, fin_angle_rad=0.0)
     sim.Initialize()
     t0 = time.perf_counter()
     sim.AdvanceTo(hours * 3600.0)

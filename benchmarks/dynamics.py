@@ -29,18 +29,16 @@ def run(scheme: str, turning: bool, duration=3600.0, repeats=3):
     current = b.AddSystem(ConstantVectorSource([0.0, 0.15 if turning else 0.0, 0.0]))
     g = add_glider(b, params, "g", current=current.get_output_port())
     fin = 0.05 if turning else 0.0
-    for port, value in ((g.battery_position_cmd_m, trim.battery_m),
-                        (g.ballast_volume_cmd_m3, trim.ballast_m3),
-                        (g.fin_angle_cmd_rad, fin), (g.thruster_cmd, 0.0)):
-        b.Connect(b.AddSystem(ConstantVectorSource([value])).get_output_port(), port)
+    b.Connect(b.AddSystem(ConstantVectorSource([trim.battery_m, trim.ballast_m3, fin, 0.0]))
+              .get_output_port(), g.actuator_commands)
     diagram = b.Build()
     best = None
     for _ in range(repeats):
         sim = make_simulator(diagram, simulator_config_from_dict({"integration_scheme": scheme}))
         ctx = sim.get_mutable_context()
         g.set_initial_state(ctx, trim.state())
-        for sys_, v in ((g.battery, trim.battery_m), (g.pump, trim.ballast_m3), (g.fin, fin)):
-            sys_.GetMyMutableContextFromRoot(ctx).SetContinuousState([v])
+        g.set_actuator_state(ctx, battery_position_m=trim.battery_m,
+                             ballast_volume_m3=trim.ballast_m3, fin_angle_rad=fin)
         sim.Initialize()
         t0 = time.perf_counter()
         sim.AdvanceTo(duration)

@@ -1,6 +1,6 @@
 """Benchmark: the physics floor under benchmarks (a) and (c).
 
-One field glider (plant, servos, thruster, current through a 4 s zero-order hold, as in the
+One field glider (plant with its actuators, current through a 4 s zero-order hold, as in the
 suite) driven by a minimal Python yo controller that ticks every 4 s like the Slocum cycle
 (dive to 900 m, climb to 5 m): everything of (a)/(c) except the sensors, navigation, Slocum
 engine, logs and bathymetry tiles. What it prints is the most a run of the suite could reach
@@ -37,9 +37,9 @@ class YoTicker(LeafSystem):
     def __init__(self):
         super().__init__()
         self._state = self.DeclareVectorInputPort("state", 12)
-        self._cmd = [self.DeclareDiscreteState(BasicVector([0.0])) for _ in range(4)]
-        for group, name in zip(self._cmd, ("battery", "ballast", "fin", "thruster")):
-            self.DeclareStateOutputPort(name, group)
+        # augdrake.layouts ACTUATOR_COMMAND_FIELDS: battery, ballast, fin, thruster
+        self._cmd = self.DeclareDiscreteState(BasicVector([0.0] * 4))
+        self.DeclareStateOutputPort("actuator_commands", self._cmd)
         self._mode = self.DeclareDiscreteState(BasicVector([1.0]))   # +1 diving, -1 climbing
         self.DeclarePeriodicDiscreteUpdateEvent(CYCLE_S, 0.0, self._tick)
 
@@ -49,8 +49,9 @@ class YoTicker(LeafSystem):
         if (mode > 0 and depth > 900.0) or (mode < 0 and depth < 5.0):
             mode = -mode
         xd.get_mutable_vector(self._mode).SetAtIndex(0, mode)
-        xd.get_mutable_vector(self._cmd[0]).SetAtIndex(0, 0.01 * mode)
-        xd.get_mutable_vector(self._cmd[1]).SetAtIndex(0, 2.6e-4 * mode)
+        cmd = xd.get_mutable_vector(self._cmd)
+        cmd.SetAtIndex(0, 0.01 * mode)
+        cmd.SetAtIndex(1, 2.6e-4 * mode)
         return EventStatus.Succeeded()
 
 
@@ -72,9 +73,7 @@ def run(model: str, scheme: str, hours: float, idle: int = 0) -> dict:
     g = add_glider(b, params, "glider", current=hold.get_output_port())
     yo = b.AddSystem(YoTicker())
     b.Connect(g.state, yo.get_input_port())
-    for port, name in ((g.battery_position_cmd_m, "battery"), (g.ballast_volume_cmd_m3, "ballast"),
-                       (g.fin_angle_cmd_rad, "fin"), (g.thruster_cmd, "thruster")):
-        b.Connect(yo.GetOutputPort(name), port)
+    b.Connect(yo.GetOutputPort("actuator_commands"), g.actuator_commands)
     for _ in range(idle):
         b.Connect(g.state, b.AddSystem(Idle()).get_input_port())
     sim = make_simulator(b.Build(), simulator_config_from_dict({"integration_scheme": scheme}))

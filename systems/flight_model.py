@@ -19,7 +19,7 @@ GliderFlightModel_ = define_plant(
     + PLANT_PORTS_DOC + "\n\n    " + RIGID_PORTS_DOC,
     lambda p: fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
         surface_band=p.hull.radius_m if p.free_surface else 0.0, belly=p.hull.radius_m),
-    pp.flight_plant_derivatives, pp.flight_plant_at_thrust,
+    pp.flight_plant_derivatives, pp.flight_plant_at_thrust, pp.flight_plant_into,
     fmp.flight_derivatives, fmp)
 GliderFlightModel = GliderFlightModel_[None]
 

@@ -51,15 +51,16 @@ RIGID_PORTS_DOC = """With ``actuators=False`` the rigid body alone: 12 states (`
     replays)."""
 
 
-def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust,
+def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust, into,
                  rigid_derivatives, rigid_module):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants,
     actuator_constants, x, commands, water)`` for the right-hand side, ``at_thrust`` the same
-    for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``);
+    for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``), ``into``
+    the same as ``derivatives`` written into an array (what the float plant compiles);
     ``rigid_derivatives(m, constants, x, battery, ballast, fin, thrust, current, rho,
     seafloor)`` (defined in ``rigid_module``) for the plant without actuators.
 
-    The float plant runs the compiled version of ``derivatives`` (augdrake.physics.compiled:
+    The float plant runs the compiled version of ``into`` (augdrake.physics.compiled:
     the same source, checked equal to the Python float path by
     tests/core/test_compiled_physics.py). The Euler-singularity check, which raises with a
     formatted message, stays in Python."""
@@ -86,14 +87,14 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 self._fast = None
                 if self._is_float and compiled.enabled():
                     self._fast = compiled.compile_module(
-                        pp, [derivatives.__name__], stripped=["check_euler"])[
-                            derivatives.__name__]
+                        pp, [into.__name__], stripped=["check_euler"])[into.__name__]
                     self._records = (compiled.as_record(self._c), compiled.as_record(self._a))
+                    self._xdot = np.zeros(pp.NUM_PLANT_STATES)
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
                     self._fast(*self._records, np.zeros(pp.NUM_PLANT_STATES),
                                np.zeros(ACTUATOR_COMMANDS_SIZE),
-                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]))
+                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]), self._xdot)
                 self.DeclareContinuousState(pp.NUM_PLANT_STATES)
                 self._u_cmd = self.DeclareVectorInputPort("actuator_commands",
                                                           ACTUATOR_COMMANDS_SIZE)
@@ -137,8 +138,8 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
-                    derivatives_out.SetFromVector(
-                        np.array(self._fast(*self._records, x, cmd, water)))
+                    self._fast(*self._records, x, cmd, water, self._xdot)
+                    derivatives_out.SetFromVector(self._xdot)
                     return
                 if self._is_float:
                     x, cmd, water = x.tolist(), cmd.tolist(), water.tolist()
@@ -294,7 +295,7 @@ GliderDynamics_ = define_plant(
     "GliderDynamics_", "The 6-DOF glider plant with its actuators. " + PLANT_PORTS_DOC
     + "\n\n    " + RIGID_PORTS_DOC,
     phys.GliderConstants.from_params, pp.glider_plant_derivatives, pp.glider_plant_at_thrust,
-    phys.glider_derivatives, phys)
+    pp.glider_plant_into, phys.glider_derivatives, phys)
 GliderDynamics = GliderDynamics_[None]
 
 __all__ = ["GliderDynamics", "GliderDynamics_", "RIGID_PORTS_DOC", "define_plant",

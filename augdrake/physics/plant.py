@@ -133,3 +133,19 @@ def flight_plant_derivatives(m, k: FlightConstants, a: ActuatorConstants, x, com
     """Time derivative of the kinematic plant's 16 states."""
     current = (water[0], water[1], water[2])
     return flight_plant_at_thrust(m, k, a, x, commands, water, thrust_at(m, a, x, current))
+
+
+def glider_plant_into(m, c: GliderConstants, a: ActuatorConstants, x, commands, water, out):
+    """``glider_plant_derivatives`` written into the array ``out``: the compiled float plant
+    fills a buffer it owns instead of boxing a 16-tuple and copying it into a new array at
+    every derivative evaluation."""
+    r = glider_plant_derivatives(m, c, a, x, commands, water)
+    for i in range(NUM_PLANT_STATES):
+        out[i] = r[i]
+
+
+def flight_plant_into(m, k: FlightConstants, a: ActuatorConstants, x, commands, water, out):
+    """``flight_plant_derivatives`` written into the array ``out``."""
+    r = flight_plant_derivatives(m, k, a, x, commands, water)
+    for i in range(NUM_PLANT_STATES):
+        out[i] = r[i]

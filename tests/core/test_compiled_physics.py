@@ -79,13 +79,15 @@ def test_compiled_plant_with_actuators_equals_python_float(vehicle, name):
         c = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
             surface_band=p.hull.radius_m, belly=p.hull.radius_m)
     a = pp.ActuatorConstants.from_params(p)
-    fast = compiled.compile_module(pp, [name], stripped=["check_euler"])[name]
+    into = name.replace("_derivatives", "_into")   # what the float plant runs
+    fast = compiled.compile_module(pp, [into], stripped=["check_euler"])[into]
     python = getattr(pp, name)
     rc, ra = compiled.as_record(c), compiled.as_record(a)
     worst, thrusting = 0.0, 0
     for x, cmd, water in _plant_cases(np.random.default_rng(11), 300):
         ref = np.array(python(FLOAT, c, a, x.tolist(), cmd.tolist(), water.tolist()))
-        got = np.array(fast(rc, ra, x, cmd, water))
+        got = np.full(pp.NUM_PLANT_STATES, np.nan)
+        fast(rc, ra, x, cmd, water, got)
         worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
         thrusting += pp.thrust_at(FLOAT, a, x.tolist(), water[:3].tolist()) > 0.1
     assert thrusting > 50
