@@ -282,7 +282,7 @@ def case_mission_plant(args):
         sim.AdvanceTo(args.hours * 3600.0)
         wall = time.perf_counter() - t0
         key = "with_altimeter" if with_alt else "plant_only"
-        x = g.state.Eval(g.plant.GetMyContextFromRoot(sim.get_context()))
+        x = g.state_at(sim.get_context())
         out[key] = {"wall_s": round(wall, 2), "realtime_factor": round(args.hours * 3600 / wall),
                     "steps": sim.get_num_steps_taken(), "final_depth_m": round(float(x[2]), 1),
                     "east_m": round(float(x[1]), 0)}

@@ -65,6 +65,11 @@ class GliderPorts:
     fin_angle_cmd_rad = property(lambda self: self._command_input(2))
     thruster_cmd = property(lambda self: self._command_input(3))
 
+    def state_at(self, root_context) -> np.ndarray:
+        """The plant's [eta, nu] (12) in a root context (``state`` is the output of the C++
+        slice, so it is evaluated in that system's context, not the plant's)."""
+        return self.state.Eval(self.state.get_system().GetMyContextFromRoot(root_context))
+
     def set_initial_state(self, root_context, x0):
         """Set the plant's [eta, nu] (12) in a root (diagram) context; the actuators keep
         theirs (0, or what ``set_actuator_state`` set)."""

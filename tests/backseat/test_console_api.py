@@ -109,7 +109,7 @@ def test_abort_from_the_console(tmp_path):
 
 def east_of(mh, sim):
     g = mh.vehicles["glider1"].glider
-    return g.state.Eval(g.plant.GetMyContextFromRoot(sim.get_context()))[:2]
+    return g.state_at(sim.get_context())[:2]
 
 
 def test_current_changed_on_the_fly(tmp_path):
