@@ -17,6 +17,7 @@ from glider_plant import CrudePlant, turning_points  # noqa: E402
 from augdrake.io.dba import read_dba  # noqa: E402
 from augdrake.slocum import engine as E  # noqa: E402
 from augdrake.slocum.mission import load_mission  # noqa: E402
+from augdrake.layouts import ACTUATOR_COMMANDS_SIZE  # noqa: E402
 from augdrake.status import STATUS_INDEX, STATUS_SIZE  # noqa: E402
 from augdrake.systems.slocum_controller import SlocumController  # noqa: E402
 
@@ -89,8 +90,10 @@ def test_ports_and_no_direct_feedthrough():
     assert c.get_input_port(0).get_name() == "glider_status"
     assert c.get_input_port(0).size() == STATUS_SIZE
     names = [c.get_output_port(i).get_name() for i in range(c.num_output_ports())]
-    assert names == ["battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
-                     "thruster_cmd", "mission_status", "altimeter_ping_interval_s"]
+    assert names == ["actuator_commands", "battery_position_cmd_m", "ballast_volume_cmd_m3",
+                     "fin_angle_cmd_rad", "thruster_cmd", "mission_status",
+                     "altimeter_ping_interval_s"]
+    assert c.GetOutputPort("actuator_commands").size() == ACTUATOR_COMMANDS_SIZE
     assert not c.HasAnyDirectFeedthrough()
     assert c.cycle_time == 4.0
 
