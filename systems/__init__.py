@@ -18,6 +18,10 @@ port                       size  meaning
 ``water_density_kg_m3``    1     in-situ density at the vehicle
 ``*_cmd_*``                      actuator commands in the same units (e.g.
                                  ``battery_position_cmd_m``)
+``actuator_commands``      4     the four commands as one vector (augdrake/layouts.py):
+                                 controller output, plant input
+``actuator_state``         5     battery, ballast, fin, thrust, thruster power (plant output)
+``water_at_vehicle``       5     current NED (3), density, seafloor depth (plant input)
 =========================  ====  ==========================================================
 
 Systems are named ``<vehicle>/<system>`` in diagrams so several vehicles coexist.
