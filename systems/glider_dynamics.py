@@ -151,15 +151,14 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
             def _thrust(self, x, water):
-                current = (water[0], water[1], water[2])
                 if self._symbolic:
                     # The thrust's fixed-point Newton solve is a deeply nested Expression
                     # that Drake's feedthrough inspection walks unmemoized at every diagram
                     # Build (measured 0.7 s when it was a system of its own); a named
                     # function of power and inflow keeps the dependencies without the tree.
                     return uninterpreted_function("actuator_disk_thrust_n", [
-                        x[pp.X_POWER_W], pp.speed_through_water(self._m, x, current)])
-                return pp.thrust_at(self._m, self._a, x, current)
+                        x[pp.X_POWER_W], pp.speed_through_water(self._m, x, water)])
+                return pp.thrust_at(self._m, self._a, x, water)
 
             # -- outputs -----------------------------------------------------------------------
             def _state(self, context):

@@ -86,12 +86,13 @@ def actuator_rates(m, a: ActuatorConstants, x, commands):
             -a.thr_inv_tau * x[X_POWER_W] + a.thr_inv_tau * target)
 
 
-def speed_through_water(m, x, current_ned):
-    ur, vr, wr, _ = relative_velocity(m, x, current_ned)
+def speed_through_water(m, x, water):
+    """|v_r| (m/s) for the plant state and the water vector (its first three: the current)."""
+    ur, vr, wr, _ = relative_velocity(m, x, (water[0], water[1], water[2]))
     return m.sqrt(ur * ur + vr * vr + wr * wr)
 
 
-def thrust_at(m, a: ActuatorConstants, x, current_ned):
+def thrust_at(m, a: ActuatorConstants, x, water):
     """Thrust (N) of the thruster at its electrical power state and the vehicle's speed
     through the water (actuator-disk momentum theory; never watts as newtons)."""
     power = x[X_POWER_W]
@@ -100,39 +101,40 @@ def thrust_at(m, a: ActuatorConstants, x, current_ned):
         # through the water: most of a glider's life is unpowered.
         return 0.0
     return actuator_disk_thrust_n(m, a.thr_efficiency * power,
-                                  speed_through_water(m, x, current_ned), a.thr_rho,
+                                  speed_through_water(m, x, water), a.thr_rho,
                                   a.thr_disk_area)
+
+
+def rigid_inputs(x, water, thrust_n):
+    """What a rigid-body right-hand side takes after its state: the actuators' positions from
+    the plant state, the thrust, and the water (current, density, seafloor)."""
+    return (x[X_BATTERY_M], x[X_BALLAST_M3], x[X_FIN_RAD], thrust_n,
+            (water[0], water[1], water[2]), water[W_DENSITY_KG_M3], water[W_SEAFLOOR_DEPTH_M])
 
 
 def glider_plant_at_thrust(m, c: GliderConstants, a: ActuatorConstants, x, commands, water,
                            thrust_n):
     """The 6-DOF plant's 16 rates for a given thrust (``glider_plant_derivatives`` computes
     it; the symbolic plant passes an opaque one)."""
-    current = (water[0], water[1], water[2])
-    return glider_derivatives(m, c, x, x[X_BATTERY_M], x[X_BALLAST_M3], x[X_FIN_RAD],
-                              thrust_n, current, water[W_DENSITY_KG_M3],
-                              water[W_SEAFLOOR_DEPTH_M]) + actuator_rates(m, a, x, commands)
+    return (glider_derivatives(m, c, x, *rigid_inputs(x, water, thrust_n))
+            + actuator_rates(m, a, x, commands))
 
 
 def glider_plant_derivatives(m, c: GliderConstants, a: ActuatorConstants, x, commands, water):
     """Time derivative of the 6-DOF plant's 16 states (tuple of scalars of x's type)."""
-    current = (water[0], water[1], water[2])
-    return glider_plant_at_thrust(m, c, a, x, commands, water, thrust_at(m, a, x, current))
+    return glider_plant_at_thrust(m, c, a, x, commands, water, thrust_at(m, a, x, water))
 
 
 def flight_plant_at_thrust(m, k: FlightConstants, a: ActuatorConstants, x, commands, water,
                            thrust_n):
     """The kinematic plant's 16 rates for a given thrust."""
-    current = (water[0], water[1], water[2])
-    return flight_derivatives(m, k, x, x[X_BATTERY_M], x[X_BALLAST_M3], x[X_FIN_RAD],
-                              thrust_n, current, water[W_DENSITY_KG_M3],
-                              water[W_SEAFLOOR_DEPTH_M]) + actuator_rates(m, a, x, commands)
+    return (flight_derivatives(m, k, x, *rigid_inputs(x, water, thrust_n))
+            + actuator_rates(m, a, x, commands))
 
 
 def flight_plant_derivatives(m, k: FlightConstants, a: ActuatorConstants, x, commands, water):
     """Time derivative of the kinematic plant's 16 states."""
-    current = (water[0], water[1], water[2])
-    return flight_plant_at_thrust(m, k, a, x, commands, water, thrust_at(m, a, x, current))
+    return flight_plant_at_thrust(m, k, a, x, commands, water, thrust_at(m, a, x, water))
 
 
 def glider_plant_into(m, c: GliderConstants, a: ActuatorConstants, x, commands, water, out):

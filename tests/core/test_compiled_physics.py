@@ -89,7 +89,7 @@ def test_compiled_plant_with_actuators_equals_python_float(vehicle, name):
         got = np.full(pp.NUM_PLANT_STATES, np.nan)
         fast(rc, ra, x, cmd, water, got)
         worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
-        thrusting += pp.thrust_at(FLOAT, a, x.tolist(), water[:3].tolist()) > 0.1
+        thrusting += pp.thrust_at(FLOAT, a, x.tolist(), water.tolist()) > 0.1
     assert thrusting > 50
     assert worst <= 1e-10
 
