@@ -169,3 +169,53 @@ def test_plant_with_actuators_converts_scalar_types():
     thrust_expr = sym.GetOutputPort("thrust_n").Eval(sctx)[0]
     assert "actuator_disk_thrust_n" in str(thrust_expr)
     assert {v.get_name() for v in thrust_expr.GetVariables()} == {"w0", "w1", "w2"}
+
+
+def _water_seen(**kwargs):
+    b = DiagramBuilder()
+    g = add_glider(b, FIELD, "g", **kwargs)
+    return b, g
+
+
+def test_add_glider_builds_the_water_vector_from_its_pieces():
+    from pydrake.systems.framework import OutputPort
+    b, g = _water_seen()            # still water, reference density, no bottom
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0] * 4)).get_output_port(),
+              g.actuator_commands)
+    d = b.Build()
+    ctx = d.CreateDefaultContext()
+    pc = g.plant.GetMyContextFromRoot(ctx)
+    assert list(g.water_at_vehicle.Eval(pc)) == [0.0, 0.0, 0.0, FIELD.reference_density_kg_m3,
+                                                 NO_BOTTOM]
+    assert g.current_velocity_ned is None and g.seafloor_depth_m is None
+
+    b = DiagramBuilder()
+    cur = b.AddSystem(ConstantVectorSource([0.1, -0.2, 0.0])).get_output_port()
+    floor = b.AddSystem(ConstantVectorSource([40.0])).get_output_port()
+    g = add_glider(b, FIELD, "g", current=cur, density="external", seafloor=floor)
+    b.Connect(b.AddSystem(ConstantVectorSource([1021.0])).get_output_port(),
+              g.water_density_kg_m3)
+    b.Connect(b.AddSystem(ConstantVectorSource([0.0] * 4)).get_output_port(),
+              g.actuator_commands)
+    d = b.Build()
+    pc = g.plant.GetMyContextFromRoot(d.CreateDefaultContext())
+    assert list(g.water_at_vehicle.Eval(pc)) == [0.1, -0.2, 0.0, 1021.0, 40.0]
+
+    b, g = _water_seen(current="external", density="external")   # the caller's vector
+    assert g.current_velocity_ned is None
+    assert g.water_at_vehicle.get_system() is g.plant and isinstance(g.state, OutputPort)
+    with pytest.raises(ValueError, match="current_velocity_ned"):
+        _water_seen(current="tidal")
+    with pytest.raises(ValueError, match="seafloor"):
+        _water_seen(current="external", density="external", seafloor=floor)
+
+
+def test_scalar_command_inputs_feed_the_plant_through_one_multiplexer():
+    b, g = _water_seen()
+    for port, value in ((g.battery_position_cmd_m, 0.01), (g.ballast_volume_cmd_m3, -1e-4),
+                        (g.fin_angle_cmd_rad, 0.2), (g.thruster_cmd, 5.0)):
+        b.Connect(b.AddSystem(ConstantVectorSource([value])).get_output_port(), port)
+    d = b.Build()
+    pc = g.plant.GetMyContextFromRoot(d.CreateDefaultContext())
+    assert list(g.actuator_commands.Eval(pc)) == [0.01, -1e-4, 0.2, 5.0]
+    assert [s.get_name() for s in d.GetSystems()].count("g/commands") == 1
