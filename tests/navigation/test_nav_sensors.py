@@ -1,5 +1,6 @@
 """Sensor models: pressure/depth, compass, attitude, GPS acquisition, USBL, energy, seeds."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,8 +13,12 @@ from pydrake.trajectories import PiecewisePolynomial
 from augdrake import sensors as S
 from augdrake.errors import InputError
 from augdrake.geo import LocalFrame, distance_m
-from augdrake.systems.nav_sensors import (BatteryMonitor, Compass, Gps, Imu, PressureSensor,
-                                          Usbl, F_LAT, F_LON, F_NORTH, F_EAST, F_TIME, F_VALID)
+from augdrake import layouts as L
+from augdrake import navsuite as NS
+from augdrake.physics.glider import NO_BOTTOM
+from augdrake.systems.nav_sensors import Usbl
+from augdrake.systems.navigation import (F_LAT, F_LON, F_TIME, F_VALID, NavigationConfig,
+                                         NavigationSuite)
 
 
 # ---------------------------------------------------------------- pressure and depth
@@ -93,12 +98,27 @@ def _state_source(builder, x):
     return builder.AddSystem(ConstantVectorSource(np.asarray(x, float))).get_output_port()
 
 
-def _eval(system, port, x, t=0.0, extra=None):
+def _suite(frame=None, **cfgs):
+    """A NavigationSuite with the given sub-configs (pressure=..., imu=..., ...)."""
+    return NavigationSuite(dataclasses.replace(NavigationConfig(), **cfgs),
+                           frame or LocalFrame(41.5, -70.7))
+
+
+def _actuators(battery=0.0, ballast=0.0, fin=0.0, power=0.0):
+    a = [0.0] * L.ACTUATOR_STATE_SIZE
+    a[L.A_BATTERY_M], a[L.A_BALLAST_M3], a[L.A_FIN_RAD], a[L.A_POWER_W] = \
+        battery, ballast, fin, power
+    a[L.A_THRUST_N] = math.nan
+    return a
+
+
+def _eval(system, port, x, t=0.0, water=None):
     ctx = system.CreateDefaultContext()
     ctx.SetTime(t)
-    system.get_input_port(0).FixValue(ctx, np.asarray(x, float))
-    for name, v in (extra or {}).items():
-        system.GetInputPort(name).FixValue(ctx, np.atleast_1d(v))
+    system.GetInputPort("state").FixValue(ctx, np.asarray(x, float))
+    system.GetInputPort("actuator_state").FixValue(ctx, _actuators())
+    if water is not None:
+        system.GetInputPort("water_at_vehicle").FixValue(ctx, np.asarray(water, float))
     return system.GetOutputPort(port).Eval(ctx).copy()
 
 
@@ -106,14 +126,19 @@ def test_imu_and_compass_systems_report_the_plant_attitude():
     x = np.zeros(12)
     x[3:6] = [0.1, -0.45, 7.0]      # roll, pitch (nose down), yaw beyond 2 pi
     x[9:12] = [0.01, 0.02, -0.03]
-    imu = Imu(S.ImuConfig(sigma_attitude_rad=0.0, sigma_rate_rad_s=0.0, bias_pitch_rad=0.01))
-    a = _eval(imu, "attitude", x)
+    suite = _suite(imu=S.ImuConfig(sigma_attitude_rad=0.0, sigma_rate_rad_s=0.0,
+                                   bias_pitch_rad=0.01),
+                   compass=S.CompassConfig(declination_deg=-10.0, sigma_rad=0.0))
+    a = _eval(suite, "attitude", x)
     assert a == pytest.approx([0.1, -0.44, 7.0 - 2 * math.pi, 0.01, 0.02, -0.03])
-    comp = Compass(S.CompassConfig(declination_deg=-10.0, sigma_rad=0.0))
-    assert _eval(comp, "magnetic_heading_rad", x)[0] == pytest.approx(
+    assert _eval(suite, "magnetic_heading_rad", x)[0] == pytest.approx(
         S.wrap_2pi(7.0 + math.radians(10.0)))
+    # The plain models (no Context) give the same numbers.
+    assert NS.AttitudeModel(suite.cfg.imu).measure(0.0, x.tolist()) == tuple(a)
+    assert NS.CompassModel(suite.cfg.compass).measure(0.0, 7.0) == \
+        _eval(suite, "magnetic_heading_rad", x)[0]
     # Noise is held over a sample period and changes with the next one.
-    noisy = Imu()
+    noisy = _suite()
     assert np.array_equal(_eval(noisy, "attitude", x, 4.0), _eval(noisy, "attitude", x, 7.9))
     assert not np.array_equal(_eval(noisy, "attitude", x, 4.0), _eval(noisy, "attitude", x, 8.0))
 
@@ -121,12 +146,17 @@ def test_imu_and_compass_systems_report_the_plant_attitude():
 def test_pressure_system_uses_density_input_for_hydrostatic_model():
     x = np.zeros(12)
     x[2] = 20.0
-    ps = PressureSensor(S.PressureSensorConfig(model="hydrostatic", sigma_bar=0.0,
-                                               resolution_bar=0.0), lat_deg=54.0)
-    out = _eval(ps, "pressure", x, extra={"water_density_kg_m3": 1005.0})
+    suite = _suite(LocalFrame(54.0, 10.0), pressure=S.PressureSensorConfig(
+        model="hydrostatic", sigma_bar=0.0, resolution_bar=0.0))
+    out = _eval(suite, "pressure", x, water=[0.0, 0.0, 0.0, 1005.0, NO_BOTTOM])
     assert out[0] == pytest.approx(1005.0 * S.gravity(54.0) * 20.0)
     assert out[1] == pytest.approx(out[0] / 1e4)
     assert out[2] == 1.0
+    # No density given (NaN, or no water input): the config's density.
+    rho = suite.cfg.pressure.density_kg_m3
+    for water in ([0.0, 0.0, 0.0, math.nan, NO_BOTTOM], None):
+        assert _eval(suite, "pressure", x, water=water)[0] == pytest.approx(
+            rho * S.gravity(54.0) * 20.0)
 
 
 # ---------------------------------------------------------------- GPS
@@ -139,14 +169,15 @@ def _run_gps(times, depths, cfg, t_end, north=None):
         X[0] = north
     b = DiagramBuilder()
     src = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, X)))
-    gps = b.AddSystem(Gps(cfg, frame))
-    b.Connect(src.get_output_port(), gps.get_input_port(0))
+    gps = b.AddSystem(_suite(frame, gps=cfg))
+    b.Connect(src.get_output_port(), gps.GetInputPort("state"))
+    b.Connect(_state_source(b, _actuators()), gps.GetInputPort("actuator_state"))
     sim = Simulator(b.Build())
     ctx = sim.get_mutable_context()
     out = []
     for t in np.arange(0.0, t_end + 1e-9, cfg.check_period_s):
         sim.AdvanceTo(t)
-        out.append(gps.get_output_port(0).Eval(gps.GetMyContextFromRoot(ctx)).copy())
+        out.append(gps.GetOutputPort("gps_fix").Eval(gps.GetMyContextFromRoot(ctx)).copy())
     return np.array(out), frame
 
 
@@ -268,14 +299,12 @@ def test_battery_monitor_integrates_thruster_power():
     cfg = S.EnergyConfig(capacity_ah=10.0, hotel_power_w=0.0, sensor_power_w={})
     b = DiagramBuilder()
     x = np.zeros(12)
-    bm = b.AddSystem(BatteryMonitor(cfg, 45.0))
+    bm = b.AddSystem(_suite(LocalFrame(45.0, 0.0), energy=cfg))
     b.Connect(_state_source(b, x), bm.GetInputPort("state"))
-    for name in ("battery_position_m", "ballast_volume_m3", "fin_angle_rad"):
-        b.Connect(_state_source(b, [0.0]), bm.GetInputPort(name))
-    b.Connect(_state_source(b, [15.0]), bm.GetInputPort("electrical_power_w"))
+    b.Connect(_state_source(b, _actuators(power=15.0)), bm.GetInputPort("actuator_state"))
     sim = Simulator(b.Build())
     sim.AdvanceTo(3600.0)
-    out = bm.get_output_port(0).Eval(bm.GetMyContextFromRoot(sim.get_context()))
+    out = bm.GetOutputPort("battery").Eval(bm.GetMyContextFromRoot(sim.get_context()))
     assert out[4] == pytest.approx(15.0 * 3600.0)          # J
     # 15 W for an hour from a 15 V battery ~ 1 Ah (voltage sags as it drains).
     assert 1.0 < out[1] < 1.0 * 15.0 / 14.5
