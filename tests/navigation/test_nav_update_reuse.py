@@ -163,3 +163,31 @@ def test_the_suite_advances_once_per_tick_with_the_slocum_controller_in_the_loop
     ticks = 600 // 4           # the ticks at 4, 8, ..., 600 s
     assert suite.n_advance - n0 == ticks
     assert h.navigation.battery.Eval(suite.GetMyContextFromRoot(sim.get_context()))[B_AMPHR] > 0
+
+
+def test_vector_ports_give_what_the_scalar_ports_give(make_yo):
+    """``actuator_state`` / ``water_at_vehicle`` given whole (the plant's and the ocean's
+    vector ports) or gathered from the scalar ports by add_navigation: the same status."""
+    import pytest
+    t, X, info = make_yo(z_max=30.0, n_yos=1, surface_s=200.0)
+    runs = []
+    for vectors in (False, True):
+        b = DiagramBuilder()
+        src = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, X)))
+        const = lambda v: b.AddSystem(ConstantVectorSource(np.atleast_1d(np.asarray(
+            v, float)))).get_output_port()
+        ports = dict(actuator_state=const(ACT), water=const(WATER)) if vectors else dict(
+            battery_position=const(ACT[0]), ballast_volume=const(ACT[1]),
+            fin_angle=const(ACT[2]), thruster_power=const(ACT[4]),
+            current_velocity=const(WATER[:3]), water_density=const(WATER[3]))
+        nav = add_navigation(b, NavigationConfig().with_seed(2), FRAME,
+                             state=src.get_output_port(), **ports)
+        log = b.AddSystem(VectorLogSink(ST.STATUS_SIZE, 4.0))
+        b.Connect(nav.glider_status, log.get_input_port())
+        sim = Simulator(b.Build())
+        sim.AdvanceTo(info["t_end"])
+        runs.append(log.FindLog(sim.get_context()).data())
+    assert np.array_equal(runs[0], runs[1], equal_nan=True)
+    assert np.nanmax(runs[0][ST.S_COULOMB_AMPHR_TOTAL]) > 0.0
+    with pytest.raises(ValueError, match="actuator_state or battery_position"):
+        add_navigation(DiagramBuilder(), NavigationConfig(), FRAME, state=src.get_output_port())
