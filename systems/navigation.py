@@ -217,15 +217,15 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     needed when the compass declination comes from the World Magnetic Model.
     ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch."""
     from augdrake.physics.glider import NO_BOTTOM
+    if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
+        raise ValueError("add_navigation needs actuator_state or battery_position, "
+                         "ballast_volume and fin_angle")
     suite = builder.AddNamedSystem(f"{name}/navigation", NavigationSuite(
         cfg, frame, initial_north_east=initial_north_east,
         initial_water_vxy=initial_water_vxy, start_utc=start_utc))
     c = builder.Connect
     c(state, suite.GetInputPort("state"))
     if actuator_state is None:
-        if None in (battery_position, ballast_volume, fin_angle):
-            raise ValueError("add_navigation needs actuator_state or battery_position, "
-                             "ballast_volume and fin_angle")
         # thrust_n: no navigation job reads it
         actuator_state = _vector(builder, f"{name}/navigation_actuators", [
             battery_position, ballast_volume, fin_angle, math.nan,
