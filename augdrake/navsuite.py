@@ -213,12 +213,15 @@ class LatLons:
 
 class Tick:
     """What the suite measures and stores at one time: the sensor readings and the advanced
-    states (``state``: the flat discrete state the update stores)."""
-    __slots__ = ("t", "pressure", "attitude", "heading", "gps", "nav", "energy", "state")
+    states (``state``: the flat discrete state the update stores), and the plant state ``x``
+    and actuators ``act`` they came from."""
+    __slots__ = ("t", "pressure", "attitude", "heading", "gps", "nav", "energy", "state", "x",
+                 "act")
 
-    def __init__(self, t, pressure, attitude, heading, gps, nav, energy, state):
+    def __init__(self, t, pressure, attitude, heading, gps, nav, energy, state, x, act):
         self.t, self.pressure, self.attitude, self.heading = t, pressure, attitude, heading
         self.gps, self.nav, self.energy, self.state = gps, nav, energy, state
+        self.x, self.act = x, act
 
 
 class NavigationSuiteModel:
@@ -301,15 +304,15 @@ class NavigationSuiteModel:
         if self.energy is not None:
             en = self.energy.advance(s_en, t, x[2], act, rho)
             parts.append(en)
-        return Tick(t, p, att, hdg, gps, nav, en, np.concatenate(parts))
+        return Tick(t, p, att, hdg, gps, nav, en, np.concatenate(parts), x, act)
 
     def battery(self, tick: Tick):
         return self.energy.battery(tick.energy) if self.energy is not None else None
 
-    def status(self, tick: Tick, x, act, speed_through_water=None, altitude=None) -> list:
+    def status(self, tick: Tick, speed_through_water=None, altitude=None) -> list:
         """``glider_status`` (augdrake.status) of this tick: the vehicle's measurements, the
         actuators, truth for the log-only fields; ``altitude`` [altitude_m, valid] or None."""
-        p, a, g, nav = tick.pressure, tick.attitude, tick.gps, tick.nav
+        p, a, g, nav, x, act = tick.pressure, tick.attitude, tick.gps, tick.nav, tick.x, tick.act
         alt = altitude if altitude is not None else (math.nan, 0.0)
         bat = self.battery(tick) or (math.nan,) * BATTERY_SIZE
         v = [math.nan] * ST.STATUS_SIZE    # one SetFromVector: cheaper than numpy item writes

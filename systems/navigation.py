@@ -176,8 +176,7 @@ class NavigationSuite(LeafSystem):
         tick = self._tick.Eval(context)
         stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
         alt = self.alt_in.Eval(context) if self.alt_in.HasValue(context) else None
-        out.SetFromVector(self.model.status(tick, self.state_in.Eval(context).tolist(),
-                                            self.actuators_in.Eval(context).tolist(), stw, alt))
+        out.SetFromVector(self.model.status(tick, stw, alt))
 
     def dr_latlon(self, x_lmc: float, y_lmc: float):
         """LMC -> (lat, lon) in degrees."""

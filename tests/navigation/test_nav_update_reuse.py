@@ -101,7 +101,7 @@ def test_the_plain_model_gives_the_systems_glider_status_bit_for_bit(make_yo):
     for i, t in enumerate(times):
         x = X[:, i].tolist()
         tick = m.advance(xd, t, x, ACT, WATER)
-        assert np.array_equal(np.array(m.status(tick, x, ACT)), st[:, i], equal_nan=True), t
+        assert np.array_equal(np.array(m.status(tick)), st[:, i], equal_nan=True), t
         xd = tick.state
     assert times[-1] > 700.0 and np.nanmax(st[ST.S_DEPTH_M]) > 25.0
     assert (st[ST.S_GPS_VALID] > 0.5).any()
