@@ -191,3 +191,17 @@ def test_vector_ports_give_what_the_scalar_ports_give(make_yo):
     assert np.nanmax(runs[0][ST.S_COULOMB_AMPHR_TOTAL]) > 0.0
     with pytest.raises(ValueError, match="actuator_state or battery_position"):
         add_navigation(DiagramBuilder(), NavigationConfig(), FRAME, state=src.get_output_port())
+
+
+def test_without_an_energy_model_the_battery_fields_are_nan(make_yo):
+    cfg = dataclasses.replace(NavigationConfig().with_seed(7), energy=None)
+    d, ports, info, (slog, _) = _yo_diagram(make_yo, cfg, 4.0)
+    assert ports.battery is None and ports.systems["battery_monitor"] is None
+    m = ports.systems["suite"].model
+    assert m.energy_slice is None and m.size == S.GPS_STATE_SIZE + len(m.dr.initial())
+    sim = Simulator(d)
+    sim.AdvanceTo(info["t_end"])
+    st = slog.FindLog(sim.get_context()).data()
+    for f in (ST.S_BATTERY_VOLTAGE_V, ST.S_COULOMB_AMPHR_TOTAL, ST.S_BATTERY_REMAINING_AH):
+        assert np.isnan(st[f]).all()
+    assert (st[ST.S_GPS_VALID] > 0.5).any() and np.nanmax(st[ST.S_DEPTH_M]) > 25.0
