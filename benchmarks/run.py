@@ -6,6 +6,12 @@
     (c) c_deep_kinematic  (a) with the kinematic flight model
     (d) d_ten_gliders     ten gliders of (a) in one diagram
     (e) e_deep_30d        (a) for 30 days: is memory flat?
+    (f) f_shelf_kinematic one field glider, kinematic, altimeter only, our own shelf yo
+                          (shelf/shelf_yo.mi: ~4 m down to 3-4 m above the bottom, turned by
+                          the altimeter the firmware runs, c_alt_time -1), 24 h over the
+                          synthetic 35-45 m shelf DEM shelf/shelf_dem.nc (make_shelf_dem.py),
+                          shelf profile + tidal current (issue 24)
+    (g) g_shelf_dynamic   (f) in 6-DOF
 
 Each scenario runs in its own process (so peak memory is its own) through the product path
 (``augdrake.run.run_scenario``, CSV logging included, no plots) and reports realtime factor
@@ -15,8 +21,8 @@ wall second, (e) resident memory after day 1 and at the end.
 
     benchmarks/run.py [--json] [--quick] [--only a,c] [--hours H] [--days D]
 
-``--quick``: 2 h for (a)-(d) and 2 days for (e) instead of 24 h / 30 days. Record full runs in
-benchmarks/RESULTS.md.
+``--quick``: 2 h for (a)-(d), (f), (g) and 2 days for (e) instead of 24 h / 30 days. Record
+full runs in benchmarks/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -37,8 +43,11 @@ SCENARIOS = {
     "c": "c_deep_kinematic.yaml",
     "d": "d_ten_gliders.yaml",
     "e": "e_deep_30d.yaml",
+    "f": "f_shelf_kinematic.yaml",
+    "g": "g_shelf_dynamic.yaml",
 }
-TARGETS = {"a": 10_000, "b": 1_000, "c": 30_000, "d": 1_000}   # x real time (d: per glider-run)
+# x real time (d: per glider-run); (f), (g): issue 24's targets
+TARGETS = {"a": 10_000, "b": 1_000, "c": 30_000, "d": 1_000, "f": 8_000, "g": 5_000}
 
 
 def _rss_mb() -> float:
@@ -113,8 +122,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--quick", action="store_true", help="2 h runs (e: 2 days)")
-    ap.add_argument("--only", default="abcde", help="cases to run, e.g. 'a,c' (default all)")
-    ap.add_argument("--hours", type=float, help="duration of (a)-(d) in hours")
+    ap.add_argument("--only", default="abcdefg", help="cases to run, e.g. 'a,c' (default all)")
+    ap.add_argument("--hours", type=float, help="duration of (a)-(d), (f), (g) in hours")
     ap.add_argument("--days", type=float, help="duration of (e) in days")
     ap.add_argument("--one", help=argparse.SUPPRESS)        # child process: one case
     ap.add_argument("--duration", type=float, help=argparse.SUPPRESS)
