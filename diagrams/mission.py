@@ -33,7 +33,7 @@ class VehicleHandles:
     sensors: dict = field(default_factory=dict)
     environment: object = None
     log_dir: Path | None = None        # the Slocum mission log (dba + behavior log)
-    seafloor: object = None            # SeafloorDepth feeding the plant's contact (with a DEM)
+    seafloor: object = None            # the VehicleOcean holding the bottom (with a DEM)
     sensor_logs: dict = field(default_factory=dict)   # kind -> augdrake.io.sensor_logs log
 
     @property
@@ -79,8 +79,7 @@ class MissionHandles:
                 # impulsive cross-flow that can roll the 6-DOF vehicle over (measured: 0.4 m/s
                 # capsized the field glider and cost 88,000 integrator steps in its first 20 s).
                 x = h.initial_state()
-                cur = h.environment.current_system   # the source, ahead of any hold
-                vc = cur.get_output_port(0).Eval(cur.GetMyContextFromRoot(root))
+                vc = h.environment.current_now(root)   # unsampled: before the first sample
                 c, s = math.cos(x[5]), math.sin(x[5])
                 x[6:9] = (c * vc[0] + s * vc[1], -s * vc[0] + c * vc[1], vc[2])
                 h.glider.set_initial_state(root, x)
@@ -100,10 +99,9 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
     (:func:`labelled_mission_points`) outside its grid: before the run, not hours into it."""
     from augdrake.environment.currents import check_position_coverage, check_time_coverage
     from augdrake.environment.tidal import parse_utc
-    from augdrake.systems.ocean import OceanCurrent
-    if not isinstance(current_system, OceanCurrent):     # a constant current
+    field = getattr(current_system, "source", None)
+    if field is None:                                    # a constant current
         return
-    field = current_system.source
     # A run length from elsewhere (simulate/console --duration) is not the scenario's
     # duration_s line to change.
     own = duration_s == scenario.duration_s
@@ -171,16 +169,6 @@ def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict)
                                 f"{b.instance} in {v.mission.slocum.file.name}",
                                 float(n), float(e)))
     return pts
-
-
-def add_seafloor_contact(builder: DiagramBuilder, glider: GliderPorts, dem, name: str):
-    """The bottom under the glider (DEM or flat) into its plant, which then cannot pass through
-    it (augdrake.physics.glider.contact_force_ned; the kinematic plant's contact constraint)."""
-    from augdrake.systems.bathymetry import SeafloorDepth
-    sd = builder.AddNamedSystem(f"{name}/seafloor", SeafloorDepth(dem, name=f"{name}/seafloor"))
-    builder.Connect(glider.state, sd.get_input_port())
-    builder.Connect(sd.get_output_port(), glider.seafloor_depth_m)
-    return sd
 
 
 def seafloor_warnings(scenario: Scenario, mh: "MissionHandles") -> list[str]:
@@ -291,9 +279,17 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         params = scenario.vehicle_params(entry)
         seed = scenario.vehicle_seed(i)
         glider = add_glider(builder, params, name, current="external", density="external")
+        # water (issue 24): the VehicleOcean reads the state and, with a DEM, holds the bottom
+        # too, into the plant (contact_force_ned; the kinematic plant's contact constraint).
+        # Until the plant takes water_at_vehicle as one input, its three inputs are wired
+        # from the ocean's outputs of the same values.
         venv = add_vehicle_environment(builder, env, frame, epoch, name, glider.position_ned,
+                                       state=glider.state,
+                                       dem=bathy.dem if bathy is not None else None,
                                        stream=i, reference_density=params.reference_density_kg_m3)
         builder.Connect(venv.current_velocity_ned, glider.current_velocity_ned)
+        if venv.seafloor_depth_m is not None:
+            builder.Connect(venv.seafloor_depth_m, glider.seafloor_depth_m)
         if i == 0 and duration_s is not None:
             # Every vehicle's field comes from the same layers (only random streams differ).
             _check_current_coverage(scenario, points, venv.current_system, duration_s)
@@ -303,7 +299,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         if bathy is not None:
             builder.Connect(glider.state, bathy.tiles.GetInputPort(f"{name}_state"))
             builder.Connect(glider.state, bathy.poses[name].get_input_port())
-            h.seafloor = add_seafloor_contact(builder, glider, bathy.dem, name)
+            h.seafloor = venv.current_system
         sens = entry.sensors
         sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
         for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),

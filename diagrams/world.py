@@ -1,13 +1,13 @@
-"""Environment builders: the current and water density each vehicle feels, and the seafloor."""
+"""Environment builders: the water each vehicle feels (current, density, the seafloor under it)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
-from augdrake.environment.density import WaterConfig
+from augdrake.environment.density import WaterConfig, make_water_properties
 from augdrake.scenario import EnvironmentConfig
 
 
@@ -15,42 +15,43 @@ from augdrake.scenario import EnvironmentConfig
 class VehicleEnvironment:
     current_velocity_ned: OutputPort
     water_density_kg_m3: OutputPort
-    current_system: object
-    water_system: object
+    current_system: object             # the VehicleOcean (its ``source``: the current field)
+    water_system: object               # the same VehicleOcean
+    water_at_vehicle: OutputPort | None = None     # augdrake.layouts.WATER_FIELDS
+    seafloor_depth_m: OutputPort | None = None     # with a DEM: the bottom under the vehicle
+
+    def current_now(self, root_context) -> np.ndarray:
+        """The current at the vehicle now, unsampled (before the first sample is held)."""
+        ocean = self.current_system
+        return ocean.current_now(ocean.GetMyContextFromRoot(root_context))
 
 
 def add_vehicle_environment(builder: DiagramBuilder, env: EnvironmentConfig, frame, start_utc,
-                            name: str, position_ned: OutputPort, *, stream: int = 0,
+                            name: str, position_ned: OutputPort, *, state: OutputPort = None,
+                            dem=None, stream: int = 0,
                             reference_density: float = 1025.0) -> VehicleEnvironment:
-    """Current and density at one vehicle (``<name>/ocean_current``, ``<name>/water``).
-
-    Constant fields are C++ ConstantVectorSources (no Python in the derivative loop); spatial or
-    time-varying ones are OceanCurrent / WaterProperties reading the vehicle's position."""
-    from augdrake.systems.ocean import OceanCurrent, WaterProperties
+    """The water at one vehicle: one ``<name>/ocean`` VehicleOcean reading the vehicle's
+    ``state`` (12) if given, else its ``position_ned`` (3); ``dem`` (a LocalDem, needs
+    ``state``) adds the seafloor under it. The current is sampled every
+    ``env.current.sample_period_s`` (0: evaluated at each use), and so is a varying density."""
+    from augdrake.systems.ocean import VehicleOcean
 
     if env.current is not None:
-        cur = builder.AddNamedSystem(f"{name}/ocean_current",
-                                     OceanCurrent(env.current, frame, start_utc, stream=stream))
-        builder.Connect(position_ned, cur.GetInputPort("position_ned"))
-        current = cur.GetOutputPort("current_velocity_ned")
-        if env.current.sample_period_s > 0:
-            hold = builder.AddNamedSystem(f"{name}/current_hold",
-                                          ZeroOrderHold(env.current.sample_period_s, 3))
-            builder.Connect(current, hold.get_input_port())
-            current = hold.get_output_port()
+        current, period = env.current, env.current.sample_period_s
     else:
-        cur = builder.AddNamedSystem(f"{name}/ocean_current", ConstantVectorSource(
-            list(env.current_ned_m_s or (0.0, 0.0, 0.0))))
-        current = cur.get_output_port()
-
+        current, period = tuple(env.current_ned_m_s or (0.0, 0.0, 0.0)), 0.0
     if env.water is not None and not (env.water.type == "constant"
                                       and isinstance(env.water.density_kg_m3, float)):
-        water = builder.AddNamedSystem(f"{name}/water", WaterProperties(env.water, frame))
-        builder.Connect(position_ned, water.GetInputPort("position_ned"))
-        density = water.GetOutputPort("water_density_kg_m3")
+        water = make_water_properties(env.water, frame)
     else:
-        rho = (env.water.density_kg_m3 if isinstance(env.water, WaterConfig)
-               else env.water_density_kg_m3 or reference_density)
-        water = builder.AddNamedSystem(f"{name}/water", ConstantVectorSource([float(rho)]))
-        density = water.get_output_port()
-    return VehicleEnvironment(current, density, cur, water)
+        water = float(env.water.density_kg_m3 if isinstance(env.water, WaterConfig)
+                      else env.water_density_kg_m3 or reference_density)
+    reads = state if state is not None else position_ned
+    ocean = builder.AddNamedSystem(f"{name}/ocean", VehicleOcean(
+        current, water, dem=dem, sample_period_s=period, frame=frame, start_utc=start_utc,
+        stream=stream, input_size=reads.size(), name=f"{name}/ocean"))
+    builder.Connect(reads, ocean.get_input_port())
+    return VehicleEnvironment(
+        ocean.GetOutputPort("current_velocity_ned"), ocean.GetOutputPort("water_density_kg_m3"),
+        ocean, ocean, water_at_vehicle=ocean.GetOutputPort("water_at_vehicle"),
+        seafloor_depth_m=ocean.GetOutputPort("seafloor_depth_m") if dem is not None else None)

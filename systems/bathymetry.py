@@ -423,46 +423,27 @@ class SeafloorContact(LeafSystem):
         return EventStatus.Succeeded()
 
 
-class SeafloorDepth(LeafSystem):
-    """The seafloor depth under one vehicle, for the plant's ``seafloor_depth_m`` input.
+def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
+    """The seafloor depth under one vehicle for its plant (the ``seafloor_depth_m`` of
+    ``augdrake.layouts.WATER_FIELDS``), held by the vehicle's ocean system
+    (``augdrake.systems.ocean.VehicleOcean``) between refreshes every ``period_s``.
 
     A DEM query per derivative evaluation would cost ~10 us of numpy a few hundred times per
-    second of flight; the bottom changes slowly under a glider, so the depth is a discrete state
-    refreshed every ``period_s`` (default 4 s: the altimeter's and the controller's instants,
-    so it adds no integrator step boundary). Between refreshes the glider moves a few metres,
-    so the value is the shallowest of the bottom under it now and where its velocity over
-    ground takes it by the next refresh: on a slope it touches a little early, never late.
+    second of flight; the bottom changes slowly under a glider, so the depth is refreshed every
+    ``period_s`` (default 4 s: the altimeter's and the controller's instants, so it adds no
+    integrator step boundary). Between refreshes the glider moves a few metres, so the value is
+    the shallowest of the bottom under it now and where its velocity over ground (``x``, the
+    12-state) takes it by the next refresh: on a slope it touches a little early, never late.
     Unknown bottom (NaN, off the DEM) is no bottom (``NO_BOTTOM``).
-
-    Input ``state`` (12). Output ``seafloor_depth_m`` (1).
     """
-
-    def __init__(self, dem: LocalDem, period_s: float = 4.0, name="glider/seafloor"):
-        super().__init__()
-        from augdrake.physics.glider import NO_BOTTOM
-        self.set_name(name)
-        self.dem = dem
-        self.period = float(period_s)
-        self._none = NO_BOTTOM
-        self._state = self.DeclareVectorInputPort("state", 12)
-        self._xd = self.DeclareDiscreteState(1)
-        self.DeclareStateOutputPort("seafloor_depth_m", self._xd)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
-
-    def depth_ahead(self, x) -> float:
-        """The shallowest bottom at the vehicle now and one period ahead (m; NO_BOTTOM if none)."""
-        n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
-        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
-        cp, sp = math.cos(psi), math.sin(psi)
-        # north and east rows of R_NB (Z-Y-X Euler) times the body velocity
-        vn = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
-        ve = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
-        h = self.period
-        d = self.dem.depth_at(np.array([n, n + h * vn]), np.array([e, e + h * ve]))
-        d = d[np.isfinite(d)]
-        return float(d.min()) if len(d) else self._none
-
-    def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._xd).SetAtIndex(
-            0, self.depth_ahead(self._state.Eval(context)))
+    from augdrake.physics.glider import NO_BOTTOM
+    n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    # north and east rows of R_NB (Z-Y-X Euler) times the body velocity
+    vn = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
+    ve = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
+    h = float(period_s)
+    d = dem.depth_at(np.array([n, n + h * vn]), np.array([e, e + h * ve]))
+    d = d[np.isfinite(d)]
+    return float(d.min()) if len(d) else NO_BOTTOM
