@@ -1,16 +1,20 @@
-"""OceanCurrent / WaterProperties Drake systems: ports, dependencies, values."""
+"""OceanCurrent / WaterProperties / VehicleOcean Drake systems: ports, dependencies, values."""
 import math
 
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Integrator
+from pydrake.systems.primitives import ConstantVectorSource, Integrator, MatrixGain, ZeroOrderHold
 
 from augdrake.environment.currents import CurrentConfig, LayerConfig
 from augdrake.environment.density import WaterConfig
 from augdrake.geo import LocalFrame
-from augdrake.systems.ocean import OceanCurrent, WaterProperties
+from augdrake.environment.dem import LocalDem
+from augdrake.layouts import W_CURRENT_NED, W_DENSITY_KG_M3, W_SEAFLOOR_DEPTH_M, WATER_SIZE
+from augdrake.physics.glider import NO_BOTTOM
+from augdrake.systems.bathymetry import seafloor_depth_ahead
+from augdrake.systems.ocean import OceanCurrent, VehicleOcean, WaterProperties
 
 FRAME = LocalFrame(41.52, -70.67)
 
@@ -69,3 +73,141 @@ def test_water_properties_system():
     assert rho == pytest.approx(wp.water.density(0, 0, 0, 100.0))
     assert 1026.0 < rho < 1029.0 and math.isfinite(rho)
     assert wp.HasDirectFeedthrough(0, 0)
+
+
+class _Swirl:
+    """A current that changes with time and position (so a sample's instant shows)."""
+
+    def velocity_ned(self, t, n, e, d):
+        return (0.1 * math.sin(t / 7.0) + 0.01 * e, 0.02 * n - 0.001 * d, 1e-3 * math.cos(t))
+
+
+class _Layered:
+    def density(self, t, n, e, d):
+        return 1025.0 + 0.01 * d + 1e-4 * t
+
+
+def _moving_state(b, velocity12):
+    """A 12-state that moves at a constant rate (north, east, depth and attitude change)."""
+    src = b.AddSystem(ConstantVectorSource(velocity12))
+    x = b.AddSystem(Integrator(12))
+    b.Connect(src.get_output_port(), x.get_input_port())
+    return x
+
+
+# north 0.3 m/s, east 0.2, depth 0.1, heading turning; u = 0.4 m/s forward
+RATE = [0.3, 0.2, 0.1, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+
+def _slope():
+    """A 1 km square shelf, 30 m at north 0 rising 1 m per 100 m toward the north."""
+    nn = np.arange(0.0, 1001.0, 10.0)
+    return LocalDem(0.0, -500.0, 10.0, np.repeat((30.0 - nn / 100.0)[:, None], 101, axis=1))
+
+
+def test_sampled_current_is_the_zero_order_hold_it_replaces():
+    """Same instants, same values: the held current is bit for bit what OceanCurrent behind a
+    ZeroOrderHold of the same period gives, zero before the first sample at t = 0."""
+    b = DiagramBuilder()
+    x = _moving_state(b, RATE)
+    ocean = b.AddSystem(VehicleOcean(_Swirl(), 1025.0, sample_period_s=4.0))
+    b.Connect(x.get_output_port(), ocean.get_input_port())
+    old = b.AddSystem(OceanCurrent(_Swirl()))
+    pos = b.AddSystem(MatrixGain(np.eye(3, 12)))
+    hold = b.AddSystem(ZeroOrderHold(4.0, 3))
+    b.Connect(x.get_output_port(), pos.get_input_port())
+    b.Connect(pos.get_output_port(), old.get_input_port())
+    b.Connect(old.get_output_port(), hold.get_input_port())
+    sim = Simulator(b.Build())
+    root = sim.get_mutable_context()
+    oc, hc = ocean.GetMyContextFromRoot(root), hold.GetMyContextFromRoot(root)
+    sim.Initialize()
+    assert list(ocean.GetOutputPort("current_velocity_ned").Eval(oc)) == [0.0, 0.0, 0.0]
+    for t in (0.5, 3.9, 4.0, 6.0, 17.3, 40.0):
+        sim.AdvanceTo(t)
+        held = ocean.GetOutputPort("current_velocity_ned").Eval(oc)
+        assert list(held) == list(hold.get_output_port().Eval(hc))
+        k = math.floor((t - 1e-9) / 4.0) * 4.0       # the last sample strictly before t's step
+        xk = np.array(RATE[:3]) * k
+        np.testing.assert_allclose(held, _Swirl().velocity_ned(k, *xk), rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(ocean.GetOutputPort("water_at_vehicle").Eval(oc),
+                                      [*held, 1025.0, NO_BOTTOM])
+
+
+def test_continuous_current_and_density_follow_the_vehicle():
+    """sample_period_s 0: the current and density are functions of the position and time of
+    each evaluation (no events), as OceanCurrent / WaterProperties are."""
+    ocean = VehicleOcean(_Swirl(), _Layered(), sample_period_s=0.0)
+    assert ocean.num_discrete_state_groups() == 1
+    ctx = ocean.CreateDefaultContext()
+    x = np.zeros(12)
+    for t, (n, e, d) in ((0.0, (0.0, 0.0, 0.0)), (12.5, (30.0, -4.0, 17.0)), (99.0, (1, 2, 3))):
+        x[:3] = n, e, d
+        ocean.get_input_port().FixValue(ctx, x)
+        ctx.SetTime(t)
+        cur = ocean.GetOutputPort("current_velocity_ned").Eval(ctx)
+        rho = ocean.GetOutputPort("water_density_kg_m3").Eval(ctx)[0]
+        assert list(cur) == list(_Swirl().velocity_ned(t, n, e, d))
+        assert rho == _Layered().density(t, n, e, d)
+        w = ocean.GetOutputPort("water_at_vehicle").Eval(ctx)
+        assert w.size == WATER_SIZE and list(w[W_CURRENT_NED]) == list(cur)
+        assert w[W_DENSITY_KG_M3] == rho and w[W_SEAFLOOR_DEPTH_M] == NO_BOTTOM
+    assert ocean.GetUniquePeriodicDiscreteUpdateAttribute() is None
+    sampled = VehicleOcean(_Swirl(), sample_period_s=4.0).GetUniquePeriodicDiscreteUpdateAttribute()
+    assert (sampled.period_sec(), sampled.offset_sec()) == (4.0, 0.0)
+
+
+def test_seafloor_and_sampled_density_are_held_from_initialization():
+    """With a DEM the bottom under the vehicle (seafloor_depth_ahead: the shallower of here
+    and one period ahead) is held from initialization and refreshed every 4 s, with the
+    density sampled at the current's instants."""
+    dem = _slope()
+    b = DiagramBuilder()
+    x = _moving_state(b, RATE)
+    ocean = b.AddSystem(VehicleOcean((0.1, -0.2, 0.0), _Layered(), dem=dem,
+                                     sample_period_s=4.0))
+    b.Connect(x.get_output_port(), ocean.get_input_port())
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    xc = x.GetMyContextFromRoot(root)
+    x0 = np.zeros(12)
+    x0[0], x0[6] = 100.0, 0.5                         # 100 m north, 0.5 m/s forward
+    xc.SetContinuousState(x0)
+    oc = ocean.GetMyContextFromRoot(root)
+    sim.Initialize()
+    floor = ocean.GetOutputPort("seafloor_depth_m").Eval(oc)[0]
+    # ahead 4 s * 0.5 m/s north = 2 m: 29.0 -> 28.98 m
+    assert floor == seafloor_depth_ahead(dem, x0, 4.0) == pytest.approx(30.0 - 1.02)
+    assert ocean.GetOutputPort("water_density_kg_m3").Eval(oc)[0] == _Layered().density(
+        0.0, 100.0, 0.0, 0.0)
+    sim.AdvanceTo(9.0)                                # samples at 0, 4, 8
+    xs = x0.copy()
+    xs[:12] += np.array(RATE) * 8.0
+    w = ocean.GetOutputPort("water_at_vehicle").Eval(oc)
+    assert list(w[W_CURRENT_NED]) == [0.1, -0.2, 0.0]
+    assert w[W_SEAFLOOR_DEPTH_M] == pytest.approx(seafloor_depth_ahead(dem, xs, 4.0), abs=1e-12)
+    assert w[W_DENSITY_KG_M3] == pytest.approx(_Layered().density(8.0, *xs[:3]), abs=1e-12)
+    off = VehicleOcean((0, 0, 0), dem=dem).CreateDefaultContext()   # off the DEM: no bottom
+    assert off.get_discrete_state(0).get_value()[W_SEAFLOOR_DEPTH_M] == NO_BOTTOM
+
+
+def test_constant_current_is_changed_like_a_constant_source():
+    """The console changes a constant current through get_mutable_source_value (a field has a
+    ``source`` instead), and the held outputs follow at once."""
+    ocean = VehicleOcean((0.1, 0.0, 0.0), 1020.0)
+    assert not hasattr(ocean, "source")
+    ctx = ocean.CreateDefaultContext()
+    ocean.get_input_port().FixValue(ctx, np.zeros(12))
+    port = ocean.GetOutputPort("current_velocity_ned")
+    assert list(port.Eval(ctx)) == [0.1, 0.0, 0.0]
+    val = ocean.get_mutable_source_value(ctx)
+    val.SetFromVector(val.get_value() + [0.0, 0.5, 0.0])
+    assert list(port.Eval(ctx)) == [0.1, 0.5, 0.0]
+    assert list(ocean.GetOutputPort("water_at_vehicle").Eval(ctx)) == [0.1, 0.5, 0.0, 1020.0,
+                                                                       NO_BOTTOM]
+    assert ocean.GetOutputPort("water_density_kg_m3").Eval(ctx)[0] == 1020.0
+    with pytest.raises(TypeError, match="field"):
+        VehicleOcean(_Swirl()).get_mutable_source_value(ctx)
+    with pytest.raises(ValueError, match="DEM"):
+        VehicleOcean(_Swirl(), dem=_slope(), input_size=3)
