@@ -6,8 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Demultiplexer
 
 from augdrake.environment.density import WaterConfig, make_water_properties
+from augdrake.layouts import W_CURRENT_NED, W_DENSITY_KG_M3, W_SEAFLOOR_DEPTH_M, WATER_SIZE
 from augdrake.scenario import EnvironmentConfig
 
 
@@ -51,7 +53,14 @@ def add_vehicle_environment(builder: DiagramBuilder, env: EnvironmentConfig, fra
         current, water, dem=dem, sample_period_s=period, frame=frame, start_utc=start_utc,
         stream=stream, input_size=reads.size(), name=f"{name}/ocean"))
     builder.Connect(reads, ocean.get_input_port())
+    # Consumers of single fields read them through a C++ Demultiplexer of water_at_vehicle:
+    # the ocean's own slice outputs are Python calcs, each run again whenever a sample
+    # changes the held vector (measured: 2 more Python calls per 4 s tick than the
+    # ZeroOrderHold path had, slower than before; the Demultiplexer's are C++).
+    assert (W_CURRENT_NED, W_DENSITY_KG_M3, W_SEAFLOOR_DEPTH_M, WATER_SIZE) == (slice(0, 3), 3, 4, 5)
+    fields = builder.AddNamedSystem(f"{name}/water_fields", Demultiplexer([3, 1, 1]))
+    builder.Connect(ocean.GetOutputPort("water_at_vehicle"), fields.get_input_port())
     return VehicleEnvironment(
-        ocean.GetOutputPort("current_velocity_ned"), ocean.GetOutputPort("water_density_kg_m3"),
-        ocean, ocean, water_at_vehicle=ocean.GetOutputPort("water_at_vehicle"),
-        seafloor_depth_m=ocean.GetOutputPort("seafloor_depth_m") if dem is not None else None)
+        fields.get_output_port(0), fields.get_output_port(1), ocean, ocean,
+        water_at_vehicle=ocean.GetOutputPort("water_at_vehicle"),
+        seafloor_depth_m=fields.get_output_port(2) if dem is not None else None)

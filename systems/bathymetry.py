@@ -444,6 +444,7 @@ def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
     vn = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
     ve = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
     h = float(period_s)
-    d = dem.depth_at(np.array([n, n + h * vn]), np.array([e, e + h * ve]))
-    d = d[np.isfinite(d)]
-    return float(d.min()) if len(d) else NO_BOTTOM
+    # two points: Python floats (LocalDem.depth_at's numpy costs ~20x more for so few)
+    d = [z for z in (dem.depth_at_point(n, e), dem.depth_at_point(n + h * vn, e + h * ve))
+         if math.isfinite(z)]
+    return min(d) if d else NO_BOTTOM

@@ -722,6 +722,24 @@ class LocalDem:
              + a * ((1 - b) * D[i0 + 1, j0] + b * D[i0 + 1, j0 + 1]))
         return np.where(inside, z, np.nan)
 
+    def depth_at_point(self, n: float, e: float) -> float:
+        """:meth:`depth_at` of one point in Python floats, the same operations in the same
+        order (so the same bits: tests/bathymetry/test_dem_readers.py), ~20x cheaper than
+        numpy's per-call overhead for one or two points (a vehicle's bottom, every 4 s)."""
+        fi = (n - self.north0) / self.res
+        fj = (e - self.east0) / self.res
+        H, W = self.depth.shape
+        if not (0 <= fi <= H - 1 and 0 <= fj <= W - 1):
+            return math.nan
+        i0 = min(max(math.floor(fi), 0), H - 2)
+        j0 = min(max(math.floor(fj), 0), W - 2)
+        a = fi - i0
+        b = fj - j0
+        r0, r1 = self.depth[i0], self.depth[i0 + 1]
+        d00, d01, d10, d11 = (float(r0[j0]), float(r0[j0 + 1]), float(r1[j0]),
+                              float(r1[j0 + 1]))
+        return ((1 - a) * ((1 - b) * d00 + b * d01) + a * ((1 - b) * d10 + b * d11))
+
     def normal_at(self, n, e):
         """Unit seafloor normal pointing up into the water, in NED (n, e, d) (from the gradient)."""
         h = 0.5 * self.res

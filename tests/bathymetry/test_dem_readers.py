@@ -263,3 +263,21 @@ def test_a_start_on_land_names_the_flipped_sign(tmp_path):
         build_mission_diagram(load_scenario(p))
     line = next(i for i, s in enumerate(text.splitlines(), 1) if s.strip().startswith("start:"))
     assert (e.value.file, e.value.line, e.value.field) == (str(p), line, "vehicles[0].start")
+
+
+def test_depth_at_point_is_depth_at_bit_for_bit(woods_hole):
+    """The scalar query (a vehicle's bottom every 4 s) gives depth_at's bits: inside, on the
+    grid's edges and corners, over unknown bottom (the Woods Hole grid's land is NaN) and off
+    the grid."""
+    dem = woods_hole
+    rng = np.random.default_rng(3)
+    n = rng.uniform(dem.north0 - 200.0, dem.north_max + 200.0, 20_000)
+    e = rng.uniform(dem.east0 - 200.0, dem.east_max + 200.0, 20_000)
+    edges_n = [dem.north0, dem.north_max, dem.north0, dem.north_max, dem.north0 + 3 * dem.res]
+    edges_e = [dem.east0, dem.east_max, dem.east_max, dem.east0, dem.east0 + 0.5 * dem.res]
+    n, e = np.concatenate([n, edges_n]), np.concatenate([e, edges_e])
+    ref = dem.depth_at(n, e)
+    got = np.array([dem.depth_at_point(float(a), float(b)) for a, b in zip(n, e)])
+    assert np.isnan(ref).any() and np.isfinite(ref).sum() > 10_000
+    np.testing.assert_array_equal(got, ref)              # NaN where ref is NaN, else equal bits
+    assert math.isnan(dem.depth_at_point(dem.north_max + 1e-6, dem.east0))
