@@ -172,8 +172,9 @@ class LayerConfig:
 class CurrentConfig:
     """``current:`` section of a scenario: the layers, summed.
 
-    ``sample_period_s``: 0 = the plant reads OceanCurrent at every derivative evaluation;
-    > 0 = the diagram builder puts a ZeroOrderHold of that period between them (spec §2).
+    ``sample_period_s``: 0 = the vehicle's ocean system (systems/ocean.py VehicleOcean)
+    evaluates the current at every derivative evaluation; > 0 = it samples and holds it with
+    that period (spec §2).
     Default 0 because measured (benchmarks/currents.py, 1 h glide, stratified + tide) the
     direct path ran at ~1800x real time and a 10 s hold at ~1000x: every hold sample is a
     discrete event that ends an integrator step, and a lookup costs only 3-20 us."""
