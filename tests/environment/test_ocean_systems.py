@@ -211,3 +211,40 @@ def test_constant_current_is_changed_like_a_constant_source():
         VehicleOcean(_Swirl()).get_mutable_source_value(ctx)
     with pytest.raises(ValueError, match="DEM"):
         VehicleOcean(_Swirl(), dem=_slope(), input_size=3)
+
+
+def test_mission_diagram_has_one_ocean_per_vehicle_feeding_the_plant(tmp_path):
+    """Benchmark (f)'s diagram: glider1/ocean (+ its C++ field split) in place of the current,
+    hold, water and seafloor systems; the plant's inputs carry water_at_vehicle's values."""
+    from pathlib import Path
+
+    from augdrake.diagrams.mission import build_mission_diagram
+    from augdrake.scenario import load_scenario
+    from augdrake.simconfig import make_simulator
+
+    bench = Path(__file__).resolve().parents[2] / "benchmarks" / "scenarios"
+    scn = load_scenario(bench / "f_shelf_kinematic.yaml")
+    diagram, mh = build_mission_diagram(scn)
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"glider1/ocean", "glider1/water_fields"} <= names
+    assert not names & {"glider1/ocean_current", "glider1/current_hold", "glider1/water",
+                        "glider1/seafloor"}
+    h = mh.vehicles["glider1"]
+    ocean = h.environment.current_system
+    assert h.seafloor is ocean and ocean.source is not None and ocean.sample_period == 4.0
+    sim = make_simulator(diagram)
+    mh.install(sim)
+    sim.Initialize()
+    sim.AdvanceTo(41.0)
+    root = sim.get_context()
+    w = h.environment.water_at_vehicle.Eval(ocean.GetMyContextFromRoot(root))
+    plant = h.glider.plant
+    pc = plant.GetMyContextFromRoot(root)
+    assert list(plant.GetInputPort("current_velocity_ned").Eval(pc)) == list(w[W_CURRENT_NED])
+    assert plant.GetInputPort("water_density_kg_m3").Eval(pc)[0] == w[W_DENSITY_KG_M3] == 1025.0
+    assert plant.GetInputPort("seafloor_depth_m").Eval(pc)[0] == w[W_SEAFLOOR_DEPTH_M]
+    assert 35.0 < w[W_SEAFLOOR_DEPTH_M] < 45.0
+    # held from the sample at t = 40: close to, but not, the current at t = 41 where it is now
+    now = ocean.current_now(ocean.GetMyContextFromRoot(root))
+    assert np.hypot(*w[:2]) > 0.01 and list(w[W_CURRENT_NED]) != list(now)
+    np.testing.assert_allclose(w[W_CURRENT_NED], now, atol=1e-3)
