@@ -33,7 +33,7 @@ class VehicleHandles:
     sensors: dict = field(default_factory=dict)
     environment: object = None
     log_dir: Path | None = None        # the Slocum mission log (dba + behavior log)
-    seafloor: object = None            # SeafloorDepth feeding the plant's contact (with a DEM)
+    seafloor: object = None            # the VehicleOcean holding the bottom (with a DEM)
     sensor_logs: dict = field(default_factory=dict)   # kind -> augdrake.io.sensor_logs log
 
     @property
@@ -79,8 +79,7 @@ class MissionHandles:
                 # impulsive cross-flow that can roll the 6-DOF vehicle over (measured: 0.4 m/s
                 # capsized the field glider and cost 88,000 integrator steps in its first 20 s).
                 x = h.initial_state()
-                cur = h.environment.current_system   # the source, ahead of any hold
-                vc = cur.get_output_port(0).Eval(cur.GetMyContextFromRoot(root))
+                vc = h.environment.current_now(root)   # unsampled: before the first sample
                 c, s = math.cos(x[5]), math.sin(x[5])
                 x[6:9] = (c * vc[0] + s * vc[1], -s * vc[0] + c * vc[1], vc[2])
                 h.glider.set_initial_state(root, x)
@@ -100,10 +99,9 @@ def _check_current_coverage(scenario: Scenario, points, current_system,
     (:func:`labelled_mission_points`) outside its grid: before the run, not hours into it."""
     from augdrake.environment.currents import check_position_coverage, check_time_coverage
     from augdrake.environment.tidal import parse_utc
-    from augdrake.systems.ocean import OceanCurrent
-    if not isinstance(current_system, OceanCurrent):     # a constant current
+    field = getattr(current_system, "source", None)
+    if field is None:                                    # a constant current
         return
-    field = current_system.source
     # A run length from elsewhere (simulate/console --duration) is not the scenario's
     # duration_s line to change.
     own = duration_s == scenario.duration_s
@@ -169,30 +167,6 @@ def labelled_mission_points(scenario: Scenario, frame: LocalFrame, starts: dict)
                                 f"{b.instance} in {v.mission.slocum.file.name}",
                                 float(n), float(e)))
     return pts
-
-
-def add_seafloor_contact(builder: DiagramBuilder, glider: GliderPorts, dem, name: str):
-    """The bottom under the glider (DEM or flat), for its plant's water vector, so it cannot
-    pass through it (augdrake.physics.glider.contact_force_ned; the kinematic plant's contact
-    constraint)."""
-    from augdrake.systems.bathymetry import SeafloorDepth
-    sd = builder.AddNamedSystem(f"{name}/seafloor", SeafloorDepth(dem, name=f"{name}/seafloor"))
-    builder.Connect(glider.state, sd.get_input_port())
-    return sd
-
-
-def _water_vector(builder: DiagramBuilder, glider: GliderPorts, venv, seafloor) -> None:
-    """PLANT-OCEAN BRIDGE, until the per-vehicle ocean system outputs ``water_at_vehicle``
-    itself (systems/ocean.py): the plant's water vector from today's current, density and
-    seafloor outputs through a C++ Multiplexer (no seafloor: NO_BOTTOM)."""
-    from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
-    from augdrake.physics.glider import NO_BOTTOM
-    mux = builder.AddNamedSystem(f"{glider.name}/water_at_vehicle", Multiplexer([3, 1, 1]))
-    floor = seafloor.get_output_port() if seafloor is not None else builder.AddNamedSystem(
-        f"{glider.name}/no_bottom", ConstantVectorSource([NO_BOTTOM])).get_output_port()
-    for i, port in enumerate((venv.current_velocity_ned, venv.water_density_kg_m3, floor)):
-        builder.Connect(port, mux.get_input_port(i))
-    builder.Connect(mux.get_output_port(0), glider.water_at_vehicle)
 
 
 def seafloor_warnings(scenario: Scenario, mh: "MissionHandles") -> list[str]:
@@ -303,8 +277,14 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         params = scenario.vehicle_params(entry)
         seed = scenario.vehicle_seed(i)
         glider = add_glider(builder, params, name, current="external", density="external")
+        # The VehicleOcean reads the state and, with a DEM, holds the bottom too: one vector
+        # into the plant (current, density, and the bottom for contact_force_ned / the
+        # kinematic plant's contact constraint).
         venv = add_vehicle_environment(builder, env, frame, epoch, name, glider.position_ned,
+                                       state=glider.state,
+                                       dem=bathy.dem if bathy is not None else None,
                                        stream=i, reference_density=params.reference_density_kg_m3)
+        builder.Connect(venv.water_at_vehicle, glider.water_at_vehicle)
         if i == 0 and duration_s is not None:
             # Every vehicle's field comes from the same layers (only random streams differ).
             _check_current_coverage(scenario, points, venv.current_system, duration_s)
@@ -313,8 +293,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
         if bathy is not None:
             builder.Connect(glider.state, bathy.tiles.GetInputPort(f"{name}_state"))
             builder.Connect(glider.state, bathy.poses[name].get_input_port())
-            h.seafloor = add_seafloor_contact(builder, glider, bathy.dem, name)
-        _water_vector(builder, glider, venv, h.seafloor)   # PLANT-OCEAN BRIDGE
+            h.seafloor = venv.current_system
         sens = entry.sensors
         sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
         for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),
@@ -347,12 +326,8 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                 altitude = h.sensors["altimeter"].GetOutputPort("altitude")
             h.navigation = add_navigation(
                 builder, entry.navigation.with_seed(seed), frame, state=glider.state,
-                battery_position=glider.battery_position_m,
-                ballast_volume=glider.ballast_volume_m3, fin_angle=glider.fin_angle_rad,
-                thruster_power=glider.electrical_power_w,
-                speed_through_water=glider.speed_through_water_m_s,
-                water_density=venv.water_density_kg_m3,
-                current_velocity=venv.current_velocity_ned, altitude=altitude,
+                actuator_state=glider.actuator_state, water=venv.water_at_vehicle,
+                speed_through_water=glider.speed_through_water_m_s, altitude=altitude,
                 initial_north_east=starts[name], start_utc=epoch,
                 initial_water_vxy=(launch["m_water_vx"], launch["m_water_vy"]), name=name)
             h.log_dir = (Path(log_dir) / name) if log_dir is not None else None
