@@ -368,7 +368,11 @@ def test_hi_once_per_link_up_for_a_client_reading_one_line_per_run(tmp_path):
         c.until_sd()
         c.exchange(frame("SW,0:6.5"))
 
-    sim, mh, ep, rec, client, th, res, errors = start(tmp_path, "pty", script)
+    # Paced (20x: 3 s of wall for the 60 s run): with no client on the link lockstep has
+    # nothing to wait for, and the unpaced run could end (closing the pty) between two of the
+    # client's opens.
+    sim, mh, ep, rec, client, th, res, errors = start(tmp_path, "pty", script,
+                                                      realtime_factor=20.0)
     finish(sim, mh, ep, th, 60.0)
     assert not errors, errors
     first, *later = res["runs"]
