@@ -161,8 +161,10 @@ class BathymetryTiles(LeafSystem):
     Inputs: ``<vehicle>_state`` (12) for each name in ``vehicles`` (only the NED position is
     used). Call :meth:`install` on the Simulator before ``Initialize()``/``AdvanceTo()``; the
     swaps happen between steps (see the module docstring), at most every ``update_period_s`` of
-    simulated time. Tiles get a perception role (for the range sensors' depth rendering) and,
-    with ``illustration=True``, an illustration role (Meshcat).
+    simulated time. Tiles get a perception role (for depth rendering: multibeam, camera) and,
+    with ``illustration=True``, an illustration role (Meshcat). While a chunk is registered its
+    mesh's triangles are held too (``TileGrid.chunk_surface``): the altimeter and the DVL
+    ray-cast those.
     """
 
     def __init__(self, scene_graph: SceneGraph, grid: TileGrid, manager: TileManager,
@@ -227,10 +229,14 @@ class BathymetryTiles(LeafSystem):
             gid = self._gids.pop(k, None)
             if gid is not None:
                 sg.RemoveGeometry(sgc, self.source_id, gid)
+            self.grid.drop_chunk_surface(k)
         for k in load:
             path = self.grid.chunk_mesh_path(k)
             if path is None:   # the chunk is all unknown bottom: nothing to render
                 continue
+            # The same mesh's triangles, for the ray-cast altimeter and DVL, held while the
+            # chunk is registered.
+            self.grid.chunk_surface(k)
             gi = GeometryInstance(RigidTransform(), Mesh(str(path)), tile_name(k))
             gi.set_perception_properties(_perception_props(self.renderer))
             if self.illustration:
@@ -448,3 +454,4 @@ def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
     d = [z for z in (dem.depth_at_point(n, e), dem.depth_at_point(n + h * vn, e + h * ve))
          if math.isfinite(z)]
     return min(d) if d else NO_BOTTOM
+
