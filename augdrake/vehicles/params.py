@@ -155,11 +155,11 @@ class SlocumSettings:
     sensor lines. From ``glider_class``: ``f_max_working_depth`` and ``f_crush_depth``; from the
     battery actuator: ``f_battpos_safety_max`` (its travel in inches) and
     ``f_battpos_deadzone_width`` 0.05 in, so the firmware's battery limit ``x_battpos_max`` is
-    the hardware's (the surface posture puts the battery there); from the pump likewise
-    ``f_ballast_pumped_safety_max`` / ``f_de_oil_vol_safety_max`` (its travel in cc) with a
-    5 cc dead zone, so ``x_ballast_pumped_max`` / ``x_de_oil_vol_max`` (masterdata: "sets x_
-    limit", lines 1804 and 2054), which clip every pump command, lie inside what the pump
-    reaches; ``sensors``: any other ``f_``/``u_`` setting, or one of those, by its firmware
+    the hardware's (the surface posture puts the battery there); from the pump,
+    ``f_ballast_pumped_safety_max`` / ``f_de_oil_vol_safety_max`` lowered where masterdata's
+    would put ``x_ballast_pumped_max`` / ``x_de_oil_vol_max`` (safety max - dead zone,
+    "sets x_ limit", lines 1804 and 2054), which clip every pump command, beyond the pump's
+    travel; ``sensors``: any other ``f_``/``u_`` setting, or one of those, by its firmware
     name and in its Slocum unit."""
     glider_class: Literal["shallow", "deep"] = "shallow"
     sensors: dict[str, float] = field(default_factory=dict)
@@ -176,15 +176,22 @@ class SlocumSettings:
         out = dict(GLIDER_CLASSES[self.glider_class])
         out.update(f_battpos_safety_max=round(travel_in, 4), f_battpos_deadzone_width=0.05)
         if pump is not None:
-            # Masterdata's limits (268 - 42 = 226 cc shallow, 290 - 30 = 260 cc deep) are one
-            # hull's. A pump command beyond the vehicle's own travel is never reached, so an
-            # inflection would wait out its 900 s pump timeout with x_inflecting set, blind to
-            # the altimeter (measured: a 260 cc dive on the 230 cc field glider went 40 m
-            # to the bottom of 40 m water).
+            # Masterdata's limits (268 - 42 = 226 cc shallow, 290 - 30 = 260 cc deep;
+            # masterdata lines 1803-1804, 2050-2054) are one hull's. A pump command beyond the
+            # vehicle's own travel is never reached, so an inflection would wait out its 900 s
+            # pump timeout with x_inflecting set, blind to the altimeter (measured: a 260 cc
+            # dive on the 230 cc field glider went to the bottom of 40 m water). Only then is
+            # the safety maximum lowered, to travel + dead zone (x_ limit = the travel); the
+            # dead zone stays masterdata's, since it is also the firmware's deadband
+            # (x_*_deadband = deadz_width * db_frac_dz, lines 1777-1778) that decides when
+            # the pump has arrived.
+            from ..slocum.defaults import SENSORS
             travel_cc = round(min(-pump.min, pump.max) * 1e6, 3)
             for pumped in ("ballast_pumped", "de_oil_vol"):
-                out[f"f_{pumped}_safety_max"] = travel_cc
-                out[f"f_{pumped}_deadz_width"] = 5.0
+                safety = SENSORS[f"f_{pumped}_safety_max"].default
+                deadz = SENSORS[f"f_{pumped}_deadz_width"].default
+                if safety - deadz > travel_cc:
+                    out[f"f_{pumped}_safety_max"] = travel_cc + deadz
         out.update({k: float(v) for k, v in self.sensors.items()})
         return out
 

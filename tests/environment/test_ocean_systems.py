@@ -215,7 +215,7 @@ def test_constant_current_is_changed_like_a_constant_source():
 
 def test_mission_diagram_has_one_ocean_per_vehicle_feeding_the_plant(tmp_path):
     """Benchmark (f)'s diagram: glider1/ocean (+ its C++ field split) in place of the current,
-    hold, water and seafloor systems; the plant's inputs carry water_at_vehicle's values."""
+    hold, water and seafloor systems; the plant's water_at_vehicle input is the ocean's output."""
     from pathlib import Path
 
     from augdrake.diagrams.mission import build_mission_diagram
@@ -240,9 +240,10 @@ def test_mission_diagram_has_one_ocean_per_vehicle_feeding_the_plant(tmp_path):
     w = h.environment.water_at_vehicle.Eval(ocean.GetMyContextFromRoot(root))
     plant = h.glider.plant
     pc = plant.GetMyContextFromRoot(root)
-    assert list(plant.GetInputPort("current_velocity_ned").Eval(pc)) == list(w[W_CURRENT_NED])
-    assert plant.GetInputPort("water_density_kg_m3").Eval(pc)[0] == w[W_DENSITY_KG_M3] == 1025.0
-    assert plant.GetInputPort("seafloor_depth_m").Eval(pc)[0] == w[W_SEAFLOOR_DEPTH_M]
+    # the ocean's vector is the plant's input itself (no Multiplexer between them)
+    assert "glider1/water_at_vehicle" not in names
+    assert list(plant.GetInputPort("water_at_vehicle").Eval(pc)) == list(w)
+    assert w[W_DENSITY_KG_M3] == 1025.0
     assert 35.0 < w[W_SEAFLOOR_DEPTH_M] < 45.0
     # held from the sample at t = 40: close to, but not, the current at t = 41 where it is now
     now = ocean.current_now(ocean.GetMyContextFromRoot(root))
