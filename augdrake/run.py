@@ -13,7 +13,9 @@ import numpy as np
 from pydrake.systems.framework import EventStatus
 
 from .errors import InputError, stop_reason
-from .physics.glider import relative_velocity
+from .physics.glider import relative_velocity, rotation_body_to_ned
+from .physics.plant import X_BALLAST_M3, X_BATTERY_M, X_FIN_RAD, X_POWER_W
+from .physics.scalar import FLOAT
 from .progress import Progress, process_age_s
 from .physics.actuators import drawn_power_w
 from .io.trajectory import TrajectoryWriter, read_trajectory_csv, write_trajectory_netcdf
@@ -182,13 +184,13 @@ class _Run:
         self.sim = make_simulator(self.diagram, self.sim_cfg)
         self.root = root = self.sim.get_mutable_context()
         frame = self.mh.frame
-        self.writers, self._ctxs = {}, {}
+        self.writers, self._logged = {}, []
         for name, h in self.handles.items():
-            self.writers[name] = TrajectoryWriter(out / f"{name}_trajectory.csv",
-                                                  latlon=frame.to_latlon)
+            self.writers[name] = w = TrajectoryWriter(out / f"{name}_trajectory.csv",
+                                                      latlon=frame.to_latlon)
             g = h.glider
-            self._ctxs[name] = (g.plant.GetMyContextFromRoot(root),
-                                g.plant.GetInputPort("water_at_vehicle"))
+            self._logged.append((w.write, g.plant.GetMyContextFromRoot(root),
+                                 g.plant.GetInputPort("water_at_vehicle"), g.plant.thrust_at))
         self.surface_logs = {name: _SurfaceLog(out / f"{name}_trajectory.csv", sh, root, frame)
                              for name, sh in self.mh.surface_vehicles.items()}
         # An open-loop yo has no end; a surface vehicle follows or sails its waypoints for
@@ -206,22 +208,25 @@ class _Run:
 
     def log_all(self, t):
         self.last_logged = t
-        for name, h in self.handles.items():
-            g = h.glider
-            cp, water = self._ctxs[name]
-            x = g.plant.GetOutputPort("state").Eval(cp)
-            vned = g.velocity_ned.Eval(cp)
+        # Two reads per row, the plant's 16 states straight from its context and the water
+        # vector, and every other column computed here with the plant's own formulas (the same
+        # float operations, so the same bits): a port evaluation costs ~1 us of binding, ~6 us
+        # with a Python calc, and the row used to take eleven (65 -> 11 us per row).
+        for write, cp, water_in, thrust_at in self._logged:
+            x = cp.get_continuous_state_vector().CopyToVector().tolist()
+            water = water_in.Eval(cp).tolist()
+            phi, theta, psi = x[3], x[4], x[5]
+            R = rotation_body_to_ned(FLOAT, phi, theta, psi)
             # surge/sway/heave through the water (what a DVL water track or a flow model
             # means by them); the state's nu is over ground and includes the current
-            ur, vr, wr, _ = relative_velocity(math, x, water.Eval(cp)[:3])
-            self.writers[name].write((  # lat/lon: filled from north/east when the writer flushes
-                t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(x[3]),
-                math.degrees(x[4]), math.degrees(x[5]) % 360.0, ur, vr, wr, -vned[2],
-                g.speed_through_water_m_s.Eval(cp)[0],
-                math.degrees(g.angle_of_attack_rad.Eval(cp)[0]),
-                g.battery_position_m.Eval(cp)[0], g.ballast_volume_m3.Eval(cp)[0],
-                math.degrees(g.fin_angle_rad.Eval(cp)[0]), g.thrust_n.Eval(cp)[0],
-                drawn_power_w(g.electrical_power_w.Eval(cp)[0])))
+            ur, vr, wr, _ = relative_velocity(FLOAT, x, (water[0], water[1], water[2]))
+            write((  # lat/lon: filled from north/east when the writer flushes
+                t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(phi), math.degrees(theta),
+                math.degrees(psi) % 360.0, ur, vr, wr,
+                -(R[6] * x[6] + R[7] * x[7] + R[8] * x[8]),     # -velocity_ned[2]
+                math.sqrt(ur * ur + vr * vr + wr * wr), math.degrees(math.atan2(wr, ur)),
+                x[X_BATTERY_M], x[X_BALLAST_M3], math.degrees(x[X_FIN_RAD]),
+                thrust_at(x, water), drawn_power_w(x[X_POWER_W])))
         for slog in self.surface_logs.values():
             slog.write(t)
 

@@ -214,6 +214,12 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                     _as_vector((self._m.sqrt(ur * ur + vr * vr + wr * wr),), T))
 
             # -- helpers for users -----------------------------------------------------------
+            def thrust_at(self, x, water):
+                """The thrust (N) ``thrust_n`` and ``actuator_state`` give for the plant state
+                ``x`` (16) and the ``water_at_vehicle`` vector: for a reader that already holds
+                both (the trajectory log), without a port evaluation and its Python calc."""
+                return self._thrust(x, water)
+
             def get_state_output_port(self):
                 return self.GetOutputPort("state")
 
