@@ -256,12 +256,17 @@ class BathymetryTiles(LeafSystem):
         succeeded = EventStatus.Succeeded()
         stop = (EventStatus.Severity.kReachedTermination, EventStatus.Severity.kFailed)
         period, apply = self.period, self.apply
+        # The chained monitor returns one and the same success object step after step
+        # (augdrake.run's does): its severity is read once, not at every step (2.5 us each).
+        going = [None]
 
         def monitor(ctx):
             if chain is not None:
                 st = chain(ctx)
-                if st is not None and st.severity() in stop:
-                    return st
+                if st is not None and st is not going[0]:
+                    if st.severity() in stop:
+                        return st
+                    going[0] = st
             t = ctx.get_time()
             if t >= self._next_t:
                 apply(ctx)
