@@ -5,6 +5,7 @@ interrupted run keeps its data, and readable by existing glider tools (dbdreader
 from __future__ import annotations
 
 import math
+import struct
 import time
 from pathlib import Path
 
@@ -38,6 +39,14 @@ class DbaWriter:
         # (rows of ~150 values every cycle). printf "%g" and format "g" share CPython's
         # float-to-string code, so the text is the same; NaN prints as "nan" and is renamed.
         self._row_fmt = " ".join("%.15g" if b == 8 else "%.7g" for b in self.bytes) + " \n"
+        # Most of a mission log's ~200 columns hold their value from one cycle to the next
+        # (~25 change per row): each column's text is kept and formatted again only when the
+        # value's float64 bits change (bits, not ==: -0.0 prints "-0", NaN != NaN). "%g" of a
+        # number is a function of float(value), which is what the packed bits are.
+        self._pc = ["%.15g" if b == 8 else "%.7g" for b in self.bytes]
+        self._pack = struct.Struct(f"={len(self.names)}d").pack
+        self._bits = None
+        self._text = None
         self.flush_every = flush_every
         self._n = 0
         stamp = time.strftime("%a_%b_%d_%H:%M:%S_%Y", time.gmtime(open_time_unix))
@@ -68,14 +77,34 @@ class DbaWriter:
     def write_row(self, values) -> None:
         values = tuple(values)
         try:
+            bits = np.frombuffer(self._pack(*values), np.int64)
+        except (struct.error, TypeError, OverflowError):
+            self._bits = self._text = None
+            self._write_row_whole(values)
+        else:
+            text, pc = self._text, self._pc
+            if text is None:
+                text = self._text = [pc[i] % v for i, v in enumerate(values)]
+                for i, v in enumerate(values):
+                    if v != v:
+                        text[i] = "NaN"
+            else:
+                for i in (bits != self._bits).nonzero()[0].tolist():
+                    v = values[i]
+                    text[i] = pc[i] % v if v == v else "NaN"
+            self._bits = bits
+            self._f.write(" ".join(text) + " \n")
+        self._n += 1
+        if self._n % self.flush_every == 0:
+            self._f.flush()
+
+    def _write_row_whole(self, values) -> None:
+        try:
             line = self._row_fmt % values
         except TypeError:       # None, a non-number or a short row: the per-value path
             self._write_row_slow(values)
         else:
             self._f.write(line.replace("nan", "NaN") if "nan" in line else line)
-        self._n += 1
-        if self._n % self.flush_every == 0:
-            self._f.flush()
 
     def _write_row_slow(self, values) -> None:
         parts = []
