@@ -172,6 +172,16 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
     # A list of Python floats inside, an array out: the same IEEE arithmetic as on the array's
     # items, without numpy scalar overhead on every read and write (~50 of them per step).
     s = s.tolist()
+    nav_step(cfg, s, t, depth_m, pitch_rad, heading_mag_rad, gps_valid, gps_x, gps_y,
+             thruster_on, true_current_ne)
+    return np.array(s)
+
+
+def nav_step(cfg: NavConfig, s: list, t: float, depth_m: float, pitch_rad: float,
+             heading_mag_rad: float, gps_valid: bool, gps_x: float, gps_y: float,
+             thruster_on: bool = False, true_current_ne=None) -> None:
+    """:func:`nav_advance` on a list of Python floats, in place (for callers that keep the
+    state as a list: no array round trip per step)."""
     below = depth_m > cfg.dive_depth_m
     state = s[N_DR_STATE]
 
@@ -262,7 +272,6 @@ def nav_advance(cfg: NavConfig, s: np.ndarray, t: float, depth_m: float, pitch_r
         if state == AWAIT_POSTFIX and t - s[N_T_FIX] >= s[N_DR_FIX_TIME]:
             state = _finalize(cfg, s, t)
     s[N_DR_STATE] = state
-    return np.array(s)
 
 
 def _estimate(cfg: NavConfig, s, err_x, err_y):

@@ -54,6 +54,12 @@ DEFAULT_DENSITY_KG_M3 = 1025.0
 _INVERSE = TransformDirection.INVERSE
 
 
+def _floats(s) -> list:
+    """A new list of Python floats (numpy scalars would carry their overhead into every
+    operation of a job's step; the arithmetic is the same IEEE either way)."""
+    return s.tolist() if type(s) is np.ndarray else list(s)
+
+
 def _given(v):
     """None for a value that is not given (NaN marks it in a vector port)."""
     return None if v != v else v
@@ -110,11 +116,12 @@ class GpsModel:
     def initial(self, depth_m: float = 0.0, t: float = 0.0) -> np.ndarray:
         return S.gps_initial_state(depth_m, t)
 
-    def advance(self, s, t: float, x) -> np.ndarray:
-        s, due = S.gps_advance(self.cfg, s, t, x[2])
-        if due:
+    def advance(self, s, t: float, x) -> list:
+        """The state at t (a new list of Python floats) from ``s`` (a list or an array)."""
+        s = _floats(s)
+        if S.gps_step(self.cfg, s, t, x[2]):
             k = S.sample_index(t, self.cfg.check_period_s)
-            s = S.gps_take_fix(self.cfg, s, t, x[0], x[1], self._noise.normals(k), self.frame)
+            S.gps_take_fix(self.cfg, s, t, x[0], x[1], self._noise.normals(k), self.frame)
         return s
 
     @staticmethod
@@ -138,13 +145,16 @@ class DeadReckoningModel:
                                    water_vxy=self.water0)
 
     def advance(self, s, t: float, depth_m: float, pitch_rad: float, heading_mag_rad: float,
-                gps_state, thruster_w: float, current_ned=None) -> np.ndarray:
+                gps_state, thruster_w: float, current_ned=None) -> list:
+        """The state at t (a new list of Python floats) from ``s`` (a list or an array)."""
         valid = gps_state[S.G_VALID] > 0.5
         gx = gy = math.nan
         if valid:
             gx, gy = N.lmc_from_ne(gps_state[S.G_LAST_N], gps_state[S.G_LAST_E], self.mag_var)
-        return N.nav_advance(self.cfg, s, t, depth_m, pitch_rad, heading_mag_rad, valid, gx,
-                             gy, thruster_w > THRUSTER_ON_W, current_ned)
+        s = _floats(s)
+        N.nav_step(self.cfg, s, t, depth_m, pitch_rad, heading_mag_rad, valid, gx, gy,
+                   thruster_w > THRUSTER_ON_W, current_ned)
+        return s
 
     def latlon(self, frame: LocalFrame, x_lmc: float, y_lmc: float):
         """LMC -> (lat, lon) in degrees."""
@@ -169,11 +179,13 @@ class EnergyModel:
                                       t)
 
     def advance(self, s, t: float, depth_m: float, act, density_kg_m3: float | None
-                ) -> np.ndarray:
+                ) -> list:
+        """The state at t (a new list of Python floats) from ``s`` (a list or an array)."""
         rho = DEFAULT_DENSITY_KG_M3 if density_kg_m3 is None else density_kg_m3
-        return S.energy_advance(self.cfg, s, t, act[L.A_BALLAST_M3], act[L.A_BATTERY_M],
-                                act[L.A_FIN_RAD], rho * self.g * max(depth_m, 0.0),
-                                act[L.A_POWER_W])
+        s = _floats(s)
+        S.energy_step(self.cfg, s, t, act[L.A_BALLAST_M3], act[L.A_BATTERY_M],
+                      act[L.A_FIN_RAD], rho * self.g * max(depth_m, 0.0), act[L.A_POWER_W])
+        return s
 
     def battery(self, s) -> list:
         ah = s[S.E_CHARGE_AH]
@@ -271,6 +283,8 @@ class NavigationSuiteModel:
         return out
 
     def _split(self, xd):
+        # one conversion of the stored state to Python floats; the jobs advance list slices
+        xd = xd.tolist() if type(xd) is np.ndarray else xd
         return (xd[self.gps_slice], xd[self.nav_slice],
                 xd[self.energy_slice] if self.energy is not None else None)
 
@@ -287,7 +301,8 @@ class NavigationSuiteModel:
         return np.concatenate(parts)
 
     def advance(self, xd, t: float, x, act, water=None) -> Tick:
-        """Everything at time t from the stored flat state ``xd`` (lists of floats in)."""
+        """Everything at time t from the stored flat state ``xd`` (an array or a list; the
+        other inputs lists of floats). The tick's gps, nav, energy and state are lists."""
         rho = cur = None
         if water is not None:
             rho = _given(water[L.W_DENSITY_KG_M3])
@@ -297,14 +312,14 @@ class NavigationSuiteModel:
         p = self.pressure.measure(t, x[2], rho)
         att = self.attitude.measure(t, x)
         hdg = self.compass.measure(t, x[5])
-        gps = self.gps.advance(s_gps, t, x).tolist()    # Python floats for the reads below
+        gps = self.gps.advance(s_gps, t, x)
         nav = self.dr.advance(s_nav, t, p[1], att[A_PITCH], hdg, gps, act[L.A_POWER_W], cur)
-        parts = [gps, nav]
+        state = gps + nav
         en = None
         if self.energy is not None:
             en = self.energy.advance(s_en, t, x[2], act, rho)
-            parts.append(en)
-        return Tick(t, p, att, hdg, gps, nav, en, np.concatenate(parts), x, act)
+            state += en
+        return Tick(t, p, att, hdg, gps, nav, en, state, x, act)
 
     def battery(self, tick: Tick):
         return self.energy.battery(tick.energy) if self.energy is not None else None

@@ -395,6 +395,12 @@ def gps_advance(cfg: GpsConfig, s: np.ndarray, t: float, depth_m: float):
     (Drake evaluates the output before and after the discrete update at the same time).
     """
     s = s.tolist()          # Python floats inside (see navigation.nav_advance)
+    fix_due = gps_step(cfg, s, t, depth_m)
+    return np.array(s), fix_due
+
+
+def gps_step(cfg: GpsConfig, s: list, t: float, depth_m: float) -> bool:
+    """:func:`gps_advance` on a list of Python floats, in place; returns fix_due."""
     t_prev, d_prev = s[G_T_PREV], s[G_DEPTH_PREV]
     up = depth_m <= cfg.max_depth_m
     if not up:
@@ -410,7 +416,7 @@ def gps_advance(cfg: GpsConfig, s: np.ndarray, t: float, depth_m: float):
     s[G_T_PREV], s[G_DEPTH_PREV] = t, depth_m
     fix_due = bool(up and t >= s[G_SURFACE_SINCE] + s[G_TTFF] - 1e-9)
     s[G_VALID] = 1.0 if fix_due else 0.0
-    return np.array(s), fix_due
+    return fix_due
 
 
 def gps_take_fix(cfg: GpsConfig, s: np.ndarray, t: float, north: float, east: float,
@@ -533,9 +539,16 @@ def energy_advance(cfg: EnergyConfig, s: np.ndarray, t: float, ballast_m3: float
     thruster and hotel loads are powers held over the sample interval.
     """
     s = s.tolist()          # Python floats inside (see navigation.nav_advance)
+    energy_step(cfg, s, t, ballast_m3, battery_m, fin_rad, ambient_pa, thruster_w)
+    return np.array(s)
+
+
+def energy_step(cfg: EnergyConfig, s: list, t: float, ballast_m3: float, battery_m: float,
+                fin_rad: float, ambient_pa: float, thruster_w: float) -> None:
+    """:func:`energy_advance` on a list of Python floats, in place."""
     dt = t - s[E_T_PREV]
     if dt <= 0.0:
-        return np.array(s)
+        return
     dv = ballast_m3 - s[E_BALLAST_PREV]
     e = abs(dv) * cfg.pump_energy_per_m3_j
     if dv < 0.0:
@@ -549,7 +562,6 @@ def energy_advance(cfg: EnergyConfig, s: np.ndarray, t: float, ballast_m3: float
     s[E_POWER_W] = e / dt
     s[E_T_PREV], s[E_BALLAST_PREV], s[E_BATTERY_PREV], s[E_FIN_PREV] = \
         t, ballast_m3, battery_m, fin_rad
-    return np.array(s)
 
 
 def battery_voltage(cfg: EnergyConfig, charge_used_ah: float, power_w: float) -> float:
