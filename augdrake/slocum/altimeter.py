@@ -29,6 +29,10 @@ from __future__ import annotations
 
 import math
 
+# the behavior classes, not the engine (which imports this module): no import per call
+from .behaviors import DriftAtDepth, Yo
+from .behaviors.base import ACTIVE, DS_DIVING
+
 # User settings the rule reads, with their masterdata defaults (twr_r10.5 masterdata,
 # "compute_altitude_stuff()", "compute_alt_measure_delay()" and "altimeter.c" sections). A
 # mission, autoexec or put overrides them like any sensor.
@@ -81,7 +85,6 @@ def _need(eng):
     rejected when not diving (status 2), except drift_at_depth, which pings at its own
     ``alt_time`` while it transits and hovers (masterdata drift_at_depth: ``target_altitude``
     "<=0 disables", ``alt_time`` "time spacing for altimeter pings")."""
-    from .engine import ACTIVE, DS_DIVING, DriftAtDepth, Yo
     diving = eng.cc_mode.get("depth_state") == DS_DIVING
     for b in eng.behaviors:
         if b.state != ACTIVE:

@@ -40,7 +40,8 @@ from .behaviors.base import (ABORT_NAMES, ACTIVE, COMPLETE, DS_CLIMBING, DS_DIVI
                              MS_ABORT_STACK_IS_IDLE, MS_ABORT_STALLED, MS_ABORT_UNDERVOLTS,
                              MS_ABORT_USER_INTERRUPT, MS_ABORT_VACUUM, MS_ABORT_WPT_TOOFAR,
                              MS_COMPLETED_NORMALLY, MS_IN_PROGRESS, STATE_NAMES, TWO_PI,
-                             UNINITIATED, WAITING, _CONTAINERS, _Static, clip, wrap_2pi, wrap_pi)
+                             UNINITIATED, WAITING, _CONTAINER_TYPES, _CONTAINERS, _Static, clip,
+                             wrap_2pi, wrap_pi)
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
 
 DEFAULT_EPOCH = 1767225600.0       # 2026-01-01T00:00:00Z: m_present_time at t = 0
@@ -234,9 +235,7 @@ class SlocumEngine:
     def _own(self) -> None:
         """Before the first change after a copy: make the containers this engine's own."""
         d = self.__dict__
-        for k, v in d.items():
-            if type(v) in _CONTAINERS:
-                d[k] = v.copy()
+        d.update({k: v.copy() for k, v in d.items() if type(v) in _CONTAINER_TYPES})
         d["behaviors"] = [b.copy() for b in self.behaviors]
         if self.seq is not None:
             d["seq"] = copy.copy(self.seq)
