@@ -210,8 +210,9 @@ class _Run:
         self.last_logged = t
         # Two reads per row, the plant's 16 states straight from its context and the water
         # vector, and every other column computed here with the plant's own formulas (the same
-        # float operations, so the same bits): a port evaluation costs ~1 us of binding, ~6 us
-        # with a Python calc, and the row used to take eleven (65 -> 11 us per row).
+        # float operations, so the same bits; tests/core/test_trajectory_row.py): a port
+        # evaluation costs ~1 us of binding, ~6 us with a Python calc, and the row used to take
+        # eleven (measured ~65 -> ~8 us per row).
         for write, cp, water_in, thrust_at in self._logged:
             x = cp.get_continuous_state_vector().CopyToVector().tolist()
             water = water_in.Eval(cp).tolist()
