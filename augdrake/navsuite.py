@@ -330,38 +330,35 @@ class NavigationSuiteModel:
         p, a, g, nav, x, act = tick.pressure, tick.attitude, tick.gps, tick.nav, tick.x, tick.act
         alt = altitude if altitude is not None else (math.nan, 0.0)
         bat = self.battery(tick) or (math.nan,) * BATTERY_SIZE
-        v = [math.nan] * ST.STATUS_SIZE    # one SetFromVector: cheaper than numpy item writes
-        v[ST.S_DEPTH_M] = p[1]
-        v[ST.S_PRESSURE_PA] = p[0]
-        v[ST.S_ALTITUDE_M] = alt[0]
-        v[ST.S_ALTITUDE_VALID] = alt[1]
-        v[ST.S_ROLL_RAD] = a[A_ROLL]
-        v[ST.S_PITCH_RAD] = a[A_PITCH]
-        v[ST.S_HEADING_RAD] = a[A_HEADING]
-        v[ST.S_MAGNETIC_HEADING_RAD] = tick.heading
-        v[ST.S_ROLL_RATE_RAD_S] = a[A_P]
-        v[ST.S_PITCH_RATE_RAD_S] = a[A_Q]
-        v[ST.S_YAW_RATE_RAD_S] = a[A_R]
-        v[ST.S_DEPTH_RATE_M_S] = nav[N.N_DEPTH_RATE]
-        v[ST.S_SPEED_M_S] = nav[N.N_SPEED]
-        v[ST.S_GPS_LAT_DEG] = g[S.G_LAST_LAT]
-        v[ST.S_GPS_LON_DEG] = g[S.G_LAST_LON]
-        v[ST.S_GPS_VALID] = g[S.G_VALID]
-        v[ST.S_GPS_FIX_TIME_S] = g[S.G_LAST_TIME]
-        v[ST.S_WATER_VX_M_S] = nav[N.N_WATER_VX]
-        v[ST.S_WATER_VY_M_S] = nav[N.N_WATER_VY]
-        (v[ST.S_TRUE_LAT_DEG], v[ST.S_TRUE_LON_DEG], v[ST.S_DR_LAT_DEG],
-         v[ST.S_DR_LON_DEG]) = self.latlons(x[0], x[1], nav[N.N_X_LMC], nav[N.N_Y_LMC])
-        v[ST.S_FIN_ANGLE_RAD] = act[L.A_FIN_RAD]
-        v[ST.S_BATTERY_POSITION_M] = act[L.A_BATTERY_M]
-        v[ST.S_BALLAST_VOLUME_M3] = act[L.A_BALLAST_M3]
-        v[ST.S_THRUSTER_POWER_W] = drawn_power_w(act[L.A_POWER_W])
-        v[ST.S_VERTICAL_SPEED_M_S] = vertical_speed_up(x)
-        v[ST.S_SPEED_THROUGH_WATER_M_S] = speed_through_water \
-            if speed_through_water is not None else math.nan
-        v[ST.S_BATTERY_VOLTAGE_V] = bat[B_VOLTAGE]
-        v[ST.S_COULOMB_AMPHR_TOTAL] = bat[B_AMPHR]
-        v[ST.S_BATTERY_REMAINING_AH] = bat[B_REMAINING_AH]
-        v[ST.S_X_LMC_M] = nav[N.N_X_LMC]
-        v[ST.S_Y_LMC_M] = nav[N.N_Y_LMC]
-        return v
+        x_lmc, y_lmc = nav[_N_X_LMC], nav[_N_Y_LMC]
+        lat_t, lon_t, lat_d, lon_d = self.latlons(x[0], x[1], x_lmc, y_lmc)
+        # one list display in the layout order (_STATUS_ORDER): no indexed store per field
+        return [
+            p[1], p[0], alt[0], alt[1], a[A_ROLL], a[A_PITCH], a[A_HEADING], tick.heading,
+            a[A_P], a[A_Q], a[A_R], nav[_N_DEPTH_RATE], nav[_N_SPEED], lat_d, lon_d,
+            g[_G_LAST_LAT], g[_G_LAST_LON], g[_G_VALID], g[_G_LAST_TIME], nav[_N_WATER_VX],
+            nav[_N_WATER_VY], lat_t, lon_t, act[_A_FIN_RAD], act[_A_BATTERY_M],
+            act[_A_BALLAST_M3], drawn_power_w(act[_A_POWER_W]), vertical_speed_up(x),
+            speed_through_water if speed_through_water is not None else math.nan,
+            bat[B_VOLTAGE], bat[B_AMPHR], bat[B_REMAINING_AH], x_lmc, y_lmc]
+
+
+# The fields NavigationSuiteModel.status lists, in its order: must be the glider_status layout.
+_STATUS_ORDER = (
+    "depth_m", "pressure_pa", "altitude_m", "altitude_valid", "roll_rad", "pitch_rad",
+    "heading_rad", "magnetic_heading_rad", "roll_rate_rad_s", "pitch_rate_rad_s",
+    "yaw_rate_rad_s", "depth_rate_m_s", "speed_m_s", "dr_lat_deg", "dr_lon_deg", "gps_lat_deg",
+    "gps_lon_deg", "gps_valid", "gps_fix_time_s", "water_vx_m_s", "water_vy_m_s",
+    "true_lat_deg", "true_lon_deg", "fin_angle_rad", "battery_position_m", "ballast_volume_m3",
+    "thruster_power_w", "vertical_speed_m_s", "speed_through_water_m_s", "battery_voltage_v",
+    "coulomb_amphr_total", "battery_remaining_ah", "x_lmc_m", "y_lmc_m")
+if _STATUS_ORDER != ST.STATUS_NAMES:
+    raise ImportError("NavigationSuiteModel.status lists the glider_status fields in another "
+                      "order than augdrake/status.py: update both")
+# module constants for the per-tick reads (a global, not a global and an attribute)
+_N_X_LMC, _N_Y_LMC, _N_DEPTH_RATE, _N_SPEED, _N_WATER_VX, _N_WATER_VY = (
+    N.N_X_LMC, N.N_Y_LMC, N.N_DEPTH_RATE, N.N_SPEED, N.N_WATER_VX, N.N_WATER_VY)
+_G_LAST_LAT, _G_LAST_LON, _G_VALID, _G_LAST_TIME = (
+    S.G_LAST_LAT, S.G_LAST_LON, S.G_VALID, S.G_LAST_TIME)
+_A_FIN_RAD, _A_BATTERY_M, _A_BALLAST_M3, _A_POWER_W = (
+    L.A_FIN_RAD, L.A_BATTERY_M, L.A_BALLAST_M3, L.A_POWER_W)

@@ -67,6 +67,7 @@ def _splitmix64(x: int) -> int:
 
 
 _U64 = np.uint64
+_sqrt, _log, _cos, _sin = math.sqrt, math.log, math.cos, math.sin
 
 
 def _splitmix64_u64(x: np.ndarray) -> np.ndarray:
@@ -93,7 +94,7 @@ class NoiseStream:
     """
 
     BLOCK = 256
-    __slots__ = ("seed", "stream", "n", "_key", "_k", "_z", "_k0", "_u")
+    __slots__ = ("seed", "stream", "n", "_key", "_k", "_z", "_k0", "_u1", "_u2")
 
     def __init__(self, seed: int, stream: int, n: int):
         if seed < 0:
@@ -104,28 +105,37 @@ class NoiseStream:
         self._k = None
         self._z = None
         self._k0 = None                 # first sample index of the precomputed block
-        self._u = None                  # per sample of the block: [u1, u2] per pair
+        self._u1 = None                 # per sample of the block: the u1 of each pair
+        self._u2 = None                 # and the u2
 
     def normals(self, k: int) -> tuple:
-        if k != self._k:
-            j = k - self._k0 if self._k0 is not None else -1
-            if 0 <= j < self.BLOCK:
-                pairs = self._u[j]
-            elif self._k is not None and k == self._k + 1 and 0 <= k < 2 ** 63 - self.BLOCK:
-                self._uniform_block(k)
-                pairs = self._u[0]
-            else:                       # random access: one sample, no block
-                self._k = k
-                self._z = self._normals_one(k)
-                return self._z
-            z = []
-            for u1, u2 in pairs:
-                r = math.sqrt(-2.0 * math.log(u1))
-                z.append(r * math.cos(TWO_PI * u2))
-                z.append(r * math.sin(TWO_PI * u2))
-            self._z = tuple(z[:self.n])
+        if k == self._k:
+            return self._z
+        j = k - self._k0 if self._k0 is not None else -1
+        if 0 <= j < self.BLOCK:
+            u1s, u2s = self._u1[j], self._u2[j]
+        elif self._k is not None and k == self._k + 1 and 0 <= k < 2 ** 63 - self.BLOCK:
+            self._uniform_block(k)
+            u1s, u2s = self._u1[0], self._u2[0]
+        else:                           # random access: one sample, no block
             self._k = k
-        return self._z
+            self._z = self._normals_one(k)
+            return self._z
+        # Box-Muller as in _normals_one (same operations on the same numbers); a single
+        # normal does not compute the sine it would drop
+        if self.n == 1:
+            z = (_sqrt(-2.0 * _log(u1s[0])) * _cos(TWO_PI * u2s[0]),)
+        else:
+            zl = []
+            for u1, u2 in zip(u1s, u2s):
+                r = _sqrt(-2.0 * _log(u1))
+                a = TWO_PI * u2
+                zl.append(r * _cos(a))
+                zl.append(r * _sin(a))
+            z = tuple(zl[:self.n])
+        self._z = z
+        self._k = k
+        return z
 
     def _uniform_block(self, k0: int) -> None:
         m = (self.n + 1) // 2
@@ -134,7 +144,7 @@ class NoiseStream:
         h = _splitmix64_u64(base[:, None] + np.arange(2 * m, dtype=np.uint64)[None, :])
         u1 = ((h[:, 0::2] >> _U64(11)) + _U64(1)).astype(np.float64) * 2.0 ** -53   # exact
         u2 = (h[:, 1::2] >> _U64(11)).astype(np.float64) * 2.0 ** -53
-        self._u = np.stack([u1, u2], axis=-1).tolist()
+        self._u1, self._u2 = u1.tolist(), u2.tolist()
         self._k0 = k0
 
     def _normals_one(self, k: int) -> tuple:
