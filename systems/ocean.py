@@ -174,9 +174,10 @@ class VehicleOcean(LeafSystem):
         from augdrake.systems.bathymetry import seafloor_depth_ahead
 
         def update(context, discrete_state):
-            v = discrete_state.get_mutable_vector(self._xd)
+            # the update starts from the held values: write the refreshed fields in place
+            # (a numpy view of the group), no copy of the vector and no SetFromVector
+            xd = discrete_state.get_mutable_value(self._xd)
             x = self._in.Eval(context)
-            xd = np.array(v.get_value())
             t, (n, e, d) = context.get_time(), x[:3].tolist()
             if current:
                 xd[W_CURRENT_NED] = self.source.velocity_ned(t, n, e, d)
@@ -184,7 +185,6 @@ class VehicleOcean(LeafSystem):
                 xd[W_DENSITY_KG_M3] = self.water.density(t, n, e, d)
             if floor:
                 xd[W_SEAFLOOR_DEPTH_M] = seafloor_depth_ahead(self.dem, x, self.seafloor_period)
-            v.SetFromVector(xd)
         return update
 
     # -- the fields at the vehicle -------------------------------------------------------------
