@@ -46,8 +46,8 @@ SCENARIOS = {
     "f": "f_shelf_kinematic.yaml",
     "g": "g_shelf_dynamic.yaml",
 }
-# x real time (d: per glider-run); (f), (g): issue 24's targets
-TARGETS = {"a": 10_000, "b": 1_000, "c": 30_000, "d": 1_000, "f": 8_000, "g": 5_000}
+# x real time (d: glider-runs aggregate), issue 24's targets ((b): issue 8's)
+TARGETS = {"a": 8_000, "b": 1_000, "c": 15_000, "d": 2_500, "f": 8_000, "g": 5_000}
 
 
 def _rss_mb() -> float:
