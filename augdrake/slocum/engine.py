@@ -892,10 +892,20 @@ def sensors_from_status(status) -> dict[str, float]:
     """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
     # one conversion to Python floats, then plain list reads (numpy item reads cost ~5x more)
     g = status.tolist() if hasattr(status, "tolist") else [float(v) for v in status]
-
-    def latlon(v):
-        return INVALID_LATLON if v != v else deg_to_ddmm(v)
-
+    # the six positions: NaN (no position) is the glider's invalid-position sentinel (written
+    # out, not a nested function: that was built and called six times a cycle)
+    v = g[_S_DR_LAT]
+    dr_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_DR_LON]
+    dr_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_GPS_LAT]
+    gps_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_GPS_LON]
+    gps_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_TRUE_LAT]
+    true_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_TRUE_LON]
+    true_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
     alt = g[_S_ALT]
     alt_ok = g[_S_ALT_VALID] > 0.5 and alt == alt
     gps_ok = g[_S_GPS_VALID] > 0.5 and g[_S_GPS_LAT] == g[_S_GPS_LAT]
@@ -911,10 +921,10 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_hdg_rate": g[_S_YAW_RATE],
         "m_depth_rate": g[_S_DEPTH_RATE],
         "m_speed": g[_S_SPEED],
-        "m_lat": latlon(g[_S_DR_LAT]),
-        "m_lon": latlon(g[_S_DR_LON]),
-        "m_gps_lat": latlon(g[_S_GPS_LAT]),
-        "m_gps_lon": latlon(g[_S_GPS_LON]),
+        "m_lat": dr_lat,
+        "m_lon": dr_lon,
+        "m_gps_lat": gps_lat,
+        "m_gps_lon": gps_lon,
         "m_gps_status": 0.0 if gps_ok else 1.0,
         "m_water_vx": g[_S_WATER_VX],
         "m_water_vy": g[_S_WATER_VY],
@@ -923,8 +933,8 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_de_oil_vol": pumped,
         "m_ballast_pumped": pumped,
         "m_thruster_power": g[_S_THRUSTER_W],
-        "xs_true_lat": latlon(g[_S_TRUE_LAT]),
-        "xs_true_lon": latlon(g[_S_TRUE_LON]),
+        "xs_true_lat": true_lat,
+        "xs_true_lon": true_lon,
     }
 
 
