@@ -14,6 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 from pyproj import Geod, Transformer
+from pyproj.enums import TransformDirection
 
 WGS84 = Geod(ellps="WGS84")
 
@@ -40,7 +41,7 @@ class LocalFrame:
     def to_latlon(self, north, east):
         """(north, east) in metres -> (lat, lon) in degrees."""
         lon, lat = self._tf.transform(np.asarray(east, float), np.asarray(north, float),
-                                      direction="INVERSE")
+                                      direction=TransformDirection.INVERSE)
         return lat, lon
 
 

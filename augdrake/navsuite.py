@@ -208,13 +208,16 @@ class LatLons:
 
     def __init__(self, frame: LocalFrame, mag_var_rad: float):
         self.frame, self.mag_var = frame, float(mag_var_rad)
+        # navigation.ne_from_lmc's rotation, its cosine and sine taken once
+        self._c, self._s = math.cos(self.mag_var), math.sin(self.mag_var)
         self._key = None
         self._ll = (math.nan,) * 4
 
     def __call__(self, n_true, e_true, x_lmc, y_lmc):
         key = (n_true, e_true, x_lmc, y_lmc)
         if key != self._key:
-            n_dr, e_dr = N.ne_from_lmc(x_lmc, y_lmc, self.mag_var)
+            c, s = self._c, self._s
+            n_dr, e_dr = x_lmc * s + y_lmc * c, x_lmc * c - y_lmc * s
             tf = self.frame._tf
             lon_t, lat_t = tf.transform(float(e_true), float(n_true), direction=_INVERSE)
             lon_d, lat_d = tf.transform(float(e_dr), float(n_dr), direction=_INVERSE)

@@ -23,6 +23,8 @@ import copy
 import math
 from dataclasses import dataclass
 
+from pyproj.enums import TransformDirection
+
 from ..geo import LocalFrame, utm_to_latlon
 from ..status import STATUS_INDEX as SI
 from . import altimeter
@@ -43,6 +45,9 @@ from .behaviors.base import (ABORT_NAMES, ACTIVE, COMPLETE, DS_CLIMBING, DS_DIVI
                              UNINITIATED, WAITING, _CONTAINER_TYPES, _CONTAINERS, _Static, clip,
                              wrap_2pi, wrap_pi)
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
+
+# pyproj's enum, not the string it would parse on every call
+_INVERSE = TransformDirection.INVERSE
 
 DEFAULT_EPOCH = 1767225600.0       # 2026-01-01T00:00:00Z: m_present_time at t = 0
 
@@ -315,13 +320,13 @@ class SlocumEngine:
     # ---------------------------------------------------------------- geodesy
     def latlon_to_lmc(self, lat: float, lon: float) -> tuple[float, float]:
         n, e = self.frame._tf.transform(lon, lat)[::-1]
-        d = self._magvar
-        return e * math.cos(d) + n * math.sin(d), -e * math.sin(d) + n * math.cos(d)
+        c, s = math.cos(self._magvar), math.sin(self._magvar)
+        return e * c + n * s, -e * s + n * c
 
     def lmc_to_latlon(self, x: float, y: float) -> tuple[float, float]:
-        d = self._magvar
-        e, n = x * math.cos(d) - y * math.sin(d), x * math.sin(d) + y * math.cos(d)
-        lon, lat = self.frame._tf.transform(e, n, direction="INVERSE")
+        c, s = math.cos(self._magvar), math.sin(self._magvar)
+        e, n = x * c - y * s, x * s + y * c
+        lon, lat = self.frame._tf.transform(e, n, direction=_INVERSE)
         return lat, lon
 
     def waypoint_lmc(self, w) -> tuple[float, float]:
