@@ -23,6 +23,8 @@ import copy
 import math
 from dataclasses import dataclass
 
+from pyproj.enums import TransformDirection
+
 from ..geo import LocalFrame, utm_to_latlon
 from ..status import STATUS_INDEX as SI
 from . import altimeter
@@ -43,6 +45,9 @@ from .behaviors.base import (ABORT_NAMES, ACTIVE, COMPLETE, DS_CLIMBING, DS_DIVI
                              UNINITIATED, WAITING, _CONTAINER_TYPES, _CONTAINERS, _Static, clip,
                              wrap_2pi, wrap_pi)
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
+
+# pyproj's enum, not the string it would parse on every call
+_INVERSE = TransformDirection.INVERSE
 
 DEFAULT_EPOCH = 1767225600.0       # 2026-01-01T00:00:00Z: m_present_time at t = 0
 
@@ -315,13 +320,13 @@ class SlocumEngine:
     # ---------------------------------------------------------------- geodesy
     def latlon_to_lmc(self, lat: float, lon: float) -> tuple[float, float]:
         n, e = self.frame._tf.transform(lon, lat)[::-1]
-        d = self._magvar
-        return e * math.cos(d) + n * math.sin(d), -e * math.sin(d) + n * math.cos(d)
+        c, s = math.cos(self._magvar), math.sin(self._magvar)
+        return e * c + n * s, -e * s + n * c
 
     def lmc_to_latlon(self, x: float, y: float) -> tuple[float, float]:
-        d = self._magvar
-        e, n = x * math.cos(d) - y * math.sin(d), x * math.sin(d) + y * math.cos(d)
-        lon, lat = self.frame._tf.transform(e, n, direction="INVERSE")
+        c, s = math.cos(self._magvar), math.sin(self._magvar)
+        e, n = x * c - y * s, x * s + y * c
+        lon, lat = self.frame._tf.transform(e, n, direction=_INVERSE)
         return lat, lon
 
     def waypoint_lmc(self, w) -> tuple[float, float]:
@@ -892,10 +897,20 @@ def sensors_from_status(status) -> dict[str, float]:
     """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
     # one conversion to Python floats, then plain list reads (numpy item reads cost ~5x more)
     g = status.tolist() if hasattr(status, "tolist") else [float(v) for v in status]
-
-    def latlon(v):
-        return INVALID_LATLON if v != v else deg_to_ddmm(v)
-
+    # the six positions: NaN (no position) is the glider's invalid-position sentinel (written
+    # out, not a nested function: that was built and called six times a cycle)
+    v = g[_S_DR_LAT]
+    dr_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_DR_LON]
+    dr_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_GPS_LAT]
+    gps_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_GPS_LON]
+    gps_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_TRUE_LAT]
+    true_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    v = g[_S_TRUE_LON]
+    true_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
     alt = g[_S_ALT]
     alt_ok = g[_S_ALT_VALID] > 0.5 and alt == alt
     gps_ok = g[_S_GPS_VALID] > 0.5 and g[_S_GPS_LAT] == g[_S_GPS_LAT]
@@ -911,10 +926,10 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_hdg_rate": g[_S_YAW_RATE],
         "m_depth_rate": g[_S_DEPTH_RATE],
         "m_speed": g[_S_SPEED],
-        "m_lat": latlon(g[_S_DR_LAT]),
-        "m_lon": latlon(g[_S_DR_LON]),
-        "m_gps_lat": latlon(g[_S_GPS_LAT]),
-        "m_gps_lon": latlon(g[_S_GPS_LON]),
+        "m_lat": dr_lat,
+        "m_lon": dr_lon,
+        "m_gps_lat": gps_lat,
+        "m_gps_lon": gps_lon,
         "m_gps_status": 0.0 if gps_ok else 1.0,
         "m_water_vx": g[_S_WATER_VX],
         "m_water_vy": g[_S_WATER_VY],
@@ -923,8 +938,8 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_de_oil_vol": pumped,
         "m_ballast_pumped": pumped,
         "m_thruster_power": g[_S_THRUSTER_W],
-        "xs_true_lat": latlon(g[_S_TRUE_LAT]),
-        "xs_true_lon": latlon(g[_S_TRUE_LON]),
+        "xs_true_lat": true_lat,
+        "xs_true_lon": true_lon,
     }
 
 
