@@ -11,6 +11,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def _save(fig, path: Path):
+    """Lay the figure out (tight_layout), write it, close it."""
+    fig.tight_layout()
+    # tight_layout leaves a placeholder layout engine behind, and with any engine set savefig
+    # draws the whole figure once more (without rendering) before the real draw: ~40 % of a
+    # figure's time (measured) for the same pixels. No engine: the one draw that renders.
+    fig.set_layout_engine(None)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def verification_case_figure(case_id, t, x, summary, reference, path: Path):
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     pitch = np.degrees(x[:, 4])
@@ -31,9 +42,7 @@ def verification_case_figure(case_id, t, x, summary, reference, path: Path):
     axes[0].set_title(f"Verification case {case_id}")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra=None):
@@ -55,9 +64,7 @@ def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time (min)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title="",
@@ -115,9 +122,7 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=8)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def soundings_figure(d: dict, path: Path, *, residual=None, title="", max_points: int = 200_000):
@@ -146,6 +151,4 @@ def soundings_figure(d: dict, path: Path, *, residual=None, title="", max_points
         ax.set_xlabel("sounding depth - DEM depth (m)")
         ax.set_ylabel("soundings")
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
