@@ -56,7 +56,6 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
-from pydrake.systems.sensors import CameraInfo
 
 from augdrake.config import check
 from augdrake.environment import raycast
@@ -138,12 +137,26 @@ class _DepthBeams:
         self.max_off_axis = float(np.arccos(1.0 / self.scale.max()))
         near = max(0.05, 0.5 * min_range / self.scale.max())
         far_depth = max_range * 1.05
-        core = RenderCameraCore(renderer, CameraInfo(W, H, fx, fy, W / 2.0, H / 2.0),
-                                ClippingRange(near * 0.9, far_depth * 1.01), RigidTransform())
-        self.camera = DepthRenderCamera(core, DepthRange(near, far_depth))
+        # The ranges are checked here, at build time; the camera itself is made on the first
+        # rendered ping: a ray-cast sensor never renders, and CameraInfo's module
+        # (pydrake.systems.sensors, which loads pydrake.multibody) costs ~0.1 s to import.
+        self._camera_args = (renderer, (W, H, fx, fy, W / 2.0, H / 2.0),
+                             ClippingRange(near * 0.9, far_depth * 1.01),
+                             DepthRange(near, far_depth))
+        self._camera = None
         self.min_range = min_range
         self.max_range = max_range
         self._uv = (self.pixels[:, 1], self.pixels[:, 0])
+
+    @property
+    def camera(self) -> DepthRenderCamera:
+        if self._camera is None:
+            from pydrake.systems.sensors import CameraInfo
+            renderer, intrinsics, clipping, depth_range = self._camera_args
+            core = RenderCameraCore(renderer, CameraInfo(*intrinsics), clipping,
+                                    RigidTransform())
+            self._camera = DepthRenderCamera(core, depth_range)
+        return self._camera
 
     def ranges(self, query: QueryObject, X_WB: RigidTransform) -> np.ndarray:
         img = query.RenderDepthImage(self.camera, query.inspector().world_frame_id(),
@@ -663,7 +676,7 @@ def add_seafloor_camera(builder, scene_graph, vehicle_pose, cfg: SeafloorCameraC
     ``max_sensor_range_m`` given to ``add_bathymetry``: only chunks within that reach are
     registered, so a longer camera would see a cropped seafloor."""
     from pydrake.geometry import ColorRenderCamera
-    from pydrake.systems.sensors import RgbdSensor, RgbdSensorDiscrete
+    from pydrake.systems.sensors import CameraInfo, RgbdSensor, RgbdSensorDiscrete
     tilt = math.radians(cfg.tilt_forward_deg)
     R_BC = _frame_from_axis([math.sin(tilt), 0.0, math.cos(tilt)], [0.0, 1.0, 0.0])
     core = RenderCameraCore(renderer, CameraInfo(cfg.width, cfg.height,
