@@ -522,6 +522,27 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
     path = Path(path)
     f = str(path)
     text = read_input_text(path)
+    # The same table is read again at the end of a run (the track plot's current arrows): the
+    # parse (~50 ms for a year of a CO-OPS table) is kept per file and text, and its warning
+    # given again, so a second read is the first one's result at the cost of reading the file.
+    done = _EVENT_TABLES.get((f, text))
+    if done is not None:
+        events, disagree = done
+    else:
+        events, disagree = _parse_event_table(f, text)
+        if len(_EVENT_TABLES) >= 4:
+            _EVENT_TABLES.pop(next(iter(_EVENT_TABLES)))
+        _EVENT_TABLES[(f, text)] = events, disagree
+    if disagree:
+        warnings.warn(f"{f}: {len(disagree)} event speeds disagree in sign with their Event "
+                      f"(first at line {disagree[0]}); sign taken from Event", stacklevel=2)
+    return list(events)
+
+
+_EVENT_TABLES: dict = {}
+
+
+def _parse_event_table(f: str, text: str) -> tuple[list[TideEvent], list[int]]:
     rows = csv.reader(text.splitlines())
     header = None
     events: list[TideEvent] = []
@@ -586,10 +607,7 @@ def read_event_table(path: str | Path) -> list[TideEvent]:
         events.append(TideEvent(t, kind, v, ln))
     if header is None or not events:
         raise InputError("no events in table", file=f)
-    if disagree:
-        warnings.warn(f"{f}: {len(disagree)} event speeds disagree in sign with their Event "
-                      f"(first at line {disagree[0]}); sign taken from Event", stacklevel=2)
-    return events
+    return events, disagree
 
 
 class EventTide:

@@ -159,6 +159,16 @@ def test_parser_edge_cases_and_bad_files(tmp_path):
     with pytest.warns(UserWarning, match="disagree in sign"):
         ev = T.read_event_table(sign)
     assert ev[1].v == pytest.approx(0.40)
+    # read again (the parse is kept): the same events and the same warning
+    with pytest.warns(UserWarning, match="disagree in sign"):
+        again = T.read_event_table(sign)
+    assert [(e.t, e.kind, e.v, e.line) for e in again] == [(e.t, e.kind, e.v, e.line) for e in ev]
+    # a file rewritten under the same name is read anew
+    _write(tmp_path, "Date_Time (GMT), Event, Speed (cm/sec)\n2021-01-01 00:00, slack,-\n"
+                     "2021-01-01 03:00, flood,50\n", "sign.csv")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert T.read_event_table(sign)[1].v == pytest.approx(0.50)
 
 
 def test_normalised_event_table(tmp_path):
