@@ -7,23 +7,32 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+
+def _figure(figsize) -> Figure:
+    """A figure on its own Agg canvas. Not pyplot's: its figure manager and the garbage
+    collection ``plt.close`` runs cost ~35 ms a figure (measured), for the same pixels."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _save(fig, path: Path):
-    """Lay the figure out (tight_layout), write it, close it."""
+    """Lay the figure out (tight_layout) and write it."""
     fig.tight_layout()
     # tight_layout leaves a placeholder layout engine behind, and with any engine set savefig
     # draws the whole figure once more (without rendering) before the real draw: ~40 % of a
     # figure's time (measured) for the same pixels. No engine: the one draw that renders.
     fig.set_layout_engine(None)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def verification_case_figure(case_id, t, x, summary, reference, path: Path):
-    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    fig = _figure((7, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     pitch = np.degrees(x[:, 4])
     axes[0].plot(t, pitch, label="augdrake")
     axes[0].set_ylabel("pitch (deg, + nose up)")
@@ -48,7 +57,8 @@ def verification_case_figure(case_id, t, x, summary, reference, path: Path):
 def depth_profile_figure(t, depth, path: Path, *, title="", seafloor=None, extra=None):
     """Depth-time profile (and optional actuator/pitch panels from ``extra``: name -> series)."""
     n = 1 + len(extra or {})
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.6 * n + 1), sharex=True, squeeze=False)
+    fig = _figure((9, 2.6 * n + 1))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     axes = axes[:, 0]
     th = np.asarray(t) / 60.0
     axes[0].plot(th, depth, lw=1.2, label="depth")
@@ -71,7 +81,8 @@ def track_figure(tracks: dict, path: Path, *, dem=None, waypoints=None, title=""
                  currents=None):
     """Tracks (north/east) over the bathymetry map with waypoints; ``currents``: optional
     (north, east, v_north, v_east) arrays of the current met along the tracks (arrows)."""
-    fig, ax = plt.subplots(figsize=(8, 7))
+    fig = _figure((8, 7))
+    ax = fig.subplots()
     if dem is not None:
         pad = 300.0
         n_all = np.concatenate([d["north"] for d in tracks.values()])
@@ -131,8 +142,8 @@ def soundings_figure(d: dict, path: Path, *, residual=None, title="", max_points
     survey's error."""
     n, e, z = d["north"], d["east"], d["depth"]
     step = max(1, len(n) // max_points)
-    fig, axes = plt.subplots(1, 2 if residual is not None else 1,
-                             figsize=(12 if residual is not None else 7, 5.5))
+    fig = _figure((12 if residual is not None else 7, 5.5))
+    axes = fig.subplots(1, 2 if residual is not None else 1)
     axes = np.atleast_1d(axes)
     ax = axes[0]
     sc = ax.scatter(e[::step], n[::step], c=z[::step], s=0.5, cmap="viridis_r")

@@ -177,8 +177,8 @@ def test_track_plot_says_start_and_end_in_its_legend(tmp_path, monkeypatch):
     """The markers are explained in words in the legend (once for all tracks), not by
     marker codes in the title."""
     from augdrake.io import plots
-    kept = []
-    monkeypatch.setattr(plots.plt, "close", kept.append)
+    kept, save = [], plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (kept.append(fig), save(fig, path)))
     t = np.arange(5.0)
     tracks = {n: dict(time=t, north=t * k, east=t) for k, n in ((1.0, "glider1"),
                                                                 (2.0, "glider2"))}
@@ -189,5 +189,3 @@ def test_track_plot_says_start_and_end_in_its_legend(tmp_path, monkeypatch):
     assert [x.get_text() for x in ax.get_legend().get_texts()] == \
         ["glider1", "start", "end", "glider2"]
     assert (tmp_path / "track.png").stat().st_size > 5_000
-    monkeypatch.undo()
-    plots.plt.close(fig)
