@@ -9,6 +9,7 @@ as does a path that cannot be read or written (an ``OSError`` naming a file).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import pkgutil
@@ -79,7 +80,15 @@ def console() -> None:
     Every output is written and closed when ``main`` returns; what is left is freeing the
     diagram, pydrake's and numba's objects one by one, 0.5-1.5 s of a one-minute ``simulate``
     (measured here) for nothing. ``batch`` is left to exit normally: Dask's exit handlers close
-    its cluster."""
+    its cluster.
+
+    The cyclic garbage collector starts a collection every 10,000 net container allocations
+    instead of 700: start-up (numpy, pydrake, numba's registries, matplotlib, the diagram)
+    makes ~200,000 objects that live to the end, which the older generations' collections
+    walk again and again; at the default a one-minute ``simulate`` spent 0.29 s of its 2.6 s
+    CPU in 519 collections (measured; 35 collections, 0.09 s now). Cyclic garbage is still
+    freed, a little later."""
+    gc.set_threshold(10_000, 10, 10)
     argv = sys.argv[1:]
     rc = main(argv)
     if "batch" in argv:
