@@ -346,16 +346,23 @@ def _outputs(run: _Run, plots: bool | None, record_html):
     files = []
     vehicles = {}
     sensor_data = {}        # vehicle -> kind -> the ping log read back (summary and plots)
+    make_plots = scenario.outputs.plots if plots is None else plots
+    tracks = {}             # vehicle -> its trajectory CSV read back, kept for the plots
     for name, h in run.handles.items():
         csv_path = run.writers[name].path
         files.append(csv_path)
-        v = _track_summary(h, read_trajectory_csv(csv_path))
+        # read once for the summaries, the NetCDF file and the plots
+        d = read_trajectory_csv(csv_path)
+        if make_plots:
+            tracks[name] = d
+        v = _track_summary(h, d)
         v.update(_mission_summary(h, root))
-        v.update(_seafloor_summary(h, mh, csv_path))
+        v.update(_seafloor_summary(h, mh, d))
         vehicles[name] = v
         if scenario.outputs.netcdf:
             files.extend(_netcdf_files(scenario, name, h, csv_path, out / f"{name}_trajectory.nc",
-                                       v))
+                                       v, d))
+        del d
         if h.log_dir is not None:     # the dba, behavior and ping logs (the OG1 file is listed)
             files.extend(p for p in sorted(h.log_dir.glob("*"))
                          if p.is_file() and p not in files)
@@ -373,9 +380,9 @@ def _outputs(run: _Run, plots: bool | None, record_html):
                         lambda: run.view.finish(root, record_html))
         if html and html is not _FAILED:
             files.append(Path(html))
-    if (scenario.outputs.plots if plots is None else plots):
+    if make_plots:
         pngs = _derived(run_errors, "plots_error", "no plots",
-                        lambda: _plots(scenario, mh, out, sensor_data))
+                        lambda: _plots(scenario, mh, out, sensor_data, tracks))
         if pngs is not _FAILED:
             files.extend(pngs)
     if run.endpoint is not None:
@@ -397,14 +404,15 @@ def _track_summary(h, d: dict) -> dict:
         mean_speed_through_water_m_s=float(np.mean(d["speed_through_water"])))
 
 
-def _netcdf_files(scenario, name, h, csv_path, nc, v) -> list[Path]:
-    """The trajectory NetCDF and, for a Slocum vehicle, the OG1.0 file of its dba."""
+def _netcdf_files(scenario, name, h, csv_path, nc, v, data=None) -> list[Path]:
+    """The trajectory NetCDF and, for a Slocum vehicle, the OG1.0 file of its dba; ``data``:
+    the trajectory CSV already read."""
     files = []
     attrs = dict(origin_lat=scenario.origin.lat_deg, origin_lon=scenario.origin.lon_deg)
     made = _derived(v, "netcdf_error", "no trajectory NetCDF",
                     lambda: write_trajectory_netcdf(
                         csv_path, nc, vehicle=name, scenario=scenario.name,
-                        start_utc=scenario.start_utc, attrs=attrs))
+                        start_utc=scenario.start_utc, attrs=attrs, data=data))
     if made is not _FAILED:
         files.append(nc)
     if h.log_dir is not None:
@@ -558,13 +566,13 @@ def _sensor_summary(h, mh, data: dict) -> dict:
 SEAFLOOR_CONTACT_TOLERANCE_M = 0.03
 
 
-def _seafloor_summary(h, mh, csv_path) -> dict:
-    """Seafloor contacts along the logged track (``csv_path``, with a DEM or flat bottom):
-    ``seafloor_contacts`` (times the hull came down onto the bottom), ``seconds_on_seafloor``
-    and ``min_bottom_clearance_m`` (hull's lowest point to the bottom; < 0 pressed in)."""
+def _seafloor_summary(h, mh, d: dict) -> dict:
+    """Seafloor contacts along the logged track (``d``, the trajectory CSV read back; with a
+    DEM or flat bottom): ``seafloor_contacts`` (times the hull came down onto the bottom),
+    ``seconds_on_seafloor`` and ``min_bottom_clearance_m`` (hull's lowest point to the
+    bottom; < 0 pressed in)."""
     if mh.bathymetry is None:
         return {}
-    d = read_trajectory_csv(csv_path)
     if len(d["time"]) == 0:
         return {}
     bottom = mh.bathymetry.dem.depth_at(d["north"], d["east"])
@@ -651,12 +659,13 @@ def _currents_along(scenario, mh, tracks, arrows_per_track: int = 12):
     return r[:, 0], r[:, 1], r[:, 2], r[:, 3]
 
 
-def _plots(scenario, mh, out: Path, sensor_data: dict) -> list[Path]:
+def _plots(scenario, mh, out: Path, sensor_data: dict, logged: dict) -> list[Path]:
+    """The PNG figures; ``logged``: each glider's trajectory CSV as read back."""
     from .io.plots import depth_profile_figure, track_figure
     files = []
     tracks = {}
     for name, h in mh.vehicles.items():
-        d = read_trajectory_csv(out / f"{name}_trajectory.csv")
+        d = logged[name]
         if len(d["time"]) < 2:
             continue
         tracks[name] = d

@@ -126,11 +126,12 @@ def read_trajectory_csv(path: Path) -> dict[str, np.ndarray]:
 
 
 def write_trajectory_netcdf(csv_path: Path, nc_path: Path, *, vehicle: str, scenario: str,
-                            start_utc: str, attrs: dict | None = None):
-    """CF-1.8 trajectory NetCDF (classic format, via scipy) from a trajectory CSV."""
+                            start_utc: str, attrs: dict | None = None, data: dict | None = None):
+    """CF-1.8 trajectory NetCDF (classic format, via scipy) from a trajectory CSV; ``data``:
+    that CSV as ``read_trajectory_csv`` gives it, when the caller has read it already."""
     from scipy.io import netcdf_file
 
-    d = read_trajectory_csv(csv_path)
+    d = read_trajectory_csv(csv_path) if data is None else data
     n = len(d["time"])
     units = {c[0]: c for c in COLUMNS}
     with netcdf_file(nc_path, "w", version=2) as nc:
