@@ -11,8 +11,9 @@ the compiled functions against the Python float path over random states (they ag
 rounding; numba does not reorder or fuse floating-point operations by default).
 
 The rewritten source is written to a cache folder (``$AUGDRAKE_CACHE`` or
-``~/.cache/augdrake/numba``) named by a hash of the original source, so numba's on-disk cache
-skips the ~2-5 s compilation in later processes (batch workers, CLI runs).
+``~/.cache/augdrake/numba``) named by a hash of its text, so numba's on-disk cache skips the
+~2-5 s compilation in later processes (batch workers, CLI runs); a small index named by a hash
+of the original sources points a later process at that file without the rewrite.
 
 Set ``AUGDRAKE_COMPILED=0`` to run the pure Python float path (e.g. to profile it).
 """
@@ -119,15 +120,8 @@ def _reachable(funcs: dict, entries) -> list:
     return seen
 
 
-def compile_module(module, entries, stripped=()):
-    """Compiled float versions of ``module``'s functions ``entries`` (a dict name -> numba
-    dispatcher). The functions keep their signature minus ``m``; constants dataclasses of the module
-    are passed as float arrays (``as_record``)."""
-    key = (module.__name__, tuple(entries), tuple(stripped))
-    if key in _modules:
-        return _modules[key]
-    import numba
-
+def _rewrite(module, entries, stripped) -> tuple[str, list]:
+    """The compiled module's source text, and the names of the functions in it."""
     tree = ast.parse(inspect.getsource(module))
     funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
     consts = {}
@@ -146,36 +140,103 @@ def compile_module(module, entries, stripped=()):
     consts.update(_numbers(vars(module)))
     names = _reachable(funcs, entries)
     takes_m = {n for n, f in funcs.items() if f.args.args and f.args.args[0].arg == "m"}
-    records = {n: {f.name: i for i, f in enumerate(fields(v))} for n, v in vars(module).items()
-               if isinstance(v, type) and is_dataclass(v)}
-    rw = _Rewrite(takes_m, set(stripped), records)
+    rw = _Rewrite(takes_m, set(stripped), _records(module))
     body = [rw.visit(funcs[n]) for n in names if n not in stripped]
     src = "import math\n" + "\n\n".join(ast.unparse(ast.fix_missing_locations(f)) for f in body)
     header = "".join(f"{k} = {v!r}\n" for k, v in sorted(consts.items()))
-    text = header + src + "\n"
-    digest = hashlib.sha1((text + numba.__version__).encode()).hexdigest()[:16]
+    return header + src + "\n", [n for n in names if n not in stripped]
+
+
+def _records(module) -> dict:
+    return {n: {f.name: i for i, f in enumerate(fields(v))} for n, v in vars(module).items()
+            if isinstance(v, type) and is_dataclass(v)}
+
+
+def _source_key(module, entries, stripped, numba_version: str) -> str:
+    """A hash of all that ``_rewrite`` makes its text from: the source files of the module and
+    of every physics function its namespace reaches (a superset of the ones it rewrites),
+    their numeric constants, the constants dataclasses' fields, the entries, this rewriter,
+    and the Python (``ast.unparse``) and numba versions. Reading and hashing them costs
+    under 1 ms; the parse and rewrite it stands for, 52 ms for the plant and 12 ms for the
+    ray cast (measured)."""
+    h = hashlib.sha1()
+    for part in (sys.version, numba_version, repr(list(entries)), repr(list(stripped)),
+                 repr(sorted(_records(module).items()))):
+        h.update(part.encode() + b"\0")
+    h.update(Path(__file__).read_bytes())
+    seen, todo, spaces = set(), [vars(module)], []
+    while todo:
+        namespace = todo.pop()
+        if id(namespace) in seen:
+            continue
+        seen.add(id(namespace))
+        spaces.append(namespace)
+        for obj in list(namespace.values()):
+            if inspect.isfunction(obj) and obj.__module__.startswith(__package__):
+                todo.append(obj.__globals__)
+    for namespace in sorted(spaces, key=lambda ns: ns.get("__file__") or ""):
+        h.update(repr((namespace.get("__file__"), sorted(_numbers(namespace).items())))
+                 .encode())
+        h.update(Path(namespace["__file__"]).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def compile_module(module, entries, stripped=()):
+    """Compiled float versions of ``module``'s functions ``entries`` (a dict name -> numba
+    dispatcher). The functions keep their signature minus ``m``; constants dataclasses of the module
+    are passed as float arrays (``as_record``)."""
+    key = (module.__name__, tuple(entries), tuple(stripped))
+    if key in _modules:
+        return _modules[key]
+    import json
+
+    import numba
+
     tag = module.__name__.rsplit(".", 1)[-1]
     folder = _cache_dir()
-    path = folder / f"{tag}_{digest}.py"
+    # The rewritten file of these same sources, found through a small index named by the
+    # sources' hash: a later process skips the parse and rewrite, and numba's cache of the
+    # file (keyed by its path and stamp) is the one it would use anyway.
+    index = path = None
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        src_key = _source_key(module, entries, stripped, numba.__version__)
+        index = folder / f"{tag}_src_{src_key}.json"
+        known = json.loads(index.read_text())
+        path, names = folder / known["file"], list(known["names"])
         if not path.exists():
-            tmp = path.with_suffix(f".tmp{os.getpid()}")
-            tmp.write_text(text)
-            tmp.replace(path)   # atomic: parallel batch workers may race here
-        spec = importlib.util.spec_from_file_location(f"_augdrake_nb_{tag}_{digest}", path)
+            path = None
+    except (OSError, ValueError, KeyError, TypeError):
+        path = None         # not indexed yet (or unreadable): rewrite, and index it
+    text = None
+    if path is None:
+        text, names = _rewrite(module, entries, stripped)
+        digest = hashlib.sha1((text + numba.__version__).encode()).hexdigest()[:16]
+        path = folder / f"{tag}_{digest}.py"
+    try:
+        if text is not None:
+            folder.mkdir(parents=True, exist_ok=True)
+            if not path.exists():
+                tmp = path.with_suffix(f".tmp{os.getpid()}")
+                tmp.write_text(text)
+                tmp.replace(path)   # atomic: parallel batch workers may race here
+            if index is not None:
+                tmp = index.with_suffix(f".tmp{os.getpid()}")
+                tmp.write_text(json.dumps({"file": path.name, "names": names}))
+                tmp.replace(index)
+        spec = importlib.util.spec_from_file_location(f"_augdrake_nb_{path.stem}", path)
         gen = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = gen   # numba's cache re-imports it by name
         spec.loader.exec_module(gen)
         cache = True
     except OSError:   # read-only home: compile in memory, without numba's disk cache
+        if text is None:
+            text, names = _rewrite(module, entries, stripped)
         gen = type(sys)(f"_augdrake_nb_{tag}")
         exec(compile(text, f"<augdrake compiled {tag}>", "exec"), vars(gen))
         cache = False
     ns = vars(gen)
     for n in names:
-        if n not in stripped:
-            ns[n] = numba.njit(cache=cache)(ns[n])
+        ns[n] = numba.njit(cache=cache)(ns[n])
     out = {n: ns[n] for n in entries}
     _modules[key] = out
     return out

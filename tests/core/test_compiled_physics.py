@@ -149,3 +149,35 @@ def test_compiled_plant_still_fails_loudly_at_the_euler_singularity(actuators):
                                                           phys.NO_BOTTOM])
     with pytest.raises(EulerSingularityError, match="singular"):
         plant.EvalTimeDerivatives(ctx)
+
+
+def test_a_later_process_takes_the_rewritten_source_from_the_index(tmp_path, monkeypatch):
+    """The first compile writes the rewritten file and an index named by the sources' hash; a
+    later one (here: the in-process memo emptied) loads that file without rewriting, and a
+    changed constant of the physics is a different index, rewritten anew."""
+    from augdrake.environment import raycast
+    monkeypatch.setenv("AUGDRAKE_CACHE", str(tmp_path))
+    monkeypatch.setattr(compiled, "_modules", {})
+    entries = ["cast_beams", "cast_ray"]
+    first = compiled.compile_module(raycast, entries)
+    (index,) = (tmp_path / "numba").glob("raycast_src_*.json")
+    text, names = compiled._rewrite(raycast, entries, ())
+    (py,) = [p for p in (tmp_path / "numba").glob("raycast_*.py")]
+    assert py.read_text() == text
+
+    def no_rewrite(*a):
+        raise AssertionError("rewritten although indexed")
+    monkeypatch.setattr(compiled, "_modules", {})
+    monkeypatch.setattr(compiled, "_rewrite", no_rewrite)
+    again = compiled.compile_module(raycast, entries)
+    assert set(again) == set(first)
+    # the same generated module (file) and code
+    assert again["cast_ray"].py_func.__module__ == first["cast_ray"].py_func.__module__
+    assert again["cast_ray"].py_func.__code__.co_code == \
+        first["cast_ray"].py_func.__code__.co_code
+
+    monkeypatch.setattr(compiled, "_modules", {})
+    monkeypatch.setattr(raycast, "RAYCAST_TEST_CONSTANT", 1.5, raising=False)
+    with pytest.raises(AssertionError, match="rewritten although indexed"):
+        compiled.compile_module(raycast, entries)
+    assert len(list((tmp_path / "numba").glob("raycast_src_*.json"))) == 1
