@@ -893,11 +893,12 @@ def load_dem(cfg: DemConfig, frame, mission_points_ne=None) -> LocalDem:
     if cfg.flat_depth_m is not None:
         return flat_dem(cfg.flat_depth_m)
     cache = _dem_cache_path(cfg, frame, mission_points_ne)
-    dem = _read_cached_dem(cache)
+    dem, slope = _read_cached_dem(cache)
     if dem is None:
         dem = _project(cfg, frame, mission_points_ne)
-        _write_cached_dem(cache, dem)
-    _warn_if_steep(dem)
+        slope = _median_slope(dem)
+        _write_cached_dem(cache, dem, slope)
+    _warn_if_steep(dem, slope)
     return dem
 
 
@@ -925,8 +926,9 @@ def _project(cfg: DemConfig, frame, mission_points_ne) -> LocalDem:
 # section and frame. The result is kept beside the tile meshes, keyed by all of its inputs
 # (the file's size and modification time, every field of the section, the frame's origin and
 # the mission points that choose the read window), so a cached grid is the computed one bit
-# for bit. AUGDRAKE_NO_DEM_CACHE=1 turns it off. Bump when the processing changes.
-_DEM_CACHE_VERSION = 1
+# for bit. AUGDRAKE_NO_DEM_CACHE=1 turns it off. Bump when the processing changes. The grid's
+# median slope (the unit check's statistic, ~40 ms of a cached load) is kept beside it.
+_DEM_CACHE_VERSION = 2
 
 
 def _dem_cache_path(cfg: DemConfig, frame, mission_points_ne) -> Path | None:
@@ -948,42 +950,52 @@ def _dem_cache_path(cfg: DemConfig, frame, mission_points_ne) -> Path | None:
     return base / "dem" / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".npz")
 
 
-def _read_cached_dem(path: Path | None) -> LocalDem | None:
+def _read_cached_dem(path: Path | None) -> tuple[LocalDem | None, float | None]:
+    """(the cached grid, its median slope) or (None, None)."""
     if path is None or not path.exists():
-        return None
+        return None, None
     try:
         with np.load(path, allow_pickle=False) as z:
+            slope = float(z["median_slope"])
             return LocalDem(float(z["north0"]), float(z["east0"]), float(z["res"]),
-                            np.array(z["depth"]), str(z["source"]), str(z["checksum"]))
+                            np.array(z["depth"]), str(z["source"]), str(z["checksum"])), \
+                None if math.isnan(slope) else slope
     except (OSError, KeyError, ValueError):
-        return None                     # a damaged entry is recomputed (and rewritten)
+        return None, None               # a damaged entry is recomputed (and rewritten)
 
 
-def _write_cached_dem(path: Path | None, dem: LocalDem) -> None:
+def _write_cached_dem(path: Path | None, dem: LocalDem, slope: float | None) -> None:
     if path is None:
         return
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
         np.savez(tmp, north0=dem.north0, east0=dem.east0, res=dem.res, depth=dem.depth,
-                 source=dem.source, checksum=dem.checksum)
+                 source=dem.source, checksum=dem.checksum,
+                 median_slope=math.nan if slope is None else slope)
         os.replace(tmp, path)           # atomic: a parallel run never reads half a file
     except OSError:
         pass                            # a read-only cache only costs the recomputation
 
 
-def _warn_if_steep(dem: LocalDem) -> None:
-    """Seafloor and coast are mostly gentle (the Woods Hole grid: median slope 1.2 deg, 99 % of
-    it under 12 deg); a grid whose median slope passes 45 deg is nearly always in cm or dm
-    read as metres, which no value range can tell for a shallow one."""
+def _median_slope(dem: LocalDem) -> float | None:
+    """The grid's median seafloor slope (rise over run), None for a grid too small or empty."""
     if min(dem.depth.shape) < 3:
-        return
+        return None
     gy, gx = np.gradient(dem.depth, dem.res)
     slope = np.hypot(gx, gy)
     slope = slope[np.isfinite(slope)]
-    if slope.size and float(np.median(slope)) > 1.0:
+    return float(np.median(slope)) if slope.size else None
+
+
+def _warn_if_steep(dem: LocalDem, slope: float | None) -> None:
+    """Seafloor and coast are mostly gentle (the Woods Hole grid: median slope 1.2 deg, 99 % of
+    it under 12 deg); a grid whose median slope (``slope``, ``_median_slope``) passes 45 deg
+    is nearly always in cm or dm read as metres, which no value range can tell for a shallow
+    one."""
+    if slope is not None and slope > 1.0:
         warnings.warn(f"DEM {dem.source}: median seafloor slope "
-                      f"{math.degrees(math.atan(float(np.median(slope)))):.0f} deg: depths in cm "
+                      f"{math.degrees(math.atan(slope)):.0f} deg: depths in cm "
                       "or dm read as metres? (give the variable a units attribute)",
                       stacklevel=3)
 

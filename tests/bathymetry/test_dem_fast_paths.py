@@ -5,6 +5,7 @@ file, the section or the mission points, computes it afresh) and the one-point d
 import os
 
 import numpy as np
+import pytest
 
 from augdrake.environment import dem as D
 from augdrake.environment.dem import DemConfig, LocalDem, load_dem
@@ -43,6 +44,34 @@ def test_cached_grid_equals_the_computed_one_and_follows_its_inputs(tmp_path, mo
     monkeypatch.setenv("AUGDRAKE_NO_DEM_CACHE", "1")
     load_dem(cfg, FRAME, POINTS)
     assert len(calls) == 5
+
+
+def test_a_cached_grid_is_checked_for_units_as_the_computed_one(tmp_path, monkeypatch):
+    """The unit check's median slope is kept with the cached grid: the same statistic, so the
+    same warning (or none) from the cache as from the computation."""
+    import warnings
+    monkeypatch.setenv("AUGDRAKE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("AUGDRAKE_NO_DEM_CACHE", raising=False)
+    gentle, steep = tmp_path / "gentle.nc", tmp_path / "steep.nc"
+    regional_nc(gentle, half_deg=0.4, step=0.01)
+    regional_nc(steep, half_deg=0.4, step=0.01)
+    cfg = DemConfig(file=steep, resolution_m=500.0)
+    slopes = []
+    real = D._median_slope
+    monkeypatch.setattr(D, "_median_slope", lambda dem: slopes.append(real(dem)) or slopes[-1])
+    # a slope no seafloor has in metres: 1000 m deeper every 500 m cell northward
+    ramp = 10.0 + 1000.0 * np.arange(50.0)[:, None] + np.zeros((50, 100))
+    monkeypatch.setattr(D, "_project", lambda *a: LocalDem(0.0, 0.0, 500.0, ramp))
+    for _ in range(2):      # computed, then cached
+        with pytest.warns(UserWarning, match=r"median seafloor slope \d+ deg"):
+            load_dem(cfg, FRAME, POINTS)
+    assert len(slopes) == 1 and slopes[0] > 1.0
+    monkeypatch.undo()
+    monkeypatch.setenv("AUGDRAKE_CACHE", str(tmp_path / "cache"))
+    for _ in range(2):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            load_dem(DemConfig(file=gentle, resolution_m=500.0), FRAME, POINTS)
 
 
 def test_one_point_depth_is_the_bilinear_depth_bit_for_bit():
