@@ -8,6 +8,7 @@ at the mission boundary.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, Optional
@@ -257,8 +258,24 @@ def vehicle_path(name_or_path: str | Path) -> Path:
 
 
 def load_vehicle(name_or_path: str | Path = "verification") -> VehicleParams:
+    """The vehicle file's parameters, a new object each call. A run asks for them several
+    times (the scenario's checks and warnings, the diagram): each content of a file is parsed
+    once (~7 ms a parse, measured) and a copy given out."""
     path = vehicle_path(name_or_path)
     if not path.exists():
         raise InputError(f"no such vehicle file (shipped vehicles: {', '.join(SHIPPED)})",
                          file=str(path))
-    return config.load(VehicleParams, path)
+    try:
+        key = (str(path.resolve()), path.read_bytes())
+    except OSError:
+        return config.load(VehicleParams, path)     # its error names the file
+    params = _LOADED.get(key)
+    if params is None:
+        params = config.load(VehicleParams, path)
+        if len(_LOADED) >= 16:
+            _LOADED.pop(next(iter(_LOADED)))
+        _LOADED[key] = params
+    return copy.deepcopy(params)
+
+
+_LOADED: dict = {}

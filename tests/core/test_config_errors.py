@@ -25,6 +25,21 @@ def test_shipped_vehicles_load():
     assert f.added_mass.explicit.Z_wdot_kg == -48.57
 
 
+def test_a_vehicle_loaded_again_is_a_new_object_of_the_file_as_it_is(tmp_path):
+    """load_vehicle parses a file's content once: each call gets its own copy, and a file
+    rewritten (same size, at once) is read anew."""
+    p = write(tmp_path, GOOD, "v.yaml")
+    a, b = load_vehicle(p), load_vehicle(p)
+    assert a == b and a is not b and a.mass is not b.mass
+    a.mass.hull_mass_kg = 1.0
+    assert load_vehicle(p).mass.hull_mass_kg == 48.2
+    write(tmp_path, GOOD.replace("hull_mass_kg: 48.2", "hull_mass_kg: 48.3"), "v.yaml")
+    assert load_vehicle(p).mass.hull_mass_kg == 48.3
+    write(tmp_path, GOOD.replace("hull_mass_kg: 48.2", "hull_mass_kg: heavy"), "v.yaml")
+    with pytest.raises(InputError, match="expected a number"):
+        load_vehicle(p)
+
+
 def test_unknown_key_names_file_line_and_key(tmp_path):
     p = write(tmp_path, GOOD.replace("  battery_mass_kg: 7.8", "  battery_mass_kg: 7.8\n  batery_x_m: 1"))
     with pytest.raises(InputError) as e:
