@@ -524,15 +524,19 @@ def run_batch(sweep_path: str | Path, out_dir: str | Path = "augdrake-batch", *,
     if todo:
         own = None
         if client is None:
+            # Not the process's default client (we pass ours explicitly): a default one
+            # sets dask's global scheduler to dask.distributed while it lives. Measured:
+            # in the test suite, xarray reads after the batch tests then failed with 'no
+            # Client active' (depending on order and on when clients were collected).
             from dask.distributed import Client
             if scheduler:
                 try:
-                    client = own = Client(scheduler)
+                    client = own = Client(scheduler, set_as_default=False)
                 except (OSError, ValueError) as e:   # unreachable, refused, a bad address
                     raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} "
                                      f"({str(e).splitlines()[0]})", field="--scheduler") from None
             else:
-                client = own = Client(local_cluster(workers))
+                client = own = Client(local_cluster(workers), set_as_default=False)
         try:
             _run_on(client, sw, todo, out, results, len(runs), skipped, show)
         finally:
