@@ -563,7 +563,7 @@ def _run_on(client, sw, todo, out, results, total, skipped, show):
         futures[f] = (rid, p)
     failed = [0]
     prog = Progress(total, show, describe=runs_line(skipped, lambda: failed[0]), start=skipped)
-    for f in _completed(futures, lambda: prog.update(len(results))):
+    for f in _completed(futures, client.loop, lambda: prog.update(len(results))):
         rid, p = futures[f]
         try:
             r = f.result()
@@ -578,11 +578,12 @@ def _run_on(client, sw, todo, out, results, total, skipped, show):
     prog.close(len(results))
 
 
-def _completed(futures, tick, every_s: float = 0.5):
+def _completed(futures, loop, tick, every_s: float = 0.5):
     """The futures as they finish; meanwhile ``tick()`` about every ``every_s`` of wall time,
-    so the progress line's clock moves while the first runs are still going."""
+    so the progress line's clock moves while the first runs are still going. ``loop``: their
+    client's (it need not be the process's default client)."""
     from dask.distributed import as_completed
-    ac = as_completed(futures)
+    ac = as_completed(futures, loop=loop)
     while not ac.is_empty():
         ready = ac.next_batch(block=False)
         if not ready:
