@@ -31,7 +31,7 @@ class LocalFrame:
             raise ValueError(f"bad mission origin lat={self.lat0_deg} lon={self.lon0_deg}")
         crs = (f"+proj=aeqd +lat_0={self.lat0_deg} +lon_0={self.lon0_deg} +x_0=0 +y_0=0 "
                "+ellps=WGS84 +units=m +no_defs")
-        object.__setattr__(self, "_tf", Transformer.from_crs("EPSG:4326", crs, always_xy=True))
+        object.__setattr__(self, "_tf", _from_wgs84(crs))
 
     def to_ne(self, lat_deg, lon_deg):
         """(lat, lon) in degrees -> (north, east) in metres."""
@@ -43,6 +43,16 @@ class LocalFrame:
         lon, lat = self._tf.transform(np.asarray(east, float), np.asarray(north, float),
                                       direction=TransformDirection.INVERSE)
         return lat, lon
+
+
+@lru_cache(maxsize=None)
+def _from_wgs84(crs: str) -> Transformer:
+    """The WGS84 lon/lat -> ``crs`` transformer, one per CRS text: making one costs ~80 ms
+    (PROJ's database search for the operation), and every frame of a mission (scenario,
+    navigation, the controller's own at mission start, DEM, logs) has the same origin. A
+    Transformer is thread-safe (pyproj >= 3.1), and the same text gives the same operation, so
+    sharing one changes no number."""
+    return Transformer.from_crs("EPSG:4326", crs, always_xy=True)
 
 
 def distance_m(lat1, lon1, lat2, lon2):
