@@ -46,6 +46,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from augdrake.environment.dem import DemConfig, LocalDem, check_coverage, load_dem
 from augdrake.environment.tiles import TileGrid, TileManager
+from augdrake.physics.glider import NO_BOTTOM
 
 # R_WN: NED axes expressed in the ENU world (columns are n, e, d in world coordinates).
 R_WN = np.array([[0.0, 1.0, 0.0],
@@ -447,7 +448,6 @@ def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
     12-state) takes it by the next refresh: on a slope it touches a little early, never late.
     Unknown bottom (NaN, off the DEM) is no bottom (``NO_BOTTOM``).
     """
-    from augdrake.physics.glider import NO_BOTTOM
     n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
