@@ -192,11 +192,43 @@ def _derivatives(c):
     return deriv
 
 
+# A record that starts this deep starts in flight (a record cut out of a longer one, such as
+# the second half of a calibration/validation split); shallower, the glider is at the surface.
+GLIDE_START_MIN_DEPTH_M = 2.0
+
+
+def _steady_glide_start(deriv, x0, inputs, settle_s=600.0):
+    """The 6-DOF state gliding steadily at x0's depth with the actuators and water of the
+    first sample: the vertical plane (pitch, u, w, q) integrated with the depth held until
+    it settles. A glider that is flying when the record starts would otherwise be started
+    at rest and spend its first minute accelerating, an error of the replay's start (the
+    kinematic replay starts in its steady glide) and not of the model; if the spin-up fails
+    (a trial vehicle that cannot glide there), it starts at rest as before."""
+    db, vb, _, rho = inputs
+    idx = np.array([4, 6, 8, 10])
+    x = np.array(x0, dtype=float)
+
+    def rhs(t, y):
+        x[idx] = y
+        return np.asarray(deriv(x, db, vb, 0.0, rho))[idx]
+    try:
+        sol = solve_ivp(rhs, (0.0, settle_s), x0[idx], rtol=1e-6, atol=1e-9, method="RK45")
+    except (RuntimeError, ArithmeticError):
+        return x0
+    if not sol.success or abs(sol.y[0, -1]) >= 0.45 * math.pi:
+        return x0
+    out = np.array(x0, dtype=float)
+    out[idx] = sol.y[:, -1]
+    return out
+
+
 def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
                    input_step_s=None) -> dict:
     """6-DOF mode: glider_derivatives driven by the measured battery, ballast (= -pumped)
     and fin, with the measured density (times 1 - eps p for the hull compression, which the
-    6-DOF model has no term for), started at rest at the first pitch.
+    6-DOF model has no term for), started at rest at the first pitch at the surface, or in
+    its steady glide for the first sample's actuators when the record starts submerged
+    (_steady_glide_start).
 
     lateral=False integrates the exact vertical-plane subsystem (x, z, theta, u, w, q with
     the lateral states at zero and the fin neutral): the roll mode makes the full model stiff
@@ -225,6 +257,8 @@ def replay_dynamic(s: Series, v: VehicleParams, rtol=1e-5, lateral=True,
     x0[4] = th0
     x0[5] = _start_heading(s)
     deriv = _derivatives(c)
+    if s.z[0] > GLIDE_START_MIN_DEPTH_M:
+        x0 = _steady_glide_start(deriv, x0, inp(s.t[0]))
     if lateral:
         def rhs(t, x):
             db, vb, fin, rho = inp(t)
