@@ -449,7 +449,10 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
         raise InputError(f"only {int(win.sum())} samples in the calibration window; too few "
                          "for the 6-DOF fit", file=data.path)
     steady = steady_segments(s)
-    trim_sel = steady & win if (steady & win).sum() > 100 else steady
+    # The pitch is matched on all steady samples below 3 m, as the kinematic trim relation is
+    # fitted and as validate scores it: the shallow ends of the casts, outside the w window,
+    # are where the water is lightest and the 6-DOF pitch moves with the speed.
+    trim_sel = steady
     replay = _Replayer(s, data.path, input_step_s)
     battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
     v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds, t2_identified), fp)

@@ -198,9 +198,10 @@ GLIDE_START_MIN_DEPTH_M = 2.0
 
 
 def _steady_glide_start(deriv, x0, inputs, settle_s=600.0):
-    """The 6-DOF state gliding steadily at x0's depth with the actuators and water of the
-    first sample: the vertical plane (pitch, u, w, q) integrated with the depth held until
-    it settles. A glider that is flying when the record starts would otherwise be started
+    """x0 with the body velocities of the 6-DOF glider gliding steadily at x0's depth with
+    the actuators and water of the first sample (the vertical plane, pitch, u, w, q,
+    integrated with the depth held until it settles); the pitch stays x0's, the record's
+    first. A glider that is flying when the record starts would otherwise be started
     at rest and spend its first minute accelerating, an error of the replay's start (the
     kinematic replay starts in its steady glide) and not of the model; if the spin-up fails
     (a trial vehicle that cannot glide there), it starts at rest as before."""
@@ -217,8 +218,9 @@ def _steady_glide_start(deriv, x0, inputs, settle_s=600.0):
         return x0
     if not sol.success or abs(sol.y[0, -1]) >= 0.45 * math.pi:
         return x0
+    # The velocities of the glide, the pitch the record starts at (as the kinematic replay).
     out = np.array(x0, dtype=float)
-    out[idx] = sol.y[:, -1]
+    out[[6, 8]] = sol.y[[1, 2], -1]
     return out
 
 
