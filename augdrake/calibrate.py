@@ -449,10 +449,10 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
         raise InputError(f"only {int(win.sum())} samples in the calibration window; too few "
                          "for the 6-DOF fit", file=data.path)
     steady = steady_segments(s)
-    # The pitch is matched on all steady samples below 3 m, as the kinematic trim relation is
-    # fitted and as validate scores it: the shallow ends of the casts, outside the w window,
-    # are where the water is lightest and the 6-DOF pitch moves with the speed.
-    trim_sel = steady
+    # Matched in the w window: on all steady samples below 3 m (as fit_trim and validate's
+    # pitch RMS) amadeus' out-of-sample pitch RMS fell from 1.46 to 1.29 deg, but comet's w
+    # RMS60 rose from 0.295 to 0.321 cm/s (above the kinematic 0.313).
+    trim_sel = steady & win if (steady & win).sum() > 100 else steady
     replay = _Replayer(s, data.path, input_step_s)
     battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
     v = polar_from_kinematic(dynamic_vehicle_from_trim(base, fp, bounds, t2_identified), fp)
@@ -520,6 +520,7 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
                        "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
+                       "fin_lift_slope_per_rad": v.fin.lift_slope_per_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
                        "nfev": int(res.nfev), "replays": replay.count}, pb,
                       notes + [f"drag/density fit: {res.message}"])
@@ -529,21 +530,53 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
 # physically sensible values"; the field vehicle has -12); two orders of magnitude around it.
 YAW_DAMPING_RANGE = (-200.0, -2.0)
 
+# Fin lift slope range (1/rad): the Slocum rudder is a low-aspect-ratio plate (span about its
+# chord), ~pi AR / 2 by slender-wing theory (1.6 at AR 1; 1.0 is AR 0.64); no section beats the
+# thin-airfoil 2 pi. The field vehicle has 3.0.
+FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
 
-def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=4, tol=0.03,
+
+def _roll_gain(s: Series, roll, fin_s, sel):
+    """Slope of the 30 s mean roll on the 30 s mean fin angle over sel (rad/rad)."""
+    r = running_mean(roll, s.t, 30.0)
+    ok = sel & np.isfinite(r) & np.isfinite(fin_s)
+    return float(np.polyfit(fin_s[ok], r[ok], 1)[0])
+
+
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.03,
                     min_casts=6):
-    """The 6-DOF turn calibrated from heading: the yaw damping N_r scaled until the full
-    replay's per-cast turn rates match the measured ones in least squares. The steady turn
-    rate is the fin's yaw moment over the yaw damping, so with c the least-squares factor
-    from modelled to measured rates N_r <- N_r / c, repeated until |c - 1| < tol.
+    """The 6-DOF turn calibrated from heading and roll: the yaw damping N_r scaled until the
+    full replay's per-cast turn rates match the measured ones in least squares, and the fin
+    lift slope until the roll the fin causes on dives does. The steady turn rate is the
+    fin's yaw moment over the yaw damping, so with c the least-squares factor from modelled
+    to measured rates N_r <- N_r / c; the fin's side force, acting above the CB, rolls the
+    glider against its roll stiffness, so with k the ratio of measured to modelled slopes of
+    roll on fin on dives the lift slope is scaled by k. Repeated until |c - 1| and
+    |k - 1| < tol. Only the ratio of fin lift to yaw damping sets the turn; without the roll
+    a too-strong fin was balanced by a too-large damping (comet: N_r -67 against the base
+    -12, roll per fin 3x the measured), and the fin's drag, above the CB too, then pitched the
+    glider up by 0.2-0.3 deg and slowed it whenever the heading autopilot used the rudder.
+    Climbs are left out of the roll: the real gliders roll the other way there (the
+    roll-induced turn asymmetry of issue 22, which this model does not have).
     Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
-    too few casts, or the model turning against the measurement)."""
+    too few casts, no roll record, or the model turning against the measurement)."""
     fin_s = running_mean(s.fin, s.t, 30.0)
     if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
         return v, ("6-DOF turn: fin nearly constant in the window: yaw damping not "
                    "identifiable, base vehicle's value kept")
     psi_obs = np.unwrap(s.data.heading)
     casts = find_casts(s)
+    dive = win & (s.theta < 0)
+    notes = []
+    g_obs = None
+    if dive.sum() < 50 or np.nanstd(fin_s[dive]) < MIN_FIN_SPREAD_RAD:
+        notes.append("6-DOF turn: fin nearly constant on dives: fin lift slope not "
+                     "identifiable from the roll, base vehicle's value kept")
+    elif not np.nanstd(s.data.roll[dive]) > 1e-4:
+        notes.append("6-DOF turn: no roll record: fin lift slope not identifiable, base "
+                     "vehicle's value kept")
+    else:
+        g_obs = _roll_gain(s, s.data.roll, fin_s, dive)
     for i in range(iters):
         try:
             sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
@@ -561,8 +594,20 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=4, tol=0.
         if c <= 0:
             return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
                        "not identifiable, base vehicle's value kept")
+        k, cla = 1.0, v.fin.lift_slope_per_rad
+        if g_obs is not None:
+            g_mod = _roll_gain(s, sim["roll"], fin_s, dive)
+            if g_mod * g_obs > 0:
+                k = g_obs / g_mod
+                cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
+            else:
+                notes.append("6-DOF turn: modelled roll on dives against the measured one: "
+                             "fin lift slope not identifiable, base vehicle's value kept")
+                g_obs = None
         n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
-        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r))
-        if abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE:
+        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r),
+                                fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
+        if ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
+                and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
             break
-    return v, ""
+    return v, "; ".join(notes)

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from augdrake.calibrate import calibrate_dynamic, calibrate_kinematic
+from augdrake.calibrate import FIN_LIFT_SLOPE_RANGE, calibrate_dynamic, calibrate_kinematic
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.validate import validate
 from augdrake.vehicles.flight_params import FlightModelParams, PitchSensor
@@ -139,8 +139,8 @@ def out_of_sample(request):
 
 def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     """Issue 22: the 6-DOF mode's out-of-sample w RMS60 and pitch RMS no worse than the
-    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.30 cm/s and 0.40 deg,
-    kinematic 0.31 cm/s and 0.53 deg. The fit converges by its stopping tests within the
+    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.295 cm/s and 0.39 deg,
+    kinematic 0.313 cm/s and 0.53 deg. The fit converges by its stopping tests within the
     bounds, C_M negative (lift moment aft of the CB) but inside its physical range."""
     kf, df, mk, md = out_of_sample("comet-2016-174")
     assert df.vehicle.model == "dynamic"
@@ -152,7 +152,10 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     assert md["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]   # the inflections
     assert md["speed_rms_cm_s"] <= 4.0 and mk["speed_rms_cm_s"] <= 4.0
     assert df.fitted["yaw_damping_n_m_s_rad"] < -12.0          # the heading fit acted
-    # Turning out of sample: 0.048 / 0.018 deg/s on dives / climbs, heading RMS 11.3 deg
+    # The fin's roll on dives is a third of the base vehicle's: the lift slope goes to its
+    # lower bound (FIN_LIFT_SLOPE_RANGE) and the yaw damping from -67 to -29 N m s/rad.
+    assert df.fitted["fin_lift_slope_per_rad"] == pytest.approx(FIN_LIFT_SLOPE_RANGE[0])
+    # Turning out of sample: 0.043 / 0.020 deg/s on dives / climbs, heading RMS 10.8 deg
     assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
     assert md["heading_rms_deg"] <= 15.0
 
@@ -161,20 +164,25 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
 def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     """The battery moves in casts, so T2 is measured and the battery mass, z_cg and tank
     lever come from T1 and T2 within the bounds. Measured out of sample (6-DOF / kinematic):
-    amadeus w RMS60 0.93 / 0.86 cm/s, pitch 1.51 / 1.29 deg (issue 22's 1.5 deg missed by
-    0.01); sebastian 0.89 / 0.72 cm/s, 0.94 / 0.98 deg."""
+    amadeus w RMS60 0.735 / 0.863 cm/s, pitch 1.46 / 1.29 deg; sebastian 0.599 / 0.721 cm/s,
+    0.954 / 0.975 deg (before the glide start and the fin fit: 0.93 / 0.89 cm/s, 1.51 / 0.94
+    deg)."""
     kf, df, mk, md = out_of_sample(name)
     assert not kf.trim_note
-    assert md["pitch_rms_deg"] <= 1.6
-    assert md["w_rms60_cm_s"] <= 1.3 * mk["w_rms60_cm_s"]
+    assert md["pitch_rms_deg"] <= 1.5
+    assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
     assert md["heading_rms_deg"] <= 30.0 and md["turn_rate_err_climb_deg_s"] <= 0.25
     lo, hi = (f * 7.8 for f in (0.5, 1.2))
     assert lo <= df.fitted["battery_mass_kg"] <= hi
+    assert FIN_LIFT_SLOPE_RANGE[0] <= df.fitted["fin_lift_slope_per_rad"] <= \
+        FIN_LIFT_SLOPE_RANGE[1]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 22 target missed on the pitch-servo gliders: "
-                   "6-DOF out-of-sample w RMS60 above the kinematic mode's (see report)")
-@pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
+@pytest.mark.parametrize("name", [
+    pytest.param("amadeus-2014-204", marks=pytest.mark.xfail(
+        strict=True, reason="issue 22 target missed on amadeus: 6-DOF out-of-sample pitch RMS "
+        "1.46 deg against the kinematic 1.29 (w RMS60 met: 0.735 / 0.863 cm/s)")),
+    "sebastian-2014-204"])
 def test_pitch_servo_gliders_dynamic_no_worse_than_kinematic(out_of_sample, name):
     kf, df, mk, md = out_of_sample(name)
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
