@@ -423,6 +423,39 @@ def _fit_trim_geometry(s, v, target, sel, replay, ranges, bounds, iters, tol_deg
     return best[1], best[0], iters, False
 
 
+def _polish_trim_geometry(s, v, sel, replay, battery_range, cm_range, bounds, fit_battery,
+                          xtol=2e-3, max_nfev=40):
+    """Least squares of the replayed pitch against the measured one on sel over the trim
+    geometry (z_cg, trim offset, C_M and, where T2 was measured, the battery mass) within
+    the bounds, from the Newton-like steps' result; stops when a step changes them by less
+    than xtol of their scales (z_cg and battery relative, the offset in mm, C_M about 1).
+    Returns (vehicle, rms_deg, evaluations, converged)."""
+    mp, h = v.mass, v.hull_hydrodynamics
+    total = mp.hull_mass_kg + mp.battery_mass_kg
+    zg0, ms0 = mp.cg_below_cb_m, mp.battery_mass_kg
+
+    def vehicle(z):
+        m_s = _clip(z[1] * ms0, battery_range) if fit_battery else ms0
+        return dataclasses.replace(
+            v, mass=dataclasses.replace(mp, cg_below_cb_m=float(z[0] * zg0),
+                                        battery_mass_kg=m_s, hull_mass_kg=total - m_s,
+                                        trim_offset_x_m=float(z[2] * 1e-3)),
+            hull_hydrodynamics=dataclasses.replace(h, cm_per_rad=float(z[3])))
+
+    def resid(z):
+        return (replay(vehicle(z), "trim-geometry fit")["theta"] - s.theta)[sel]
+
+    # (the battery's bounds widened by 1e-9 so a start at a bound is feasible; vehicle clips)
+    lo = [bounds.cg_below_cb_m[0] / zg0, battery_range[0] / ms0 - 1e-9, -np.inf, cm_range[0]]
+    hi = [bounds.cg_below_cb_m[1] / zg0, battery_range[1] / ms0 + 1e-9, np.inf, cm_range[1]]
+    z0 = np.clip([1.0, 1.0, mp.trim_offset_x_m * 1e3, h.cm_per_rad], lo, hi)
+    # Steps of 1 % (0.01 mm of trim offset, 0.01 of C_M) stay above the integrator's noise.
+    res = least_squares(resid, z0, diff_step=1e-2, bounds=(lo, hi), xtol=xtol, ftol=1e-6,
+                        gtol=1e-8, max_nfev=max_nfev)
+    rms = float(np.degrees(np.sqrt(np.mean(res.fun ** 2))))
+    return vehicle(res.x), rms, int(res.nfev), res.status != 0
+
+
 def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelParams, *,
                       zmin=10.0, zmax=None, rho0=None, bounds: DynamicBounds = BOUNDS,
                       trim_iters=8, trim_tol_deg=0.02, xtol=2e-3, max_nfev=30,
@@ -431,8 +464,10 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
 
     fp is a kinematic calibration of the same record; it gives the glider density,
     compressibility, the starting polar and the trim relation. The trim geometry (z_cg,
-    battery mass, trim offset, C_M) is matched to the measured pitch on steady segments until
-    the pitch RMS changes by less than trim_tol_deg per step; then the hull drag scale and
+    battery mass, trim offset, C_M) is matched to the trim relation on the steady segments in
+    the window until the pitch RMS changes by less than trim_tol_deg per step, then fitted to
+    the measured pitch on all steady segments by least squares (_polish_trim_geometry, with
+    its own step test); then the hull drag scale and
     neutral density are fitted by least squares to the depth rate in the calibration window,
     stopping when a step changes them by less than xtol (relative, on the drag scale over its
     kinematic value and the density in kg/m^3 about 1); max_nfev is only a guard, and
@@ -440,8 +475,9 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     replays resample the actuators to input_step_s (the pump moves at ~40 cc/s: 2 s keeps
     its ramps). t2_identified: the
     kinematic fit measured the battery gain T2 (no trim note), see dynamic_vehicle_from_trim.
-    turn: also fit the yaw damping to the measured heading (fit_yaw_damping) where the fin
-    moves; the vertical-plane fit above does not depend on it.
+    turn: also fit the yaw damping and the fin lift slope to the measured heading and roll
+    (fit_yaw_damping) where the fin moves; the vertical-plane fit above does not depend on
+    them.
     """
     s = prepare(data, fp.pitch_sensor, rho0)
     win = depth_window(s, zmin, zmax)
@@ -449,9 +485,6 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
         raise InputError(f"only {int(win.sum())} samples in the calibration window; too few "
                          "for the 6-DOF fit", file=data.path)
     steady = steady_segments(s)
-    # Matched in the w window: on all steady samples below 3 m (as fit_trim and validate's
-    # pitch RMS) amadeus' out-of-sample pitch RMS fell from 1.46 to 1.29 deg, but comet's w
-    # RMS60 rose from 0.295 to 0.321 cm/s (above the kinematic 0.313).
     trim_sel = steady & win if (steady & win).sum() > 100 else steady
     replay = _Replayer(s, data.path, input_step_s)
     battery_range = tuple(f * base.mass.battery_mass_kg for f in bounds.battery_fraction)
@@ -462,16 +495,24 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
         v.hull_hydrodynamics, cm_per_rad=_clip(v.hull_hydrodynamics.cm_per_rad, cm_range)))
     ds0 = v.hull_hydrodynamics.drag_scale
     target = (fp.pitch_t1_per_m3, fp.pitch_t2_per_m, fp.pitch_t3)
-    v, trim_rms, n_trim, trim_ok = _fit_trim_geometry(
+    v, _, n_trim, _ = _fit_trim_geometry(
         s, v, target, trim_sel, replay, (battery_range, cm_range), bounds, trim_iters,
         trim_tol_deg)
-    notes = [] if trim_ok else [f"trim geometry: pitch RMS still improving after {n_trim} "
-                                f"steps (best {trim_rms:.2f} deg)"]
+    # The steps above match the trim relation's gains; the pitch itself is then fitted by
+    # least squares on all steady samples below 3 m (those fit_trim and validate's pitch RMS
+    # use): the shallow ends of the casts, in the lightest water, are where the speed and with
+    # it the hydrodynamic moment change most, which fixes C_M (amadeus: out-of-sample pitch
+    # RMS 1.46 -> 1.28 deg). Starting from the w-window steps keeps comet's geometry, whose
+    # all-samples Newton steps went to the C_M bound and cost w RMS60 0.295 -> 0.321 cm/s.
+    v, trim_rms, n_lsq, trim_ok = _polish_trim_geometry(
+        s, v, steady, replay, battery_range, cm_range, bounds, t2_identified)
+    notes = [] if trim_ok else [f"trim geometry: least squares stopped at its guard of "
+                                f"{n_lsq} evaluations (pitch RMS {trim_rms:.2f} deg)"]
     h0 = v.hull_hydrodynamics
     pinned = [n for n, x, r in (("cm_per_rad", h0.cm_per_rad, cm_range),
                                 ("cg_below_cb_m", v.mass.cg_below_cb_m, bounds.cg_below_cb_m),
                                 ("battery_mass_kg", v.mass.battery_mass_kg, battery_range))
-              if x <= r[0] or x >= r[1]]
+              if min(x - r[0], r[1] - x) <= 1e-6 * (r[1] - r[0])]
     if pinned:
         notes.append(f"trim geometry at a bound (DynamicBounds): {', '.join(pinned)}")
 
@@ -522,6 +563,7 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
                        "fin_lift_slope_per_rad": v.fin.lift_slope_per_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
+                       "trim_lsq_nfev": n_lsq,
                        "nfev": int(res.nfev), "replays": replay.count}, pb,
                       notes + [f"drag/density fit: {res.message}"])
 

@@ -139,8 +139,8 @@ def out_of_sample(request):
 
 def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     """Issue 22: the 6-DOF mode's out-of-sample w RMS60 and pitch RMS no worse than the
-    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.295 cm/s and 0.39 deg,
-    kinematic 0.313 cm/s and 0.53 deg. The fit converges by its stopping tests within the
+    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.295 cm/s and 0.394 deg,
+    kinematic 0.313 cm/s and 0.526 deg. The fit converges by its stopping tests within the
     bounds, C_M negative (lift moment aft of the CB) but inside its physical range."""
     kf, df, mk, md = out_of_sample("comet-2016-174")
     assert df.vehicle.model == "dynamic"
@@ -163,10 +163,11 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
 def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     """The battery moves in casts, so T2 is measured and the battery mass, z_cg and tank
-    lever come from T1 and T2 within the bounds. Measured out of sample (6-DOF / kinematic):
-    amadeus w RMS60 0.735 / 0.863 cm/s, pitch 1.46 / 1.29 deg; sebastian 0.599 / 0.721 cm/s,
-    0.954 / 0.975 deg (before the glide start and the fin fit: 0.93 / 0.89 cm/s, 1.51 / 0.94
-    deg)."""
+    lever come from T1 and T2 within the bounds (amadeus: battery at its 1.2x bound, 9.36 kg;
+    sebastian: C_M at its lift-moment bound). Measured out of sample (6-DOF / kinematic):
+    amadeus w RMS60 0.763 / 0.863 cm/s, pitch 1.282 / 1.288 deg; sebastian 0.596 / 0.721
+    cm/s, 0.887 / 0.975 deg (before the glide start, the pitch least squares and the fin fit
+    the 6-DOF had 0.93 / 0.89 cm/s and 1.51 / 0.94 deg)."""
     kf, df, mk, md = out_of_sample(name)
     assert not kf.trim_note
     assert md["pitch_rms_deg"] <= 1.5
@@ -178,12 +179,10 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
         FIN_LIFT_SLOPE_RANGE[1]
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param("amadeus-2014-204", marks=pytest.mark.xfail(
-        strict=True, reason="issue 22 target missed on amadeus: 6-DOF out-of-sample pitch RMS "
-        "1.46 deg against the kinematic 1.29 (w RMS60 met: 0.735 / 0.863 cm/s)")),
-    "sebastian-2014-204"])
+@pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
 def test_pitch_servo_gliders_dynamic_no_worse_than_kinematic(out_of_sample, name):
+    """Issue 22's target on the pitch-servo gliders (numbers in the test above; amadeus'
+    pitch has 0.006 deg to spare)."""
     kf, df, mk, md = out_of_sample(name)
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
     assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)
