@@ -512,7 +512,8 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
     pinned = [n for n, x, r in (("cm_per_rad", h0.cm_per_rad, cm_range),
                                 ("cg_below_cb_m", v.mass.cg_below_cb_m, bounds.cg_below_cb_m),
                                 ("battery_mass_kg", v.mass.battery_mass_kg, battery_range))
-              if min(x - r[0], r[1] - x) <= 1e-6 * (r[1] - r[0])]
+              # (the least squares stays strictly inside: 1e-4 of the range is at the bound)
+              if min(x - r[0], r[1] - x) <= 1e-4 * (r[1] - r[0])]
     if pinned:
         notes.append(f"trim geometry at a bound (DynamicBounds): {', '.join(pinned)}")
 
@@ -652,4 +653,11 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
         if ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
                 and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
             break
+    if g_obs is not None and v.fin.lift_slope_per_rad in FIN_LIFT_SLOPE_RANGE:
+        notes.append(f"6-DOF turn: fin lift slope at its bound ({v.fin.lift_slope_per_rad:.3g} "
+                     f"/rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
+                     f"{'less' if k < 1 else 'more'}")
+    if v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE:
+        notes.append(f"6-DOF turn: yaw damping at its bound ({v.damping.N_r_n_m_s_rad:.3g} "
+                     "N m s/rad, YAW_DAMPING_RANGE)")
     return v, "; ".join(notes)
