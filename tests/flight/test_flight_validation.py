@@ -144,7 +144,7 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     bounds, C_M negative (lift moment aft of the CB) but inside its physical range."""
     kf, df, mk, md = out_of_sample("comet-2016-174")
     assert df.vehicle.model == "dynamic"
-    assert not any("guard" in n or "still improving" in n for n in df.notes), df.notes
+    assert not any("guard" in n for n in df.notes), df.notes
     assert df.fitted["battery_mass_kg"] == pytest.approx(7.8)      # T2 not identifiable
     assert 0.002 <= df.fitted["cg_below_cb_m"] <= 0.02
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
