@@ -13,7 +13,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus
 
 from .errors import InputError, stop_reason
-from .physics.glider import relative_velocity, rotation_body_to_ned
+from .physics.glider import angle_of_attack, relative_velocity, rotation_body_to_ned
 from .physics.plant import X_BALLAST_M3, X_BATTERY_M, X_FIN_RAD, X_POWER_W
 from .physics.scalar import FLOAT
 from .progress import Progress, process_age_s
@@ -225,7 +225,7 @@ class _Run:
                 t, x[0], x[1], x[2], 0.0, 0.0, math.degrees(phi), math.degrees(theta),
                 math.degrees(psi) % 360.0, ur, vr, wr,
                 -(R[6] * x[6] + R[7] * x[7] + R[8] * x[8]),     # -velocity_ned[2]
-                math.sqrt(ur * ur + vr * vr + wr * wr), math.degrees(math.atan2(wr, ur)),
+                math.sqrt(ur * ur + vr * vr + wr * wr), math.degrees(angle_of_attack(FLOAT, ur, wr)),
                 x[X_BATTERY_M], x[X_BALLAST_M3], math.degrees(x[X_FIN_RAD]),
                 thrust_at(x, water), drawn_power_w(x[X_POWER_W])))
         for slog in self.surface_logs.values():

@@ -897,20 +897,11 @@ def sensors_from_status(status) -> dict[str, float]:
     """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
     # one conversion to Python floats, then plain list reads (numpy item reads cost ~5x more)
     g = status.tolist() if hasattr(status, "tolist") else [float(v) for v in status]
-    # the six positions: NaN (no position) is the glider's invalid-position sentinel (written
-    # out, not a nested function: that was built and called six times a cycle)
-    v = g[_S_DR_LAT]
-    dr_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
-    v = g[_S_DR_LON]
-    dr_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
-    v = g[_S_GPS_LAT]
-    gps_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
-    v = g[_S_GPS_LON]
-    gps_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
-    v = g[_S_TRUE_LAT]
-    true_lat = INVALID_LATLON if v != v else deg_to_ddmm(v)
-    v = g[_S_TRUE_LON]
-    true_lon = INVALID_LATLON if v != v else deg_to_ddmm(v)
+    # the six positions: NaN (no position) is the glider's invalid-position sentinel
+    dr_lat, dr_lon, gps_lat, gps_lon, true_lat, true_lon = [
+        INVALID_LATLON if v != v else deg_to_ddmm(v)
+        for v in (g[_S_DR_LAT], g[_S_DR_LON], g[_S_GPS_LAT], g[_S_GPS_LON], g[_S_TRUE_LAT],
+                  g[_S_TRUE_LON])]
     alt = g[_S_ALT]
     alt_ok = g[_S_ALT_VALID] > 0.5 and alt == alt
     gps_ok = g[_S_GPS_VALID] > 0.5 and g[_S_GPS_LAT] == g[_S_GPS_LAT]
