@@ -164,6 +164,25 @@ def _water_mux(builder, name, water_in, params, current, density, seafloor) -> d
     return exposed
 
 
+def multiplexed(builder: DiagramBuilder, parts, name: str | None = None) -> OutputPort:
+    """A Drake Multiplexer (C++: no Python per evaluation) of ``parts``: OutputPorts, or
+    numbers / tuples of numbers for the entries nobody gives (constant sources). ``name``
+    names it (and its constants ``<name>/constant_<i>``); None leaves them unnamed."""
+    def add(system, label):
+        return builder.AddSystem(system) if name is None else builder.AddNamedSystem(
+            label, system)
+
+    given = [isinstance(p, OutputPort) for p in parts]
+    sizes = [p.size() if g else np.atleast_1d(p).size for p, g in zip(parts, given)]
+    mux = add(Multiplexer(sizes), name)
+    for i, (p, g) in enumerate(zip(parts, given)):
+        if not g:
+            p = add(ConstantVectorSource(np.atleast_1d(np.asarray(p, float))),
+                    f"{name}/constant_{i}").get_output_port()
+        builder.Connect(p, mux.get_input_port(i))
+    return mux.get_output_port(0)
+
+
 def connect_rigid_inputs(builder: DiagramBuilder, plant, *, battery_position_m=0.0,
                          ballast_volume_m3=0.0, fin_angle_rad=0.0, thrust_n=0.0,
                          current_velocity_ned=(0.0, 0.0, 0.0), water_density_kg_m3,
@@ -171,18 +190,9 @@ def connect_rigid_inputs(builder: DiagramBuilder, plant, *, battery_position_m=0
     """Feed a plant built with ``actuators=False`` (the rigid body with its actuators
     imposed): each argument an OutputPort or a constant value, gathered into its
     ``actuator_state`` and ``water_at_vehicle`` vectors by C++ Multiplexers."""
-    def port(value):
-        if isinstance(value, OutputPort):
-            return value
-        return builder.AddSystem(ConstantVectorSource(np.atleast_1d(
-            np.asarray(value, dtype=float)))).get_output_port()
-
-    for name, sizes, pieces in (
-            ("actuator_state", [1] * 5, (battery_position_m, ballast_volume_m3, fin_angle_rad,
-                                         thrust_n, 0.0)),
-            ("water_at_vehicle", [3, 1, 1], (current_velocity_ned, water_density_kg_m3,
-                                             seafloor_depth_m))):
-        mux = builder.AddSystem(Multiplexer(sizes))
-        for i, value in enumerate(pieces):
-            builder.Connect(port(value), mux.get_input_port(i))
-        builder.Connect(mux.get_output_port(0), plant.GetInputPort(name))
+    builder.Connect(multiplexed(builder, (battery_position_m, ballast_volume_m3, fin_angle_rad,
+                                          thrust_n, 0.0)),
+                    plant.GetInputPort("actuator_state"))
+    builder.Connect(multiplexed(builder, (current_velocity_ned, water_density_kg_m3,
+                                          seafloor_depth_m)),
+                    plant.GetInputPort("water_at_vehicle"))

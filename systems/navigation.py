@@ -183,22 +183,6 @@ class NavigationSuite(LeafSystem):
         return self.model.dr.latlon(self.frame, x_lmc, y_lmc)
 
 
-def _vector(builder, name, parts):
-    """A Drake Multiplexer (C++: no Python per evaluation) of ``parts``: OutputPorts, or
-    numbers / tuples of numbers for the entries nobody gives (constant sources)."""
-    from pydrake.systems.framework import OutputPort
-    from pydrake.systems.primitives import ConstantVectorSource, Multiplexer
-    given = [isinstance(p, OutputPort) for p in parts]
-    sizes = [p.size() if g else np.atleast_1d(p).size for p, g in zip(parts, given)]
-    mux = builder.AddNamedSystem(name, Multiplexer(sizes))
-    for i, (p, g) in enumerate(zip(parts, given)):
-        if not g:
-            p = builder.AddNamedSystem(f"{name}/constant_{i}", ConstantVectorSource(
-                np.atleast_1d(np.asarray(p, float)))).get_output_port()
-        builder.Connect(p, mux.get_input_port(i))
-    return mux.get_output_port(0)
-
-
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
                    battery_position=None, ballast_volume=None, fin_angle=None,
                    thruster_power=None, speed_through_water=None, water_density=None,
@@ -215,6 +199,7 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
     needed when the compass declination comes from the World Magnetic Model.
     ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch."""
+    from augdrake.diagrams.glider import multiplexed   # here: diagrams import systems
     from augdrake.physics.glider import NO_BOTTOM
     if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
         raise ValueError("add_navigation needs actuator_state or battery_position, "
@@ -226,12 +211,12 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     c(state, suite.GetInputPort("state"))
     if actuator_state is None:
         # thrust_n: no navigation job reads it
-        actuator_state = _vector(builder, f"{name}/navigation_actuators", [
+        actuator_state = multiplexed(builder, name=f"{name}/navigation_actuators", parts=[
             battery_position, ballast_volume, fin_angle, math.nan,
             thruster_power if thruster_power is not None else 0.0])
     c(actuator_state, suite.GetInputPort("actuator_state"))
     if water is None and (current_velocity is not None or water_density is not None):
-        water = _vector(builder, f"{name}/navigation_water", [
+        water = multiplexed(builder, name=f"{name}/navigation_water", parts=[
             current_velocity if current_velocity is not None else (math.nan,) * 3,
             water_density if water_density is not None else math.nan, NO_BOTTOM])
     if water is not None:
