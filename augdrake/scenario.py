@@ -314,7 +314,7 @@ class Scenario:
         command its pump beyond the vehicle's pump travel: it never reaches that position, so
         each inflection waits out the pump's 900 s timeout with ``x_inflecting`` set, when the
         firmware reads no altimeter (docs/slocum-firmware-rules.md)."""
-        from .slocum.engine import _initial_sensors
+        from .slocum.engine import _initial_sensors, pump_limit_cc, pump_name
         out = []
         for entry in self.vehicles:
             if entry.mission.slocum is None:
@@ -322,18 +322,17 @@ class Scenario:
             p = self.vehicle_params(entry)
             mission = load_slocum_mission(entry.mission.slocum)
             s = _initial_sensors(mission, p.slocum_sensors())
-            pumped = "de_oil_vol" if mission.deep_pump else "ballast_pumped"
-            deadz = "deadz_width"
-            limit = s[f"f_{pumped}_safety_max"] - s[f"f_{pumped}_{deadz}"]
+            pumped = pump_name(mission.deep_pump)
+            limit = pump_limit_cc(s, pumped)
             pump = p.actuators.ballast_volume_m3
             travel = min(-pump.min, pump.max) * 1e6
             if limit > travel + 1e-6:
                 wheres = [mission.sensors[k].where() for k in
-                          (f"f_{pumped}_safety_max", f"f_{pumped}_{deadz}")
+                          (f"f_{pumped}_safety_max", f"f_{pumped}_deadz_width")
                           if k in mission.sensors]
                 out.append(f"vehicle {entry.name}: its Slocum settings let the pump go to "
                            f"x_{pumped}_max {limit:g} cc (f_{pumped}_safety_max - "
-                           f"f_{pumped}_{deadz}{', ' + ', '.join(wheres) if wheres else ''}) "
+                           f"f_{pumped}_deadz_width{', ' + ', '.join(wheres) if wheres else ''}) "
                            f"but {p.name}'s pump travels {travel:g} cc: a command beyond it "
                            "is never reached and each inflection waits up to 900 s for it")
         return out

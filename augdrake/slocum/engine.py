@@ -92,6 +92,17 @@ def launch_state_sensors(mission: Mission, stored: dict | None = None) -> dict[s
     return out
 
 
+def pump_name(deep: bool) -> str:
+    """The pump's sensor stem: the deep glider's oil volume or the shallow one's ballast."""
+    return "de_oil_vol" if deep else "ballast_pumped"
+
+
+def pump_limit_cc(s: dict, pumped: str) -> float:
+    """``x_<pumped>_max``, which clips every pump command: safety max - dead zone (masterdata:
+    "sets x_ limit", lines 1804 and 2054)."""
+    return s[f"f_{pumped}_safety_max"] - s[f"f_{pumped}_deadz_width"]
+
+
 def _initial_sensors(mission: Mission, vehicle_sensors) -> dict[str, float]:
     """Sensor values at load: augdrake's defaults < masterdata < the vehicle file's settings <
     autoexec.mi < the mission's sensor lines (spec 2: autoexec.mi holds "per-glider sensor
@@ -173,15 +184,9 @@ class SlocumEngine:
             s.setdefault("u_mission_mode", 0.0)
         self.s = s
         self.deep = mission.deep_pump
-        self.pump_c = "c_de_oil_vol" if self.deep else "c_ballast_pumped"
-        self.pump_m = "m_de_oil_vol" if self.deep else "m_ballast_pumped"
-        if self.deep:
-            s["x_de_oil_vol_max"] = s["f_de_oil_vol_safety_max"] - s["f_de_oil_vol_deadz_width"]
-            self.pump_max = s["x_de_oil_vol_max"]
-        else:
-            s["x_ballast_pumped_max"] = (s["f_ballast_pumped_safety_max"]
-                                         - s["f_ballast_pumped_deadz_width"])
-            self.pump_max = s["x_ballast_pumped_max"]
+        pumped = pump_name(self.deep)
+        self.pump_c, self.pump_m = f"c_{pumped}", f"m_{pumped}"
+        s[f"x_{pumped}_max"] = self.pump_max = pump_limit_cc(s, pumped)
         s["x_battpos_max"] = s["f_battpos_safety_max"] - s["f_battpos_deadzone_width"]
         s["x_fin_max"] = s["f_fin_safety_max"] - s["f_fin_deadzone_width"]
         self.behaviors = [BEHAVIOR_CLASSES.get(b.name, NotSimulated)(b)
