@@ -120,36 +120,6 @@ class TileGrid:
                     out.append((i, j))
         return out
 
-    def squares_unchanged_within(self, L: float, n: float, e: float, r: float,
-                                 cap: float | None = None) -> float:
-        """How far (m, in any direction) the disc's centre (n, e) can move before
-        ``_squares_in_disc(L, n, e, r)`` can change: the least gap between ``r`` and the
-        distance to a square the DEM's extent keeps (the distance is 1-Lipschitz in the centre,
-        so no square crosses the rim before the centre has moved that far); at most ``cap``
-        (default ``L``: only the squares nearer than ``r + cap`` are looked at)."""
-        best = L if cap is None else min(cap, L)
-        e_lo, e_hi, n_lo, n_hi = self._extent
-        R = r + best
-        dn2s = []
-        for j in range(int(math.floor((n - R) / L)), int(math.floor((n + R) / L)) + 1):
-            if not ((j + 1) * L < n_lo or j * L > n_hi):
-                dn = max(j * L - n, 0.0, n - (j + 1) * L)
-                dn2s.append(dn * dn)
-        # squared bounds of the band |d - r| < best, so most squares need no square root
-        lo2, hi2 = max(r - best, 0.0) ** 2, (r + best) ** 2
-        sqrt = math.sqrt
-        for i in range(int(math.floor((e - R) / L)), int(math.floor((e + R) / L)) + 1):
-            if (i + 1) * L < e_lo or i * L > e_hi:
-                continue
-            de = max(i * L - e, 0.0, e - (i + 1) * L)
-            de2 = de * de
-            for dn2 in dn2s:
-                d2 = de2 + dn2
-                if lo2 <= d2 < hi2:
-                    best = abs(sqrt(d2) - r)
-                    lo2, hi2 = max(r - best, 0.0) ** 2, (r + best) ** 2
-        return best
-
     def chunk_keys_in_rect(self, i0: int, i1: int, j0: int, j1: int) -> list:
         """Global chunk keys with i0 <= ci <= i1, j0 <= cj <= j1 that hold DEM data."""
         C = self.C
@@ -404,9 +374,6 @@ class TileManager:
         self._wanted = None
         self.prefetch_chunks: set = set()
         self._prepared = None   # the prefetch_chunks prepare() last wrote
-        # The last update's plan: the positions with how far each vehicle may move before it
-        # can change (unchanged_within), and the sets that update left (see _still_planned).
-        self._anchor = None
         self.loads = 0          # chunk registrations
         self.unloads = 0
         self.evictions = 0      # tile cache evictions
@@ -415,77 +382,19 @@ class TileManager:
         """(pinned chunk keys, wanted tile keys) for these vehicle positions."""
         g = self.grid
         pinned, wanted = set(), set()
+        self.prefetch_chunks = set()
         for n, e in positions_ne:
             i, j = g.key_at(n, e)
             wanted.update(k for k in ((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
                           if g.exists(k))
             pinned.update(g.chunk_keys_in_disc(n, e, self.pin_radius))
+            self.prefetch_chunks.update(g.chunk_keys_in_disc(n, e, self.pin_radius + self.prefetch))
             wanted.update(g.keys_in_disc(n, e, self.pin_radius + self.prefetch))
-        self.prefetch_chunks = self._prefetch_chunks(positions_ne)
         return pinned, wanted
 
-    def _prefetch_chunks(self, positions_ne) -> set:
-        g, r = self.grid, self.pin_radius + self.prefetch
-        out = set()
-        for n, e in positions_ne:
-            out.update(g.chunk_keys_in_disc(n, e, r))
-        return out
-
-    # Positions this close (m) to a rim of the discs or squares are re-planned in full: far
-    # above the rounding of the discs' float tests, far below a vehicle's motion.
-    _RIM_M = 1e-3
-    # unchanged_within looks no farther: re-plans come every few metres of motion, and the
-    # squares within r + cap are fewer to test.
-    _CAP_M = 100.0
-
-    def unchanged_within(self, n: float, e: float, hysteresis: bool = True) -> float:
-        """How far (m) a vehicle at (n, e) can move before ``update`` can plan differently for
-        it: its 3 x 3 tile block, pinned chunks, wanted tiles and (``hysteresis``: chunks are
-        registered beyond the pinned ones) the chunks the hysteresis disc keeps. Negative: on
-        a rim. The prefetch chunks are not in it (they would make it a few metres): ``update``
-        recomputes them, one disc per vehicle."""
-        g = self.grid
-        L, r1 = g.L, self.pin_radius
-        i, j = g.key_at(n, e)
-        cap = self._CAP_M
-        d = min(e - i * L, (i + 1) * L - e, n - j * L, (j + 1) * L - n, cap)
-        d = g.squares_unchanged_within(g.C, n, e, r1, d)
-        d = g.squares_unchanged_within(L, n, e, r1 + self.prefetch, d)
-        if hysteresis:
-            d = g.squares_unchanged_within(g.C, n, e, r1 + self.hysteresis, d)
-        return d - self._RIM_M
-
-    def _still_planned(self, positions_ne) -> bool:
-        """True when the last update's plan holds for ``positions_ne``: every vehicle within
-        ``unchanged_within`` of where it was then, so ``needed`` gives the same sets, the
-        hysteresis disc keeps the same chunks, and re-planning would repeat that update, which
-        changes nothing the second time (its cache moves and evictions are idempotent)."""
-        a = self._anchor
-        if (a is None or a[1] is not self.pinned or a[2] is not self._wanted
-                or a[3] is not self.active or len(positions_ne) != len(a[0])):
-            return False
-        for (n, e), (n0, e0, radius) in zip(positions_ne, a[0]):
-            dn, de = n - n0, e - e0
-            # written so that a NaN position fails (and needed() raises, as without the memo)
-            if not (radius > 0.0 and dn * dn + de * de < radius * radius):
-                return False
-        return True
-
     def update(self, positions_ne) -> tuple[list, list]:
-        if self._still_planned(positions_ne):
-            # No disc geometry (~25 us per re-plan) for the re-plans that would repeat the last
-            # one; the prefetch chunks move more often and are cheap to recompute.
-            self.prefetch_chunks = self._prefetch_chunks(positions_ne)
-            return [], []
-        pinned, wanted = self.needed(positions_ne)
-        result = self._replan(positions_ne, pinned, wanted)
-        hysteresis = self.active != self.pinned
-        self._anchor = ([(n, e, self.unchanged_within(n, e, hysteresis))
-                         for n, e in positions_ne], self.pinned, self._wanted, self.active)
-        return result
-
-    def _replan(self, positions_ne, pinned, wanted) -> tuple[list, list]:
         g = self.grid
+        pinned, wanted = self.needed(positions_ne)
         if pinned == self.pinned and wanted == self._wanted and self.active == pinned:
             # Nothing to change: the same chunks are pinned and already active, and the same
             # tiles wanted, which the last update left last in the LRU in this same order.

@@ -115,59 +115,6 @@ def test_lru_keeps_pinned_tiles_and_shares_between_vehicles(tmp_path):
     assert register == first
 
 
-def test_squares_unchanged_within_is_a_safe_radius(tmp_path):
-    # Every move shorter than the returned distance keeps the disc's squares, near the DEM's
-    # edges too; the distance is not vacuous.
-    g = TileGrid(sine_dem(half_n=2000.0, half_e=2000.0, res=50.0), tile_m=500.0,
-                 overlap_m=20.0, cache_dir=tmp_path, chunk_m=125.0)
-    rng = np.random.default_rng(3)
-    radii = []
-    for n, e in rng.uniform(-2600.0, 2600.0, (300, 2)):
-        for L, r in ((g.C, 200.0), (g.C, 300.0), (g.L, 300.0)):
-            d = g.squares_unchanged_within(L, n, e, r)
-            assert 0.0 <= d <= L
-            radii.append(d)
-            here = sorted(g._squares_in_disc(L, n, e, r))
-            for a in rng.uniform(0.0, 2.0 * math.pi, 8):
-                s = 0.999 * d
-                moved = g._squares_in_disc(L, n + s * math.cos(a), e + s * math.sin(a), r)
-                assert sorted(moved) == here
-    assert np.median(radii) > 5.0
-
-
-def test_update_skips_replans_with_the_same_answers(tmp_path):
-    # The memo (no disc geometry while every vehicle is inside the region its last plan
-    # holds in) gives exactly what re-planning every time gives: the same registrations, the
-    # same LRU order, evictions and prefetch set, for vehicles wandering across chunk, tile
-    # and DEM edges, with hysteresis and direct needed() calls in between.
-    g = TileGrid(sine_dem(half_n=2000.0, half_e=2000.0, res=50.0), tile_m=500.0,
-                 overlap_m=20.0, cache_dir=tmp_path, chunk_m=125.0)
-    kw = dict(keep_n=10, pin_radius_m=150.0, prefetch_m=100.0, hysteresis_m=40.0)
-    memo, ref = TileManager(g, **kw), TileManager(g, **kw)
-    rng = np.random.default_rng(7)
-    pos = [[0.0, 0.0], [300.0, -1900.0]]
-    skipped = 0
-    for k in range(3000):
-        for p in pos:
-            step = rng.choice([0.5, 2.0, 5.0, 60.0], p=[0.4, 0.3, 0.25, 0.05])
-            a = rng.uniform(0.0, 2.0 * math.pi)
-            p[0] = min(max(p[0] + step * math.cos(a), -2300.0), 2300.0)
-            p[1] = min(max(p[1] + step * math.sin(a), -2300.0), 2300.0)
-        now = [tuple(p) for p in pos]
-        if k % 97 == 0:
-            memo.needed([(0.0, 0.0)])           # leaves prefetch_chunks elsewhere
-        anchor = memo._anchor
-        ref._anchor = None                      # the reference re-plans every time
-        assert memo.update(now) == ref.update(now)
-        skipped += memo._anchor is anchor
-        assert memo.active == ref.active and memo.pinned == ref.pinned
-        assert list(memo.cache) == list(ref.cache)
-        assert memo.prefetch_chunks == ref.prefetch_chunks
-        assert (memo.loads, memo.unloads, memo.evictions) == (ref.loads, ref.unloads,
-                                                              ref.evictions)
-    assert ref.loads > 50 and ref.evictions > 0 and skipped > 300
-
-
 def test_chunks_tile_the_surface_watertight(tmp_path):
     dem = sine_dem()
     g = TileGrid(dem, tile_m=500.0, overlap_m=20.0, cache_dir=tmp_path, chunk_m=125.0)
