@@ -55,6 +55,26 @@ def _flight_csv(n=60) -> bytes:
     return ("\n".join(rows) + "\n").encode()
 
 
+def _yo_csv(n=400) -> bytes:
+    """A steady 0-30 m yo at 0.15 m/s, 2 s samples: a record calibrate can fit."""
+    rows = ["time,sci_water_pressure,m_pitch,m_battpos,m_ballast_pumped,m_fin,rho_insitu"]
+    for i in range(n):
+        leg, t = divmod(2 * i, 200)
+        down = leg % 2 == 0
+        z = 0.15 * (t if down else 200 - t)
+        rows.append(f"{1.0e9 + 2 * i:.1f},{z / 10:.4f},{-0.45 if down else 0.45},"
+                    f"{0.3 if down else -0.3},{-230 if down else 230},0.0,1025.0")
+    return ("\n".join(rows) + "\n").encode()
+
+
+def _sweep(tmp_path) -> bytes:
+    """A 2x2x2 grid over the default scenario, which sits beside the sweep in the card."""
+    shutil.copy(MISSIONS / "default.yaml", tmp_path / "card" / "default.yaml")
+    return (b"# a seed, current and drag sweep\nscenario: default.yaml\nmode: grid\n"
+            b"parameters:\n  seed: [1, 2]\n  current_scale: [0.5, 1.0]\n"
+            b"  vehicle.flight_model.cd0: [0.1, 0.2]\n")
+
+
 def _dba(tmp_path) -> bytes:
     from augdrake.io.dba import DbaWriter
     names = ["m_present_time", "m_depth", "m_lat", "m_lon", "m_pitch"]
@@ -80,6 +100,9 @@ COMMANDS = {
     "validate": ("flight.csv", lambda tmp: _flight_csv(),
                  lambda p: ["validate", str(p), "--vehicle", "field", "--mode", "kinematic",
                             "--json"], 6),
+    "calibrate": ("yo.csv", lambda tmp: _yo_csv(),
+                  lambda p: ["calibrate", str(p), "--out", str(p.with_suffix(".yaml"))], 6),
+    "batch --check": ("sweep.yaml", _sweep, lambda p: ["batch", str(p), "--check"], 8),
     "og1": ("log.dba", _dba, lambda p: ["og1", str(p), "-o", str(p.with_suffix(".nc"))], 8),
     "linearize": ("vehicle.yaml", lambda tmp: (
         Path(__import__("augdrake.vehicles.data", fromlist=["_"]).__path__[0]) /
