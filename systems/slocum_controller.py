@@ -127,7 +127,15 @@ class SlocumController(LeafSystem):
         """GliderDOS ``run`` / ``sequence`` after the previous mission ended: a new engine for
         ``mission`` in this Context (same profile, LMC origin, epoch and switches; spec 16),
         with its own logs. ``context``: this system's mutable Context."""
-        args = dict(self._engine_args, profile=mission.profile.name)
+        prev = context.get_abstract_state(self._engine).get_value()
+        # The surfacing clock goes on from the mission that ended, not from the launch: the
+        # surfacing timers, the comms tickle and abend's no_cop_tickle_for count from the
+        # glider's last surfacing. (The current estimate m_water_vx/vy lives in the
+        # navigation suite, which carries it on by itself; spec 15.3.)
+        launch = dict(self._engine_args.get("launch_state") or {},
+                      time_since_surface_s=max(0.0, prev.t - prev.t_last_surface)
+                      if prev.t0 is not None else 0.0)
+        args = dict(self._engine_args, profile=mission.profile.name, launch_state=launch)
         eng = SlocumEngine(mission, **args)
         if float(eng.s["u_cycle_time"]) != self.cycle_time:
             raise ValueError(f"{mission.name}: u_cycle_time {eng.s['u_cycle_time']:g} s differs "

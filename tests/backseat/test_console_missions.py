@@ -68,5 +68,8 @@ def test_loadmission_then_run_and_sequence(tmp_path):
     logs = {p.name for p in (tmp_path / "logs" / "glider1").iterdir()}
     assert {"quick.dba", "quick2.dba", "bsd_yo.dba"} <= logs
     # a bare name is looked up in the running card's missions/ folder, case-insensitively
+    since = eng.t - eng.t_last_surface
     assert con.execute("run QUICK.MI").startswith("started quick.mi; t = ")
+    # the next mission's surfacing clock goes on from quick2's last surfacing, not from launch
+    assert con.engine() is not eng and con.engine().since_surface0 == since > 0.0
     assert con.execute("run nosuch.mi").startswith("? no mission file nosuch.mi")
