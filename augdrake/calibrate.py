@@ -187,6 +187,34 @@ class KinematicFit:
     lag_rms_deg: float
     turn: TurnFit
     notes: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+
+
+# Published Slocum parasite drag on the flight model's S = 0.1 m^2 is 0.1-0.2 (Merckelbach et
+# al. 2019, gliderflight); an order of magnitude above that is a record the model misreads
+# (pressure in the wrong unit, pitch sign flipped, a pump column of another glider).
+CD0_PLAUSIBLE_MAX = 1.0
+# A steady fit that leaves this much of the record's own vertical velocity unexplained is not
+# a calibration. The residual of raw 2 s depth rates is mostly pressure noise: 0.27 on
+# comet-2016-174, 0.11 on amadeus-2014-204, 0.07 on sebastian-2014-204; a record with the
+# pitch sign or the pump column flipped leaves 1.0.
+RESIDUAL_FRACTION_MAX = 0.5
+
+
+def fit_warnings(fitted: FlightModelParams, info: dict, w_obs) -> list[str]:
+    """What makes a kinematic fit not worth writing as a vehicle: said, not refused, so a
+    pilot can still look at it."""
+    out = []
+    rms = float(np.sqrt(info["mse"]))
+    w_rms = float(np.sqrt(np.nanmean(np.square(w_obs))))
+    if w_rms > 0 and rms > RESIDUAL_FRACTION_MAX * w_rms:
+        out.append(f"the steady model leaves {100 * rms:.2f} of the record's {100 * w_rms:.2f} "
+                   "cm/s RMS vertical velocity unexplained: check the pressure unit (bar), "
+                   "the pitch sign (nose down < 0) and the pump column")
+    if fitted.cd0 > CD0_PLAUSIBLE_MAX:
+        out.append(f"C_D0 = {fitted.cd0:.4g} is beyond any glider's (Slocum 0.1-0.2, "
+                   f"Merckelbach et al. 2019; limit {CD0_PLAUSIBLE_MAX:g})")
+    return out
 
 
 def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", "mg"),
@@ -216,7 +244,8 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
                                      fin_neutral_rad=turn.fin0)
     if turn.gain_alpha is not None:
         fitted = dataclasses.replace(fitted, turn_gain_alpha_per_m_rad=turn.gain_alpha)
-    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn, list(data.notes))
+    return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn, list(data.notes),
+                        fit_warnings(fitted, info, s.w_obs[win]))
 
 
 # ------------------------------------------------------------------------------------------

@@ -101,6 +101,7 @@ def run(args) -> int:
     for note in (kf.trim_note, kf.turn.note):
         if note:
             lines.append("note: " + note)
+    lines.extend("warning: " + w for w in kf.warnings)
     vehicle = dataclasses.replace(base, flight_model=p, model="kinematic")
     if args.mode == "dynamic":
         df = calibrate_dynamic(data, base, p, zmin=zmin, zmax=zmax, rho0=args.rho0,
