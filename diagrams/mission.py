@@ -29,8 +29,8 @@ class VehicleHandles:
     glider: GliderPorts
     start_ne: tuple[float, float]
     controller: object = None          # YoController or SlocumController
-    navigation: object = None          # NavigationPorts (Slocum missions)
-    sensors: dict = field(default_factory=dict)
+    navigation: object = None          # NavigationPorts (Slocum missions; a yo with range sensors)
+    sensors: dict = field(default_factory=dict)   # kind -> Altimeter, Dvl (in the suite), Multibeam
     environment: object = None
     log_dir: Path | None = None        # the Slocum mission log (dba + behavior log)
     seafloor: object = None            # the VehicleOcean holding the bottom (with a DEM)
@@ -235,7 +235,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
     (``augdrake.io.sensor_logs``) as they run, one sub-folder per vehicle. ``duration_s``: the
     run that will follow; its whole span is checked against the current layers' data (tide
     tables, prediction windows, model records) before any log file is opened."""
-    from augdrake.systems.range_sensors import Altimeter, Dvl, Multibeam
+    from augdrake.systems.range_sensors import Multibeam
 
     builder = DiagramBuilder()
     frame = LocalFrame(scenario.origin.lat_deg, scenario.origin.lon_deg)
@@ -296,40 +296,46 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
             h.seafloor = venv.current_system
         sens = entry.sensors
         sensor_seeds = np.random.SeedSequence(seed).generate_state(3)
-        for kind, cls, cfg, sseed in (("altimeter", Altimeter, sens.altimeter, sensor_seeds[0]),
-                                      ("dvl", Dvl, sens.dvl, sensor_seeds[1]),
-                                      ("multibeam", Multibeam, sens.multibeam, sensor_seeds[2])):
-            if cfg is None:
-                continue
-            s = builder.AddSystem(cls(_seeded(cfg, int(sseed)), bathy.grid,
-                                      name=f"{name}/{kind}"))
-            builder.Connect(scene_graph.get_query_output_port(), s.GetInputPort("query_object"))
-            builder.Connect(glider.state, s.GetInputPort("state"))
-            if kind == "dvl":
-                builder.Connect(venv.current_velocity_ned, s.GetInputPort("current_velocity_ned"))
-            h.sensors[kind] = s
+        alt_cfg = _seeded(sens.altimeter, int(sensor_seeds[0])) if sens.altimeter else None
+        dvl_cfg = _seeded(sens.dvl, int(sensor_seeds[1])) if sens.dvl else None
+        if sens.multibeam is not None:
+            mb = builder.AddSystem(Multibeam(_seeded(sens.multibeam, int(sensor_seeds[2])),
+                                             bathy.grid, name=f"{name}/multibeam"))
+            builder.Connect(scene_graph.get_query_output_port(), mb.GetInputPort("query_object"))
+            builder.Connect(glider.state, mb.GetInputPort("state"))
+            h.sensors["multibeam"] = mb
+
+        mission = launch = None
+        if entry.mission.slocum is not None:
+            from augdrake.slocum.engine import launch_state_sensors
+            mission = load_slocum_mission(entry.mission.slocum)
+            launch = launch_state_sensors(mission, asdict(entry.slocum_state)
+                                          if entry.slocum_state is not None else None)
+        if mission is not None or alt_cfg is not None or dvl_cfg is not None:
+            # The sensors concern (issue 24): one NavigationSuite with the altimeter and DVL
+            # (a yo vehicle gets one for its range sensors too).
+            from augdrake.systems.navigation import add_navigation
+            water_v = (launch["m_water_vx"], launch["m_water_vy"]) if launch else (0.0, 0.0)
+            h.navigation = add_navigation(
+                builder, entry.navigation.with_seed(seed), frame, state=glider.state,
+                actuator_state=glider.actuator_state, water=venv.water_at_vehicle,
+                speed_through_water=glider.speed_through_water_m_s,
+                initial_north_east=starts[name], start_utc=epoch, initial_water_vxy=water_v,
+                altimeter=alt_cfg, dvl=dvl_cfg, grid=bathy.grid if bathy is not None else None,
+                query_object=scene_graph.get_query_output_port() if scene_graph else None,
+                name=name)
+            suite = h.navigation.systems["suite"]
+            for kind, model in (("altimeter", suite.altimeter), ("dvl", suite.dvl)):
+                if model is not None:
+                    h.sensors[kind] = model
         if log_dir is not None and sensor_logs and h.sensors:
             from augdrake.io.sensor_logs import attach_sensor_logs
             h.sensor_logs = attach_sensor_logs(h.sensors, Path(log_dir) / name, frame)
 
-        if entry.mission.yo is not None:
+        if mission is None:
             h.controller = add_yo_controller(builder, glider, entry.mission.yo)
         else:
             from augdrake.diagrams.slocum import add_slocum_controller
-            from augdrake.slocum.engine import launch_state_sensors
-            from augdrake.systems.navigation import add_navigation
-            mission = load_slocum_mission(entry.mission.slocum)
-            launch = launch_state_sensors(mission, asdict(entry.slocum_state)
-                                          if entry.slocum_state is not None else None)
-            altitude = None
-            if "altimeter" in h.sensors:
-                altitude = h.sensors["altimeter"].GetOutputPort("altitude")
-            h.navigation = add_navigation(
-                builder, entry.navigation.with_seed(seed), frame, state=glider.state,
-                actuator_state=glider.actuator_state, water=venv.water_at_vehicle,
-                speed_through_water=glider.speed_through_water_m_s, altitude=altitude,
-                initial_north_east=starts[name], start_utc=epoch,
-                initial_water_vxy=(launch["m_water_vx"], launch["m_water_vy"]), name=name)
             h.log_dir = (Path(log_dir) / name) if log_dir is not None else None
             if h.log_dir is not None:
                 h.log_dir.mkdir(parents=True, exist_ok=True)
@@ -338,13 +344,12 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                 origin_latlon=(frame.lat0_deg, frame.lon0_deg),
                 profile=entry.mission.slocum.profile, log_dir=h.log_dir,
                 epoch=epoch.timestamp(), launch_state=launch)
-            if "altimeter" in h.sensors:
+            if suite.altimeter is not None:
                 # The firmware runs the altimeter (its x_alt_time, or the mission's
                 # c_alt_time >= 0) and filters the pings (augdrake/slocum/altimeter.py).
-                alt = h.sensors["altimeter"]
                 builder.Connect(h.controller.GetOutputPort("altimeter_ping_interval_s"),
-                                alt.GetInputPort("ping_interval_s"))
-                builder.Connect(alt.GetOutputPort("reading"),
+                                suite.GetInputPort("ping_interval_s"))
+                builder.Connect(suite.GetOutputPort("altimeter_reading"),
                                 h.controller.GetInputPort("altimeter_reading"))
         handles[name] = h
 

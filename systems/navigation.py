@@ -1,21 +1,29 @@
-"""NavigationSuite: one vehicle's navigation sensors, dead reckoning, battery and
-``glider_status`` in one LeafSystem, and ``add_navigation`` wiring it into a builder.
+"""NavigationSuite: one vehicle's sensors (navigation sensors, dead reckoning, battery,
+``glider_status`` and the altimeter and DVL) in one LeafSystem, and ``add_navigation`` wiring
+it into a builder.
 
 The pressure sensor, attitude sensor, compass, GPS, dead reckoning (+ depth-averaged current),
-battery monitor and status assembler were seven Python systems; pydrake's cost per Python
-system and per port (trampolines, ~1 us per port Eval, event dispatch) outweighed their work
-(issue 24). Now the work is the plain classes of ``augdrake.navsuite`` and this system only
-moves data: five input ports carrying whole vectors, one cache entry holding the tick
+battery monitor, status assembler, altimeter and DVL were nine Python systems; pydrake's cost
+per Python system and per port (trampolines, ~1 us per port Eval, event dispatch) outweighed
+their work (issue 24: one system per concern). Now the work is the plain classes of
+``augdrake.navsuite`` and ``augdrake.systems.range_sensors`` and this system only moves data:
+input ports carrying whole vectors, one cache entry holding the navigation tick
 (``NavigationSuiteModel.advance``: what the update at the current time stores, idempotent at a
-fixed time), outputs read from it, and one periodic update per distinct job period (by default
-one, at u_cycle_time = 4 s, offset 0: the controller's instants, so no step breaks of its own).
+fixed time), outputs read from it, one periodic update per distinct job period (by default
+one, at u_cycle_time = 4 s, offset 0: the controller's instants, so no step breaks of its own),
+and one periodic discrete update per distinct range-sensor period. A suite is built with or
+without each range sensor (``altimeter`` / ``dvl`` configs or None); the multibeam, an
+image-like sensor, renders in its own system (``range_sensors.Multibeam``).
 
-The update is an *unrestricted* update, not a discrete one: Drake computes every unrestricted
-update of an instant from the same context, the one the SlocumController's tick (also
-unrestricted) has just read ``glider_status`` from, so the update reads the tick from the cache
-instead of advancing a second time. The stored values are the same either way: none of the
-inputs depends on the controller's state at the tick (plant and servo positions are continuous
-states, the thruster power its spin-up state, the current a held sample).
+The navigation update is an *unrestricted* update, not a discrete one: Drake computes every
+unrestricted update of an instant from the same context, the one the SlocumController's tick
+(also unrestricted) has just read ``glider_status`` from, so the update reads the tick from the
+cache instead of advancing a second time. The stored values are the same either way: none of
+the inputs depends on the controller's state at the tick (plant and servo positions are
+continuous states, the thruster power its spin-up state, the current a held sample). The
+range sensors ping in *discrete* updates, which Drake applies after the unrestricted ones: a
+ping at t sees the altimeter spacing the controller has just commanded, as when they were
+systems of their own.
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
+from pydrake.geometry import QueryObject
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 from augdrake import layouts as L
 from augdrake import navigation as N
@@ -84,19 +93,33 @@ class NavigationSuite(LeafSystem):
     battery_position_m, ballast_volume_m3, fin_angle_rad, thrust_n, electrical_power_w);
     optional ``water_at_vehicle`` (layouts: current NED, density, seafloor depth; NaN entries
     or unconnected: no density -> the pressure config's / 1025 kg/m^3 for the pump work, no
-    current -> no logged truth score ``true_avg_vn/ve``), ``speed_through_water_m_s`` and
-    ``altitude`` ([altitude_m, valid], e.g. an Altimeter's; unconnected: NaN and 0).
+    current -> no logged truth score ``true_avg_vn/ve``, no DVL water track) and
+    ``speed_through_water_m_s``; with a range sensor ``query_object`` (SceneGraph's query
+    output; unconnected: the ray cast of ``grid``'s DEM) and with the altimeter
+    ``ping_interval_s`` (1, s: the Slocum c_alt_time spacing, ``range_sensors.Altimeter``;
+    unconnected: every period).
 
-    Outputs: ``glider_status`` (augdrake.status), ``navigation`` (NAV_FIELDS), ``gps_fix``
-    (F_*), ``pressure`` (P_*), ``attitude`` (A_*), ``magnetic_heading_rad`` (1) and, with an
-    energy config, ``battery`` (B_*). ``start_utc`` (a datetime) is needed when the compass
-    declination comes from the World Magnetic Model. ``initial_water_vxy``: the current
-    estimate (m_water_vx/vy, LMC m/s) held at launch.
+    Outputs: ``glider_status`` (augdrake.status; its altitude fields the altimeter's last ping,
+    NaN and 0 without an altimeter), ``navigation`` (NAV_FIELDS), ``gps_fix`` (F_*),
+    ``pressure`` (P_*), ``attitude`` (A_*), ``magnetic_heading_rad`` (1) and, with an energy
+    config, ``battery`` (B_*). With ``altimeter`` (an AltimeterConfig), held between pings:
+    ``altitude_m`` (1, m), ``altitude_valid`` (1), ``altitude`` (both) and
+    ``altimeter_reading`` ([altitude_m, valid, time of the ping (s), -inf before the first]).
+    With ``dvl`` (a DvlConfig): ``dvl_velocity_body`` (3, m/s body FRD), ``dvl_valid`` (1),
+    ``dvl_mode`` (1: 0 none, 1 bottom track, 2 water track), ``dvl_altitude_m`` (1, m) and
+    ``dvl_ranges_m`` (4, m). The sensors' plain objects are ``altimeter`` and ``dvl`` (None
+    when not configured); ``grid`` is the bathymetry's TileGrid, ``ranging`` "raycast" or
+    "render", ``name`` the vehicle's (the sensors are named ``<name>/altimeter``, ...).
+    ``start_utc`` (a datetime) is needed when the compass declination comes from the World
+    Magnetic Model. ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s)
+    held at launch.
     """
 
     def __init__(self, cfg: "NavigationConfig | None" = None, frame: LocalFrame | None = None,
                  *, initial_north_east=(0.0, 0.0), initial_water_vxy=(0.0, 0.0),
-                 start_utc=None):
+                 start_utc=None, altimeter: "AltimeterConfig | None" = None,
+                 dvl: "DvlConfig | None" = None, grid=None, ranging: str = "raycast",
+                 name: str = "glider"):
         super().__init__()
         cfg = cfg or NavigationConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
@@ -111,20 +134,26 @@ class NavigationSuite(LeafSystem):
         self.actuators_in = d("actuator_state", L.ACTUATOR_STATE_SIZE)
         self.water_in = d("water_at_vehicle", L.WATER_SIZE)
         self.stw_in = d("speed_through_water_m_s", 1)
-        self.alt_in = d("altitude", 2)
         self._xd = self.DeclareDiscreteState(m.initial_state())
         self.DeclareInitializationDiscreteUpdateEvent(self._init)
         for period, slices in m.periods().items():
             self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._updater(slices))
-        tick = {self.time_ticket(), self.xd_ticket()} | {
+        # The tick depends on the navigation state only: a range-sensor ping (its own discrete
+        # groups) leaves it valid.
+        tick = {self.time_ticket(), self.discrete_state_ticket(self._xd)} | {
             self.input_port_ticket(p.get_index())
             for p in (self.state_in, self.actuators_in, self.water_in)}
         self._tick = self.DeclareCacheEntry("tick", ValueProducer(
             allocate=lambda: AbstractValue.Make(object()), calc=self._calc_tick), tick)
         on_tick = {self._tick.ticket()}
         out = self.DeclareVectorOutputPort
-        out("glider_status", ST.STATUS_SIZE, self._calc_status,
-            on_tick | {self.input_port_ticket(p.get_index()) for p in (self.stw_in, self.alt_in)})
+        self.altimeter = self.dvl = None
+        status_deps = on_tick | {self.input_port_ticket(self.stw_in.get_index())}
+        if altimeter is not None or dvl is not None:
+            self._declare_range_sensors(altimeter, dvl, grid, ranging, name)
+            if self.altimeter is not None:
+                status_deps.add(self.discrete_state_ticket(self._xa))
+        out("glider_status", ST.STATUS_SIZE, self._calc_status, status_deps)
         out("navigation", NAVIGATION_SIZE,
             lambda ctx, o: o.SetFromVector(self._tick.Eval(ctx).nav), on_tick)
         out("gps_fix", GPS_FIX_SIZE,
@@ -138,6 +167,91 @@ class NavigationSuite(LeafSystem):
         if m.energy is not None:
             out("battery", BATTERY_SIZE,
                 lambda ctx, o: o.SetFromVector(m.battery(self._tick.Eval(ctx))), on_tick)
+
+    def _declare_range_sensors(self, altimeter, dvl, grid, ranging, name):
+        """The altimeter and the DVL: plain objects (``systems.range_sensors``) pinging in
+        periodic *discrete* updates, one per distinct period. Drake applies an instant's
+        unrestricted updates (this suite's navigation tick, the Slocum controller's) before its
+        discrete ones, so a ping at t sees the spacing the controller commanded at t, and the
+        controller and ``glider_status`` at t see the previous ping, held."""
+        from augdrake.systems.range_sensors import Altimeter, Dvl
+        self.query_in = self.DeclareAbstractInputPort("query_object",
+                                                      AbstractValue.Make(QueryObject()))
+        out = self.DeclareVectorOutputPort
+        jobs = []
+        if altimeter is not None:
+            self.altimeter = a = Altimeter(altimeter, grid, name=f"{name}/altimeter",
+                                           ranging=ranging)
+            self.interval_in = self.DeclareVectorInputPort("ping_interval_s", 1)
+            self._xa = self.DeclareDiscreteState(BasicVector(list(a.INITIAL)))
+            dep = {self.discrete_state_ticket(self._xa)}
+            xa = self._xa
+            out("altitude_m", 1, lambda c, o: o.SetAtIndex(
+                0, c.get_discrete_state(xa).GetAtIndex(0)), dep)
+            out("altitude_valid", 1, lambda c, o: o.SetAtIndex(
+                0, c.get_discrete_state(xa).GetAtIndex(1)), dep)
+            out("altitude", 2, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(xa).value()[:2]), dep)
+            # [altitude, valid, time of the ping] for the Slocum controller's altimeter rule,
+            # which must tell a new ping from a held one.
+            out("altimeter_reading", 3, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(xa).value()), dep)
+            jobs.append((a.period, self._ping_altimeter))
+        if dvl is not None:
+            self.dvl = v = Dvl(dvl, grid, name=f"{name}/dvl", ranging=ranging)
+            self._xv = self.DeclareDiscreteState(BasicVector(v.initial))
+            self._xr = self.DeclareDiscreteState(BasicVector(np.full(4, np.nan)))
+            xv, xr = self._xv, self._xr
+            dep = {self.discrete_state_ticket(xv)}
+            for port, i0, n in (("dvl_velocity_body", 0, 3), ("dvl_valid", 3, 1),
+                                ("dvl_mode", 4, 1), ("dvl_altitude_m", 5, 1)):
+                out(port, n, lambda c, o, i0=i0, n=n: o.SetFromVector(
+                    c.get_discrete_state(xv).value()[i0:i0 + n]), dep)
+            out("dvl_ranges_m", 4, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(xr).value()), {self.discrete_state_ticket(xr)})
+            jobs.append((v.period, self._ping_dvl))
+        periods = {}
+        for period, job in jobs:
+            periods.setdefault(period, []).append(job)
+        for period, ping in periods.items():
+            if len(ping) == 1:
+                self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, ping[0])
+            else:
+                self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._pings(ping))
+
+    @staticmethod
+    def _pings(jobs):
+        # sensors of one period ping in one event: one callback from Drake per instant
+        def ping(context, discrete_state):
+            for job in jobs:
+                job(context, discrete_state)
+        return ping
+
+    def _query(self, context):
+        return self.query_in.Eval(context) if self.query_in.HasValue(context) else None
+
+    def _ping_altimeter(self, context, discrete_state):
+        t = context.get_time()
+        last = context.get_discrete_state(self._xa).GetAtIndex(2)
+        interval = (self.interval_in.Eval(context)[0] if self.interval_in.HasValue(context)
+                    else None)
+        job = self.altimeter.schedule(t, last, interval)
+        if job == self.altimeter.HOLD:
+            return
+        xa = discrete_state.get_mutable_vector(self._xa)
+        if job == self.altimeter.OFF:
+            xa.SetFromVector([math.nan, 0.0, last])
+            return
+        xa.SetFromVector(self.altimeter.ping(t, self.state_in.Eval(context),
+                                             lambda: self._query(context)))
+
+    def _ping_dvl(self, context, discrete_state):
+        water = self._water(context)
+        current = water[0:3] if water is not None and water[0] == water[0] else None
+        v, r = self.dvl.ping(context.get_time(), self.state_in.Eval(context),
+                             lambda: self._query(context), current)
+        discrete_state.get_mutable_vector(self._xv).SetFromVector(v)
+        discrete_state.get_mutable_vector(self._xr).SetFromVector(r)
 
     def _water(self, context):
         return self.water_in.Eval(context).tolist() if self.water_in.HasValue(context) else None
@@ -175,7 +289,8 @@ class NavigationSuite(LeafSystem):
     def _calc_status(self, context, out):
         tick = self._tick.Eval(context)
         stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
-        alt = self.alt_in.Eval(context) if self.alt_in.HasValue(context) else None
+        alt = (context.get_discrete_state(self._xa).value()
+               if self.altimeter is not None else None)
         out.SetFromVector(self.model.status(tick, stw, alt))
 
     def dr_latlon(self, x_lmc: float, y_lmc: float):
@@ -186,9 +301,11 @@ class NavigationSuite(LeafSystem):
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
                    battery_position=None, ballast_volume=None, fin_angle=None,
                    thruster_power=None, speed_through_water=None, water_density=None,
-                   current_velocity=None, altitude=None, actuator_state=None, water=None,
+                   current_velocity=None, actuator_state=None, water=None,
                    initial_north_east=(0.0, 0.0), start_utc=None,
-                   initial_water_vxy=(0.0, 0.0), name: str = "glider") -> NavigationPorts:
+                   initial_water_vxy=(0.0, 0.0), altimeter=None, dvl=None, grid=None,
+                   query_object=None, ranging: str = "raycast",
+                   name: str = "glider") -> NavigationPorts:
     """Add ``<name>/navigation`` (a NavigationSuite) for one vehicle and wire it. Port
     arguments are OutputPorts of the plant, actuators and environment (None: not connected).
 
@@ -198,7 +315,13 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     ``water`` vector port (``water_at_vehicle``) or from ``current_velocity`` and
     ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
     needed when the compass declination comes from the World Magnetic Model.
-    ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch."""
+    ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch.
+
+    Range sensors: ``altimeter`` / ``dvl`` (an AltimeterConfig / DvlConfig, or None: none)
+    measure against the seafloor chunks of ``grid`` (the bathymetry's TileGrid) registered in
+    SceneGraph (``query_object``: its query output port; None: the DEM grid's own ray cast).
+    The altimeter pings every period unless its ``ping_interval_s`` input is connected (the
+    Slocum controller's ``altimeter_ping_interval_s``, made after this suite)."""
     from augdrake.diagrams.glider import multiplexed   # here: diagrams import systems
     from augdrake.physics.glider import NO_BOTTOM
     if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
@@ -206,7 +329,8 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
                          "ballast_volume and fin_angle")
     suite = builder.AddNamedSystem(f"{name}/navigation", NavigationSuite(
         cfg, frame, initial_north_east=initial_north_east,
-        initial_water_vxy=initial_water_vxy, start_utc=start_utc))
+        initial_water_vxy=initial_water_vxy, start_utc=start_utc, altimeter=altimeter,
+        dvl=dvl, grid=grid, ranging=ranging, name=name))
     c = builder.Connect
     c(state, suite.GetInputPort("state"))
     if actuator_state is None:
@@ -223,8 +347,8 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
         c(water, suite.GetInputPort("water_at_vehicle"))
     if speed_through_water is not None:
         c(speed_through_water, suite.GetInputPort("speed_through_water_m_s"))
-    if altitude is not None:
-        c(altitude, suite.GetInputPort("altitude"))
+    if query_object is not None and (altimeter is not None or dvl is not None):
+        c(query_object, suite.GetInputPort("query_object"))
     out = suite.GetOutputPort
     battery = out("battery") if suite.model.energy is not None else None
     return NavigationPorts(

@@ -167,15 +167,17 @@ class _DepthBeams:
         return r
 
 
-class _RangeSensor(LeafSystem):
-    """Common ports, footprint bound and tile check."""
+class RangeSensor:
+    """What every range sensor does per ping, as a plain object (no Context): the footprint
+    bound, the registered-tile check, the ray cast or render of its beams, and its ping hooks.
+    ``Altimeter``, ``Dvl`` and ``MultibeamSwath`` add their beams and readings; the systems
+    holding them (``NavigationSuite``, ``Multibeam``) only move their inputs and outputs."""
 
     def __init__(self, name, grid: TileGrid | None, period, max_range, renderer,
                  p_BS=(0.0, 0.0, 0.0), ranging="raycast"):
-        super().__init__()
         if ranging not in ("raycast", "render"):
             raise ValueError(f"{name}: ranging must be 'raycast' or 'render', not {ranging!r}")
-        self.set_name(name)
+        self.name = name
         self.grid = grid
         # "raycast": beams intersected with the registered chunks' triangles (needs the
         # TileGrid that made them); "render": a depth image through SceneGraph's renderer.
@@ -186,9 +188,6 @@ class _RangeSensor(LeafSystem):
         self.max_range = float(max_range)
         self.reach = self.max_range + float(np.linalg.norm(self.p_BS))
         self.renderer = renderer
-        self._query = self.DeclareAbstractInputPort("query_object",
-                                                    AbstractValue.Make(QueryObject()))
-        self._state = self.DeclareVectorInputPort("state", 12)
         self.renders = 0          # pings measured (ray-cast or rendered)
         self.skips = 0            # provably out of range: nothing measured
         self.dropped = 0          # altimeter dropouts drawn before measuring
@@ -274,7 +273,7 @@ class _RangeSensor(LeafSystem):
         query = get_query()
         if query is None:
             if self.grid is None:
-                raise RuntimeError(f"{self.get_name()}: query_object is not connected and no "
+                raise RuntimeError(f"{self.name}: query_object is not connected and no "
                                    "TileGrid was given: nothing to measure against")
             R_NB = rotation_ned_body(*state[3:6])
             r = self.grid.dem.raycast(self.origin_ned(state, R_NB), (R_NB @ beams.dirs_b.T).T,
@@ -314,13 +313,6 @@ class _RangeSensor(LeafSystem):
             R_NB = rotation_ned_body(*state[3:6])
         return p + R_NB @ self.p_BS
 
-    def _query_or_none(self, context):
-        return self._query.Eval(context) if self._query.HasValue(context) else None
-
-    def _ping_ranges(self, context, state):
-        """Beam ranges for the ping in ``context``, or None when provably out of range."""
-        return self._measured(state, lambda: self._query_or_none(context))
-
     def check_tiles(self, query, state):
         """Raise unless every chunk under the footprint disc that has a mesh is registered in
         SceneGraph. Returns the packed meshes of the registered chunks of the footprint's chunk
@@ -345,7 +337,7 @@ class _RangeSensor(LeafSystem):
         for k in self.grid.chunk_keys_in_disc(n, e, self.reach):
             if not is_tile_registered(insp, k) and self.grid.chunk_mesh_path(k) is not None:
                 raise RuntimeError(
-                    f"{self.get_name()}: seafloor tile {k} under the beam footprint at n={n:.0f} "
+                    f"{self.name}: seafloor tile {k} under the beam footprint at n={n:.0f} "
                     f"e={e:.0f} is not loaded (call BathymetryTiles.install(simulator); "
                     "or shorten bathymetry.update_period_s)")
         if ok is None:
@@ -377,20 +369,23 @@ class _RangeSensor(LeafSystem):
         return g
 
 
-class Altimeter(_RangeSensor):
+
+class Altimeter(RangeSensor):
     """Single-beam altimeter.
 
-    Outputs (held between pings, period ``cfg.period_s``): ``altitude_m`` (slant range to the
-    seafloor along the beam cone, the shortest of its centre ray and four rays on the cone, with
-    noise sigma_m + sigma_fraction * r; NaN when invalid), ``altitude_valid`` (1/0: a return
-    within [min_range, max_range] and no dropout) and ``altitude`` (both: [altitude_m, valid]).
+    A ping stores [altitude_m, valid, time of the ping]: altitude_m is the slant range to the
+    seafloor along the beam cone (the shortest of its centre ray and four rays on the cone),
+    with noise sigma_m + sigma_fraction * r, NaN when invalid; valid is 1 for a return within
+    [min_range, max_range] and no dropout. ``NavigationSuite`` holds it between pings (outputs
+    ``altitude_m``, ``altitude_valid``, ``altitude`` and ``altimeter_reading``).
 
-    Optional input ``ping_interval_s`` (the Slocum mission's c_alt_time, from
-    ``SlocumController.altimeter_ping_interval_s``): < 0 the altimeter is off (outputs NaN /
-    0), 0 it pings every period, N > 0 at the first period instant at least N s after its last
-    ping (outputs held in between). Unconnected: every period. Output ``reading`` (3):
-    [altitude_m, valid, time of the last ping] (-inf before the first).
+    The ping spacing (``schedule``) follows the Slocum mission's c_alt_time when given (from
+    ``SlocumController.altimeter_ping_interval_s``): < 0 the altimeter is off (NaN / 0), 0 it
+    pings every period, N > 0 at the first period instant at least N s after its last ping.
     """
+
+    OFF, HOLD, PING = range(3)
+    INITIAL = (math.nan, 0.0, -math.inf)       # no ping yet
 
     def __init__(self, cfg: AltimeterConfig = AltimeterConfig(), grid: TileGrid | None = None,
                  name="glider/altimeter", renderer=RENDERER, ranging="raycast"):
@@ -407,23 +402,6 @@ class Altimeter(_RangeSensor):
         self.beam_dir_body = np.array(z_b)
         if self.ranging == "raycast":
             self._load_cast()
-        self._interval = self.DeclareVectorInputPort("ping_interval_s", 1)
-        # [altitude, valid, time of the last ping]
-        self._xd = self.DeclareDiscreteState(BasicVector([np.nan, 0.0, -np.inf]))
-        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
-        self.DeclareVectorOutputPort("altitude_m", 1, lambda c, o: o.SetAtIndex(
-            0, c.get_discrete_state(self._xd).GetAtIndex(0)), prerequisites_of_calc={
-            self.xd_ticket()})
-        self.DeclareVectorOutputPort("altitude_valid", 1, lambda c, o: o.SetAtIndex(
-            0, c.get_discrete_state(self._xd).GetAtIndex(1)), prerequisites_of_calc={
-            self.xd_ticket()})
-        # Both as one vector, the navigation's ``altitude`` input (one read per tick).
-        self.DeclareVectorOutputPort("altitude", 2, lambda c, o: o.SetFromVector(
-            c.get_discrete_state(self._xd).value()[:2]), prerequisites_of_calc={
-            self.xd_ticket()})
-        # [altitude, valid, time of the ping] for the Slocum controller's altimeter rule, which
-        # must tell a new ping from a held one.
-        self.DeclareStateOutputPort("reading", self._xd)
 
     def measure(self, query, state) -> float:
         """Noiseless slant range (m) of the cone return, NaN for no bottom in range."""
@@ -434,17 +412,21 @@ class Altimeter(_RangeSensor):
         # fmin ignores NaN (NaN only when every ray is): nanmin's value in one ufunc call
         return math.nan if r is None else float(np.fmin.reduce(r))
 
-    def _ping(self, context, discrete_state):
-        t = context.get_time()
-        if self._interval.HasValue(context):
-            interval = self._interval.Eval(context)[0]
-            if interval < 0.0:              # off: no reading
-                discrete_state.get_mutable_vector(self._xd).SetFromVector(
-                    [math.nan, 0.0, context.get_discrete_state(self._xd).GetAtIndex(2)])
-                return
-            if t - context.get_discrete_state(self._xd).GetAtIndex(2) < interval - 1e-9:
-                return                      # spaced out: hold the last ping
-        state = self._state.Eval(context)
+    @staticmethod
+    def schedule(t: float, last_ping_t: float, interval: float | None) -> int:
+        """OFF, HOLD (keep the last ping) or PING at period instant t, given the last ping's
+        time and the commanded spacing (None: every period)."""
+        if interval is None:
+            return Altimeter.PING
+        if interval < 0.0:
+            return Altimeter.OFF
+        if t - last_ping_t < interval - 1e-9:
+            return Altimeter.HOLD
+        return Altimeter.PING
+
+    def ping(self, t: float, state, get_query) -> list:
+        """[altitude_m, valid, t] of a ping at t from the plant ``state``; ``get_query()`` gives
+        the QueryObject (or None), called only when the seafloor can be in range."""
         c = self.cfg
         r, valid = math.nan, 0.0
         if self.provably_out_of_range(state):
@@ -455,29 +437,28 @@ class Altimeter(_RangeSensor):
             # readings are those of drawing it after a return.
             g = self._rng(c.seed, t)
             if g.random() >= c.dropout:
-                r = self._cone_range(self._echo(state, lambda: self._query_or_none(context)))
+                r = self._cone_range(self._echo(state, get_query))
                 if math.isfinite(r):
                     r = r + g.standard_normal() * (c.sigma_m + c.sigma_fraction * r)
                     valid = 1.0 if c.min_range_m <= r <= c.max_range_m else 0.0
             else:
                 self.dropped += 1
         r = r if valid else math.nan
-        discrete_state.get_mutable_vector(self._xd).SetFromVector([r, valid, t])
         for hook in self._ping_hooks:
             hook(t, state, r, valid)
+        return [r, valid, t]
 
 
-class Dvl(_RangeSensor):
+class Dvl(RangeSensor):
     """Four-beam Janus DVL.
 
-    Outputs (period ``cfg.period_s``): ``dvl_velocity_body`` (3, m/s, body FRD, of the
-    transducer: v + omega x mount_offset; over ground in bottom track, through the water in water
-    track; NaN with no solution), ``dvl_valid`` (1/0),
-    ``dvl_mode`` (0 none, 1 bottom track, 2 water track), ``dvl_altitude_m`` (mean valid beam
-    range x cos(beam angle); NaN without bottom lock) and ``dvl_ranges_m`` (4 slant ranges).
-    Bottom track needs >= 3 beams with a return; each beam's radial velocity (velocity over ground
-    projected on the beam, plus noise sigma_mps) enters a least-squares solve. Input
-    ``current_velocity_ned`` (3, optional) enables the water-track fallback.
+    A ping stores ``dvl_velocity_body`` (3, m/s, body FRD, of the transducer: v + omega x
+    mount_offset; over ground in bottom track, through the water in water track; NaN with no
+    solution), ``dvl_valid`` (1/0), ``dvl_mode`` (0 none, 1 bottom track, 2 water track),
+    ``dvl_altitude_m`` (mean valid beam range x cos(beam angle); NaN without bottom lock) as
+    one 6-vector, and ``dvl_ranges_m`` (4 slant ranges). Bottom track needs >= 3 beams with a
+    return; each beam's radial velocity (velocity over ground projected on the beam, plus noise
+    sigma_mps) enters a least-squares solve. The water-track fallback needs the current.
     """
 
     def __init__(self, cfg: DvlConfig = DvlConfig(), grid: TileGrid | None = None,
@@ -492,7 +473,6 @@ class Dvl(_RangeSensor):
                                  [(2, 1), (1, 2), (0, 1), (1, 0)], self.p_BS)
         if self.ranging == "raycast":
             self._load_cast()
-        self._current = self.DeclareVectorInputPort("current_velocity_ned", 3)
         # Counter-based noise (ping index k = t / period), like the navigation sensors: a
         # deep-water ping costs a few us of Python floats instead of a reseeded numpy Generator
         self._noise_v = NoiseStream(cfg.seed, STREAM_DVL_VELOCITY, 4)
@@ -502,29 +482,12 @@ class Dvl(_RangeSensor):
         init = np.full(6, np.nan)
         init[3] = 0.0
         init[4] = 0.0
-        self._out_init = init.copy()
+        self.initial = init.copy()
+        self.initial.setflags(write=False)
+        self._out_init = init
         self._no_ranges = np.full(4, np.nan)
         self._no_ranges.setflags(write=False)
         self._p_BS_f = tuple(float(v) for v in self.p_BS)
-        self._xd = self.DeclareDiscreteState(BasicVector(init))
-        self._xr = self.DeclareDiscreteState(BasicVector(np.full(4, np.nan)))
-        self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
-        tk = {self.xd_ticket()}
-        self._out(("dvl_velocity_body", 0, 3), ("dvl_valid", 3, 1), ("dvl_mode", 4, 1),
-                  ("dvl_altitude_m", 5, 1))
-        self.DeclareVectorOutputPort("dvl_ranges_m", 4, self._ranges_out,
-                                     prerequisites_of_calc=tk)
-        self._last_ranges = {}
-
-    def _out(self, *specs):
-        for name, i0, n in specs:
-            self.DeclareVectorOutputPort(
-                name, n, lambda c, o, i0=i0, n=n: o.SetFromVector(
-                    c.get_discrete_state(self._xd).value()[i0:i0 + n]),
-                prerequisites_of_calc={self.xd_ticket()})
-
-    def _ranges_out(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._xr).value())
 
     def measure_ranges(self, query, state) -> np.ndarray:
         return self.beam_ranges(query, state)
@@ -535,15 +498,16 @@ class Dvl(_RangeSensor):
         equal to lstsq to ~1e-16)."""
         return self._B_pinv
 
-    def _ping(self, context, discrete_state):
-        state = self._state.Eval(context)
+    def ping(self, t: float, state, get_query, current_ned=None):
+        """(the 6 velocity/valid/mode/altitude values, the 4 ranges) of a ping at t from the
+        plant ``state``; ``current_ned`` (3 floats, or None: no water track)."""
         c = self.cfg
-        ranges = self._ping_ranges(context, state)      # None: provably no bottom in range
+        ranges = self._measured(state, get_query)        # None: provably no bottom in range
         n_ok = 0
         if ranges is not None:
             ok = np.isfinite(ranges)
             n_ok = int(np.count_nonzero(ok))
-        k = int(round(context.get_time() / self.period))
+        k = int(round(t / self.period))
         B = self.beams.dirs_b
         # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin), in the
         # operation order of np.cross (which costs ~15 us on 3-vectors).
@@ -561,12 +525,12 @@ class Dvl(_RangeSensor):
             out[0:3] = sol
             out[3], out[4] = 1.0, 1.0
             out[5] = float(np.mean(ranges[ok])) * math.cos(math.radians(c.beam_angle_deg))
-        elif c.water_track and self._current.HasValue(context):
+        elif c.water_track and current_ned is not None:
             # The least-squares solve of the four radial velocities B v_rel + noise is
             # v_rel + pinv(B) noise (pinv(B) B = I): the same solution to rounding (~1e-17) as
             # the matrix products, in scalar form with R_NB^T c (Z-Y-X Euler) written out
             # (measured: ~9 us less per ping, most of a deep-water ping).
-            cn, ce, cd = self._current.Eval(context).tolist()
+            cn, ce, cd = current_ned
             phi, th, psi = float(state[3]), float(state[4]), float(state[5])
             cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
             cp, sp = math.cos(psi), math.sin(psi)
@@ -585,20 +549,17 @@ class Dvl(_RangeSensor):
             ranges = self._no_ranges
         if c.sigma_range_m > 0:
             ranges = ranges + np.array(self._noise_r.normals(k)) * c.sigma_range_m
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(out)
-        discrete_state.get_mutable_vector(self._xr).SetFromVector(ranges)
         for hook in self._ping_hooks:
-            hook(context.get_time(), state, out, ranges)
+            hook(t, state, out, ranges)
+        return out, ranges
 
 
-class Multibeam(_RangeSensor):
-    """Across-track multibeam echosounder (fan of ``cfg.beams`` beams in the body y-z plane).
-
-    Outputs (period ``cfg.period_s``): ``multibeam_ranges_m`` (N slant ranges, NaN = no return)
-    and ``multibeam_points_ned`` (3N seafloor points in NED, [n0, e0, d0, n1, ...], NaN with no
-    return). Beam i points ``beam_angles_rad[i]`` from body-down toward starboard; beams are
-    equidistant on a flat bottom (tangent-spaced), the pixel rays of a 1 x N pinhole camera.
-    """
+class MultibeamSwath(RangeSensor):
+    """Across-track multibeam echosounder (fan of ``cfg.beams`` beams in the body y-z plane):
+    a ping gives N slant ranges (NaN = no return) and the 3N seafloor points in NED ([n0, e0,
+    d0, n1, ...], NaN with no return). Beam i points ``beam_angles_rad[i]`` from body-down
+    toward starboard; beams are equidistant on a flat bottom (tangent-spaced), the pixel rays
+    of a 1 x N pinhole camera."""
 
     def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
                  name="glider/multibeam", renderer=RENDERER):
@@ -616,6 +577,51 @@ class Multibeam(_RangeSensor):
         self.beam_angles_rad = np.arctan((np.arange(N) + 0.5 - N / 2.0) / fx)
         self._no_ranges = np.full(N, np.nan)
         self._no_points = np.full(3 * N, np.nan)
+
+    def measure(self, query, state) -> np.ndarray:
+        return self.beam_ranges(query, state)
+
+    def ping(self, t: float, state, get_query):
+        """(N ranges, 3N points) of a ping at t from the plant ``state``."""
+        c = self.cfg
+        r = self._measured(state, get_query)
+        if r is None:
+            # No return: no noise is drawn and every point is origin + NaN * direction, i.e.
+            # the same quiet NaN as the ranges.
+            for hook in self._ping_hooks:
+                hook(t, state, self._no_ranges, self._no_points)
+            return self._no_ranges, self._no_points
+        ok = np.isfinite(r)
+        if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
+            g = self._rng(c.seed, t)
+            r = r + g.standard_normal(len(r)) * (c.sigma_m + c.sigma_fraction * np.where(ok, r, 0))
+        R_NB = rotation_ned_body(*state[3:6])
+        dirs_n = (R_NB @ self.beams.dirs_b.T).T
+        pts = self.origin_ned(state, R_NB)[None, :] + r[:, None] * dirs_n
+        pts = pts.ravel()
+        for hook in self._ping_hooks:
+            hook(t, state, r, pts)
+        return r, pts
+
+
+class Multibeam(LeafSystem):
+    """The multibeam swath (``MultibeamSwath``, in ``swath``) as its own rendering system.
+
+    Inputs ``query_object`` (connect ``scene_graph.get_query_output_port()``) and ``state``
+    (the plant's 12-vector); a periodic discrete update at ``cfg.period_s``; outputs (held
+    between pings) ``multibeam_ranges_m`` (N, m) and ``multibeam_points_ned`` (3N, m).
+    """
+
+    def __init__(self, cfg: MultibeamConfig = MultibeamConfig(), grid: TileGrid | None = None,
+                 name="glider/multibeam", renderer=RENDERER):
+        super().__init__()
+        self.set_name(name)
+        self.swath = MultibeamSwath(cfg, grid, name, renderer)
+        self.cfg = cfg
+        N = cfg.beams
+        self._query = self.DeclareAbstractInputPort("query_object",
+                                                    AbstractValue.Make(QueryObject()))
+        self._state = self.DeclareVectorInputPort("state", 12)
         self._xd = self.DeclareDiscreteState(BasicVector(np.full(N, np.nan)))
         self._xp = self.DeclareDiscreteState(BasicVector(np.full(3 * N, np.nan)))
         self.DeclarePeriodicDiscreteUpdateEvent(cfg.period_s, 0.0, self._ping)
@@ -628,33 +634,15 @@ class Multibeam(_RangeSensor):
             lambda c, o: o.SetFromVector(c.get_discrete_state(self._xp).value()),
             prerequisites_of_calc={self.xd_ticket()})
 
-    def measure(self, query, state) -> np.ndarray:
-        return self.beam_ranges(query, state)
+    def add_ping_hook(self, hook) -> None:
+        self.swath.add_ping_hook(hook)
 
     def _ping(self, context, discrete_state):
-        state = self._state.Eval(context)
-        c = self.cfg
-        r = self._ping_ranges(context, state)
-        if r is None:
-            # No return: no noise is drawn and every point is origin + NaN * direction, i.e.
-            # the same quiet NaN as the ranges.
-            discrete_state.get_mutable_vector(self._xd).SetFromVector(self._no_ranges)
-            discrete_state.get_mutable_vector(self._xp).SetFromVector(self._no_points)
-            for hook in self._ping_hooks:
-                hook(context.get_time(), state, self._no_ranges, self._no_points)
-            return
-        ok = np.isfinite(r)
-        if ok.any() and (c.sigma_m > 0 or c.sigma_fraction > 0):
-            g = self._rng(c.seed, context.get_time())
-            r = r + g.standard_normal(len(r)) * (c.sigma_m + c.sigma_fraction * np.where(ok, r, 0))
-        R_NB = rotation_ned_body(*state[3:6])
-        dirs_n = (R_NB @ self.beams.dirs_b.T).T
-        pts = self.origin_ned(state, R_NB)[None, :] + r[:, None] * dirs_n
-        pts = pts.ravel()
+        r, pts = self.swath.ping(
+            context.get_time(), self._state.Eval(context),
+            lambda: self._query.Eval(context) if self._query.HasValue(context) else None)
         discrete_state.get_mutable_vector(self._xd).SetFromVector(r)
         discrete_state.get_mutable_vector(self._xp).SetFromVector(pts)
-        for hook in self._ping_hooks:
-            hook(context.get_time(), state, r, pts)
 
 
 @dataclass
@@ -692,4 +680,4 @@ def add_seafloor_camera(builder, scene_graph, vehicle_pose, cfg: SeafloorCameraC
 
 
 __all__ = ["Altimeter", "AltimeterConfig", "Dvl", "DvlConfig", "Multibeam", "MultibeamConfig",
-           "SeafloorCameraConfig", "add_seafloor_camera", "R_WN"]
+           "MultibeamSwath", "RangeSensor", "SeafloorCameraConfig", "add_seafloor_camera", "R_WN"]
