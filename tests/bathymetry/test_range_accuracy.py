@@ -4,6 +4,8 @@ Done-when target: altimeter and DVL beams within 0.5 % of range + 0.1 m.
 """
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +17,11 @@ from pydrake.systems.primitives import ConstantVectorSource
 from augdrake.environment.dem import DemConfig, LocalDem
 from augdrake.geo import LocalFrame
 from augdrake.systems.bathymetry import ReplayedState, add_bathymetry, rotation_ned_body
-from augdrake.systems.range_sensors import (Altimeter, AltimeterConfig, Dvl, DvlConfig,
-                                            Multibeam, MultibeamConfig)
+from augdrake.systems.range_sensors import (Altimeter, AltimeterConfig, DvlConfig, Multibeam,
+                                            MultibeamConfig)
+
+sys.path.insert(0, str(Path(__file__).parent))
+from sensor_rig import add_sensor_suite, read  # noqa: E402
 
 FRAME = LocalFrame(41.5, -70.7)
 RES = 5.0
@@ -33,7 +38,8 @@ def tol(r):
 
 
 class Rig:
-    """Seafloor + one vehicle with altimeter, DVL and multibeam (noise off unless given)."""
+    """Seafloor + one vehicle with altimeter and DVL (in a NavigationSuite) and multibeam
+    (noise off unless given). ``alt``, ``dvl``, ``mb``: the sensors' plain objects."""
 
     def __init__(self, dem, state, tmp, alt=None, dvl=None, mb=None, current=None):
         b = DiagramBuilder()
@@ -42,20 +48,19 @@ class Rig:
                                 FRAME, dem=dem, max_sensor_range_m=150.0)
         src = b.AddSystem(ConstantVectorSource(np.asarray(state, float))) \
             if not callable(state) else b.AddSystem(ReplayedState(state))
-        self.alt = b.AddSystem(Altimeter(alt or AltimeterConfig(sigma_m=0, sigma_fraction=0,
-                                                                 dropout=0), self.h.grid))
-        self.dvl = b.AddSystem(Dvl(dvl or DvlConfig(sigma_mps=0), self.h.grid))
-        self.mb = b.AddSystem(Multibeam(mb or MultibeamConfig(sigma_m=0, sigma_fraction=0),
-                                        self.h.grid))
         out = src.get_output_port()
+        self.suite = add_sensor_suite(
+            b, out, self.h.grid, query=sg.get_query_output_port(), current=current,
+            altimeter=alt or AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
+            dvl=dvl or DvlConfig(sigma_mps=0))
+        self.mb_system = b.AddSystem(Multibeam(
+            mb or MultibeamConfig(sigma_m=0, sigma_fraction=0), self.h.grid))
+        self.alt, self.dvl = self.suite.altimeter, self.suite.dvl
+        self.mb = self.mb_system.swath
         b.Connect(out, self.h.tiles.get_input_port(0))
         b.Connect(out, self.h.poses["glider"].get_input_port())
-        for s in (self.alt, self.dvl, self.mb):
-            b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-            b.Connect(out, s.GetInputPort("state"))
-        if current is not None:
-            c = b.AddSystem(ConstantVectorSource(np.asarray(current, float)))
-            b.Connect(c.get_output_port(), self.dvl.GetInputPort("current_velocity_ned"))
+        b.Connect(sg.get_query_output_port(), self.mb_system.GetInputPort("query_object"))
+        b.Connect(out, self.mb_system.GetInputPort("state"))
         self.diagram = b.Build()
         self.sim = Simulator(self.diagram)
         self.h.tiles.install(self.sim)
@@ -64,8 +69,13 @@ class Rig:
         self.sim.AdvanceTo(t)
         return self
 
-    def out(self, sys, port):
-        return sys.GetOutputPort(port).Eval(sys.GetMyContextFromRoot(self.sim.get_context()))
+    def out(self, sensor, port):
+        system = self.mb_system if sensor is self.mb else self.suite
+        return read(system, self.sim.get_context(), port)
+
+    def query(self):
+        return self.suite.GetInputPort("query_object").Eval(
+            self.suite.GetMyContextFromRoot(self.sim.get_context()))
 
 
 def beams_ned(sensor, state):
@@ -101,9 +111,12 @@ def test_flat_bottom_all_sensors(tmp_path):
     x[6:9] = [0.35, 0.02, -0.01]
     rig = Rig(grid_dem(lambda N, E: np.full_like(N, depth)), x, tmp_path).at(0.5)
     # Outputs are held ping results: no direct feedthrough from state or query_object.
-    for s in (rig.alt, rig.dvl, rig.mb):
+    for s in (rig.suite, rig.mb_system):
+        held = [o for o in range(s.num_output_ports()) if s.get_output_port(o).get_name()
+                .startswith(("altitude", "altimeter", "dvl", "multibeam"))]
+        assert len(held) == (9 if s is rig.suite else 2)
         assert not any(s.HasDirectFeedthrough(i, o) for i in range(s.num_input_ports())
-                       for o in range(s.num_output_ports()))
+                       for o in held)
     h = depth - x[2]
     # Altimeter: vertical centre ray; the cone's shortest ray is the centre one on a flat bottom.
     alt = rig.out(rig.alt, "altitude_m")[0]
@@ -176,7 +189,7 @@ def test_stepped_bottom(tmp_path):
             assert r[0] == pytest.approx(ref.min(), abs=tol(ref.min()))
             continue
         sel = on_floor & (ref <= sensor.max_range)
-        assert np.all(np.abs(r[sel] - ref[sel]) <= tol(ref[sel])), (sensor.get_name(), r, ref)
+        assert np.all(np.abs(r[sel] - ref[sel]) <= tol(ref[sel])), (sensor.name, r, ref)
         # Both levels are seen: beams to the east land on the shelf, to the west on the floor.
         assert (hit_d[sel] == 25.0).any() and (hit_d[sel] == 40.0).any()
 
@@ -235,18 +248,16 @@ def test_grid_backend_without_scenegraph_matches_plane():
     b = DiagramBuilder()
     src = b.AddSystem(ConstantVectorSource(x))
     grid = TileGrid(dem, 600.0, 20.0)
-    alt = b.AddSystem(Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0), grid))
-    dvl = b.AddSystem(Dvl(DvlConfig(sigma_mps=0), grid))
-    for s in (alt, dvl):
-        b.Connect(src.get_output_port(), s.GetInputPort("state"))
+    suite = add_sensor_suite(b, src.get_output_port(), grid,
+                             altimeter=AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
+                             dvl=DvlConfig(sigma_mps=0))
     sim = Simulator(b.Build())
     sim.AdvanceTo(0.5)
     c = sim.get_context()
-    B = beams_ned(alt, x)
+    B = beams_ned(suite.altimeter, x)
     plane = (40.0 + slope * x[0] - x[2]) / (B[:, 2] - slope * B[:, 0])
-    got = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0]
-    assert got == pytest.approx(plane.min(), abs=1e-6)
-    v = dvl.GetOutputPort("dvl_velocity_body").Eval(dvl.GetMyContextFromRoot(c))
+    assert read(suite, c, "altitude_m")[0] == pytest.approx(plane.min(), abs=1e-6)
+    v = read(suite, c, "dvl_velocity_body")
     assert v == pytest.approx(x[6:9], abs=1e-9)
 
 
@@ -322,18 +333,16 @@ def test_two_vehicles_share_tiles(tmp_path):
         src = b.AddSystem(ConstantVectorSource(x))
         b.Connect(src.get_output_port(), h.tiles.get_input_port(i))
         b.Connect(src.get_output_port(), h.poses[name].get_input_port())
-        alt = b.AddSystem(Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
-                                    h.grid, name=f"{name}/altimeter"))
-        b.Connect(sg.get_query_output_port(), alt.GetInputPort("query_object"))
-        b.Connect(src.get_output_port(), alt.GetInputPort("state"))
-        sensors.append(alt)
+        sensors.append(add_sensor_suite(
+            b, src.get_output_port(), h.grid, query=sg.get_query_output_port(), name=name,
+            altimeter=AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0)))
     sim = Simulator(b.Build())
     h.tiles.install(sim)
     sim.AdvanceTo(0.5)
     c = sim.get_context()
-    for alt in sensors:
-        assert alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0] == \
-            pytest.approx(30.0, abs=0.01)
+    for suite in sensors:
+        assert suite.altimeter.name.endswith("/altimeter")
+        assert read(suite, c, "altitude_m")[0] == pytest.approx(30.0, abs=0.01)
     keys = h.tiles.loaded_keys
     assert len(keys) == len(set(keys))
     assert isinstance(h.tiles, BathymetryTiles)
@@ -371,11 +380,10 @@ def test_attitude_bound_skips_only_pings_that_render_empty(tmp_path):
     x0 = np.zeros(12)
     x0[0:3] = [0.0, 0.0, 200.0]
     rig = Rig(dem, x0, tmp_path).at(0.5)
-    root = rig.sim.get_context()
     rng = np.random.default_rng(4)
     extra_skips = 0
+    q = rig.query()
     for s in (rig.alt, rig.dvl, rig.mb):
-        q = s.GetInputPort("query_object").Eval(s.GetMyContextFromRoot(root))
         for _ in range(40):
             x = x0.copy()
             x[2] = depth - rng.uniform(0.3, 1.1) * s.max_range     # around the range limit
@@ -383,8 +391,8 @@ def test_attitude_bound_skips_only_pings_that_render_empty(tmp_path):
             skip = s.provably_out_of_range(x)
             measured = s._echo(x, lambda: q)          # ray-cast (altimeter, DVL) or rendered
             if skip:
-                assert np.isnan(measured).all(), (s.get_name(), x[2:6])
-                assert np.isnan(s.rendered_ranges(q, x)).all(), (s.get_name(), x[2:6])
+                assert np.isnan(measured).all(), (s.name, x[2:6])
+                assert np.isnan(s.rendered_ranges(q, x)).all(), (s.name, x[2:6])
                 gap = s.grid.min_depth_in_disc(x[0], x[1], s.reach) - x[2]
                 extra_skips += gap <= s.reach         # the attitude-free bound would render
     assert extra_skips >= 10

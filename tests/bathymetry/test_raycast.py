@@ -3,6 +3,8 @@ same registered meshes, against exact geometry, and compiled against the Python 
 
 import math
 import re
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,19 +19,18 @@ from augdrake.environment.tiles import TileGrid, mesh_arrays, mesh_surface
 from augdrake.geo import LocalFrame
 from augdrake.physics import compiled
 from augdrake.systems.bathymetry import ReplayedState, add_bathymetry, straight_track
-from augdrake.systems.range_sensors import Altimeter, AltimeterConfig, Dvl, DvlConfig
+from augdrake.systems.range_sensors import AltimeterConfig, DvlConfig
+
+sys.path.insert(0, str(Path(__file__).parent))
+from sensor_rig import add_sensor_suite, read  # noqa: E402
 
 FRAME = LocalFrame(*DEFAULT_ORIGIN)
 
 
-def quiet_sensors(grid=None):
-    return (Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0), grid),
-            Dvl(DvlConfig(sigma_mps=0), grid))
-
-
 class Scene:
     """Seafloor tiles registered around ``x0`` (a fixed vehicle), an altimeter and a DVL
-    connected to SceneGraph, and their QueryObjects."""
+    in a NavigationSuite connected to SceneGraph (``sensors``: their plain objects), and the
+    QueryObject (``queries``: one per sensor)."""
 
     def __init__(self, cfg, x0, dem=None):
         b = DiagramBuilder()
@@ -38,15 +39,18 @@ class Scene:
         src = b.AddSystem(ConstantVectorSource(np.asarray(x0, float)))
         b.Connect(src.get_output_port(), self.h.tiles.get_input_port(0))
         b.Connect(src.get_output_port(), self.h.poses["glider"].get_input_port())
-        self.sensors = [b.AddSystem(s) for s in quiet_sensors(self.h.grid)]
-        for s in self.sensors:
-            b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-            b.Connect(src.get_output_port(), s.GetInputPort("state"))
+        self.suite = add_sensor_suite(
+            b, src.get_output_port(), self.h.grid, query=sg.get_query_output_port(),
+            altimeter=AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
+            dvl=DvlConfig(sigma_mps=0))
+        self.sensors = [self.suite.altimeter, self.suite.dvl]
         self.sim = Simulator(b.Build())
         self.h.tiles.install(self.sim)
-        root = self.sim.get_context()
-        self.queries = [s.GetInputPort("query_object").Eval(s.GetMyContextFromRoot(root))
-                        for s in self.sensors]
+        self.queries = [self.query()] * 2
+
+    def query(self):
+        return self.suite.GetInputPort("query_object").Eval(
+            self.suite.GetMyContextFromRoot(self.sim.get_context()))
 
 
 def random_state(rng, n, e, depth_lo, depth_hi, spread=40.0):
@@ -199,7 +203,7 @@ def test_missing_chunk_raises_for_the_raycast_dvl(tmp_path):
     sg = tiles.scene_graph
     sgc = sg.GetMyMutableContextFromRoot(scene.sim.get_mutable_context())
     sg.RemoveGeometry(sgc, tiles.source_id, tiles._gids.pop(key))
-    q = dvl.GetInputPort("query_object").Eval(dvl.GetMyContextFromRoot(scene.sim.get_context()))
+    q = scene.query()
     with pytest.raises(RuntimeError, match="not loaded"):
         dvl.beam_ranges(q, x)
 
@@ -331,36 +335,30 @@ def test_noisy_pings_raycast_and_render_agree_through_the_systems(tmp_path):
     src = b.AddSystem(ReplayedState(fn))
     b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
     b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
-    pairs = []
-    for cls, c in ((Altimeter, AltimeterConfig(period_s=2.0, seed=3, dropout=0.1)),
-                   (Dvl, DvlConfig(period_s=2.0, seed=4, sigma_range_m=0.02))):
-        pair = []
-        for ranging in ("raycast", "render"):
-            s = b.AddSystem(cls(c, h.grid, name=f"{cls.__name__}_{ranging}", ranging=ranging))
-            b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-            b.Connect(src.get_output_port(), s.GetInputPort("state"))
-            pair.append(s)
-        pairs.append(pair)
+    cast, ren = (add_sensor_suite(
+        b, src.get_output_port(), h.grid, query=sg.get_query_output_port(), ranging=ranging,
+        name=ranging, altimeter=AltimeterConfig(period_s=2.0, seed=3, dropout=0.1),
+        dvl=DvlConfig(period_s=2.0, seed=4, sigma_range_m=0.02))
+        for ranging in ("raycast", "render"))
     sim = Simulator(b.Build())
     h.tiles.install(sim)
-    ports = (("altitude_m", "altitude_valid"),
-             ("dvl_ranges_m", "dvl_velocity_body", "dvl_valid", "dvl_mode", "dvl_altitude_m"))
+    names = ("altitude_m", "altitude_valid", "dvl_ranges_m", "dvl_velocity_body", "dvl_valid",
+             "dvl_mode", "dvl_altitude_m")
     worst, valid = 0.0, 0
     for k in range(60):
         sim.AdvanceTo(2.0 * k + 0.1)
         root = sim.get_context()
-        for (cast, ren), names in zip(pairs, ports):
-            for name in names:
-                a = cast.GetOutputPort(name).Eval(cast.GetMyContextFromRoot(root))
-                r = ren.GetOutputPort(name).Eval(ren.GetMyContextFromRoot(root))
-                assert np.array_equal(np.isnan(a), np.isnan(r)), (k, name, a, r)
-                ok = np.isfinite(a)
-                if name.endswith(("valid", "mode")):
-                    assert np.array_equal(a, r)
-                    valid += int(a[0])
-                elif name != "dvl_velocity_body":  # the bottom-track solve uses no ranges
-                    worst = max(worst, float(np.max(np.abs(a[ok] - r[ok]), initial=0.0)))
-                else:
-                    assert np.array_equal(a, r)
-    assert pairs[0][0].dropped == pairs[0][1].dropped >= 1
+        for name in names:
+            a = read(cast, root, name)
+            r = read(ren, root, name)
+            assert np.array_equal(np.isnan(a), np.isnan(r)), (k, name, a, r)
+            ok = np.isfinite(a)
+            if name.endswith(("valid", "mode")):
+                assert np.array_equal(a, r)
+                valid += int(a[0])
+            elif name != "dvl_velocity_body":  # the bottom-track solve uses no ranges
+                worst = max(worst, float(np.max(np.abs(a[ok] - r[ok]), initial=0.0)))
+            else:
+                assert np.array_equal(a, r)
+    assert cast.altimeter.dropped == ren.altimeter.dropped >= 1
     assert valid > 150 and worst < 0.01

@@ -2,6 +2,8 @@
 rendered altimeter/DVL stay continuous and equal to the merged-grid ray cast at every ping."""
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,9 @@ import pytest
 from augdrake.environment.dem import DemConfig, LocalDem
 from augdrake.geo import LocalFrame
 from augdrake.systems.bathymetry import rotation_ned_body, straight_track
+
+sys.path.insert(0, str(Path(__file__).parent))
+from sensor_rig import read  # noqa: E402
 
 
 def vendor_sine_dem():
@@ -28,14 +33,14 @@ def tiled(tmp_path, tile_m, keep):
 FRAME = LocalFrame(41.5, -70.7)
 
 
-def fly(sim, h, alt, dvl, fn, t_end):
+def fly(sim, h, suite, fn, t_end):
     rows = []
     for k in range(int(t_end)):
         sim.AdvanceTo(k + 0.5)
         ctx = sim.get_context()
         x = fn(k)   # the ping at t = k
-        a = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(ctx))[0]
-        r = dvl.GetOutputPort("dvl_ranges_m").Eval(dvl.GetMyContextFromRoot(ctx))
+        a = read(suite, ctx, "altitude_m")[0]
+        r = read(suite, ctx, "dvl_ranges_m")
         rows.append((x, a, r.copy(), len(h.tiles.loaded_keys)))
     return rows
 
@@ -46,9 +51,10 @@ def test_flight_across_tile_swaps_is_continuous(tmp_path, altimeter_dvl_on_repla
     fn = straight_track([0.0, -100.0, 25.0], math.radians(90), 20.0, math.radians(-26))
     T = 120
     # Horizontal motion of a pitched glider is speed * cos(pitch).
-    sim, h, alt, dvl = altimeter_dvl_on_replay(tiled(tmp_path, 200.0, 12), FRAME, fn, dem=dem,
-                                               period_s=1.0, max_sensor_range_m=90.0)
-    rows = fly(sim, h, alt, dvl, fn, T)
+    sim, h, suite = altimeter_dvl_on_replay(tiled(tmp_path, 200.0, 12), FRAME, fn, dem=dem,
+                                            period_s=1.0, max_sensor_range_m=90.0)
+    alt, dvl = suite.altimeter, suite.dvl
+    rows = fly(sim, h, suite, fn, T)
     loads = sum(len(l) for _, l, _ in h.tiles.swap_log)
     evicts = sum(len(e) for _, _, e in h.tiles.swap_log)
     assert loads >= 15 and evicts >= 5          # many swaps happened during the flight
@@ -79,13 +85,12 @@ def test_rendered_ray_across_boundary_equals_one_merged_tile(tmp_path, altimeter
     fn = lambda t: x
     out = []
     for tile_m in (200.0, 5000.0):      # many small tiles vs a single tile holding everything
-        sim, h, alt, dvl = altimeter_dvl_on_replay(
+        sim, h, suite = altimeter_dvl_on_replay(
             tiled(tmp_path / str(tile_m), tile_m, 16), FRAME, fn, dem=dem, period_s=1.0,
             max_sensor_range_m=90.0)
         sim.AdvanceTo(0.5)
         c = sim.get_context()
-        out.append((alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0],
-                    dvl.GetOutputPort("dvl_ranges_m").Eval(dvl.GetMyContextFromRoot(c))))
+        out.append((read(suite, c, "altitude_m")[0], read(suite, c, "dvl_ranges_m")))
         # The footprint spans four small tiles, but only one big tile.
         assert len(h.grid.keys_in_disc(x[0], x[1], 90.0)) == (1 if tile_m > 1000 else 4)
     assert out[0][0] == pytest.approx(out[1][0], abs=1e-3)

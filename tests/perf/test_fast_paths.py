@@ -71,28 +71,23 @@ def test_trajectory_writer_batched_latlon_equals_per_row_geodesy(tmp_path):
 
 
 def test_dvl_scalar_water_track_equals_the_least_squares_of_the_noisy_beams():
-    """Dvl._ping's water track, v_rel + pinv(B) noise with R_NB^T c written out, against the
+    """Dvl.ping's water track, v_rel + pinv(B) noise with R_NB^T c written out, against the
     general form: lstsq of the four radial velocities B (v + w x r - R_NB^T c) + noise."""
     from augdrake.systems.bathymetry import rotation_ned_body
     rng = np.random.default_rng(5)
     dvl = Dvl(DvlConfig(mount_offset_m=(0.3, 0.05, 0.1), sigma_mps=0.01))
-    dvl._ping_ranges = lambda context, state: None          # deep water: no bottom in range
-    ctx = dvl.CreateDefaultContext()
-    xd = dvl.AllocateDiscreteVariables()
+    dvl._measured = lambda state, get_query: None          # deep water: no bottom in range
     B = dvl.beams.dirs_b
     for k in range(100):
         x = np.concatenate([[0.0, 0.0, 500.0], rng.uniform(-0.6, 0.6, 2),
                             [rng.uniform(-np.pi, np.pi)], rng.normal(0, 0.4, 3),
                             rng.normal(0, 0.05, 3)])
         c = rng.normal(0.0, 0.3, 3)
-        dvl.GetInputPort("state").FixValue(ctx, x)
-        dvl.GetInputPort("current_velocity_ned").FixValue(ctx, c)
-        ctx.SetTime(4.0 * k)
-        dvl._ping(ctx, xd)
-        got = xd.get_vector(0).CopyToVector()
+        got, ranges = dvl.ping(4.0 * k, x, lambda: None, c.tolist())
         ping = int(round(4.0 * k / dvl.cfg.period_s))            # the ping index of t
         noise = np.array(dvl._noise_v.normals(ping)) * dvl.cfg.sigma_mps
         v = x[6:9] + np.cross(x[9:12], dvl.p_BS) - rotation_ned_body(*x[3:6]).T @ c
         ref, *_ = np.linalg.lstsq(B, B @ v + noise, rcond=None)
         np.testing.assert_allclose(got[0:3], ref, rtol=0, atol=1e-12)
         assert got[3] == 1.0 and got[4] == 2.0            # valid, water track
+        assert np.isnan(ranges).all()
