@@ -31,8 +31,7 @@ from augdrake.environment.dem import DEFAULT_ORIGIN, DemConfig, LocalDem, load_d
 from augdrake.geo import LocalFrame
 from augdrake.systems.bathymetry import (ReplayedState, add_bathymetry, rotation_ned_body,
                                          straight_track)
-from augdrake.systems.range_sensors import (Altimeter, AltimeterConfig, Dvl, DvlConfig,
-                                            Multibeam, MultibeamConfig)
+from augdrake.systems.range_sensors import AltimeterConfig, DvlConfig, Multibeam, MultibeamConfig
 
 
 def peak_rss_mb() -> float:
@@ -51,32 +50,54 @@ def sine_dem(n_range, e_range, res, avg, delta, wavelength):
     return LocalDem(n[0], e[0], res, avg - delta * np.sin(2 * np.pi * np.hypot(N, E) / wavelength))
 
 
-def rig(dem, fn, sensors, cfg, max_range=150.0):
-    b = DiagramBuilder()
+def rig(dem, fn, cfg, max_range=150.0, suites=(), multibeam=None, state=None, builder=None):
+    """SceneGraph tiles of ``dem`` around the vehicle ``fn(t) -> state`` (or the OutputPort
+    ``state`` in ``builder``), one NavigationSuite per dict of ``suites`` (its altimeter / dvl
+    configs, ranging, name) and a Multibeam for a ``multibeam`` config. Returns (simulator,
+    bathymetry handles, suites, multibeam system or None, install seconds)."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from augdrake import layouts as L
+    from augdrake.systems.navigation import NavigationConfig, NavigationSuite
+    b = builder or DiagramBuilder()
     sg = b.AddSystem(SceneGraph())
-    h = add_bathymetry(b, sg, cfg, LocalFrame(*DEFAULT_ORIGIN), dem=dem,
-                       max_sensor_range_m=max_range)
-    src = b.AddSystem(ReplayedState(fn))
-    b.Connect(src.get_output_port(), h.tiles.get_input_port(0))
-    b.Connect(src.get_output_port(), h.poses["glider"].get_input_port())
-    out = []
-    for s in sensors:
-        s = b.AddSystem(s)
+    frame = LocalFrame(*DEFAULT_ORIGIN)
+    h = add_bathymetry(b, sg, cfg, frame, dem=dem, max_sensor_range_m=max_range)
+    if state is None:
+        state = b.AddSystem(ReplayedState(fn)).get_output_port()
+    b.Connect(state, h.tiles.get_input_port(0))
+    b.Connect(state, h.poses["glider"].get_input_port())
+    built = []
+    act = b.AddSystem(ConstantVectorSource(np.zeros(L.ACTUATOR_STATE_SIZE)))
+    for k, kw in enumerate(suites):
+        kw = dict(kw)
+        name = kw.pop("name", f"v{k}")
+        s = b.AddNamedSystem(f"{name}/navigation", NavigationSuite(
+            NavigationConfig(), frame, grid=h.grid, name=name, **kw))
         b.Connect(sg.get_query_output_port(), s.GetInputPort("query_object"))
-        b.Connect(src.get_output_port(), s.GetInputPort("state"))
-        out.append(s)
+        b.Connect(state, s.GetInputPort("state"))
+        b.Connect(act.get_output_port(), s.GetInputPort("actuator_state"))
+        built.append(s)
+    mb = None
+    if multibeam is not None:
+        mb = b.AddSystem(Multibeam(multibeam, h.grid, name="mb"))
+        b.Connect(sg.get_query_output_port(), mb.GetInputPort("query_object"))
+        b.Connect(state, mb.GetInputPort("state"))
+    if builder is not None:
+        return h, built, mb
     sim = Simulator(b.Build())
     t0 = time.perf_counter()
     h.tiles.install(sim)
     sim.Initialize()
-    return sim, h, out, time.perf_counter() - t0
+    return sim, h, built, mb, time.perf_counter() - t0
 
 
 def case_ping(args):
     """Per-ping cost on the real Woods Hole DEM (1500 m tiles, 9 m mesh), vehicle at 3 m depth
     over ~15-25 m of water: the altimeter and the DVL ray-cast (default) and rendered
     (``ranging="render"``, the path before), the multibeam rendered; plus the skipped-ping
-    cost in deep water. Times in microseconds."""
+    cost in deep water. Times in microseconds; "ping" is the sensor object's whole ping (bound,
+    measure, noise), without the system's port reads."""
     frame = LocalFrame(*DEFAULT_ORIGIN)
     cfg = DemConfig(cache_dir=args.cache)
     dem = load_dem(cfg, frame)
@@ -85,25 +106,20 @@ def case_ping(args):
     x[4] = math.radians(-26)
     x[6] = 0.5
     fn = lambda t: x
-    sensors = {"altimeter_raycast": Altimeter(AltimeterConfig(dropout=0), None, name="alt"),
-               "altimeter_render": Altimeter(AltimeterConfig(dropout=0), None, name="alt_r",
-                                             ranging="render"),
-               "dvl_raycast": Dvl(DvlConfig(), None, name="dvl"),
-               "dvl_render": Dvl(DvlConfig(), None, name="dvl_r", ranging="render"),
-               "multibeam128": Multibeam(MultibeamConfig(beams=128), None, name="mb")}
-    sim, h, built, t_install = rig(dem, fn, list(sensors.values()), cfg)
-    for s in built:
-        s.grid = h.grid
+    pair = dict(altimeter=AltimeterConfig(dropout=0), dvl=DvlConfig())
+    sim, h, (cast, ren), mb, t_install = rig(
+        dem, fn, cfg, suites=[dict(pair, ranging="raycast"), dict(pair, ranging="render")],
+        multibeam=MultibeamConfig(beams=128))
+    sensors = {"altimeter_raycast": cast.altimeter, "altimeter_render": ren.altimeter,
+               "dvl_raycast": cast.dvl, "dvl_render": ren.dvl, "multibeam128": mb.swath}
     root = sim.get_context()
+    q = cast.GetInputPort("query_object").Eval(cast.GetMyContextFromRoot(root))
     res = {"dem": "woods_hole_buzzbay_9m", "tiles_loaded": len(h.tiles.loaded_keys),
            "install_s": round(t_install, 3)}
     N = args.n
-    for s, key in zip(built, sensors):
-        ctx = s.GetMyContextFromRoot(root)
-        q = s.GetInputPort("query_object").Eval(ctx)
+    for key, s in sensors.items():
         measure = s.measure if hasattr(s, "measure") else s.measure_ranges
         r = measure(q, x)                       # warm the render pipeline / compile the cast
-        st = s.AllocateDiscreteVariables()
         n = max(N // 5, 1) * (20 if s.ranging == "raycast" else 1)
         # Blocks of n: the machine is shared, so the fastest block is the cost and the median
         # shows the contention.
@@ -113,10 +129,10 @@ def case_ping(args):
             for _ in range(n):
                 measure(q, x)
             blocks.append((time.perf_counter() - t) / n * 1e6)
-            # Whole ping (the periodic discrete update: inputs, bound, measure, noise, state).
+            # Whole ping (bound, measure, noise).
             t = time.perf_counter()
-            for _ in range(n):
-                s._ping(ctx, st)
+            for k in range(n):
+                s.ping(4.0 * k, x, lambda: q)
             full.append((time.perf_counter() - t) / n * 1e6)
         res[key] = {"measure_us_min": round(min(blocks), 1),
                     "measure_us_median": round(float(np.median(blocks)), 1),
@@ -126,15 +142,13 @@ def case_ping(args):
     for kind in ("altimeter", "dvl"):
         res[f"{kind}_render_over_raycast"] = round(
             res[f"{kind}_render"]["measure_us_min"] / res[f"{kind}_raycast"]["measure_us_min"], 1)
-    alt = built[0]
+    alt = cast.altimeter
     # Skipped ping: deep water proves no bottom without rendering.
     deep = sine_dem((-3000, 3000), (-3000, 3000), 50.0, 1000.0, 20.0, 800.0)
     g = type(h.grid)(deep, 1500.0, 50.0, args.cache)
     alt.grid = g
     xd = x.copy()
     xd[2] = 500.0
-    ctx = alt.GetMyContextFromRoot(root)
-    q = alt.GetInputPort("query_object").Eval(ctx)
     t = time.perf_counter()
     for _ in range(N * 20):
         alt.measure(q, xd)
@@ -151,11 +165,11 @@ def case_flight(args):
     cfg = DemConfig(cache_dir=args.cache, keep_tiles=args.keep)
     speed = 1.0
     fn = straight_track([0.0, -200.0, 20.0], math.radians(90), speed, math.radians(-26))
-    alt = Altimeter(AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0))
-    dvl = Dvl(DvlConfig(sigma_mps=0))
     rss0 = peak_rss_mb()
-    sim, h, (alt, dvl), t_install = rig(dem, fn, [alt, dvl], cfg, max_range=100.0)
-    alt.grid = dvl.grid = h.grid
+    sim, h, (suite,), _, t_install = rig(dem, fn, cfg, max_range=100.0, suites=[dict(
+        altimeter=AltimeterConfig(sigma_m=0, sigma_fraction=0, dropout=0),
+        dvl=DvlConfig(sigma_mps=0))])
+    alt = suite.altimeter
     T = 10_000.0 / speed
     rows = []
     n_loaded, n_cached = [], []
@@ -167,8 +181,9 @@ def case_flight(args):
         sim.AdvanceTo(t + 1e-6)
         c = sim.get_context()
         x = fn(4.0 * math.floor((t + 1e-6) / 4.0))
-        a = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0]
-        da = dvl.GetOutputPort("dvl_altitude_m").Eval(dvl.GetMyContextFromRoot(c))[0]
+        ctx = suite.GetMyContextFromRoot(c)
+        a = suite.GetOutputPort("altitude_m").Eval(ctx)[0]
+        da = suite.GetOutputPort("dvl_altitude_m").Eval(ctx)[0]
         rows.append((x[1], a, da))
         n_loaded.append(len(h.tiles.loaded_keys))
         n_cached.append(len(h.manager.cache))
@@ -237,9 +252,9 @@ def case_mission(args):
         x[6] = 0.4
         return x
 
-    alt = Altimeter(AltimeterConfig(period_s=4.0))
-    sim, h, (alt,), t_install = rig(dem, fn, [alt], cfg, max_range=100.0)
-    alt.grid = h.grid
+    sim, h, (suite,), _, t_install = rig(dem, fn, cfg, max_range=100.0,
+                                         suites=[dict(altimeter=AltimeterConfig(period_s=4.0))])
+    alt = suite.altimeter
     T = args.hours * 3600.0
     t0 = time.perf_counter()
     sim.AdvanceTo(T)
@@ -258,7 +273,6 @@ def case_mission_plant(args):
     from augdrake.diagrams.mission import add_yo_controller
     from augdrake.scenario import load_scenario
     from augdrake.simconfig import make_simulator, simulator_config_from_dict
-    from augdrake.systems.bathymetry import add_bathymetry as _add
 
     sc = load_scenario(None)
     entry = sc.vehicles[0]
@@ -274,14 +288,10 @@ def case_mission_plant(args):
         add_yo_controller(b, g, yo)
         alt = None
         if with_alt:
-            sg = b.AddSystem(SceneGraph())
-            h = _add(b, sg, DemConfig(cache_dir=args.cache), LocalFrame(*DEFAULT_ORIGIN),
-                     dem=dem, max_sensor_range_m=100.0)
-            b.Connect(g.state, h.tiles.get_input_port(0))
-            b.Connect(g.state, h.poses["glider"].get_input_port())
-            alt = b.AddSystem(Altimeter(AltimeterConfig(period_s=4.0), h.grid))
-            b.Connect(sg.get_query_output_port(), alt.GetInputPort("query_object"))
-            b.Connect(g.state, alt.GetInputPort("state"))
+            h, (suite,), _ = rig(dem, None, DemConfig(cache_dir=args.cache), max_range=100.0,
+                                 suites=[dict(altimeter=AltimeterConfig(period_s=4.0))],
+                                 state=g.state, builder=b)
+            alt = suite.altimeter
         sim = make_simulator(b.Build(), simulator_config_from_dict(dict(sc.simulator)))
         x0 = np.zeros(12)
         x0[2] = 0.5

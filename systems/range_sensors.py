@@ -1,14 +1,17 @@
-"""Range sensors that look at the seafloor mesh in SceneGraph: Altimeter, Dvl, Multibeam.
+"""Range sensors that look at the seafloor mesh in SceneGraph: Altimeter, Dvl, MultibeamSwath.
 
-Each sensor is a small LeafSystem with inputs ``query_object`` (connect
-``scene_graph.get_query_output_port()``) and ``state`` (the plant's 12-vector), a periodic
-discrete update (its ping period) and outputs read from its discrete state (so no direct
-feedthrough: downstream systems see the last ping, held).
+Each sensor is a plain object (no Context) whose ``ping(t, state, get_query, ...)`` returns
+what a ping stores, from the plant's 12-vector and SceneGraph's QueryObject. The systems
+holding them only move data (issue 24: one system per concern): the altimeter and the DVL ping
+in periodic discrete updates of the vehicle's ``NavigationSuite`` (systems/navigation.py), the
+multibeam, an image-like sensor, in its own ``Multibeam`` system (inputs ``query_object`` and
+``state``). Their outputs are read from discrete state (no direct feedthrough: downstream
+systems see the last ping, held).
 
 How a ping is measured. Each beam is a ray from the sensor (vehicle origin + lever arm) along
 a fixed body direction. The altimeter's and the DVL's beams are ray-cast, in compiled code
 (``augdrake.environment.raycast``), against the triangles of the seafloor chunks registered in
-SceneGraph: the sensor reads its ``query_object`` input, asks the inspector which chunks under
+SceneGraph: the sensor takes the QueryObject, asks the inspector which chunks under
 its footprint are registered and intersects its beams with exactly those chunks' meshes (the
 triangles of the OBJ files SceneGraph loaded, ``TileGrid.chunk_surface``), walking only the grid
 cells each beam crosses (a few microseconds per ping). The multibeam swath renders, and so can
@@ -29,9 +32,9 @@ ping is one whose every beam would have come back empty, so outputs do not depen
 tile under the footprint must be registered in SceneGraph, else the ping raises (a missing tile
 is never reported as "no bottom").
 
-With the ``query_object`` port left unconnected (a kinematic run without SceneGraph) and a
-TileGrid given, a sensor ray-casts the DEM grid instead (``LocalDem.raycast``, the reference
-the rendering is tested against).
+With no QueryObject (``get_query()`` giving None: the port left unconnected, a kinematic run
+without SceneGraph) and a TileGrid given, a sensor ray-casts the DEM grid instead
+(``LocalDem.raycast``, the reference the rendering is tested against).
 
 Noise is drawn from ``numpy.random.Philox(key=seed, counter=ping index)`` (one kept Philox per
 sensor, reset to that fresh state at each ping): the same seed gives bit-identical readings

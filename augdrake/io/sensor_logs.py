@@ -1,6 +1,6 @@
 """Range-sensor logs: every ping of an altimeter, DVL or multibeam written to CSV as the run goes.
 
-The logs are ping hooks (``_RangeSensor.add_ping_hook``): called inside the sensor's update
+The logs are ping hooks (``RangeSensor.add_ping_hook``): called inside the sensor's update
 event with the plant state the ping saw, so each row is the sample at its own instant, with the
 truth of that instant beside it where it helps scoring. (A Drake publish event at the same time
 would see the value held from the previous ping: Drake handles an instant's publishes at the end

@@ -14,15 +14,17 @@ def test_buzzards_bay_run(tmp_path, altimeter_dvl_on_replay):
     frame = LocalFrame(*DEFAULT_ORIGIN)
     # 3 m deep heading north-west across Buzzards Bay (water 15-25 m), 200 s at 2 m/s.
     fn = straight_track([1200.0, -1300.0, 3.0], math.radians(315), 2.0, math.radians(-26))
-    sim, h, alt, dvl = altimeter_dvl_on_replay(DemConfig(cache_dir=tmp_path), frame, fn,
-                                               period_s=4.0, max_sensor_range_m=100.0)
+    sim, h, suite = altimeter_dvl_on_replay(DemConfig(cache_dir=tmp_path), frame, fn,
+                                            period_s=4.0, max_sensor_range_m=100.0)
+    alt, dvl = suite.altimeter, suite.dvl
     n_ok = 0
     for k in range(50):
         sim.AdvanceTo(4.0 * k + 0.1)
         x = fn(4.0 * k)
         c = sim.get_context()
-        a = alt.GetOutputPort("altitude_m").Eval(alt.GetMyContextFromRoot(c))[0]
-        r = dvl.GetOutputPort("dvl_ranges_m").Eval(dvl.GetMyContextFromRoot(c))
+        ctx = suite.GetMyContextFromRoot(c)
+        a = suite.GetOutputPort("altitude_m").Eval(ctx)[0]
+        r = suite.GetOutputPort("dvl_ranges_m").Eval(ctx)
         R = rotation_ned_body(*x[3:6])
         ref_a = np.nanmin(h.dem.raycast(x[:3], (R @ alt.beams.dirs_b.T).T, 100.0))
         ref_r = h.dem.raycast(x[:3], (R @ dvl.beams.dirs_b.T).T, 90.0)
