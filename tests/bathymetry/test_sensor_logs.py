@@ -170,3 +170,46 @@ def test_sensor_logs_can_be_turned_off(tmp_path):
     assert not list((tmp_path / "out" / "g1").glob("*.csv"))
     assert "sensors" not in res.summary["vehicles"]["g1"]
     assert (tmp_path / "out" / "g1" / "bb_yo.dba").exists()    # the mission log stays
+
+
+def test_range_sensors_are_in_the_navigation_suite_also_for_a_yo(tmp_path):
+    """The sensors concern is one system per vehicle: the altimeter and the DVL ping inside
+    ``<name>/navigation`` (a yo vehicle gets one for them), the multibeam renders in its own."""
+    from augdrake.diagrams.mission import build_mission_diagram
+    path = tmp_path / "yo.yaml"
+    path.write_text("""
+name: yo_sensors
+origin: {lat_deg: 41.545, lon_deg: -70.69}
+start_utc: "2021-04-10T14:52:00Z"
+duration_s: 60
+vehicles:
+  - name: g1
+    vehicle: field
+    model: kinematic
+    start: {north_m: 0.0, east_m: 0.0, depth_m: 3.0, heading_deg: 0.0}
+    mission:
+      yo:
+        dive_to_m: 10.0
+        climb_to_m: 3.0
+        dive: {battery_position_m: 0.0091, ballast_volume_m3: 1.576e-4}
+        climb: {battery_position_m: -0.0095, ballast_volume_m3: -1.576e-4}
+    sensors: {altimeter: {period_s: 4.0}, dvl: {period_s: 2.0}, multibeam: {beams: 16}}
+environment:
+  bathymetry: {}
+""")
+    diagram, mh = build_mission_diagram(load_scenario(path))
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"g1/navigation", "g1/multibeam"} <= names
+    assert not names & {"g1/altimeter", "g1/dvl"}
+    h = mh.vehicles["g1"]
+    suite = h.navigation.systems["suite"]
+    assert h.sensors["altimeter"] is suite.altimeter and h.sensors["dvl"] is suite.dvl
+    from pydrake.systems.analysis import Simulator
+    sim = Simulator(diagram)
+    mh.install(sim)
+    sim.AdvanceTo(8.5)
+    ctx = suite.GetMyContextFromRoot(sim.get_context())
+    reading = suite.GetOutputPort("altimeter_reading").Eval(ctx)
+    assert reading[1] == 1.0 and reading[2] == 8.0 and 5.0 < reading[0] < 20.0
+    assert suite.GetOutputPort("dvl_mode").Eval(ctx)[0] == 1.0        # bottom track
+    assert suite.altimeter.renders + suite.altimeter.skips == 3        # pings at 0, 4, 8 s
