@@ -200,6 +200,7 @@ class RangeSensor:
         self._bound_margin = 0.1 + 0.005 * self.max_range
         self._gen = None            # (seed, Generator, reusable Philox state dict, its counter)
         self._down_b = np.empty(3)
+        self._beam_rows = None      # the beams' body directions as float tuples (few beams)
         # (geometry version, chunk rectangle, all registered?, packed meshes of the
         # registered chunks there) last verified
         self._tiles_ok = None
@@ -234,15 +235,26 @@ class RangeSensor:
         top = gap - self._lever
         if top <= self._bound_margin:
             return False
+        return top > self.max_range * max(self.steepest_descent(state), 0.0) + self._bound_margin
+
+    def steepest_descent(self, state) -> float:
+        """max over the beams of their unit direction's NED down component at the attitude of
+        ``state``: the beams' body directions (constant) dotted with the NED down axis in body
+        coordinates (the third row of R_NB, Z-Y-X Euler)."""
         phi, theta = float(state[3]), float(state[4])
         ct = math.cos(theta)
-        # Third row of R_NB (Z-Y-X Euler): the NED "down" axis in body coordinates.
+        d0, d1, d2 = -math.sin(theta), ct * math.sin(phi), ct * math.cos(phi)
+        rows = self._beam_rows
+        if rows is None:
+            rows = self._beam_rows = tuple(tuple(r) for r in self.beams.dirs_b.tolist()) \
+                if len(self.beams.dirs_b) <= 8 else ()
+        if rows:
+            # A few beams: Python floats, ~3x cheaper than the matrix-vector product (the same
+            # sums in the same order: equal to it bit for bit, tests/perf/test_fast_paths.py)
+            return max(r0 * d0 + r1 * d1 + r2 * d2 for r0, r1, r2 in rows)
         down_b = self._down_b
-        down_b[0] = -math.sin(theta)
-        down_b[1] = ct * math.sin(phi)
-        down_b[2] = ct * math.cos(phi)
-        uz = float((self.beams.dirs_b @ down_b).max())
-        return top > self.max_range * max(uz, 0.0) + self._bound_margin
+        down_b[0], down_b[1], down_b[2] = d0, d1, d2
+        return float((self.beams.dirs_b @ down_b).max())
 
     def beam_ranges(self, query, state) -> np.ndarray:
         """Noiseless slant ranges of every beam (NaN = no return in range).

@@ -91,3 +91,27 @@ def test_dvl_scalar_water_track_equals_the_least_squares_of_the_noisy_beams():
         np.testing.assert_allclose(got[0:3], ref, rtol=0, atol=1e-12)
         assert got[3] == 1.0 and got[4] == 2.0            # valid, water track
         assert np.isnan(ranges).all()
+
+
+def test_range_bound_descent_in_floats_equals_the_matrix_product():
+    """RangeSensor.steepest_descent sums the few beams' body directions times the NED down
+    axis in Python floats: bit-identical to max(dirs_b @ down_b), so the out-of-range skips
+    (and the counters of measured and skipped pings) are the ones the numpy form gives."""
+    import math
+
+    from augdrake.systems.range_sensors import Altimeter, AltimeterConfig
+    rng = np.random.default_rng(11)
+    sensors = [Altimeter(AltimeterConfig(tilt_forward_deg=float(rng.uniform(0, 40)),
+                                         cone_half_angle_deg=float(rng.uniform(1, 15))))
+               for _ in range(3)]
+    sensors += [Dvl(DvlConfig(beam_angle_deg=float(rng.uniform(15, 40)),
+                              mount_yaw_deg=float(rng.uniform(0, 90)))) for _ in range(3)]
+    for s in sensors:
+        B = s.beams.dirs_b
+        for _ in range(3000):
+            x = np.zeros(12)
+            x[3:6] = rng.uniform(-math.pi / 2, math.pi / 2, 3)
+            phi, th = x[3], x[4]
+            down = np.array([-math.sin(th), math.cos(th) * math.sin(phi),
+                             math.cos(th) * math.cos(phi)])
+            assert s.steepest_descent(x) == float((B @ down).max())
