@@ -193,9 +193,9 @@ class NavigationSuite(LeafSystem):
             out("altitude", 2, lambda c, o: o.SetFromVector(
                 c.get_discrete_state(xa).value()[:2]), dep)
             # [altitude, valid, time of the ping] for the Slocum controller's altimeter rule,
-            # which must tell a new ping from a held one.
-            out("altimeter_reading", 3, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(xa).value()), dep)
+            # which must tell a new ping from a held one: the state itself (a C++ output, no
+            # Python call per read).
+            self.DeclareStateOutputPort("altimeter_reading", xa)
             jobs.append((a.period, self._ping_altimeter))
         if dvl is not None:
             self.dvl = v = Dvl(dvl, grid, name=f"{name}/dvl", ranging=ranging)
@@ -207,8 +207,7 @@ class NavigationSuite(LeafSystem):
                                 ("dvl_mode", 4, 1), ("dvl_altitude_m", 5, 1)):
                 out(port, n, lambda c, o, i0=i0, n=n: o.SetFromVector(
                     c.get_discrete_state(xv).value()[i0:i0 + n]), dep)
-            out("dvl_ranges_m", 4, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(xr).value()), {self.discrete_state_ticket(xr)})
+            self.DeclareStateOutputPort("dvl_ranges_m", xr)
             jobs.append((v.period, self._ping_dvl))
         periods = {}
         for period, job in jobs:
