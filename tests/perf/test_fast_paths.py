@@ -71,28 +71,47 @@ def test_trajectory_writer_batched_latlon_equals_per_row_geodesy(tmp_path):
 
 
 def test_dvl_scalar_water_track_equals_the_least_squares_of_the_noisy_beams():
-    """Dvl._ping's water track, v_rel + pinv(B) noise with R_NB^T c written out, against the
+    """Dvl.ping's water track, v_rel + pinv(B) noise with R_NB^T c written out, against the
     general form: lstsq of the four radial velocities B (v + w x r - R_NB^T c) + noise."""
     from augdrake.systems.bathymetry import rotation_ned_body
     rng = np.random.default_rng(5)
     dvl = Dvl(DvlConfig(mount_offset_m=(0.3, 0.05, 0.1), sigma_mps=0.01))
-    dvl._ping_ranges = lambda context, state: None          # deep water: no bottom in range
-    ctx = dvl.CreateDefaultContext()
-    xd = dvl.AllocateDiscreteVariables()
+    dvl._measured = lambda state, get_query: None          # deep water: no bottom in range
     B = dvl.beams.dirs_b
     for k in range(100):
         x = np.concatenate([[0.0, 0.0, 500.0], rng.uniform(-0.6, 0.6, 2),
                             [rng.uniform(-np.pi, np.pi)], rng.normal(0, 0.4, 3),
                             rng.normal(0, 0.05, 3)])
         c = rng.normal(0.0, 0.3, 3)
-        dvl.GetInputPort("state").FixValue(ctx, x)
-        dvl.GetInputPort("current_velocity_ned").FixValue(ctx, c)
-        ctx.SetTime(4.0 * k)
-        dvl._ping(ctx, xd)
-        got = xd.get_vector(0).CopyToVector()
+        got, ranges = dvl.ping(4.0 * k, x, lambda: None, c.tolist())
         ping = int(round(4.0 * k / dvl.cfg.period_s))            # the ping index of t
         noise = np.array(dvl._noise_v.normals(ping)) * dvl.cfg.sigma_mps
         v = x[6:9] + np.cross(x[9:12], dvl.p_BS) - rotation_ned_body(*x[3:6]).T @ c
         ref, *_ = np.linalg.lstsq(B, B @ v + noise, rcond=None)
         np.testing.assert_allclose(got[0:3], ref, rtol=0, atol=1e-12)
         assert got[3] == 1.0 and got[4] == 2.0            # valid, water track
+        assert np.isnan(ranges).all()
+
+
+def test_range_bound_descent_in_floats_equals_the_matrix_product():
+    """RangeSensor.steepest_descent sums the few beams' body directions times the NED down
+    axis in Python floats: bit-identical to max(dirs_b @ down_b), so the out-of-range skips
+    (and the counters of measured and skipped pings) are the ones the numpy form gives."""
+    import math
+
+    from augdrake.systems.range_sensors import Altimeter, AltimeterConfig
+    rng = np.random.default_rng(11)
+    sensors = [Altimeter(AltimeterConfig(tilt_forward_deg=float(rng.uniform(0, 40)),
+                                         cone_half_angle_deg=float(rng.uniform(1, 15))))
+               for _ in range(3)]
+    sensors += [Dvl(DvlConfig(beam_angle_deg=float(rng.uniform(15, 40)),
+                              mount_yaw_deg=float(rng.uniform(0, 90)))) for _ in range(3)]
+    for s in sensors:
+        B = s.beams.dirs_b
+        for _ in range(3000):
+            x = np.zeros(12)
+            x[3:6] = rng.uniform(-math.pi / 2, math.pi / 2, 3)
+            phi, th = x[3], x[4]
+            down = np.array([-math.sin(th), math.cos(th) * math.sin(phi),
+                             math.cos(th) * math.cos(phi)])
+            assert s.steepest_descent(x) == float((B @ down).max())
