@@ -562,6 +562,8 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
                        "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
+                       "roll_damping_n_m_s_rad": v.damping.K_p_n_m_s_rad,
+                       "roll_sideslip_per_rad": v.hull_hydrodynamics.roll_sideslip_per_rad,
                        "fin_lift_slope_per_rad": v.fin.lift_slope_per_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
                        "trim_lsq_nfev": n_lsq,
@@ -578,6 +580,18 @@ YAW_DAMPING_RANGE = (-200.0, -2.0)
 # thin-airfoil 2 pi. The field vehicle has 3.0.
 FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
 
+# Roll damping K_p range (N m s/rad): strip theory of a Slocum's wings (span ~1 m, 0.1 m^2,
+# lift slope 3.7 /rad) gives -1/2 rho U S b^2 a / 12 = -4.7 at 0.3 m/s (the field vehicle's
+# -5); Bhatta's identified Slocum K_p V^2 (Mahmoudian et al. 2010) is -1.8 there. One order
+# of magnitude either side of them.
+ROLL_DAMPING_RANGE = (-50.0, -0.2)
+
+# Sideslip roll coefficient C_l,beta range (m/rad on 1/2 rho A_h U^2, physics.glider.
+# sideslip_roll_moment): from none to three times Bhatta's identified Slocum K_MR (-3.3 m/rad
+# on A_h), with its stable sign only (sideslip to starboard rolls to port: the wing-body
+# dihedral effect; the other sign would make a sideslipping glider roll into the slip).
+ROLL_SIDESLIP_RANGE = (-10.0, 0.0)
+
 
 def _roll_gain(s: Series, roll, fin_s, sel):
     """Slope of the 30 s mean roll on the 30 s mean fin angle over sel (rad/rad)."""
@@ -586,77 +600,127 @@ def _roll_gain(s: Series, roll, fin_s, sel):
     return float(np.polyfit(fin_s[ok], r[ok], 1)[0])
 
 
-def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.03,
-                    min_casts=6):
-    """The 6-DOF turn calibrated from heading and roll: the yaw damping N_r scaled until the
-    full replay's per-cast turn rates match the measured ones in least squares, and the fin
-    lift slope until the roll the fin causes on dives does. The steady turn rate is the
-    fin's yaw moment over the yaw damping, so with c the least-squares factor from modelled
-    to measured rates N_r <- N_r / c; the fin's side force, acting above the CB, rolls the
-    glider against its roll stiffness, so with k the ratio of measured to modelled slopes of
-    roll on fin on dives the lift slope is scaled by k. Repeated until |c - 1| and
-    |k - 1| < tol. Only the ratio of fin lift to yaw damping sets the turn; without the roll
-    a too-strong fin was balanced by a too-large damping (comet: N_r -67 against the base
-    -12, roll per fin 3x the measured), and the fin's drag, above the CB too, then pitched the
-    glider up by 0.2-0.3 deg and slowed it whenever the heading autopilot used the rudder.
-    Climbs are left out of the roll: the real gliders roll the other way there (the
-    roll-induced turn asymmetry of issue 22, which this model does not have).
+def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
+    """d(roll-on-fin slope)/d(C_l,beta, K_p) on each of sels, quasi-statically from a replay:
+    the roll a unit of each moment holds against the roll stiffness z_g W cos(theta) (the roll
+    mode, ~1 s, is fast against the 30 s means), 1/2 rho A_h U^2 beta and p for a unit
+    coefficient; the turn those rolls cause in turn is left to the secant updates."""
+    X = sim["state"]
+    u, vv, w, p = X[6], X[7], X[8], X[9]
+    mp = v.mass
+    W = (mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg) * v.gravity_m_s2
+    stiff = mp.cg_below_cb_m * W * np.cos(X[4])
+    beta = np.arctan2(vv, np.sqrt(u * u + w * w))
+    qa = 0.5 * s.rho * math.pi * v.hull.radius_m ** 2 * (u * u + vv * vv + w * w)
+    return np.array([[_roll_gain(s, qa * beta / stiff, fin_s, sel),
+                      _roll_gain(s, p / stiff, fin_s, sel)] for sel in sels])
+
+
+def _with_lateral(v: VehicleParams, n_r, cl_beta, k_p) -> VehicleParams:
+    return dataclasses.replace(
+        v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r, K_p_n_m_s_rad=k_p),
+        hull_hydrodynamics=dataclasses.replace(v.hull_hydrodynamics,
+                                               roll_sideslip_per_rad=cl_beta))
+
+
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=8, tol=0.03,
+                    roll_tol=0.002, min_casts=6):
+    """The 6-DOF turn calibrated from heading and roll: the yaw damping N_r to the per-cast
+    turn rates, and the roll moments (sideslip roll C_l,beta and roll damping K_p) to the
+    roll the fin causes on dives and on climbs.
+
+    The steady turn rate is the fin's yaw moment over the yaw damping, so with c the
+    least-squares factor from modelled to measured rates N_r <- N_r / c. The roll: the fin's
+    side force, above the CB, rolls the glider out of the turn on dives and climbs alike;
+    the measured gliders roll out of it a little on dives and into it on climbs (slopes of
+    roll on fin of about -0.015 and +0.04 rad/rad). Two terms carry that: the sideslip roll
+    (fixed sign, into the turn: it offsets the fin's roll) and the roll damping acting on the
+    roll rate a turning, pitched glider has, p = -sin(theta) psi' (out of the turn on dives,
+    into it on climbs: the dive/climb difference). Their two coefficients are solved for the
+    two measured slopes by secant (Broyden) steps from a quasi-static start
+    (_roll_sensitivity), one full replay per step, until |c - 1| < tol and both slopes match
+    within roll_tol. Only the ratio of fin lift to yaw damping sets the turn, and with the
+    sideslip roll the roll no longer fixes the fin (a fin too strong for the roll was what
+    the lift slope's fit to the dive roll had corrected, down to its bound of 1 /rad): the
+    fin lift slope stays the base vehicle's.
     Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
-    too few casts, no roll record, or the model turning against the measurement)."""
+    too few casts, no roll record, the model turning against the measurement) and what it
+    kept then."""
     fin_s = running_mean(s.fin, s.t, 30.0)
     if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
-        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping not "
-                   "identifiable, base vehicle's value kept")
+        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping and roll "
+                   "moments not identifiable, base vehicle's values kept")
     psi_obs = np.unwrap(s.data.heading)
     casts = find_casts(s)
-    dive = win & (s.theta < 0)
+    sels = {"dive": win & (s.theta < 0), "climb": win & (s.theta > 0)}
     notes = []
-    g_obs = None
-    if dive.sum() < 50 or np.nanstd(fin_s[dive]) < MIN_FIN_SPREAD_RAD:
-        notes.append("6-DOF turn: fin nearly constant on dives: fin lift slope not "
-                     "identifiable from the roll, base vehicle's value kept")
-    elif not np.nanstd(s.data.roll[dive]) > 1e-4:
-        notes.append("6-DOF turn: no roll record: fin lift slope not identifiable, base "
-                     "vehicle's value kept")
-    else:
-        g_obs = _roll_gain(s, s.data.roll, fin_s, dive)
+    moving = [k for k, sel in sels.items()
+              if sel.sum() >= 50 and np.nanstd(fin_s[sel]) >= MIN_FIN_SPREAD_RAD]
+    if not np.nanstd(s.data.roll[win]) > 1e-4:
+        notes.append("6-DOF turn: no roll record: roll moments not identifiable, base "
+                     "vehicle's values kept")
+        moving = []
+    elif len(moving) < 2:
+        notes.append("6-DOF turn: fin nearly constant on "
+                     f"{' and '.join(k + 's' for k in sels if k not in moving)}: "
+                     + ("the roll damping (the dive/climb difference) not identifiable, base "
+                        "vehicle's value kept" if moving else
+                        "roll moments not identifiable, base vehicle's values kept"))
+    fit_sel = [sels[k] for k in moving]
+    g_obs = np.array([_roll_gain(s, s.data.roll, fin_s, sel) for sel in fit_sel])
+    # The parameters fitted to the roll: both with dives and climbs, the sideslip roll alone
+    # with one of them (one slope fixes one coefficient).
+    free = [0, 1][:len(moving)]
+    x = np.array([v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad])
+    ranges = (ROLL_SIDESLIP_RANGE, ROLL_DAMPING_RANGE)
+    J = g_prev = dx = None
     for i in range(iters):
         try:
             sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
         except (RuntimeError, ArithmeticError) as e:
             raise InputError(f"6-DOF calibration failed in the yaw-damping fit ({_trial(v)}, "
-                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
-                             file=file) from None
+                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}, C_l,beta {x[0]:.3g}, K_p "
+                             f"{x[1]:.3g}): {str(e).splitlines()[0]}", file=file) from None
         rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
             s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
         if len(rates) < min_casts:
-            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping not "
-                       "identifiable, base vehicle's value kept")
+            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping and "
+                       "roll moments not identifiable, base vehicle's values kept")
         ro, rm = np.array(rates).T
         c = float(np.dot(rm, ro) / np.dot(rm, rm))
         if c <= 0:
             return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
                        "not identifiable, base vehicle's value kept")
-        k, cla = 1.0, v.fin.lift_slope_per_rad
-        if g_obs is not None:
-            g_mod = _roll_gain(s, sim["roll"], fin_s, dive)
-            if g_mod * g_obs > 0:
-                k = g_obs / g_mod
-                cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
-            else:
-                notes.append("6-DOF turn: modelled roll on dives against the measured one: "
-                             "fin lift slope not identifiable, base vehicle's value kept")
-                g_obs = None
+        e = np.zeros(0)
+        if free:
+            g = np.array([_roll_gain(s, sim["roll"], fin_s, sel) for sel in fit_sel])
+            e = g_obs - g
+            if J is None:
+                J = _roll_sensitivity(s, v, sim, fin_s, fit_sel)[:, free]
+            elif float(dx @ dx) > 0:
+                J = J + np.outer((g - g_prev) - J @ dx, dx) / float(dx @ dx)
+            step = np.linalg.lstsq(J, e, rcond=None)[0]
+            new = x.copy()
+            for j, k in enumerate(free):
+                new[k] = _clip(x[k] + step[j], ranges[k])
+            dx, g_prev = new[free] - x[free], g
+            x = new
         n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
-        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r),
-                                fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
-        if ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
-                and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
+        done = ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
+                and (e.size == 0 or float(np.max(np.abs(e))) < roll_tol))
+        if done:
             break
-    if g_obs is not None and v.fin.lift_slope_per_rad in FIN_LIFT_SLOPE_RANGE:
-        notes.append(f"6-DOF turn: fin lift slope at its bound ({v.fin.lift_slope_per_rad:.3g} "
-                     f"/rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
-                     f"{'less' if k < 1 else 'more'}")
+        v = _with_lateral(v, n_r, x[0], x[1])
+    else:
+        notes.append(f"6-DOF turn: stopped at its guard of {iters} replays (turn-rate factor "
+                     f"{c:.3f}, roll slope misfit {float(np.max(np.abs(e))) if e.size else 0:.4f}"
+                     " rad/rad)")
+    fitted = (v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad)
+    for k in free:
+        if fitted[k] in ranges[k]:
+            notes.append(f"6-DOF turn: {('sideslip roll C_l,beta', 'roll damping K_p')[k]} at "
+                         f"its bound ({fitted[k]:.3g}, "
+                         f"{('ROLL_SIDESLIP_RANGE', 'ROLL_DAMPING_RANGE')[k]})")
     if v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE:
         notes.append(f"6-DOF turn: yaw damping at its bound ({v.damping.N_r_n_m_s_rad:.3g} "
                      "N m s/rad, YAW_DAMPING_RANGE)")

@@ -108,6 +108,8 @@ class GliderConstants:
     contact_k: float = 0.0
     contact_c: float = 0.0
     contact_mu: float = 0.0
+    # Roll moment of the hull and wings in sideslip (m/rad, times 1/2 rho A_h U^2 beta; 0 = none).
+    roll_sideslip: float = 0.0
 
     @staticmethod
     def from_params(p: VehicleParams) -> "GliderConstants":
@@ -150,6 +152,7 @@ class GliderConstants:
             fin_half_area=0.5 * f.area_m2, fin_cla=f.lift_slope_per_rad, fin_cd0=f.cd0,
             fin_x=f.x_m, fin_z=f.z_m,
             surface_band=b if p.free_surface else 0.0,
+            roll_sideslip=h.roll_sideslip_per_rad,
             belly=b, **contact_constants(mp.hull_mass_kg + mp.battery_mass_kg
                                          + mp.neutral_ballast_mass_kg),
         )
@@ -257,6 +260,20 @@ def contact_force_ned(m, c: GliderConstants, pen, vn, ve, vd):
     slip = m.sqrt(vn * vn + ve * ve + CONTACT_SLIP_M_S * CONTACT_SLIP_M_S)
     f = c.contact_mu * fn / slip
     return -f * vn, -f * ve, -fn
+
+
+def sideslip_roll_moment(m, c: GliderConstants, rho, U2, ur, vr, wr):
+    """Roll moment (N m) of the hull and wings in sideslip beta = atan(v_r / |(u_r, w_r)|):
+    1/2 rho A_h U^2 C_l,beta beta, the K_MR beta V^2 of the Slocum lateral model (Graver
+    2005, ch. 5; Bhatta 2006's identified Slocum coefficients as tabulated by Mahmoudian,
+    Geisbert & Woolsey 2010: K_MR = -58.3 kg/rad, i.e. C_l,beta = -3.3 m/rad on A_h). It is
+    the moment of the lateral force distribution about the CB other than the fin's, which
+    acts at its own lever arm (-fin_z Y_F): the wing-body side force and the wings' dihedral
+    effect. Negative: a glider sideslipping to starboard rolls to port. In a rudder turn
+    (sideslip out of the turn) it rolls the glider into the turn, against the fin's own roll
+    (the fin sits above the CB)."""
+    beta = m.atan2(vr, m.sqrt(ur * ur + wr * wr + _EPS_V2))
+    return rho * U2 * c.half_area * c.roll_sideslip * beta
 
 
 def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad, thrust_n,
@@ -386,7 +403,8 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     f1 = thrust_n + XH + XF + XB + c.d_u * ur - crb[0] - ca[0] - g_eta[0] + fc[0]
     f2 = YF + YB + c.d_v * vr - crb[1] - ca[1] - g_eta[1] + fc[1]
     f3 = ZH + ZB + c.d_w * wr - crb[2] - ca[2] - g_eta[2] + fc[2]
-    f4 = -c.fin_z * YF + c.d_p * p - crb[3] - ca[3] - g_eta[3] + fc[3]
+    KB = sideslip_roll_moment(m, c, rho, U2, ur, vr, wr)
+    f4 = -c.fin_z * YF + KB + c.d_p * p - crb[3] - ca[3] - g_eta[3] + fc[3]
     f5 = MH + c.fin_z * XF + c.d_q * q - crb[4] - ca[4] - g_eta[4] + fc[4]
     f6 = c.fin_x * YF + c.d_r * r - crb[5] - ca[5] - g_eta[5] + fc[5]
 

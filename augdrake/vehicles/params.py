@@ -93,6 +93,9 @@ class HullHydrodynamics:
     cm_per_rad: float = 0.63
     # Calibration scale on hull drag (1 = the polar as given).
     drag_scale: float = field(default=1.0, metadata=check(gt=0))
+    # Roll moment of hull and wings in sideslip, C_l,beta (m/rad, multiplies 1/2 rho A_h U^2
+    # beta; physics.glider.sideslip_roll_moment). 0: none (the paper's model has no such term).
+    roll_sideslip_per_rad: float = field(default=0.0, metadata=check(max=0))
 
 
 @dataclass

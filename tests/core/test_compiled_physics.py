@@ -181,3 +181,11 @@ def test_a_later_process_takes_the_rewritten_source_from_the_index(tmp_path, mon
     with pytest.raises(AssertionError, match="rewritten although indexed"):
         compiled.compile_module(raycast, entries)
     assert len(list((tmp_path / "numba").glob("raycast_src_*.json"))) == 1
+
+
+def test_compiled_sideslip_roll_equals_python_float():
+    """The sideslip roll moment (zero on the shipped files but comet_dynamic) on both paths."""
+    import dataclasses
+    c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
+                            roll_sideslip=-3.3)
+    assert _worst_relative_difference(phys, "glider_derivatives", c, 9) <= 1e-10
