@@ -592,6 +592,11 @@ ROLL_DAMPING_RANGE = (-50.0, -0.2)
 # dihedral effect; the other sign would make a sideslipping glider roll into the slip).
 ROLL_SIDESLIP_RANGE = (-10.0, 0.0)
 
+# The roll slopes on dives and on climbs are fitted only with at least this many casts of
+# each in the window: on amadeus' first half (3 + 3) the slopes were half the second half's
+# and the fitted K_p (-0.8) rolled the second half worse than the base -5 did.
+ROLL_MIN_CASTS = 5
+
 
 def _roll_gain(s: Series, roll, fin_s, sel):
     """Slope of the 30 s mean roll on the 30 s mean fin angle over sel (rad/rad)."""
@@ -616,112 +621,183 @@ def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
                       _roll_gain(s, p / stiff, fin_s, sel)] for sel in sels])
 
 
-def _with_lateral(v: VehicleParams, n_r, cl_beta, k_p) -> VehicleParams:
+def _with_roll_moments(v: VehicleParams, cl_beta, k_p) -> VehicleParams:
     return dataclasses.replace(
-        v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r, K_p_n_m_s_rad=k_p),
+        v, damping=dataclasses.replace(v.damping, K_p_n_m_s_rad=k_p),
         hull_hydrodynamics=dataclasses.replace(v.hull_hydrodynamics,
                                                roll_sideslip_per_rad=cl_beta))
 
 
-def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=8, tol=0.03,
-                    roll_tol=0.002, min_casts=6):
-    """The 6-DOF turn calibrated from heading and roll: the yaw damping N_r to the per-cast
-    turn rates, and the roll moments (sideslip roll C_l,beta and roll damping K_p) to the
-    roll the fin causes on dives and on climbs.
+def _turn_replay(s: Series, v: VehicleParams, file: str, stage: str):
+    try:
+        return replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
+    except (RuntimeError, ArithmeticError) as e:
+        raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}, N_r "
+                         f"{v.damping.N_r_n_m_s_rad:.3g}, fin lift slope "
+                         f"{v.fin.lift_slope_per_rad:.3g}, C_l,beta "
+                         f"{v.hull_hydrodynamics.roll_sideslip_per_rad:.3g}, K_p "
+                         f"{v.damping.K_p_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
+                         file=file) from None
 
-    The steady turn rate is the fin's yaw moment over the yaw damping, so with c the
-    least-squares factor from modelled to measured rates N_r <- N_r / c. The roll: the fin's
-    side force, above the CB, rolls the glider out of the turn on dives and climbs alike;
-    the measured gliders roll out of it a little on dives and into it on climbs (slopes of
-    roll on fin of about -0.015 and +0.04 rad/rad). Two terms carry that: the sideslip roll
-    (fixed sign, into the turn: it offsets the fin's roll) and the roll damping acting on the
-    roll rate a turning, pitched glider has, p = -sin(theta) psi' (out of the turn on dives,
-    into it on climbs: the dive/climb difference). Their two coefficients are solved for the
-    two measured slopes by secant (Broyden) steps from a quasi-static start
-    (_roll_sensitivity), one full replay per step, until |c - 1| < tol and both slopes match
-    within roll_tol. Only the ratio of fin lift to yaw damping sets the turn, and with the
-    sideslip roll the roll no longer fixes the fin (a fin too strong for the roll was what
-    the lift slope's fit to the dive roll had corrected, down to its bound of 1 /rad): the
-    fin lift slope stays the base vehicle's.
+
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.03,
+                    roll_iters=6, roll_tol=0.003, min_casts=6):
+    """The 6-DOF turn calibrated from heading and roll, in two stages.
+
+    1. The yaw damping N_r to the per-cast turn rates and the fin lift slope to the roll the
+       fin causes on dives. The steady turn rate is the fin's yaw moment over the yaw
+       damping, so with c the least-squares factor from modelled to measured rates
+       N_r <- N_r / c; the fin's side force, acting above the CB, rolls the glider against
+       its roll stiffness, so with k the ratio of measured to modelled slopes of roll on fin
+       on dives the lift slope is scaled by k. Repeated until |c - 1| and |k - 1| < tol.
+       Only the ratio of fin lift to yaw damping sets the turn; without the roll a too-strong
+       fin was balanced by a too-large damping (comet: N_r -67 against the base -12, roll
+       per fin 3x the measured), and the fin's drag, above the CB too, then pitched the
+       glider up by 0.2-0.3 deg and slowed it whenever the heading autopilot used the rudder.
+    2. The roll moments the fin's roll alone lacks, to the roll-on-fin slopes on dives and
+       on climbs together. The measured gliders roll out of the turn on dives and into it on
+       climbs (slopes of about -0.015 and +0.04 rad/rad); the fin's roll is out of the turn on
+       both. The roll damping K_p acts on the roll rate a turning, pitched glider has,
+       p = -sin(theta) psi': out of the turn on dives, into it on climbs, the dive/climb
+       difference. The sideslip roll C_l,beta (physics.glider.sideslip_roll_moment) is of
+       fixed sign, into the turn: it takes the part of the dive roll that even the weakest
+       fin of FIN_LIFT_SLOPE_RANGE rolls too much (the roll cannot tell a weaker fin from a
+       sideslip roll; the fin's lift slope is tried first, since the fin's drag is what the
+       pitch sees). Both are solved for the two slopes by secant (Broyden) steps from a
+       quasi-static start (_roll_sensitivity), one full replay per step, N_r following the
+       turn rates, until both slopes match within roll_tol; the best replay is kept.
     Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
     too few casts, no roll record, the model turning against the measurement) and what it
     kept then."""
     fin_s = running_mean(s.fin, s.t, 30.0)
     if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
-        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping and roll "
-                   "moments not identifiable, base vehicle's values kept")
+        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping, fin lift "
+                   "slope and roll moments not identifiable, base vehicle's values kept")
     psi_obs = np.unwrap(s.data.heading)
     casts = find_casts(s)
     sels = {"dive": win & (s.theta < 0), "climb": win & (s.theta > 0)}
-    notes = []
     moving = [k for k, sel in sels.items()
               if sel.sum() >= 50 and np.nanstd(fin_s[sel]) >= MIN_FIN_SPREAD_RAD]
+    notes = []
     if not np.nanstd(s.data.roll[win]) > 1e-4:
-        notes.append("6-DOF turn: no roll record: roll moments not identifiable, base "
-                     "vehicle's values kept")
+        notes.append("6-DOF turn: no roll record: fin lift slope and roll moments not "
+                     "identifiable, base vehicle's values kept")
         moving = []
     elif len(moving) < 2:
-        notes.append("6-DOF turn: fin nearly constant on "
-                     f"{' and '.join(k + 's' for k in sels if k not in moving)}: "
-                     + ("the roll damping (the dive/climb difference) not identifiable, base "
-                        "vehicle's value kept" if moving else
-                        "roll moments not identifiable, base vehicle's values kept"))
-    fit_sel = [sels[k] for k in moving]
-    g_obs = np.array([_roll_gain(s, s.data.roll, fin_s, sel) for sel in fit_sel])
-    # The parameters fitted to the roll: both with dives and climbs, the sideslip roll alone
-    # with one of them (one slope fixes one coefficient).
-    free = [0, 1][:len(moving)]
-    x = np.array([v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad])
-    ranges = (ROLL_SIDESLIP_RANGE, ROLL_DAMPING_RANGE)
-    J = g_prev = dx = None
-    for i in range(iters):
-        try:
-            sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
-        except (RuntimeError, ArithmeticError) as e:
-            raise InputError(f"6-DOF calibration failed in the yaw-damping fit ({_trial(v)}, "
-                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}, C_l,beta {x[0]:.3g}, K_p "
-                             f"{x[1]:.3g}): {str(e).splitlines()[0]}", file=file) from None
+        missing = " and ".join(k + "s" for k in sels if k not in moving)
+        notes.append(f"6-DOF turn: fin nearly constant on {missing}: " + (
+            "the roll damping (the dive/climb difference of the roll) not identifiable, "
+            "base vehicle's value kept" if moving else
+            "fin lift slope and roll moments not identifiable, base vehicle's values kept"))
+    g_obs = {k: _roll_gain(s, s.data.roll, fin_s, sels[k]) for k in moving}
+
+    def turn_factor(sim):
         rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
             s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
         if len(rates) < min_casts:
-            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping and "
-                       "roll moments not identifiable, base vehicle's values kept")
+            raise _NotIdentifiable(f"6-DOF turn: only {len(rates)} casts in the window: yaw "
+                                   "damping not identifiable, base vehicle's value kept")
         ro, rm = np.array(rates).T
         c = float(np.dot(rm, ro) / np.dot(rm, rm))
         if c <= 0:
-            return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
-                       "not identifiable, base vehicle's value kept")
-        e = np.zeros(0)
-        if free:
-            g = np.array([_roll_gain(s, sim["roll"], fin_s, sel) for sel in fit_sel])
-            e = g_obs - g
-            if J is None:
-                J = _roll_sensitivity(s, v, sim, fin_s, fit_sel)[:, free]
-            elif float(dx @ dx) > 0:
-                J = J + np.outer((g - g_prev) - J @ dx, dx) / float(dx @ dx)
-            step = np.linalg.lstsq(J, e, rcond=None)[0]
-            new = x.copy()
-            for j, k in enumerate(free):
-                new[k] = _clip(x[k] + step[j], ranges[k])
-            dx, g_prev = new[free] - x[free], g
-            x = new
-        n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
-        done = ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
-                and (e.size == 0 or float(np.max(np.abs(e))) < roll_tol))
-        if done:
-            break
-        v = _with_lateral(v, n_r, x[0], x[1])
-    else:
-        notes.append(f"6-DOF turn: stopped at its guard of {iters} replays (turn-rate factor "
-                     f"{c:.3f}, roll slope misfit {float(np.max(np.abs(e))) if e.size else 0:.4f}"
-                     " rad/rad)")
-    fitted = (v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad)
-    for k in free:
-        if fitted[k] in ranges[k]:
-            notes.append(f"6-DOF turn: {('sideslip roll C_l,beta', 'roll damping K_p')[k]} at "
-                         f"its bound ({fitted[k]:.3g}, "
-                         f"{('ROLL_SIDESLIP_RANGE', 'ROLL_DAMPING_RANGE')[k]})")
+            raise _NotIdentifiable("6-DOF turn: modelled turns against the measured ones: "
+                                   "yaw damping not identifiable, base vehicle's value kept")
+        return c
+
+    def with_n_r(v, c):
+        return dataclasses.replace(v, damping=dataclasses.replace(
+            v.damping, N_r_n_m_s_rad=_clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)))
+
+    base = v
+    try:
+        # Stage 1: yaw damping and fin lift slope.
+        k = 1.0
+        for _ in range(iters):
+            sim = _turn_replay(s, v, file, "yaw-damping fit")
+            c = turn_factor(sim)
+            k, cla = 1.0, v.fin.lift_slope_per_rad
+            if "dive" in g_obs:
+                g_mod = _roll_gain(s, sim["roll"], fin_s, sels["dive"])
+                if g_mod * g_obs["dive"] > 0:
+                    k = g_obs["dive"] / g_mod
+                    cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
+                else:
+                    notes.append("6-DOF turn: modelled roll on dives against the measured "
+                                 "one: fin lift slope not identifiable, base vehicle's value "
+                                 "kept")
+                    g_obs.pop("dive")
+            v = dataclasses.replace(with_n_r(v, c),
+                                    fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
+            if ((abs(c - 1.0) < tol or v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE)
+                    and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
+                break
+        # Stage 2: the roll moments, where both slopes are measured (one slope cannot split
+        # a fixed-sign moment from a dive/climb-reversing one).
+        per_dir = [sum(1 for d, *_ in cast_turn_rates(s, (), casts, win) if d == sign)
+                   for sign in (1, -1)]
+        if len(g_obs) == 2 and min(per_dir) < ROLL_MIN_CASTS:
+            notes.append(f"6-DOF turn: only {per_dir[0]} dives and {per_dir[1]} climbs in the "
+                         f"window (< {ROLL_MIN_CASTS} each): roll damping and sideslip roll "
+                         "not identifiable, base vehicle's values kept")
+        elif len(g_obs) == 2:
+            v, note = _fit_roll_moments(s, v, fin_s, [sels[k] for k in g_obs],
+                                        np.array(list(g_obs.values())), file, turn_factor,
+                                        with_n_r, roll_iters, roll_tol)
+            if note:
+                notes.append(note)
+    except _NotIdentifiable as e:
+        return base, "; ".join(notes + [str(e)])
+    cla = v.fin.lift_slope_per_rad
+    if "dive" in g_obs and cla in FIN_LIFT_SLOPE_RANGE:
+        carried = (" (the sideslip roll carries the rest)"
+                   if v.hull_hydrodynamics.roll_sideslip_per_rad < 0 else "")
+        notes.append(f"6-DOF turn: fin lift slope at its bound ({cla:.3g} /rad, "
+                     f"FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
+                     f"{'less' if k < 1 else 'more'}{carried}")
     if v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE:
         notes.append(f"6-DOF turn: yaw damping at its bound ({v.damping.N_r_n_m_s_rad:.3g} "
                      "N m s/rad, YAW_DAMPING_RANGE)")
+    return v, "; ".join(notes)
+
+
+class _NotIdentifiable(Exception):
+    pass
+
+
+def _fit_roll_moments(s, v, fin_s, fit_sel, g_obs, file, turn_factor, with_n_r, iters, tol):
+    """Stage 2 of fit_yaw_damping: (C_l,beta, K_p) for the measured roll-on-fin slopes g_obs
+    on fit_sel (dives, climbs), with N_r following the turn rates; returns the best replayed
+    vehicle and a note (bounds, guard)."""
+    ranges = (ROLL_SIDESLIP_RANGE, ROLL_DAMPING_RANGE)
+    x = np.array([v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad])
+    J = g_prev = dx = None
+    best = None
+    for i in range(iters):
+        sim = _turn_replay(s, v, file, "roll-moment fit")
+        c = turn_factor(sim)
+        g = np.array([_roll_gain(s, sim["roll"], fin_s, sel) for sel in fit_sel])
+        e = g_obs - g
+        misfit = float(np.max(np.abs(e)))
+        if best is None or misfit < best[0]:
+            best = (misfit, v)
+        if misfit < tol and abs(c - 1.0) < 0.03:
+            break
+        if J is None:
+            J = _roll_sensitivity(s, v, sim, fin_s, fit_sel)
+        elif float(dx @ dx) > 0:
+            J = J + np.outer((g - g_prev) - J @ dx, dx) / float(dx @ dx)
+        step = np.linalg.lstsq(J, e, rcond=None)[0]
+        new = np.array([_clip(a, r) for a, r in zip(x + step, ranges)])
+        dx, g_prev, x = new - x, g, new
+        v = _with_roll_moments(with_n_r(v, c), x[0], x[1])
+    misfit, v = best
+    notes = []
+    if misfit >= tol:
+        notes.append(f"6-DOF turn: roll-moment fit stopped at its guard of {iters} replays "
+                     f"(best roll-slope misfit {misfit:.4f} rad/rad)")
+    for val, r, name in ((v.hull_hydrodynamics.roll_sideslip_per_rad, ranges[0],
+                          "sideslip roll C_l,beta"),
+                         (v.damping.K_p_n_m_s_rad, ranges[1], "roll damping K_p")):
+        if val in r and not (name.startswith("side") and val == 0.0 and misfit < tol):
+            notes.append(f"6-DOF turn: {name} at its bound ({val:.3g})")
     return v, "; ".join(notes)

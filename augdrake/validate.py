@@ -76,7 +76,9 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
     keys = ("turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
             "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s",
             "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts", "roll_obs_dive_deg",
-            "roll_model_dive_deg", "roll_obs_climb_deg", "roll_model_climb_deg")
+            "roll_model_dive_deg", "roll_obs_climb_deg", "roll_model_climb_deg",
+            "roll_per_fin_obs_dive", "roll_per_fin_model_dive", "roll_per_fin_obs_climb",
+            "roll_per_fin_model_climb")
     out = dict.fromkeys(keys)
     if "psi" not in sim or not np.isfinite(hd).any():
         return out
@@ -88,13 +90,21 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
                                                        min_samples):
         rates[direction].append((r_obs, r_mod))
         herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
+    fin_s = running_mean(s.fin, s.t, 30.0)
     for d, name in ((1, "dive"), (-1, "climb")):
-        # Roll: the fin's roll is what turns the lift (the kinematic model has none).
+        # Roll: the fin's roll is what turns the lift (the kinematic model has none). Its
+        # slope on the fin (30 s means, rad/rad) is the rudder's roll, which the real gliders
+        # have of opposite signs on dives and climbs.
         sel = win & (np.sign(-s.theta) == d)
         if sel.any():
             out[f"roll_obs_{name}_deg"] = float(np.degrees(np.nanmedian(s.data.roll[sel])))
             if "roll" in sim:
                 out[f"roll_model_{name}_deg"] = float(np.degrees(np.median(sim["roll"][sel])))
+            if sel.sum() >= min_samples and np.nanstd(fin_s[sel]) > 0:
+                out[f"roll_per_fin_obs_{name}"] = _roll_per_fin(s, s.data.roll, fin_s, sel)
+                if "roll" in sim:
+                    out[f"roll_per_fin_model_{name}"] = _roll_per_fin(s, sim["roll"], fin_s,
+                                                                      sel)
         if rates[d]:
             r = np.degrees(np.array(rates[d]))
             out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])
@@ -104,6 +114,12 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
         out["heading_rms_deg"] = math.degrees(_rms(np.concatenate(herr)))
     out["turn_casts"] = len(rates[1]) + len(rates[-1])
     return out
+
+
+def _roll_per_fin(s: Series, roll, fin_s, sel) -> float | None:
+    r = running_mean(roll, s.t, 30.0)
+    ok = sel & np.isfinite(r) & np.isfinite(fin_s)
+    return float(np.polyfit(fin_s[ok], r[ok], 1)[0]) if ok.sum() > 2 else None
 
 
 def per_cast(s: Series, sim: dict, casts, win) -> list:

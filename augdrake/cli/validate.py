@@ -12,7 +12,8 @@ KEYS = ("w_rms_cm_s", "w_rms60_cm_s", "speed_rms_cm_s", "speed_bias_cm_s", "pitc
         "turn_rate_err_dive_deg_s", "turn_rate_err_climb_deg_s", "turn_rate_obs_dive_deg_s",
         "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s", "turn_rate_model_climb_deg_s",
         "heading_rms_deg", "roll_obs_dive_deg", "roll_model_dive_deg", "roll_obs_climb_deg",
-        "roll_model_climb_deg")
+        "roll_model_climb_deg", "roll_per_fin_obs_dive", "roll_per_fin_model_dive",
+        "roll_per_fin_obs_climb", "roll_per_fin_model_climb")
 
 
 def register(subparsers):
