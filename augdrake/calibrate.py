@@ -623,9 +623,9 @@ def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
 
 def _with_roll_moments(v: VehicleParams, cl_beta, k_p) -> VehicleParams:
     return dataclasses.replace(
-        v, damping=dataclasses.replace(v.damping, K_p_n_m_s_rad=k_p),
+        v, damping=dataclasses.replace(v.damping, K_p_n_m_s_rad=float(k_p)),
         hull_hydrodynamics=dataclasses.replace(v.hull_hydrodynamics,
-                                               roll_sideslip_per_rad=cl_beta))
+                                               roll_sideslip_per_rad=float(cl_beta)))
 
 
 def _turn_replay(s: Series, v: VehicleParams, file: str, stage: str):

@@ -7,7 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from augdrake.calibrate import FIN_LIFT_SLOPE_RANGE, calibrate_dynamic, calibrate_kinematic
+from augdrake.calibrate import FIN_LIFT_SLOPE_RANGE, ROLL_DAMPING_RANGE, ROLL_SIDESLIP_RANGE, \
+    calibrate_dynamic, calibrate_kinematic
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.validate import validate
 from augdrake.vehicles.flight_params import FlightModelParams, PitchSensor
@@ -155,9 +156,19 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     # The fin's roll on dives is a third of the base vehicle's: the lift slope goes to its
     # lower bound (FIN_LIFT_SLOPE_RANGE) and the yaw damping from -67 to -29 N m s/rad.
     assert df.fitted["fin_lift_slope_per_rad"] == pytest.approx(FIN_LIFT_SLOPE_RANGE[0])
-    # Turning out of sample: 0.043 / 0.020 deg/s on dives / climbs, heading RMS 10.8 deg
+    # Turning out of sample: 0.044 / 0.016 deg/s on dives / climbs, heading RMS 11.1 deg
     assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
     assert md["heading_rms_deg"] <= 15.0
+    # The roll: the glider rolls out of a rudder turn on dives and into it on climbs
+    # (measured on the second half -0.0154 / +0.0378 rad per rad of fin). The fin alone
+    # rolls the model out of it on both (-0.0194 / +0.0007 before the roll moments); with
+    # the roll damping (K_p -8.7 N m s/rad) and the sideslip roll (C_l,beta -0.67 m/rad)
+    # fitted on the first half: -0.0104 / +0.0308.
+    assert md["roll_per_fin_obs_dive"] < 0 < md["roll_per_fin_obs_climb"]
+    assert md["roll_per_fin_model_dive"] < 0 < md["roll_per_fin_model_climb"]
+    assert md["roll_per_fin_model_climb"] >= 0.5 * md["roll_per_fin_obs_climb"]
+    assert ROLL_DAMPING_RANGE[0] < df.fitted["roll_damping_n_m_s_rad"] < -5.0
+    assert ROLL_SIDESLIP_RANGE[0] < df.fitted["roll_sideslip_per_rad"] < 0.0
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
@@ -170,6 +181,10 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     the 6-DOF had 0.93 / 0.89 cm/s and 1.51 / 0.94 deg)."""
     kf, df, mk, md = out_of_sample(name)
     assert not kf.trim_note
+    # 4 + 3 (amadeus) and 4 + 4 (sebastian) casts in the first half: the roll moments are
+    # not fitted to slopes that few casts give (they stay the base vehicle's)
+    assert any("roll damping and sideslip roll not identifiable" in n for n in df.notes)
+    assert df.fitted["roll_sideslip_per_rad"] == 0.0
     assert md["pitch_rms_deg"] <= 1.5
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
     assert md["heading_rms_deg"] <= 30.0 and md["turn_rate_err_climb_deg_s"] <= 0.25
