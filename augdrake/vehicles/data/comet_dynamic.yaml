@@ -4,7 +4,8 @@
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
 # turn: K=0.150/m K_a=0.361/m/rad fin0=0.0083 rad r=0.79
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
-# dynamic: drag_scale=2.0181 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1237 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0077062 battery_mass_kg=7.8 trim_offset_x_m=-0.00066092 yaw_damping_n_m_s_rad=-83.12 trim_pitch_rms_deg=0.33079 trim_steps=5 nfev=3 replays=15 rms_raw=3.91 cm/s
+# dynamic: drag_scale=2.0314 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1238 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0076834 battery_mass_kg=7.8 trim_offset_x_m=-0.00066138 yaw_damping_n_m_s_rad=-34.489 roll_damping_n_m_s_rad=-12.272 roll_sideslip_per_rad=-0.73625 fin_lift_slope_per_rad=1 trim_pitch_rms_deg=0.40463 trim_steps=5 trim_lsq_nfev=2 nfev=3 replays=25 rms_raw=3.91 cm/s
+# note: 6-DOF turn: fin lift slope at its bound (1 /rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for less (the sideslip roll carries the rest)
 # note: drag/density fit: Both `ftol` and `xtol` termination conditions are satisfied.
 # Fitted on: HZG Slocum G2 shallow glider comet, comet-2016-174 (Baltic, Bornholm Basin,
 # 2016-06-23, 0-42 m), gliderflight's data via the shared data README; 10-35 m window, in-situ
@@ -12,14 +13,22 @@
 # in 1005.44 kg/m3: in ordinary sea water (1024-1028) it cannot dive (about 1 kg too
 # buoyant at full pump). Fly it elsewhere re-ballasted: the scenario vehicle's
 # ballast: {neutral_density_kg_m3: ...} or {neutral_at_depth_m: ...}; new users: slocum_shallow.
+# Refitted 2026-12-22 with augdrake 0.1.0 (git branch turning, on 7793208) by the command
+# above on the whole record (tests/data/flight/comet-2016-174_ctd.csv, identical to the
+# shared data's), 98 s of CPU. Against the file it replaces (2026, before the 6-DOF turn fit
+# had its roll): fin lift slope 3.0 -> 1.0 /rad (its lower bound, FIN_LIFT_SLOPE_RANGE),
+# yaw damping -83.1 -> -34.5 N m s/rad, roll damping K_p -5 -> -12.3 N m s/rad and the
+# sideslip roll C_l,beta 0 -> -0.736 m/rad (physics.glider.sideslip_roll_moment), fitted to
+# the roll per fin on dives / climbs (measured -0.0124 / +0.0349 rad/rad); the vertical-plane
+# parameters moved by under 1 %.
 name: comet_dynamic
 mass:
   hull_mass_kg: 62.30149091548148
   battery_mass_kg: 7.8
   battery_x0_m: 0.4
-  cg_below_cb_m: 0.007706237802114108
+  cg_below_cb_m: 0.007683369894960274
   neutral_ballast_mass_kg: 0.0
-  trim_offset_x_m: -0.0006609190167595971
+  trim_offset_x_m: -0.0006613795056181019
   inertia_kg_m2: null
 hull:
   length_m: 1.5
@@ -67,23 +76,24 @@ damping:
   X_u_n_s_m: 0.0
   Y_v_n_s_m: -50.0
   Z_w_n_s_m: -14.0
-  K_p_n_m_s_rad: -5.0
+  K_p_n_m_s_rad: -12.272153794302643
   M_q_n_m_s_rad: -12.0
-  N_r_n_m_s_rad: -83.1202045079519
+  N_r_n_m_s_rad: -34.48944655256137
 hull_hydrodynamics:
   cd0: 0.214
   cd_alpha2_per_rad2: 15.015556322984775
   cl_per_rad: 19.071874912042315
   cl_per_rad2: 0.0
-  cm_per_rad: -4.1236815008438725
-  drag_scale: 2.0180626982982908
+  cm_per_rad: -4.123840904943353
+  drag_scale: 2.0313881509677993
+  roll_sideslip_per_rad: -0.7362515151301535
 fin:
   area_m2: 0.012
-  lift_slope_per_rad: 3.0
+  lift_slope_per_rad: 1.0
   cd0: 0.01
   x_m: -0.7
   z_m: -0.1
-reference_density_kg_m3: 1005.4355319937498
+reference_density_kg_m3: 1005.4363944286714
 gravity_m_s2: 9.81
 free_surface: true
 description: dynamic flight model calibrated on comet-2016-174_ctd.csv
