@@ -59,11 +59,20 @@ def test_shipped_comet_vehicles_validate(test_data, name):
     m, _, _ = validate(_comet(test_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
     assert m["pitch_rms_deg"] <= 1.5
-    # Turning: comet_dynamic's yaw damping is fitted to the heading (N_r -83 N m s/rad; the
-    # base -12 turned 0.45 deg/s against 0.07 measured): 0.039 / 0.018 deg/s on dives /
-    # climbs, heading RMS 10.9 deg; comet (kinematic law): 0.068 / 0.114, 8.7 deg.
+    # Turning: comet_dynamic's yaw damping is fitted to the heading (N_r -34.5 N m s/rad with
+    # the fin lift slope 1.0; the base -12 turned 0.45 deg/s against 0.07 measured): 0.036 /
+    # 0.018 deg/s on dives / climbs, heading RMS 10.6 deg; comet (kinematic law): 0.068 /
+    # 0.114, 8.7 deg.
     assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
     assert m["heading_rms_deg"] <= 15.0
+    if v.model == "dynamic":
+        # The roll per fin, measured -0.0124 / +0.0349 rad/rad on dives / climbs; the refitted
+        # file (K_p -12.3, C_l,beta -0.736) -0.0126 / +0.0327 (the file before it: -0.036 /
+        # -0.025, the fin's roll alone).
+        assert m["roll_per_fin_model_dive"] < 0 < m["roll_per_fin_model_climb"]
+        for d in ("dive", "climb"):
+            assert m[f"roll_per_fin_model_{d}"] == pytest.approx(m[f"roll_per_fin_obs_{d}"],
+                                                                 abs=0.006)
 
 
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
