@@ -37,3 +37,17 @@ def test_sideslip_to_starboard_rolls_to_port_by_the_coefficient():
 def test_default_vehicle_has_no_sideslip_roll():
     assert load_vehicle("field").hull_hydrodynamics.roll_sideslip_per_rad == 0.0
     assert phys.GliderConstants.from_params(load_vehicle("field")).roll_sideslip == 0.0
+
+
+def test_sideslip_roll_same_on_autodiff_as_on_float():
+    """The generic path (linearization) carries the term as the float one does."""
+    from pydrake.autodiffutils import AutoDiffXd
+
+    from augdrake.physics.scalar import GENERIC
+    c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
+                            roll_sideslip=-3.3)
+    x = [10.0, 5.0, 30.0, 0.05, -0.4, 1.0, 0.3, 0.04, 0.02, 0.01, 0.005, 0.02]
+    ref = phys.glider_derivatives(FLOAT, c, x, 0.005, 1e-4, 0.1, 0.0, (0.1, 0.0, 0.0), 1025.0)
+    ad = phys.glider_derivatives(GENERIC, c, [AutoDiffXd(xi) for xi in x], 0.005, 1e-4, 0.1,
+                                 0.0, (0.1, 0.0, 0.0), 1025.0)
+    assert [a.value() for a in ad] == pytest.approx(list(ref), rel=1e-12, abs=1e-15)
