@@ -740,9 +740,14 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
                          f"window (< {ROLL_MIN_CASTS} each): roll damping and sideslip roll "
                          "not identifiable, base vehicle's values kept")
         elif len(g_obs) == 2:
-            v, note = _fit_roll_moments(s, v, fin_s, [sels[k] for k in g_obs],
-                                        np.array(list(g_obs.values())), file, turn_factor,
-                                        with_n_r, roll_iters, roll_tol)
+            try:
+                v, note = _fit_roll_moments(s, v, fin_s, [sels[k] for k in g_obs],
+                                            np.array(list(g_obs.values())), file,
+                                            turn_factor, with_n_r, roll_iters, roll_tol)
+            except _NotIdentifiable:   # a trial turned the model against the data
+                note = ("6-DOF turn: a roll-moment trial turned the model against the "
+                        "measured turns: roll damping and sideslip roll not identifiable, "
+                        "base vehicle's values kept (yaw damping and fin lift slope fitted)")
             if note:
                 notes.append(note)
     except _NotIdentifiable as e:
