@@ -591,6 +591,8 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
                        "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
+                       "roll_damping_n_m_s_rad": v.damping.K_p_n_m_s_rad,
+                       "roll_sideslip_per_rad": v.hull_hydrodynamics.roll_sideslip_per_rad,
                        "fin_lift_slope_per_rad": v.fin.lift_slope_per_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
                        "trim_lsq_nfev": n_lsq,
@@ -607,6 +609,23 @@ YAW_DAMPING_RANGE = (-200.0, -2.0)
 # thin-airfoil 2 pi. The field vehicle has 3.0.
 FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
 
+# Roll damping K_p range (N m s/rad): strip theory of a Slocum's wings (span ~1 m, 0.1 m^2,
+# lift slope 3.7 /rad) gives -1/2 rho U S b^2 a / 12 = -4.7 at 0.3 m/s (the field vehicle's
+# -5); Bhatta's identified Slocum K_p V^2 (Mahmoudian et al. 2010) is -1.8 there. One order
+# of magnitude either side of them.
+ROLL_DAMPING_RANGE = (-50.0, -0.2)
+
+# Sideslip roll coefficient C_l,beta range (m/rad on 1/2 rho A_h U^2, physics.glider.
+# sideslip_roll_moment): from none to three times Bhatta's identified Slocum K_MR (-3.3 m/rad
+# on A_h), with its stable sign only (sideslip to starboard rolls to port: the wing-body
+# dihedral effect; the other sign would make a sideslipping glider roll into the slip).
+ROLL_SIDESLIP_RANGE = (-10.0, 0.0)
+
+# The roll slopes on dives and on climbs are fitted only with at least this many casts of
+# each in the window: on amadeus' first half (3 + 3) the slopes were half the second half's
+# and the fitted K_p (-0.8) rolled the second half worse than the base -5 did.
+ROLL_MIN_CASTS = 5
+
 
 def _roll_gain(s: Series, roll, fin_s, sel):
     """Slope of the 30 s mean roll on the 30 s mean fin angle over sel (rad/rad)."""
@@ -615,78 +634,204 @@ def _roll_gain(s: Series, roll, fin_s, sel):
     return float(np.polyfit(fin_s[ok], r[ok], 1)[0])
 
 
+def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
+    """d(roll-on-fin slope)/d(C_l,beta, K_p) on each of sels, quasi-statically from a replay:
+    the roll a unit of each moment holds against the roll stiffness z_g W cos(theta) (the roll
+    mode, ~1 s, is fast against the 30 s means), 1/2 rho A_h U^2 beta and p for a unit
+    coefficient; the turn those rolls cause in turn is left to the secant updates."""
+    X = sim["state"]
+    u, vv, w, p = X[6], X[7], X[8], X[9]
+    mp = v.mass
+    W = (mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg) * v.gravity_m_s2
+    stiff = mp.cg_below_cb_m * W * np.cos(X[4])
+    beta = np.arctan2(vv, np.sqrt(u * u + w * w))
+    qa = 0.5 * s.rho * math.pi * v.hull.radius_m ** 2 * (u * u + vv * vv + w * w)
+    return np.array([[_roll_gain(s, qa * beta / stiff, fin_s, sel),
+                      _roll_gain(s, p / stiff, fin_s, sel)] for sel in sels])
+
+
+def _with_roll_moments(v: VehicleParams, cl_beta, k_p) -> VehicleParams:
+    return dataclasses.replace(
+        v, damping=dataclasses.replace(v.damping, K_p_n_m_s_rad=float(k_p)),
+        hull_hydrodynamics=dataclasses.replace(v.hull_hydrodynamics,
+                                               roll_sideslip_per_rad=float(cl_beta)))
+
+
+def _turn_replay(s: Series, v: VehicleParams, file: str, stage: str):
+    try:
+        return replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
+    except (RuntimeError, ArithmeticError) as e:
+        raise InputError(f"6-DOF calibration failed in the {stage} ({_trial(v)}, N_r "
+                         f"{v.damping.N_r_n_m_s_rad:.3g}, fin lift slope "
+                         f"{v.fin.lift_slope_per_rad:.3g}, C_l,beta "
+                         f"{v.hull_hydrodynamics.roll_sideslip_per_rad:.3g}, K_p "
+                         f"{v.damping.K_p_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
+                         file=file) from None
+
+
 def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.03,
-                    min_casts=6):
-    """The 6-DOF turn calibrated from heading and roll: the yaw damping N_r scaled until the
-    full replay's per-cast turn rates match the measured ones in least squares, and the fin
-    lift slope until the roll the fin causes on dives does. The steady turn rate is the
-    fin's yaw moment over the yaw damping, so with c the least-squares factor from modelled
-    to measured rates N_r <- N_r / c; the fin's side force, acting above the CB, rolls the
-    glider against its roll stiffness, so with k the ratio of measured to modelled slopes of
-    roll on fin on dives the lift slope is scaled by k. Repeated until |c - 1| and
-    |k - 1| < tol. Only the ratio of fin lift to yaw damping sets the turn; without the roll
-    a too-strong fin was balanced by a too-large damping (comet: N_r -67 against the base
-    -12, roll per fin 3x the measured), and the fin's drag, above the CB too, then pitched the
-    glider up by 0.2-0.3 deg and slowed it whenever the heading autopilot used the rudder.
-    Climbs are left out of the roll: the real gliders roll the other way there (the
-    roll-induced turn asymmetry of issue 22, which this model does not have).
+                    roll_iters=6, roll_tol=0.003, min_casts=6):
+    """The 6-DOF turn calibrated from heading and roll, in two stages.
+
+    1. The yaw damping N_r to the per-cast turn rates and the fin lift slope to the roll the
+       fin causes on dives. The steady turn rate is the fin's yaw moment over the yaw
+       damping, so with c the least-squares factor from modelled to measured rates
+       N_r <- N_r / c; the fin's side force, acting above the CB, rolls the glider against
+       its roll stiffness, so with k the ratio of measured to modelled slopes of roll on fin
+       on dives the lift slope is scaled by k. Repeated until |c - 1| and |k - 1| < tol.
+       Only the ratio of fin lift to yaw damping sets the turn; without the roll a too-strong
+       fin was balanced by a too-large damping (comet: N_r -67 against the base -12, roll
+       per fin 3x the measured), and the fin's drag, above the CB too, then pitched the
+       glider up by 0.2-0.3 deg and slowed it whenever the heading autopilot used the rudder.
+    2. The roll moments the fin's roll alone lacks, to the roll-on-fin slopes on dives and
+       on climbs together. The measured gliders roll out of the turn on dives and into it on
+       climbs (slopes of about -0.015 and +0.04 rad/rad); the fin's roll is out of the turn on
+       both. The roll damping K_p acts on the roll rate a turning, pitched glider has,
+       p = -sin(theta) psi': out of the turn on dives, into it on climbs, the dive/climb
+       difference. The sideslip roll C_l,beta (physics.glider.sideslip_roll_moment) is of
+       fixed sign, into the turn: it takes the part of the dive roll that even the weakest
+       fin of FIN_LIFT_SLOPE_RANGE rolls too much (the roll cannot tell a weaker fin from a
+       sideslip roll; the fin's lift slope is tried first, since the fin's drag is what the
+       pitch sees). Both are solved for the two slopes by secant (Broyden) steps from a
+       quasi-static start (_roll_sensitivity), one full replay per step, N_r following the
+       turn rates, until both slopes match within roll_tol; the best replay is kept.
     Returns (vehicle, note); the note says when the data cannot tell (fin nearly constant,
-    too few casts, no roll record, or the model turning against the measurement)."""
+    too few casts, no roll record, the model turning against the measurement) and what it
+    kept then."""
     fin_s = running_mean(s.fin, s.t, 30.0)
     if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
-        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping not "
-                   "identifiable, base vehicle's value kept")
+        return v, ("6-DOF turn: fin nearly constant in the window: yaw damping, fin lift "
+                   "slope and roll moments not identifiable, base vehicle's values kept")
     psi_obs = np.unwrap(s.data.heading)
     casts = find_casts(s)
-    dive = win & (s.theta < 0)
+    sels = {"dive": win & (s.theta < 0), "climb": win & (s.theta > 0)}
+    moving = [k for k, sel in sels.items()
+              if sel.sum() >= 50 and np.nanstd(fin_s[sel]) >= MIN_FIN_SPREAD_RAD]
     notes = []
-    g_obs = None
-    if dive.sum() < 50 or np.nanstd(fin_s[dive]) < MIN_FIN_SPREAD_RAD:
-        notes.append("6-DOF turn: fin nearly constant on dives: fin lift slope not "
-                     "identifiable from the roll, base vehicle's value kept")
-    elif not np.nanstd(s.data.roll[dive]) > 1e-4:
-        notes.append("6-DOF turn: no roll record: fin lift slope not identifiable, base "
-                     "vehicle's value kept")
-    else:
-        g_obs = _roll_gain(s, s.data.roll, fin_s, dive)
-    for i in range(iters):
-        try:
-            sim = replay_dynamic(s, v, rtol=1e-4, lateral=True, input_step_s=2.0)
-        except (RuntimeError, ArithmeticError) as e:
-            raise InputError(f"6-DOF calibration failed in the yaw-damping fit ({_trial(v)}, "
-                             f"N_r {v.damping.N_r_n_m_s_rad:.3g}): {str(e).splitlines()[0]}",
-                             file=file) from None
+    if not np.nanstd(s.data.roll[win]) > 1e-4:
+        notes.append("6-DOF turn: no roll record: fin lift slope and roll moments not "
+                     "identifiable, base vehicle's values kept")
+        moving = []
+    elif len(moving) < 2:
+        missing = " and ".join(k + "s" for k in sels if k not in moving)
+        notes.append(f"6-DOF turn: fin nearly constant on {missing}: " + (
+            "the roll damping (the dive/climb difference of the roll) not identifiable, "
+            "base vehicle's value kept" if moving else
+            "fin lift slope and roll moments not identifiable, base vehicle's values kept"))
+    g_obs = {k: _roll_gain(s, s.data.roll, fin_s, sels[k]) for k in moving}
+
+    def turn_factor(sim):
         rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
             s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
         if len(rates) < min_casts:
-            return v, (f"6-DOF turn: only {len(rates)} casts in the window: yaw damping not "
-                       "identifiable, base vehicle's value kept")
+            raise _NotIdentifiable(f"6-DOF turn: only {len(rates)} casts in the window: yaw "
+                                   "damping not identifiable, base vehicle's value kept")
         ro, rm = np.array(rates).T
         c = float(np.dot(rm, ro) / np.dot(rm, rm))
         if c <= 0:
-            return v, ("6-DOF turn: modelled turns against the measured ones: yaw damping "
-                       "not identifiable, base vehicle's value kept")
-        k, cla = 1.0, v.fin.lift_slope_per_rad
-        if g_obs is not None:
-            g_mod = _roll_gain(s, sim["roll"], fin_s, dive)
-            if g_mod * g_obs > 0:
-                k = g_obs / g_mod
-                cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
-            else:
-                notes.append("6-DOF turn: modelled roll on dives against the measured one: "
-                             "fin lift slope not identifiable, base vehicle's value kept")
-                g_obs = None
-        n_r = _clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)
-        v = dataclasses.replace(v, damping=dataclasses.replace(v.damping, N_r_n_m_s_rad=n_r),
-                                fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
-        if ((abs(c - 1.0) < tol or n_r in YAW_DAMPING_RANGE)
-                and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
-            break
-    if g_obs is not None and v.fin.lift_slope_per_rad in FIN_LIFT_SLOPE_RANGE:
-        notes.append(f"6-DOF turn: fin lift slope at its bound ({v.fin.lift_slope_per_rad:.3g} "
-                     f"/rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
-                     f"{'less' if k < 1 else 'more'}")
+            raise _NotIdentifiable("6-DOF turn: modelled turns against the measured ones: "
+                                   "yaw damping not identifiable, base vehicle's value kept")
+        return c
+
+    def with_n_r(v, c):
+        return dataclasses.replace(v, damping=dataclasses.replace(
+            v.damping, N_r_n_m_s_rad=_clip(v.damping.N_r_n_m_s_rad / c, YAW_DAMPING_RANGE)))
+
+    base = v
+    try:
+        # Stage 1: yaw damping and fin lift slope.
+        k = 1.0
+        for _ in range(iters):
+            sim = _turn_replay(s, v, file, "yaw-damping fit")
+            c = turn_factor(sim)
+            k, cla = 1.0, v.fin.lift_slope_per_rad
+            if "dive" in g_obs:
+                g_mod = _roll_gain(s, sim["roll"], fin_s, sels["dive"])
+                if g_mod * g_obs["dive"] > 0:
+                    k = g_obs["dive"] / g_mod
+                    cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
+                else:
+                    notes.append("6-DOF turn: modelled roll on dives against the measured "
+                                 "one: fin lift slope not identifiable, base vehicle's value "
+                                 "kept")
+                    g_obs.pop("dive")
+            v = dataclasses.replace(with_n_r(v, c),
+                                    fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
+            if ((abs(c - 1.0) < tol or v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE)
+                    and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
+                break
+        # Stage 2: the roll moments, where both slopes are measured (one slope cannot split
+        # a fixed-sign moment from a dive/climb-reversing one).
+        per_dir = [sum(1 for d, *_ in cast_turn_rates(s, (), casts, win) if d == sign)
+                   for sign in (1, -1)]
+        if len(g_obs) == 2 and min(per_dir) < ROLL_MIN_CASTS:
+            notes.append(f"6-DOF turn: only {per_dir[0]} dives and {per_dir[1]} climbs in the "
+                         f"window (< {ROLL_MIN_CASTS} each): roll damping and sideslip roll "
+                         "not identifiable, base vehicle's values kept")
+        elif len(g_obs) == 2:
+            try:
+                v, note = _fit_roll_moments(s, v, fin_s, [sels[k] for k in g_obs],
+                                            np.array(list(g_obs.values())), file,
+                                            turn_factor, with_n_r, roll_iters, roll_tol)
+            except _NotIdentifiable:   # a trial turned the model against the data
+                note = ("6-DOF turn: a roll-moment trial turned the model against the "
+                        "measured turns: roll damping and sideslip roll not identifiable, "
+                        "base vehicle's values kept (yaw damping and fin lift slope fitted)")
+            if note:
+                notes.append(note)
+    except _NotIdentifiable as e:
+        return base, "; ".join(notes + [str(e)])
+    cla = v.fin.lift_slope_per_rad
+    if "dive" in g_obs and cla in FIN_LIFT_SLOPE_RANGE:
+        carried = (" (the sideslip roll carries the rest)"
+                   if v.hull_hydrodynamics.roll_sideslip_per_rad < 0 else "")
+        notes.append(f"6-DOF turn: fin lift slope at its bound ({cla:.3g} /rad, "
+                     f"FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
+                     f"{'less' if k < 1 else 'more'}{carried}")
     if v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE:
         notes.append(f"6-DOF turn: yaw damping at its bound ({v.damping.N_r_n_m_s_rad:.3g} "
                      "N m s/rad, YAW_DAMPING_RANGE)")
+    return v, "; ".join(notes)
+
+
+class _NotIdentifiable(Exception):
+    pass
+
+
+def _fit_roll_moments(s, v, fin_s, fit_sel, g_obs, file, turn_factor, with_n_r, iters, tol):
+    """Stage 2 of fit_yaw_damping: (C_l,beta, K_p) for the measured roll-on-fin slopes g_obs
+    on fit_sel (dives, climbs), with N_r following the turn rates; returns the best replayed
+    vehicle and a note (bounds, guard)."""
+    ranges = (ROLL_SIDESLIP_RANGE, ROLL_DAMPING_RANGE)
+    x = np.array([v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad])
+    J = g_prev = dx = None
+    best = None
+    for i in range(iters):
+        sim = _turn_replay(s, v, file, "roll-moment fit")
+        c = turn_factor(sim)
+        g = np.array([_roll_gain(s, sim["roll"], fin_s, sel) for sel in fit_sel])
+        e = g_obs - g
+        misfit = float(np.max(np.abs(e)))
+        if best is None or misfit < best[0]:
+            best = (misfit, v)
+        if misfit < tol and abs(c - 1.0) < 0.03:
+            break
+        if J is None:
+            J = _roll_sensitivity(s, v, sim, fin_s, fit_sel)
+        elif float(dx @ dx) > 0:
+            J = J + np.outer((g - g_prev) - J @ dx, dx) / float(dx @ dx)
+        step = np.linalg.lstsq(J, e, rcond=None)[0]
+        new = np.array([_clip(a, r) for a, r in zip(x + step, ranges)])
+        dx, g_prev, x = new - x, g, new
+        v = _with_roll_moments(with_n_r(v, c), x[0], x[1])
+    misfit, v = best
+    notes = []
+    if misfit >= tol:
+        notes.append(f"6-DOF turn: roll-moment fit stopped at its guard of {iters} replays "
+                     f"(best roll-slope misfit {misfit:.4f} rad/rad)")
+    for val, r, name in ((v.hull_hydrodynamics.roll_sideslip_per_rad, ranges[0],
+                          "sideslip roll C_l,beta"),
+                         (v.damping.K_p_n_m_s_rad, ranges[1], "roll damping K_p")):
+        if val in r and not (name.startswith("side") and val == 0.0 and misfit < tol):
+            notes.append(f"6-DOF turn: {name} at its bound ({val:.3g})")
     return v, "; ".join(notes)
