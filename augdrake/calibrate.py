@@ -612,7 +612,8 @@ FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
 # Roll damping K_p range (N m s/rad): strip theory of a Slocum's wings (span ~1 m, 0.1 m^2,
 # lift slope 3.7 /rad) gives -1/2 rho U S b^2 a / 12 = -4.7 at 0.3 m/s (the field vehicle's
 # -5); Bhatta's identified Slocum K_p V^2 (Mahmoudian et al. 2010) is -1.8 there. One order
-# of magnitude either side of them.
+# of magnitude either side of them. (Bhatta's values here and below are quoted from memory of
+# that table, not yet checked against the paper; the strip-theory estimate stands alone.)
 ROLL_DAMPING_RANGE = (-50.0, -0.2)
 
 # Sideslip roll coefficient C_l,beta range (m/rad on 1/2 rho A_h U^2, physics.glider.

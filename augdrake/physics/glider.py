@@ -266,7 +266,8 @@ def sideslip_roll_moment(m, c: GliderConstants, rho, U2, ur, vr, wr):
     """Roll moment (N m) of the hull and wings in sideslip beta = atan(v_r / |(u_r, w_r)|):
     1/2 rho A_h U^2 C_l,beta beta, the K_MR beta V^2 of the Slocum lateral model (Graver
     2005, ch. 5; Bhatta 2006's identified Slocum coefficients as tabulated by Mahmoudian,
-    Geisbert & Woolsey 2010: K_MR = -58.3 kg/rad, i.e. C_l,beta = -3.3 m/rad on A_h). It is
+    Geisbert & Woolsey 2010: K_MR = -58.3 kg/rad, i.e. C_l,beta = -3.3 m/rad on A_h; these
+    two values are quoted from memory of that table, not yet checked against the paper). It is
     the moment of the lateral force distribution about the CB other than the fin's, which
     acts at its own lever arm (-fin_z Y_F): the wing-body side force and the wings' dihedral
     effect. Negative: a glider sideslipping to starboard rolls to port. In a rudder turn
