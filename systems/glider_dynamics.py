@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 from pydrake.symbolic import Expression, uninterpreted_function
-from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
+from pydrake.systems.framework import ContinuousStateIndex, EventStatus, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from augdrake.layouts import (A_BALLAST_M3, A_BATTERY_M, A_FIN_RAD, A_THRUST_N,
@@ -52,7 +52,7 @@ RIGID_PORTS_DOC = """With ``actuators=False`` the rigid body alone: 12 states (`
 
 
 def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust, into,
-                 rigid_derivatives, rigid_module):
+                 rigid_derivatives, rigid_module, anchored_into=None):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants,
     actuator_constants, x, commands, water)`` for the right-hand side, ``at_thrust`` the same
     for a given thrust (the symbolic plant passes an opaque one, see ``_thrust``), ``into``
@@ -63,7 +63,16 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
     The float plant runs the compiled version of ``into`` (augdrake.physics.compiled:
     the same source, checked equal to the Python float path by
     tests/core/test_compiled_physics.py). The Euler-singularity check, which raises with a
-    formatted message, stays in Python."""
+    formatted message, stays in Python.
+
+    ``anchored_into`` (``into`` plus the anchor and the time, e.g.
+    ``pp.glider_plant_anchored_into``): the float plant anchors its servos at the start of
+    every integrator step (a per-step discrete update of a discrete state of
+    ``pp.ANCHOR_SIZE``: the time, the servo positions, the commands) and writes their rates
+    so that their Jacobian is -1/tau on the rate-limited ramp as in the proportional band
+    (``pp.anchored_servo_rates_into``; the same motion). A fresh context has no anchor (NaN)
+    and the state law; AutoDiffXd and Expression plants always use the state law (what
+    linearizations want)."""
 
     @TemplateSystem.define(template_name)
     def Plant_(T):
@@ -85,17 +94,28 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 self._is_float = T is float
                 self._symbolic = T is Expression
                 self._fast = None
+                self._anchored = anchored_into is not None and self._is_float
+                fast_into = anchored_into if self._anchored else into
                 if self._is_float and compiled.enabled():
                     self._fast = compiled.compile_module(
-                        pp, [into.__name__], stripped=["check_euler"])[into.__name__]
+                        pp, [fast_into.__name__], stripped=["check_euler"])[fast_into.__name__]
                     self._records = (compiled.as_record(self._c), compiled.as_record(self._a))
                     self._xdot = np.zeros(pp.NUM_PLANT_STATES)
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
                     self._fast(*self._records, np.zeros(pp.NUM_PLANT_STATES),
                                np.zeros(ACTUATOR_COMMANDS_SIZE),
-                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]), self._xdot)
+                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]),
+                               *((np.full(pp.ANCHOR_SIZE, np.nan), 0.0) if self._anchored
+                                 else ()), self._xdot)
                 self.DeclareContinuousState(pp.NUM_PLANT_STATES)
+                if anchored_into is not None:
+                    # Every scalar type has the state (scalar conversion copies contexts
+                    # between them); only the float plant updates and reads it.
+                    self._anchor = self.DeclareDiscreteState(
+                        np.full(pp.ANCHOR_SIZE, np.nan))
+                    if self._anchored:
+                        self.DeclarePerStepDiscreteUpdateEvent(self._set_anchor)
                 self._u_cmd = self.DeclareVectorInputPort("actuator_commands",
                                                           ACTUATOR_COMMANDS_SIZE)
                 self._u_water = self.DeclareVectorInputPort("water_at_vehicle", WATER_SIZE)
@@ -138,7 +158,12 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 if self._fast is not None:
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
-                    self._fast(*self._records, x, cmd, water, self._xdot)
+                    if self._anchored:
+                        self._fast(*self._records, x, cmd, water,
+                                   context.get_discrete_state(self._anchor).get_value(),
+                                   context.get_time(), self._xdot)
+                    else:
+                        self._fast(*self._records, x, cmd, water, self._xdot)
                     derivatives_out.SetFromVector(self._xdot)
                     return
                 if self._is_float:
@@ -148,7 +173,21 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                                      self._thrust(x, water))
                 else:
                     xdot = derivatives(self._m, self._c, self._a, x, cmd, water)
+                if self._anchored:
+                    xdot = list(xdot)
+                    pp.anchored_servo_rates_into(
+                        self._m, self._a, x, cmd,
+                        context.get_discrete_state(self._anchor).get_value().tolist(),
+                        context.get_time(), xdot)
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
+
+            def _set_anchor(self, context, discrete_state):
+                x = context.get_continuous_state_vector().CopyToVector()
+                a = discrete_state.get_mutable_vector(self._anchor).get_mutable_value()
+                a[0] = context.get_time()
+                a[1:4] = x[pp.X_BATTERY_M:pp.X_FIN_RAD + 1]
+                a[4:] = self._u_cmd.Eval(context)
+                return EventStatus.Succeeded()
 
             def _thrust(self, x, water):
                 if self._symbolic:
@@ -300,7 +339,8 @@ GliderDynamics_ = define_plant(
     "GliderDynamics_", "The 6-DOF glider plant with its actuators. " + PLANT_PORTS_DOC
     + "\n\n    " + RIGID_PORTS_DOC,
     phys.GliderConstants.from_params, pp.glider_plant_derivatives, pp.glider_plant_at_thrust,
-    pp.glider_plant_into, phys.glider_derivatives, phys)
+    pp.glider_plant_into, phys.glider_derivatives, phys,
+    anchored_into=pp.glider_plant_anchored_into)
 GliderDynamics = GliderDynamics_[None]
 
 __all__ = ["GliderDynamics", "GliderDynamics_", "RIGID_PORTS_DOC", "define_plant",

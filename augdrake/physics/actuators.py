@@ -17,6 +17,25 @@ def servo_rate(m, x, command, lo, hi, rate, tau):
     return clip(m, (clip(m, command, lo, hi) - x) / tau, -rate, rate)
 
 
+def servo_rate_anchored(m, x, x0, command, lo, hi, rate, tau, dt):
+    """``servo_rate`` at x, ``dt`` >= 0 seconds after the servo was at ``x0`` with the command
+    held since, written so that its derivative in x is -1/tau throughout.
+
+    While the exact solution from x0 is still on its rate-limited ramp (the error above
+    rate * tau), the rate is the ramp's plus (ramp - x) / tau: on the exact solution that is
+    the rate limit, as ``servo_rate`` gives, but a Newton iteration sees the same slope -1/tau
+    as in the servo's proportional band instead of 0. The state law's switch between the two
+    slopes made radau3's reused Jacobians wrong (a factor h / tau in the Newton contraction)
+    and its iterations fail. Past the ramp, ``servo_rate`` itself."""
+    e0 = clip(m, command, lo, hi) - x0
+    ae = m.abs(e0)
+    band = rate * tau
+    if ae > band and dt < (ae - band) / rate:
+        ramp = rate if e0 > 0.0 else -rate
+        return ramp + (x0 + ramp * dt - x) / tau
+    return servo_rate(m, x, command, lo, hi, rate, tau)
+
+
 def thruster_power_w(m, command, poly, command_max):
     """Electrical power P = a x^2 + b x + c of the clipped command x in [0, command_max].
 

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from ..layouts import (C_BALLAST_M3, C_BATTERY_M, C_FIN_RAD, C_THRUSTER, W_DENSITY_KG_M3,
                        W_SEAFLOOR_DEPTH_M)
 from ..vehicles.params import VehicleParams
-from .actuators import actuator_disk_thrust_n, disk_area, servo_rate, thruster_power_w
+from .actuators import (actuator_disk_thrust_n, disk_area, servo_rate, servo_rate_anchored,
+                        thruster_power_w)
 from .flight_model import FlightConstants, flight_derivatives
 from .glider import GliderConstants, glider_derivatives, relative_velocity
 
@@ -28,6 +29,9 @@ X_BATTERY_M, X_BALLAST_M3, X_FIN_RAD, X_POWER_W = 12, 13, 14, 15
 ACTUATOR_STATE_NAMES = ("battery_position_m", "ballast_volume_m3", "fin_angle_rad",
                         "thruster_power_w")
 NUM_PLANT_STATES = RIGID_STATES + len(ACTUATOR_STATE_NAMES)
+# The servos' anchor (``anchored_servo_rates_into``): the time, the battery, ballast and fin
+# positions then, and the four commands (actuator_commands layout) held since.
+ANCHOR_SIZE = 1 + 3 + 4
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,29 @@ def actuator_rates(m, a: ActuatorConstants, x, commands):
             servo_rate(m, x[X_FIN_RAD], commands[C_FIN_RAD], a.fin_lo, a.fin_hi, a.fin_rate,
                        a.fin_tau),
             -a.thr_inv_tau * x[X_POWER_W] + a.thr_inv_tau * target)
+
+
+def anchored_servo_rates_into(m, a: ActuatorConstants, x, commands, anchor, t, out):
+    """Overwrite the three servos' rates in ``out`` with ``servo_rate_anchored`` from
+    ``anchor`` = (t0, battery, ballast and fin positions at t0, the commands then) and return
+    True; leave ``out`` and return False when the anchor does not hold (none: t0 NaN; t
+    before t0; the commands changed since). The plant anchors at the start of every
+    integrator step, so within a step the servos' Jacobian is -1/tau whatever their phase;
+    the thruster's spin-up is linear already."""
+    dt = t - anchor[0]
+    if not dt >= 0.0:
+        return False
+    for i in range(4):
+        if commands[i] != anchor[4 + i]:
+            return False
+    out[X_BATTERY_M] = servo_rate_anchored(m, x[X_BATTERY_M], anchor[1], commands[C_BATTERY_M],
+                                           a.bat_lo, a.bat_hi, a.bat_rate, a.bat_tau, dt)
+    out[X_BALLAST_M3] = servo_rate_anchored(m, x[X_BALLAST_M3], anchor[2],
+                                            commands[C_BALLAST_M3], a.vb_lo, a.vb_hi,
+                                            a.vb_rate, a.vb_tau, dt)
+    out[X_FIN_RAD] = servo_rate_anchored(m, x[X_FIN_RAD], anchor[3], commands[C_FIN_RAD],
+                                         a.fin_lo, a.fin_hi, a.fin_rate, a.fin_tau, dt)
+    return True
 
 
 def speed_through_water(m, x, water):
@@ -151,3 +178,18 @@ def flight_plant_into(m, k: FlightConstants, a: ActuatorConstants, x, commands, 
     r = flight_plant_derivatives(m, k, a, x, commands, water)
     for i in range(NUM_PLANT_STATES):
         out[i] = r[i]
+
+
+def glider_plant_anchored_into(m, c: GliderConstants, a: ActuatorConstants, x, commands,
+                               water, anchor, t, out):
+    """``glider_plant_into`` with the servos' rates from ``anchored_servo_rates_into`` when
+    the anchor holds at ``t``."""
+    glider_plant_into(m, c, a, x, commands, water, out)
+    anchored_servo_rates_into(m, a, x, commands, anchor, t, out)
+
+
+def flight_plant_anchored_into(m, k: FlightConstants, a: ActuatorConstants, x, commands,
+                               water, anchor, t, out):
+    """``flight_plant_into`` with the anchored servo rates."""
+    flight_plant_into(m, k, a, x, commands, water, out)
+    anchored_servo_rates_into(m, a, x, commands, anchor, t, out)

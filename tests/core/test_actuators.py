@@ -219,3 +219,93 @@ def test_scalar_command_inputs_feed_the_plant_through_one_multiplexer():
     pc = g.plant.GetMyContextFromRoot(d.CreateDefaultContext())
     assert list(g.actuator_commands.Eval(pc)) == [0.01, -1e-4, 0.2, 5.0]
     assert [s.get_name() for s in d.GetSystems()].count("g/commands") == 1
+
+
+# -- the servos anchored at the start of an integrator step (radau3's Newton iterations) --------
+SERVO = dict(lo=LIM.min, hi=LIM.max, rate=LIM.rate_per_s, tau=LIM.time_constant_s)
+
+
+def _exact_servo(x0, command, dt, lo, hi, rate, tau):
+    """The servo law's closed-form solution for a held command (ramp, then exponential)."""
+    e0 = min(max(command, lo), hi) - x0
+    band, s = rate * tau, math.copysign(1.0, e0)
+    t_band = max(abs(e0) - band, 0.0) / rate
+    if dt < t_band:
+        return x0 + s * rate * dt
+    e_band = min(abs(e0), band)
+    return x0 + e0 - s * e_band * math.exp(-(dt - t_band) / tau)
+
+
+@pytest.mark.parametrize("x0,cmd", [(0.0, 0.02), (0.01, -0.5), (0.0, 0.0005), (0.02, 0.02)])
+def test_anchored_servo_is_the_law_on_its_solution_with_slope_minus_one_over_tau(x0, cmd):
+    for dt in (0.0, 0.3, 1.0, 4.0, 13.0, 40.0, 80.0):
+        x = _exact_servo(x0, cmd, dt, **SERVO)
+        law_rate = law.servo_rate(FLOAT, x, cmd, *SERVO.values())
+        got = law.servo_rate_anchored(FLOAT, x, x0, cmd, *SERVO.values(), dt)
+        assert got == pytest.approx(law_rate, rel=1e-9, abs=1e-12)
+        # off the solution the slope is -1/tau in every phase (the state law's is 0 on the ramp)
+        h = 1e-6
+        slope = (law.servo_rate_anchored(FLOAT, x + h, x0, cmd, *SERVO.values(), dt)
+                 - law.servo_rate_anchored(FLOAT, x - h, x0, cmd, *SERVO.values(), dt)) / (2 * h)
+        if abs(min(max(cmd, LIM.min), LIM.max) - x) > 2 * h or abs(cmd - x0) > 2 * h:
+            assert slope == pytest.approx(-1.0 / LIM.time_constant_s, rel=1e-6)
+
+
+def test_anchored_servo_integrates_to_the_closed_form():
+    x0, cmd, x, t, h = -0.01, 0.02, -0.01, 0.0, 1e-3   # 29 mm away: 25 s of ramp, then the band
+    while t < 40.0 - 1e-12:      # midpoint rule on the anchored law, anchored once at t = 0
+        k = law.servo_rate_anchored(FLOAT, x, x0, cmd, *SERVO.values(), t)
+        xm = x + 0.5 * h * k
+        x += h * law.servo_rate_anchored(FLOAT, xm, x0, cmd, *SERVO.values(), t + 0.5 * h)
+        t += h
+    assert x == pytest.approx(_exact_servo(x0, cmd, 40.0, **SERVO), abs=1e-8)
+
+
+def _anchored_plant(commands, anchor, t, x_servos=(0.0, 0.0, 0.0)):
+    s = np.zeros(pp.NUM_PLANT_STATES)
+    s[2], s[6] = 10.0, 0.3
+    s[pp.X_BATTERY_M:pp.X_FIN_RAD + 1] = x_servos
+    plant, ctx = _plant_context(FIELD, s, commands)
+    ctx.SetTime(t)
+    ctx.SetDiscreteState(0, anchor)
+    return plant, ctx, s
+
+
+def test_plant_without_an_anchor_or_with_other_commands_uses_the_state_law():
+    cmd = [0.02, 1e-4, 0.3, 0.0]
+    nan = np.full(pp.ANCHOR_SIZE, np.nan)
+    stale = np.array([0.0, 0.0, 0.0, 0.0, 0.01, 1e-4, 0.3, 0.0])   # battery command changed
+    rates = []
+    for anchor in (nan, stale):
+        plant, ctx, s = _anchored_plant(cmd, anchor, 2.0, (0.001, 0.0, 0.0))
+        rates.append(plant.EvalTimeDerivatives(ctx).CopyToVector()[pp.X_BATTERY_M])
+    assert rates == [LIM.rate_per_s, LIM.rate_per_s]    # on the ramp: the rate limit
+
+
+def test_plant_anchored_on_a_ramp_pulls_a_servo_back_to_it():
+    cmd = [0.02, 1e-4, 0.3, 0.0]
+    anchor = np.array([0.0, 0.0, 0.0, 0.0, *cmd])
+    t = 2.0
+    on = (LIM.rate_per_s * t, 0.0, 0.0)          # where the exact ramp is at t (battery)
+    off = (LIM.rate_per_s * t + 1e-4, 0.0, 0.0)
+    plant, ctx, _ = _anchored_plant(cmd, anchor, t, on)
+    assert plant.EvalTimeDerivatives(ctx).CopyToVector()[pp.X_BATTERY_M] == pytest.approx(
+        LIM.rate_per_s, rel=1e-12)
+    plant, ctx, _ = _anchored_plant(cmd, anchor, t, off)
+    assert plant.EvalTimeDerivatives(ctx).CopyToVector()[pp.X_BATTERY_M] == pytest.approx(
+        LIM.rate_per_s - 1e-4 / LIM.time_constant_s, rel=1e-9)
+
+
+def test_simulation_anchors_the_servos_at_each_step_start():
+    from augdrake.simconfig import make_simulator
+    d, g = _glider_with_commands([0.02, 1e-4, 0.3, 0.0])
+    sim = make_simulator(d)
+    g.set_initial_state(sim.get_mutable_context(), [0, 0, 50, 0, 0, 0, 0.3, 0, 0, 0, 0, 0])
+    sim.AdvanceTo(6.0)
+    ctx = g.plant.GetMyContextFromRoot(sim.get_context())
+    anchor = ctx.get_discrete_state(0).CopyToVector()
+    assert 0.0 < anchor[0] < 6.0
+    assert list(anchor[4:]) == [0.02, 1e-4, 0.3, 0.0]
+    # still on the battery's ramp (23 mm at 0.87 mm/s): it moved at the rate limit throughout
+    # (to radau3's Newton tolerance, 0.05 x accuracy: the state law's flat ramp it met exactly)
+    assert g.battery_position_m.Eval(ctx)[0] == pytest.approx(6.0 * LIM.rate_per_s, rel=1e-2)

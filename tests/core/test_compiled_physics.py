@@ -94,6 +94,46 @@ def test_compiled_plant_with_actuators_equals_python_float(vehicle, name):
     assert worst <= 1e-10
 
 
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("name", ["glider_plant_anchored_into", "flight_plant_anchored_into"])
+def test_compiled_anchored_plant_equals_python_float(vehicle, name):
+    """The anchored right-hand side (what the float plants run in simulation), compiled
+    against Python, over anchors that hold (on and off the ramp), none (NaN), later than the
+    time, and for other commands."""
+    p = load_vehicle(vehicle)
+    if name.startswith("glider"):
+        c = phys.GliderConstants.from_params(p)
+    else:
+        c = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
+            surface_band=p.hull.radius_m, belly=p.hull.radius_m)
+    a = pp.ActuatorConstants.from_params(p)
+    fast = compiled.compile_module(pp, [name], stripped=["check_euler"])[name]
+    python = getattr(pp, name)
+    rc, ra = compiled.as_record(c), compiled.as_record(a)
+    rng = np.random.default_rng(5)
+    worst, held = 0.0, 0
+    for x, cmd, water in _plant_cases(rng, 300):
+        kind = rng.integers(4)
+        anchor = np.concatenate([[0.0], x[pp.X_BATTERY_M:pp.X_FIN_RAD + 1]
+                                 + rng.uniform(-0.02, 0.02, 3) * [1, 0.01, 10], cmd])
+        if kind == 1:
+            anchor[0] = np.nan
+        elif kind == 2:
+            anchor[0] = 10.0
+        elif kind == 3:
+            anchor[4] += 1e-3
+        t = float(rng.uniform(0.0, 5.0))
+        ref = [np.nan] * pp.NUM_PLANT_STATES
+        python(FLOAT, c, a, x.tolist(), cmd.tolist(), water.tolist(), anchor.tolist(), t, ref)
+        ref = np.array(ref)
+        got = np.full(pp.NUM_PLANT_STATES, np.nan)
+        fast(rc, ra, x, cmd, water, anchor, t, got)
+        worst = max(worst, float(np.max(np.abs(got - ref) / (1.0 + np.abs(ref)))))
+        held += kind == 0 and t < 10.0
+    assert held > 50
+    assert worst <= 1e-10
+
+
 def _glide(plant_factory, fast: bool, battery_m, ballast_m3, rho, seconds=600.0):
     """The plant alone with fixed dive commands in a cross current, the thruster running for
     the first 100 s, radau3 (the product integrator): the compiled and Python right-hand sides
