@@ -90,22 +90,27 @@ def make_simulator(diagram, config: SimulatorConfig | None = None, context=None)
 
 def scenario_simulator_config(scenario, models, params=()) -> SimulatorConfig:
     """The scenario's simulator settings; when it names no integration scheme, pick the one
-    measured fastest for its plants (benchmarks/RESULTS.md): radau3 for one 6-DOF glider (the
-    roll mode makes explicit schemes crawl), runge_kutta3 when no plant is 6-DOF (the flight
-    model is not stiff: 2.4x faster) or when many 6-DOF gliders share the diagram (one step
-    size for all: radau's Newton iterations on the stacked system fail often and each failure
-    costs a finite-difference Jacobian of the whole diagram; 10 gliders, 900 s: runge_kutta3
-    55x, radau3 23x at accuracy 1e-3 with 121 substep failures, 10x at 1e-2 with 778).
+    measured fastest for its plants (benchmarks/RESULTS.md): radau3 when any plant is 6-DOF
+    (the roll mode makes explicit schemes crawl), runge_kutta3 when none is (the flight model
+    is not stiff: 2.4x faster).
 
-    ``params``: the vehicles' VehicleParams. With runge_kutta3, 6-DOF vehicles and no
-    ``max_step_size`` of the user's, the step is capped at RK3's stability limit on the
-    fastest mode of each 6-DOF plant (:func:`rk3_stable_step`): the error controller otherwise
-    grows the step past it and rejects the result (benchmark (d), 4 h: 17,839 rejected steps,
-    327,168 evaluations; capped: 216 and 281,460, 8 % faster)."""
+    Many 6-DOF gliders in one diagram used to get runge_kutta3 too: radau3's Newton
+    iterations on the stacked system failed often and each failure cost a finite-difference
+    Jacobian of the whole diagram (10 gliders, 900 s, accuracy 1e-2: 778 failures). Those
+    failures came from the servos' state law (slope 0 on the rate-limited ramp, -1/tau in the
+    band; the plant now anchors them per step, augdrake.physics.plant.anchored_servo_rates_into):
+    benchmark (d), 30 min: 12 failures, 37 evaluations per 4 s tick against runge_kutta3's 78
+    at its 0.157 s stability cap; 1 h: 17.8 s vs 29.0 s CPU, each glider's end point within
+    1.6-4.0 m of the runge_kutta3 run, the same inflection times.
+
+    ``params``: the vehicles' VehicleParams. With runge_kutta3 (the user's choice), 6-DOF
+    vehicles and no ``max_step_size`` of the user's, the step is capped at RK3's stability
+    limit on the fastest mode of each 6-DOF plant (:func:`rk3_stable_step`): the error
+    controller otherwise grows the step past it and rejects the result (benchmark (d), 4 h:
+    17,839 rejected steps, 327,168 evaluations; capped: 216 and 281,460, 8 % faster)."""
     data = dict(scenario.simulator or {})
     if "integration_scheme" not in data:
-        dynamic = sum(1 for m in models if m == "dynamic")
-        if dynamic == 0 or dynamic >= 4:
+        if not any(m == "dynamic" for m in models):
             data["integration_scheme"] = "runge_kutta3"
     cfg = simulator_config_from_dict(data)
     if cfg.integration_scheme == "runge_kutta3" and "max_step_size" not in data:

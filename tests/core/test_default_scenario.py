@@ -171,7 +171,10 @@ def test_integrator_chosen_for_the_plants():
     scn = load_scenario()
     assert scenario_simulator_config(scn, ["dynamic"]).integration_scheme == "radau3"
     assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "runge_kutta3"
-    assert scenario_simulator_config(scn, ["dynamic"] * 10).integration_scheme == "runge_kutta3"
+    # a fleet of 6-DOF gliders too (the anchored servos keep radau3's Newton iterations
+    # converging on the stacked system)
+    assert scenario_simulator_config(scn, ["dynamic"] * 10).integration_scheme == "radau3"
+    assert scenario_simulator_config(scn, ["dynamic", "kinematic"]).integration_scheme == "radau3"
     scn.simulator = {"integration_scheme": "radau3"}       # the user's choice wins
     assert scenario_simulator_config(scn, ["kinematic"]).integration_scheme == "radau3"
 
@@ -189,8 +192,10 @@ def test_rk3_step_is_capped_at_the_roll_mode_stability_limit():
     # RK3's stability interval on the negative real axis ends at |h lambda| = 2.5127
     assert h * abs(fastest.real) == pytest.approx(2.5127, abs=1e-3)
     scn = load_scenario()
+    scn.simulator = {"integration_scheme": "runge_kutta3"}     # the user's choice, capped
     cfg = scenario_simulator_config(scn, ["dynamic"] * 10, [field] * 10)
     assert cfg.integration_scheme == "runge_kutta3" and cfg.max_step_size == pytest.approx(h)
+    scn.simulator = None
     # radau3 (one glider), a kinematic fleet and a user's own max step are left alone
     assert scenario_simulator_config(scn, ["dynamic"], [field]).max_step_size == 10.0
     kin = load_vehicle("comet")
