@@ -26,14 +26,17 @@ def servo_rate_anchored(m, x, x0, command, lo, hi, rate, tau, dt):
     the rate limit, as ``servo_rate`` gives, but a Newton iteration sees the same slope -1/tau
     as in the servo's proportional band instead of 0. The state law's switch between the two
     slopes made radau3's reused Jacobians wrong (a factor h / tau in the Newton contraction)
-    and its iterations fail. Past the ramp, ``servo_rate`` itself."""
-    e0 = clip(m, command, lo, hi) - x0
+    and its iterations fail. Past the ramp, ``servo_rate``'s proportional law."""
+    target = clip(m, command, lo, hi)
+    e0 = target - x0
     ae = m.abs(e0)
     band = rate * tau
     if ae > band and dt < (ae - band) / rate:
         ramp = rate if e0 > 0.0 else -rate
         return ramp + (x0 + ramp * dt - x) / tau
-    return servo_rate(m, x, command, lo, hi, rate, tau)
+    # In the band the exact solution stays in it, where servo_rate's clip is inactive; left
+    # out, the slope stays -1/tau also a little off the solution (a Newton iterate).
+    return (target - x) / tau
 
 
 def thruster_power_w(m, command, poly, command_max):
