@@ -171,14 +171,13 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 if self._symbolic:
                     xdot = at_thrust(self._m, self._c, self._a, x, cmd, water,
                                      self._thrust(x, water))
+                elif self._anchored:
+                    xdot = [0.0] * pp.NUM_PLANT_STATES
+                    anchored_into(self._m, self._c, self._a, x, cmd, water,
+                                  context.get_discrete_state(self._anchor).get_value().tolist(),
+                                  context.get_time(), xdot)
                 else:
                     xdot = derivatives(self._m, self._c, self._a, x, cmd, water)
-                if self._anchored:
-                    xdot = list(xdot)
-                    pp.anchored_servo_rates_into(
-                        self._m, self._a, x, cmd,
-                        context.get_discrete_state(self._anchor).get_value().tolist(),
-                        context.get_time(), xdot)
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
             def _set_anchor(self, context, discrete_state):
