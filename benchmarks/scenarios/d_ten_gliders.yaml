@@ -114,11 +114,11 @@ environment:
         flood_toward_deg: 255.0
         ebb_toward_deg: 69.0
   bathymetry: {flat_depth_m: 1000}
-# Radau's finite-difference Jacobian costs one evaluation of the whole diagram per
-# continuous state (16 per glider): O(N^2) for N gliders in one diagram. Explicit RK3 is
-# O(N) (steps ~0.16 s, the roll mode's stability limit). Measured, 10 gliders, 600 s:
-# radau3 178x aggregate (33,462 diagram derivative evaluations), runge_kutta3 423x (12,699).
-simulator: {integration_scheme: runge_kutta3}
+# The integrator is the product's choice (augdrake/simconfig.py: radau3 with 6-DOF plants).
+# It was runge_kutta3 here (radau3's Newton iterations on the stacked 160 states failed often,
+# each failure a finite-difference Jacobian of the whole diagram); with the plant's servos
+# anchored per step (augdrake/physics/plant.py) radau3 needs 37 diagram evaluations per 4 s
+# tick against runge_kutta3's 78 at its 0.157 s roll-mode stability cap.
 outputs:
   sample_period_s: 4.0
   plots: false
