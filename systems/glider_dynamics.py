@@ -51,6 +51,9 @@ RIGID_PORTS_DOC = """With ``actuators=False`` the rigid body alone: 12 states (`
     replays)."""
 
 
+_SUCCEEDED = EventStatus.Succeeded()
+
+
 def define_plant(template_name: str, doc: str, make_constants, derivatives, at_thrust, into,
                  rigid_derivatives, rigid_module, anchored_into=None):
     """A TemplateSystem plant: ``make_constants(params)`` once, ``derivatives(m, constants,
@@ -159,8 +162,10 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                     theta = x[4]
                     phys.check_euler(self._m, theta, math.cos(theta))
                     if self._anchored:
+                        # The anchor is the plant's only discrete state: the whole-vector
+                        # accessor is 0.6 us cheaper than the group's, per evaluation.
                         self._fast(*self._records, x, cmd, water,
-                                   context.get_discrete_state(self._anchor).get_value(),
+                                   context.get_discrete_state_vector().get_value(),
                                    context.get_time(), self._xdot)
                     else:
                         self._fast(*self._records, x, cmd, water, self._xdot)
@@ -181,12 +186,14 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 derivatives_out.get_mutable_vector().SetFromVector(_as_vector(xdot, T))
 
             def _set_anchor(self, context, discrete_state):
-                x = context.get_continuous_state_vector().CopyToVector()
-                a = discrete_state.get_mutable_vector(self._anchor).get_mutable_value()
+                # Once per integrator step: the whole-vector accessors of the plant's one
+                # discrete state and its leaf continuous state (12 -> 8 us).
+                a = discrete_state.get_mutable_value()
                 a[0] = context.get_time()
-                a[1:4] = x[pp.X_BATTERY_M:pp.X_FIN_RAD + 1]
+                a[1:4] = context.get_continuous_state_vector().get_value()[
+                    pp.X_BATTERY_M:pp.X_FIN_RAD + 1]
                 a[4:] = self._u_cmd.Eval(context)
-                return EventStatus.Succeeded()
+                return _SUCCEEDED
 
             def _thrust(self, x, water):
                 if self._symbolic:
