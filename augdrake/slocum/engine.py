@@ -42,8 +42,7 @@ from .behaviors.base import (ABORT_NAMES, ACTIVE, COMPLETE, DS_CLIMBING, DS_DIVI
                              MS_ABORT_STACK_IS_IDLE, MS_ABORT_STALLED, MS_ABORT_UNDERVOLTS,
                              MS_ABORT_USER_INTERRUPT, MS_ABORT_VACUUM, MS_ABORT_WPT_TOOFAR,
                              MS_COMPLETED_NORMALLY, MS_IN_PROGRESS, STATE_NAMES, TWO_PI,
-                             UNINITIATED, WAITING, _CONTAINER_TYPES, _CONTAINERS, _Static, clip,
-                             wrap_2pi, wrap_pi)
+                             UNINITIATED, WAITING, _Static, clip, wrap_2pi, wrap_pi)
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
 
 # pyproj's enum, not the string it would parse on every call
@@ -136,6 +135,10 @@ class SlocumEngine:
     """The glider's control loop. ``step(t, sensors)`` once per ``u_cycle_time``."""
 
     _SHARED = ("mission", "frame")
+    # the mutable containers among the attributes (copied by _own; the behaviors and the
+    # inflection sequence are copied there too)
+    _CONTAINERS = ("s", "dev_prev", "params_set", "cc_mode", "cc_value", "cc_final_mode_prev",
+                   "events", "keys", "pending_puts", "commands", "warned")
 
     def __init__(self, mission: Mission, *, origin_latlon: tuple[float, float] | None = None,
                  profile: str | None = None, epoch: float = DEFAULT_EPOCH,
@@ -243,9 +246,14 @@ class SlocumEngine:
         return new
 
     def _own(self) -> None:
-        """Before the first change after a copy: make the containers this engine's own."""
+        """Before the first change after a copy: make the containers this engine's own. Run
+        once a cycle (Drake's scratch copy is stepped), so the containers are named, not
+        found by scanning the ~60 attributes (5.9 -> 3.3 us); every other attribute holds an
+        immutable value or is shared on purpose (_SHARED), which
+        tests/slocum/test_engine_closed_loop.py checks after flying every behavior."""
         d = self.__dict__
-        d.update({k: v.copy() for k, v in d.items() if type(v) in _CONTAINER_TYPES})
+        for k in self._CONTAINERS:
+            d[k] = d[k].copy()
         d["behaviors"] = [b.copy() for b in self.behaviors]
         if self.seq is not None:
             d["seq"] = copy.copy(self.seq)

@@ -482,6 +482,79 @@ def test_engine_deepcopy_is_independent_and_shares_the_mission():
     assert c3.s == c.s
 
 
+def _immutable(v) -> bool:
+    if type(v) in (tuple, frozenset):
+        return all(_immutable(x) for x in v)
+    return v is None or type(v) in (bool, int, float, str)
+
+
+def _check_copy_rule(eng):
+    """What the engine's cheap copy relies on (SlocumEngine._own, Behavior.copy): the engine's
+    mutable containers are the ones it names, and every other attribute of it and of its
+    behaviors is immutable (the shared mission and frame and the static ``k`` aside)."""
+    for k, v in vars(eng).items():
+        if k in eng._CONTAINERS:
+            assert type(v) in (dict, list, set), k
+        elif k == "seq":
+            assert v is None or all(_immutable(x) for x in vars(v).values())
+        elif k not in eng._SHARED and k != "behaviors":
+            assert _immutable(v), (k, v)
+    for b in eng.behaviors:
+        for k, v in vars(b).items():
+            assert k == "k" or _immutable(v), (b.name, k, v)
+
+
+DRIFT_WPT = """behavior: abend
+    b_arg: samedepth_for(sec) -1
+    b_arg: stalled_for(sec) -1
+behavior: surface
+    b_arg: start_when(enum) 2
+    b_arg: end_action(enum) 0
+behavior: goto_wpt
+    b_arg: wpt_units(enum) 0
+    b_arg: wpt_x(m) 0
+    b_arg: wpt_y(m) 5000
+    b_arg: stop_when(enum) 7
+    b_arg: when_wpt_dist(m) 20
+behavior: drift_at_depth
+    b_arg: start_when(enum) 0
+    b_arg: target_depth(m) 10
+    b_arg: target_deadband(m) 2
+    b_arg: target_altitude(m) -1
+    b_arg: stop_when_hover_for(sec) 600
+    b_arg: d_bpump_value(X) -100
+    b_arg: c_bpump_value(X) 100
+behavior: yo
+    b_arg: start_when(enum) 2
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+"""
+
+
+def test_engine_state_is_immutable_outside_its_named_containers(tmp_path):
+    missions = [load_mission(WH / "missions" / f) for f in ("wh_yo.mi", "wh_box.mi", "wh_thr.mi")]
+    missions.append(wh_card(tmp_path, DRIFT_WPT))
+    flown = set()
+    for m in missions:
+        eng = SlocumEngine(m)
+        plant = CrudePlant(LAT0, LON0, water_depth=20.0, magvar=m.sensor("m_gps_mag_var"))
+        t = 0.0
+        while t < 6000 and eng.running:
+            # a copy stepped, as in the Drake Context: the source must stay as it was
+            src, eng = eng, copy.deepcopy(eng)
+            before = dict(src.s)
+            cmds = eng.step(t, plant.sensors())
+            assert src.s == before and src.s is not eng.s
+            _check_copy_rule(eng)
+            flown |= {type(b).__name__ for b in eng.behaviors if b.state != E.UNINITIATED}
+            plant.advance(cmds, eng.pump_c, eng.cycle_time)
+            t += eng.cycle_time
+    assert {"Abend", "Surface", "GotoList", "GotoWpt", "Yo", "DriftAtDepth", "PrepareToDive",
+            "SensorsIn"} <= flown
+
+
 def test_deep_mission_24h_deep_pump(tmp_path):
     m = load_mission(REPO / "missions" / "deep_1000" / "missions" / "deep.mi")
     eng = SlocumEngine(m)

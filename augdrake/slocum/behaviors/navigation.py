@@ -46,7 +46,7 @@ class _Nav(Behavior):
 
 class GotoList(_Nav):
     def init(self, eng):
-        self.wpts = [eng.waypoint_lmc(w) for w in self.k.spec.waypoints]
+        self.wpts = tuple(eng.waypoint_lmc(w) for w in self.k.spec.waypoints)
         self.i = 0
         self.waiting_f = False
         self.legs = 0
@@ -59,7 +59,7 @@ class GotoList(_Nav):
 
     def reload(self, eng):
         """After ^F: new waypoints; an active list re-picks its waypoint (spec 5.3)."""
-        self.wpts = [eng.waypoint_lmc(w) for w in self.k.spec.waypoints]
+        self.wpts = tuple(eng.waypoint_lmc(w) for w in self.k.spec.waypoints)
         if self.state == ACTIVE:
             self.on_start(eng)
 
