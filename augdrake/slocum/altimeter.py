@@ -77,6 +77,10 @@ def init(eng) -> None:
     eng.alt_fix = None              # (t, depth, altitude, depth rate) of the last accepted one
     eng.alt_wait = False            # reduced usage: pausing after an accepted reading
     eng.alt_dive_start = None       # when the current dive began (post-inflection hold-off)
+    # where the behaviors that can want altitude sit in the stack (the list is fixed for the
+    # mission; _need runs twice a cycle)
+    eng.alt_candidates = tuple(i for i, b in enumerate(eng.behaviors)
+                               if isinstance(b, (DriftAtDepth, Yo)))
 
 
 def _need(eng):
@@ -86,7 +90,9 @@ def _need(eng):
     ``alt_time`` while it transits and hovers (masterdata drift_at_depth: ``target_altitude``
     "<=0 disables", ``alt_time`` "time spacing for altimeter pings")."""
     diving = eng.cc_mode.get("depth_state") == DS_DIVING
-    for b in eng.behaviors:
+    behaviors = eng.behaviors
+    for i in eng.alt_candidates:
+        b = behaviors[i]
         if b.state != ACTIVE:
             continue
         if isinstance(b, DriftAtDepth):

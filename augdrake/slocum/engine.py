@@ -119,6 +119,9 @@ def _cc_names(ch: str) -> tuple[str, str, str, str]:
 
 
 _CC_NAMES = {ch: _cc_names(ch) for ch in D.CHANNELS}   # built once, not 32 f-strings a cycle
+# every channel idle: what the layered sweep starts from (one update, not a store a channel)
+_IDLE_MODES = dict.fromkeys(D.CHANNELS, -1)
+_IDLE_VALUES = dict.fromkeys(D.CHANNELS, 0.0)
 
 
 @dataclass
@@ -190,6 +193,7 @@ class SlocumEngine:
         pumped = pump_name(self.deep)
         self.pump_c, self.pump_m = f"c_{pumped}", f"m_{pumped}"
         s[f"x_{pumped}_max"] = self.pump_max = pump_limit_cc(s, pumped)
+        self._devices = self._DEVICES + (("pump", self.pump_m, self.pump_c, 20.0),)
         s["x_battpos_max"] = s["f_battpos_safety_max"] - s["f_battpos_deadzone_width"]
         s["x_fin_max"] = s["f_fin_safety_max"] - s["f_fin_deadzone_width"]
         self.behaviors = [BEHAVIOR_CLASSES.get(b.name, NotSimulated)(b)
@@ -600,17 +604,21 @@ class SlocumEngine:
 
     def _layered_control(self):
         cm, cv = self.cc_mode, self.cc_value
-        for ch in cm:
-            cm[ch] = -1
-            cv[ch] = 0.0
+        if len(cm) == len(_IDLE_MODES):     # the firmware's channels only (the usual case)
+            cm.update(_IDLE_MODES)
+            cv.update(_IDLE_VALUES)
+        else:
+            for ch in cm:
+                cm[ch] = -1
+                cv[ch] = 0.0
         for b in reversed(self.behaviors):
             b.step(self)
             if self.status != "running":
                 return
         s = self.s
-        for ch in cm:
+        for ch, m in cm.items():
             final_mode, final_value, mode, value = _CC_NAMES.get(ch) or _cc_names(ch)
-            m, v = float(cm[ch]), cv[ch]
+            m, v = float(m), cv[ch]
             s[final_mode] = m
             s[final_value] = v
             s[mode] = m
@@ -634,8 +642,7 @@ class SlocumEngine:
         and moves away from it by more than twice its tolerance while the command did not
         change is a device fault -> MS_ABORT_DEVICE_ERROR (16)."""
         s = self.s
-        devices = self._DEVICES + (("pump", self.pump_m, self.pump_c, 20.0),)
-        for name, m_name, c_name, tol in devices:
+        for name, m_name, c_name, tol in self._devices:
             if m_name not in self.provided:
                 continue
             m, c = s[m_name], s[c_name]

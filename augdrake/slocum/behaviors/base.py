@@ -72,6 +72,11 @@ class _Static:
         self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
         # the arguments that are plain numbers: one dict read per arg() (~50 a cycle)
         self.fixed = {k: v for k, v in self.values.items() if k not in self.refs}
+        # the codes every sweep reads, as iarg() would give them (0 when the behavior has no
+        # such argument; None when it is a u_mission_param reference, read each time)
+        self.start_when, self.stop_when, self.end_action = (
+            0 if n not in self.values else None if n in self.refs
+            else int(round(self.fixed[n])) for n in ("start_when", "stop_when", "end_action"))
 
 
 _NO_ARG = object()
@@ -141,10 +146,12 @@ class Behavior:
         pass
 
     def start_code(self, eng) -> int:
-        return self.iarg(eng, "start_when") if self.has("start_when") else 0
+        c = self.k.start_when
+        return self.iarg(eng, "start_when") if c is None else c
 
     def stop_code(self, eng) -> int:
-        return self.iarg(eng, "stop_when") if self.has("stop_when") else 0
+        c = self.k.stop_when
+        return self.iarg(eng, "stop_when") if c is None else c
 
     def step(self, eng: "SlocumEngine") -> None:
         t = eng.t
@@ -170,7 +177,8 @@ class Behavior:
                 self.finish(eng)
 
     def end_action(self, eng) -> int:
-        return self.iarg(eng, "end_action") if self.has("end_action") else 0
+        c = self.k.end_action
+        return self.iarg(eng, "end_action") if c is None else c
 
     def finish(self, eng) -> None:
         self.t_end = eng.t
