@@ -380,3 +380,38 @@ behavior: yo
     pumps = {round(r["c_ballast_pumped"]) for r in rows[start:end]}
     assert pumps == {-150, 150}, pumps
     assert max(r["m_depth"] for r in rows) > 18.0           # it dives
+
+
+def test_sweep_codes_kept_static_read_as_the_arguments_say(tmp_path):
+    """start_when / stop_when / end_action are kept as ints in the behavior's static data
+    (base._Static) when they are numbers; a u_mission_param reference is read every cycle."""
+    m = card(tmp_path, """behavior: abend
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 1.0
+    b_arg: stop_when(enum) 1000001        # u_mission_param_b
+behavior: set_heading
+    b_arg: use_heading(enum) 1
+    b_arg: heading_value(X) 2.0
+behavior: yo
+    b_arg: args_from_file(enum) 10
+behavior: prepare_to_dive
+    b_arg: wait_time(s) 0
+behavior: sensors_in
+""", profile="bsd")
+    eng = SlocumEngine(m, profile="bsd")
+    for b in eng.behaviors:
+        for n, code in (("start_when", b.start_code), ("stop_when", b.stop_code),
+                        ("end_action", b.end_action)):
+            if n not in b.k.refs:
+                assert code(eng) == (b.iarg(eng, n) if b.has(n) else 0), (b.name, n)
+    assert eng.behaviors[1].k.stop_when is None
+    s = CrudePlant(LAT0, LON0).sensors()
+    eng.step(0.0, s)
+    assert eng.s["c_heading"] == pytest.approx(1.0)
+    eng.put("sci_wants_surface", 1)
+    eng.step(4.0, s)
+    assert eng.behaviors[1].state == E.ACTIVE     # stop_when 0: never (spec 10.1)
+    eng.put("u_mission_param_b", 11)              # 11: science wants the surface
+    eng.step(8.0, s)
+    assert eng.behaviors[1].state == E.COMPLETE and eng.s["c_heading"] == pytest.approx(2.0)

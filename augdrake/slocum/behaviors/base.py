@@ -72,11 +72,20 @@ class _Static:
         self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
         # the arguments that are plain numbers: one dict read per arg() (~50 a cycle)
         self.fixed = {k: v for k, v in self.values.items() if k not in self.refs}
-        # the codes every sweep reads, as iarg() would give them (0 when the behavior has no
-        # such argument; None when it is a u_mission_param reference, read each time)
+        # the codes every sweep reads, as iarg() would give them
         self.start_when, self.stop_when, self.end_action = (
-            0 if n not in self.values else None if n in self.refs
-            else int(round(self.fixed[n])) for n in ("start_when", "stop_when", "end_action"))
+            self._code(n) for n in ("start_when", "stop_when", "end_action"))
+
+    def _code(self, name):
+        """0 when the behavior has no such argument; None when it is read each time (a
+        u_mission_param reference, or a value that is no integer, which then fails where it
+        is read, as before)."""
+        if name not in self.values:
+            return 0
+        try:
+            return None if name in self.refs else int(round(self.fixed[name]))
+        except (TypeError, ValueError, OverflowError):
+            return None
 
 
 _NO_ARG = object()
