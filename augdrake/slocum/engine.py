@@ -254,7 +254,7 @@ class SlocumEngine:
         once a cycle (Drake's scratch copy is stepped), so the containers are named, not
         found by scanning the ~60 attributes (5.9 -> 3.3 us); every other attribute holds an
         immutable value or is shared on purpose (_SHARED), which
-        tests/slocum/test_engine_closed_loop.py checks after flying every behavior."""
+        tests/slocum/test_engine_closed_loop.py checks cycle by cycle on flown missions."""
         d = self.__dict__
         for k in self._CONTAINERS:
             d[k] = d[k].copy()
