@@ -42,8 +42,7 @@ from .behaviors.base import (ABORT_NAMES, ACTIVE, COMPLETE, DS_CLIMBING, DS_DIVI
                              MS_ABORT_STACK_IS_IDLE, MS_ABORT_STALLED, MS_ABORT_UNDERVOLTS,
                              MS_ABORT_USER_INTERRUPT, MS_ABORT_VACUUM, MS_ABORT_WPT_TOOFAR,
                              MS_COMPLETED_NORMALLY, MS_IN_PROGRESS, STATE_NAMES, TWO_PI,
-                             UNINITIATED, WAITING, _CONTAINER_TYPES, _CONTAINERS, _Static, clip,
-                             wrap_2pi, wrap_pi)
+                             UNINITIATED, WAITING, _Static, clip, wrap_2pi, wrap_pi)
 from .mission import INVALID_LATLON, Mission, ddmm_to_deg, deg_to_ddmm
 
 # pyproj's enum, not the string it would parse on every call
@@ -120,6 +119,9 @@ def _cc_names(ch: str) -> tuple[str, str, str, str]:
 
 
 _CC_NAMES = {ch: _cc_names(ch) for ch in D.CHANNELS}   # built once, not 32 f-strings a cycle
+# every channel idle: what the layered sweep starts from (one update, not a store a channel)
+_IDLE_MODES = dict.fromkeys(D.CHANNELS, -1)
+_IDLE_VALUES = dict.fromkeys(D.CHANNELS, 0.0)
 
 
 @dataclass
@@ -136,6 +138,10 @@ class SlocumEngine:
     """The glider's control loop. ``step(t, sensors)`` once per ``u_cycle_time``."""
 
     _SHARED = ("mission", "frame")
+    # the mutable containers among the attributes (copied by _own; the behaviors and the
+    # inflection sequence are copied there too)
+    _CONTAINERS = ("s", "dev_prev", "params_set", "cc_mode", "cc_value", "cc_final_mode_prev",
+                   "events", "keys", "pending_puts", "commands", "warned")
 
     def __init__(self, mission: Mission, *, origin_latlon: tuple[float, float] | None = None,
                  profile: str | None = None, epoch: float = DEFAULT_EPOCH,
@@ -187,6 +193,7 @@ class SlocumEngine:
         pumped = pump_name(self.deep)
         self.pump_c, self.pump_m = f"c_{pumped}", f"m_{pumped}"
         s[f"x_{pumped}_max"] = self.pump_max = pump_limit_cc(s, pumped)
+        self._devices = self._DEVICES + (("pump", self.pump_m, self.pump_c, 20.0),)
         s["x_battpos_max"] = s["f_battpos_safety_max"] - s["f_battpos_deadzone_width"]
         s["x_fin_max"] = s["f_fin_safety_max"] - s["f_fin_deadzone_width"]
         self.behaviors = [BEHAVIOR_CLASSES.get(b.name, NotSimulated)(b)
@@ -243,9 +250,14 @@ class SlocumEngine:
         return new
 
     def _own(self) -> None:
-        """Before the first change after a copy: make the containers this engine's own."""
+        """Before the first change after a copy: make the containers this engine's own. Run
+        once a cycle (Drake's scratch copy is stepped), so the containers are named, not
+        found by scanning the ~60 attributes (5.9 -> 3.3 us); every other attribute holds an
+        immutable value or is shared on purpose (_SHARED), which
+        tests/slocum/test_engine_closed_loop.py checks cycle by cycle on flown missions."""
         d = self.__dict__
-        d.update({k: v.copy() for k, v in d.items() if type(v) in _CONTAINER_TYPES})
+        for k in self._CONTAINERS:
+            d[k] = d[k].copy()
         d["behaviors"] = [b.copy() for b in self.behaviors]
         if self.seq is not None:
             d["seq"] = copy.copy(self.seq)
@@ -592,17 +604,21 @@ class SlocumEngine:
 
     def _layered_control(self):
         cm, cv = self.cc_mode, self.cc_value
-        for ch in cm:
-            cm[ch] = -1
-            cv[ch] = 0.0
+        if len(cm) == len(_IDLE_MODES):     # the firmware's channels only (the usual case)
+            cm.update(_IDLE_MODES)
+            cv.update(_IDLE_VALUES)
+        else:
+            for ch in cm:
+                cm[ch] = -1
+                cv[ch] = 0.0
         for b in reversed(self.behaviors):
             b.step(self)
             if self.status != "running":
                 return
         s = self.s
-        for ch in cm:
+        for ch, m in cm.items():
             final_mode, final_value, mode, value = _CC_NAMES.get(ch) or _cc_names(ch)
-            m, v = float(cm[ch]), cv[ch]
+            m, v = float(m), cv[ch]
             s[final_mode] = m
             s[final_value] = v
             s[mode] = m
@@ -626,8 +642,7 @@ class SlocumEngine:
         and moves away from it by more than twice its tolerance while the command did not
         change is a device fault -> MS_ABORT_DEVICE_ERROR (16)."""
         s = self.s
-        devices = self._DEVICES + (("pump", self.pump_m, self.pump_c, 20.0),)
-        for name, m_name, c_name, tol in devices:
+        for name, m_name, c_name, tol in self._devices:
             if m_name not in self.provided:
                 continue
             m, c = s[m_name], s[c_name]

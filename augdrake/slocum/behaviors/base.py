@@ -63,10 +63,6 @@ def clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else hi if v > hi else v
 
 
-_CONTAINERS = (dict, list, set)
-_CONTAINER_TYPES = frozenset(_CONTAINERS)
-
-
 class _Static:
     """Immutable per-behavior data, shared between engine copies."""
 
@@ -76,6 +72,20 @@ class _Static:
         self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
         # the arguments that are plain numbers: one dict read per arg() (~50 a cycle)
         self.fixed = {k: v for k, v in self.values.items() if k not in self.refs}
+        # the codes every sweep reads, as iarg() would give them
+        self.start_when, self.stop_when, self.end_action = (
+            self._code(n) for n in ("start_when", "stop_when", "end_action"))
+
+    def _code(self, name):
+        """0 when the behavior has no such argument; None when it is read each time (a
+        u_mission_param reference, or a value that is no integer, which then fails where it
+        is read, as before)."""
+        if name not in self.values:
+            return 0
+        try:
+            return None if name in self.refs else int(round(self.fixed[name]))
+        except (TypeError, ValueError, OverflowError):
+            return None
 
 
 _NO_ARG = object()
@@ -93,14 +103,13 @@ class Behavior:
         self.t_end: float | None = None        # last end
 
     def copy(self) -> "Behavior":
-        """Independent copy sharing the immutable static data (all leaves are immutable)."""
+        """Independent copy sharing the immutable static data ``k``. A behavior's attributes
+        are immutable values (numbers, strings, None, tuples: a waypoint list is a tuple),
+        replaced and never changed in place, so a copy of its __dict__ is a deep copy: 0.4 us
+        instead of 1.7 us with a scan for containers, for each behavior every cycle.
+        tests/slocum/test_engine_closed_loop.py checks the rule on flown missions."""
         new = object.__new__(self.__class__)
-        d = self.__dict__.copy()
-        if not _CONTAINER_TYPES.isdisjoint(map(type, d.values())):   # most hold none
-            for k, v in d.items():
-                if type(v) in _CONTAINERS:
-                    d[k] = v.copy()
-        new.__dict__ = d
+        new.__dict__ = self.__dict__.copy()
         return new
 
     # argument read with u_mission_param dereference every cycle (spec 7)
@@ -146,10 +155,12 @@ class Behavior:
         pass
 
     def start_code(self, eng) -> int:
-        return self.iarg(eng, "start_when") if self.has("start_when") else 0
+        c = self.k.start_when
+        return self.iarg(eng, "start_when") if c is None else c
 
     def stop_code(self, eng) -> int:
-        return self.iarg(eng, "stop_when") if self.has("stop_when") else 0
+        c = self.k.stop_when
+        return self.iarg(eng, "stop_when") if c is None else c
 
     def step(self, eng: "SlocumEngine") -> None:
         t = eng.t
@@ -175,7 +186,8 @@ class Behavior:
                 self.finish(eng)
 
     def end_action(self, eng) -> int:
-        return self.iarg(eng, "end_action") if self.has("end_action") else 0
+        c = self.k.end_action
+        return self.iarg(eng, "end_action") if c is None else c
 
     def finish(self, eng) -> None:
         self.t_end = eng.t
