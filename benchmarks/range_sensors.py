@@ -4,7 +4,8 @@
                                              rendered, 128-beam multibeam (rendered)
   python benchmarks/range_sensors.py flight   10 km across 1500 m tiles: continuity, swaps, RSS
   python benchmarks/range_sensors.py mission  24 h yo mission in 1000 m water, altimeter at 4 s
-  python benchmarks/range_sensors.py mission_plant   the same with the 6-DOF plant (with/without)
+  python benchmarks/range_sensors.py mission_plant   the same with the 6-DOF plant (with/without),
+                                             the open-loop yo scenario's vehicle
   --json prints one JSON object; --plot PATH (flight) saves the altitude plot.
 
 Each case runs in its own process when called from the command line, so peak RSS is the case's.
@@ -267,14 +268,15 @@ def case_mission(args):
 
 def case_mission_plant(args):
     """The same 24 h / 1000 m / altimeter-at-4 s mission with the real 6-DOF plant (verification
-    vehicle, open-loop yo 5-950 m, the default scenario's simulator settings), run with and
+    vehicle, open-loop yo 5-950 m, missions/yo_open_loop.yaml's simulator settings), run with and
     without the bathymetry + altimeter, so the sensor's share of the cost is visible."""
     from augdrake.diagrams.glider import add_glider
     from augdrake.diagrams.mission import add_yo_controller
-    from augdrake.scenario import load_scenario
+    from augdrake.scenario import MISSIONS_DIR, load_scenario
     from augdrake.simconfig import make_simulator, simulator_config_from_dict
 
-    sc = load_scenario(None)
+    # the open-loop yo scenario (the default one flies a Slocum mission)
+    sc = load_scenario(MISSIONS_DIR / "yo_open_loop.yaml")
     entry = sc.vehicles[0]
     yo = entry.mission.yo
     yo.dive_to_m, yo.climb_to_m = 950.0, 5.0
