@@ -297,7 +297,7 @@ def munk_cm(v: VehicleParams, rho: float) -> float:
     alpha at small alpha."""
     from .physics.glider import GliderConstants
     c = GliderConstants.from_params(v)
-    m = v.mass.hull_mass_kg + v.mass.battery_mass_kg + v.mass.neutral_ballast_mass_kg
+    m = v.mass.dry_mass_kg
     aw, au = (c.a_w, c.a_u) if c.added_explicit else (c.a_w * m, c.a_u * m)
     return 2.0 * (aw - au) / (rho * math.pi * v.hull.radius_m ** 2)
 
@@ -368,7 +368,7 @@ def _match_trim(s: Series, v: VehicleParams, target, steady, sim, battery_range,
     T1, T2, T3 = target
     mp = v.mass
     h = v.hull_hydrodynamics
-    W = (mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg) * v.gravity_m_s2
+    W = mp.dry_mass_kg * v.gravity_m_s2
     area = math.pi * v.hull.radius_m ** 2
     th = sim["theta"][steady]
     X = (0.5 * s.rho[steady] * area * sim["U"][steady] ** 2 * -sim["alpha"][steady]
@@ -643,7 +643,7 @@ def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
     X = sim["state"]
     u, vv, w, p = X[6], X[7], X[8], X[9]
     mp = v.mass
-    W = (mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg) * v.gravity_m_s2
+    W = mp.dry_mass_kg * v.gravity_m_s2
     stiff = mp.cg_below_cb_m * W * np.cos(X[4])
     beta = np.arctan2(vv, np.sqrt(u * u + w * w))
     qa = 0.5 * s.rho * math.pi * v.hull.radius_m ** 2 * (u * u + vv * vv + w * w)

@@ -153,8 +153,7 @@ class GliderConstants:
             fin_x=f.x_m, fin_z=f.z_m,
             surface_band=b if p.free_surface else 0.0,
             roll_sideslip=h.roll_sideslip_per_rad,
-            belly=b, **contact_constants(mp.hull_mass_kg + mp.battery_mass_kg
-                                         + mp.neutral_ballast_mass_kg),
+            belly=b, **contact_constants(mp.dry_mass_kg),
         )
 
 

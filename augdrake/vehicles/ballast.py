@@ -56,7 +56,7 @@ def reballast(p: VehicleParams, rho_n: float, depth_m: float = 0.0) -> VehiclePa
     p_n = rho_n * p.gravity_m_s2 * depth_m
     m_g = rho_n * fm.glider_volume_m3 * (1.0 - fm.compressibility_per_pa * p_n)
     mp = p.mass
-    m_dry = mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg
+    m_dry = mp.dry_mass_kg
     lead = m_dry * (rho_n / p.reference_density_kg_m3 - 1.0)
     if mp.hull_mass_kg + lead <= 0:
         raise InputError(f"cannot ballast {p.name} for {rho_n:g} kg/m3: it would need "
@@ -77,8 +77,7 @@ def net_buoyancy_kg(p: VehicleParams, rho: float, depth_m: float, ballast_m3: fl
         pa = rho * p.gravity_m_s2 * depth_m
         return rho * (fm.glider_volume_m3 * (1.0 - fm.compressibility_per_pa * pa)
                       - ballast_m3) - fm.glider_mass_kg
-    mp = p.mass
-    m_dry = mp.hull_mass_kg + mp.battery_mass_kg + mp.neutral_ballast_mass_kg
+    m_dry = p.mass.dry_mass_kg
     # glider.py: buoyancy m_dry g rho / rho_ref, weight (m_dry + rho V_b) g
     return m_dry * (rho / p.reference_density_kg_m3 - 1.0) - rho * ballast_m3
 

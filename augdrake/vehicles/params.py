@@ -30,6 +30,11 @@ class MassProperties:
     # Explicit [Ixx, Iyy, Izz]; None = prolate-spheroid formula of the spec (4/15, 8/15 form).
     inertia_kg_m2: Optional[tuple[float, float, float]] = None
 
+    @property
+    def dry_mass_kg(self) -> float:
+        """m_h + m_s + m_w0: the vehicle's mass with the pump at zero."""
+        return self.hull_mass_kg + self.battery_mass_kg + self.neutral_ballast_mass_kg
+
     def validate(self):
         if self.inertia_kg_m2 is not None and min(self.inertia_kg_m2) <= 0:
             raise InputError("inertias must be > 0", field="inertia_kg_m2")
