@@ -186,10 +186,3 @@ def glider_plant_anchored_into(m, c: GliderConstants, a: ActuatorConstants, x, c
     the anchor holds at ``t``."""
     glider_plant_into(m, c, a, x, commands, water, out)
     anchored_servo_rates_into(m, a, x, commands, anchor, t, out)
-
-
-def flight_plant_anchored_into(m, k: FlightConstants, a: ActuatorConstants, x, commands,
-                               water, anchor, t, out):
-    """``flight_plant_into`` with the anchored servo rates."""
-    flight_plant_into(m, k, a, x, commands, water, out)
-    anchored_servo_rates_into(m, a, x, commands, anchor, t, out)

@@ -95,17 +95,13 @@ def test_compiled_plant_with_actuators_equals_python_float(vehicle, name):
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
-@pytest.mark.parametrize("name", ["glider_plant_anchored_into", "flight_plant_anchored_into"])
-def test_compiled_anchored_plant_equals_python_float(vehicle, name):
-    """The anchored right-hand side (what the float plants run in simulation), compiled
+def test_compiled_anchored_plant_equals_python_float(vehicle):
+    """The anchored right-hand side (what the float 6-DOF plant runs in simulation), compiled
     against Python, over anchors that hold (on and off the ramp), none (NaN), later than the
     time, and for other commands."""
+    name = "glider_plant_anchored_into"
     p = load_vehicle(vehicle)
-    if name.startswith("glider"):
-        c = phys.GliderConstants.from_params(p)
-    else:
-        c = fmp.FlightConstants.from_params(p.flight_model, p.gravity_m_s2).replace(
-            surface_band=p.hull.radius_m, belly=p.hull.radius_m)
+    c = phys.GliderConstants.from_params(p)
     a = pp.ActuatorConstants.from_params(p)
     fast = compiled.compile_module(pp, [name], stripped=["check_euler"])[name]
     python = getattr(pp, name)
