@@ -830,9 +830,10 @@ def _fit_roll_moments(s, v, fin_s, fit_sel, g_obs, file, turn_factor, with_n_r, 
     if misfit >= tol:
         notes.append(f"6-DOF turn: roll-moment fit stopped at its guard of {iters} replays "
                      f"(best roll-slope misfit {misfit:.4f} rad/rad)")
-    for val, r, name in ((v.hull_hydrodynamics.roll_sideslip_per_rad, ranges[0],
-                          "sideslip roll C_l,beta"),
-                         (v.damping.K_p_n_m_s_rad, ranges[1], "roll damping K_p")):
-        if val in r and not (name.startswith("side") and val == 0.0 and misfit < tol):
-            notes.append(f"6-DOF turn: {name} at its bound ({val:.3g})")
+    cl_beta, k_p = v.hull_hydrodynamics.roll_sideslip_per_rad, v.damping.K_p_n_m_s_rad
+    # A sideslip roll of 0 that matches the slopes is "none needed", not a bound reached.
+    if cl_beta in ranges[0] and not (cl_beta == 0.0 and misfit < tol):
+        notes.append(f"6-DOF turn: sideslip roll C_l,beta at its bound ({cl_beta:.3g})")
+    if k_p in ranges[1]:
+        notes.append(f"6-DOF turn: roll damping K_p at its bound ({k_p:.3g})")
     return v, "; ".join(notes)
