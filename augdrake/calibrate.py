@@ -24,7 +24,7 @@ from scipy.optimize import least_squares
 
 from .errors import InputError
 from .flightseries import Series, cast_turn_rates, depth_window, find_casts, modelled_pitch, \
-    prepare, replay_dynamic, running_mean, steady_segments
+    prepare, replay_dynamic, roll_per_fin, running_mean, steady_segments
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
 from .vehicles.flight_params import FlightModelParams
@@ -628,13 +628,6 @@ ROLL_SIDESLIP_RANGE = (-10.0, 0.0)
 ROLL_MIN_CASTS = 5
 
 
-def _roll_gain(s: Series, roll, fin_s, sel):
-    """Slope of the 30 s mean roll on the 30 s mean fin angle over sel (rad/rad)."""
-    r = running_mean(roll, s.t, 30.0)
-    ok = sel & np.isfinite(r) & np.isfinite(fin_s)
-    return float(np.polyfit(fin_s[ok], r[ok], 1)[0])
-
-
 def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
     """d(roll-on-fin slope)/d(C_l,beta, K_p) on each of sels, quasi-statically from a replay:
     the roll a unit of each moment holds against the roll stiffness z_g W cos(theta) (the roll
@@ -647,8 +640,8 @@ def _roll_sensitivity(s: Series, v: VehicleParams, sim, fin_s, sels):
     stiff = mp.cg_below_cb_m * W * np.cos(X[4])
     beta = np.arctan2(vv, np.sqrt(u * u + w * w))
     qa = 0.5 * s.rho * math.pi * v.hull.radius_m ** 2 * (u * u + vv * vv + w * w)
-    return np.array([[_roll_gain(s, qa * beta / stiff, fin_s, sel),
-                      _roll_gain(s, p / stiff, fin_s, sel)] for sel in sels])
+    return np.array([[roll_per_fin(s.t, qa * beta / stiff, fin_s, sel),
+                      roll_per_fin(s.t, p / stiff, fin_s, sel)] for sel in sels])
 
 
 def _with_roll_moments(v: VehicleParams, cl_beta, k_p) -> VehicleParams:
@@ -719,7 +712,7 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
             "the roll damping (the dive/climb difference of the roll) not identifiable, "
             "base vehicle's value kept" if moving else
             "fin lift slope and roll moments not identifiable, base vehicle's values kept"))
-    g_obs = {k: _roll_gain(s, s.data.roll, fin_s, sels[k]) for k in moving}
+    g_obs = {k: roll_per_fin(s.t, s.data.roll, fin_s, sels[k]) for k in moving}
 
     def turn_factor(sim):
         rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
@@ -747,7 +740,7 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
             c = turn_factor(sim)
             k, cla = 1.0, v.fin.lift_slope_per_rad
             if "dive" in g_obs:
-                g_mod = _roll_gain(s, sim["roll"], fin_s, sels["dive"])
+                g_mod = roll_per_fin(s.t, sim["roll"], fin_s, sels["dive"])
                 if g_mod * g_obs["dive"] > 0:
                     k = g_obs["dive"] / g_mod
                     cla = _clip(cla * k, FIN_LIFT_SLOPE_RANGE)
@@ -810,7 +803,7 @@ def _fit_roll_moments(s, v, fin_s, fit_sel, g_obs, file, turn_factor, with_n_r, 
     for i in range(iters):
         sim = _turn_replay(s, v, file, "roll-moment fit")
         c = turn_factor(sim)
-        g = np.array([_roll_gain(s, sim["roll"], fin_s, sel) for sel in fit_sel])
+        g = np.array([roll_per_fin(s.t, sim["roll"], fin_s, sel) for sel in fit_sel])
         e = g_obs - g
         misfit = float(np.max(np.abs(e)))
         if best is None or misfit < best[0]:

@@ -57,6 +57,15 @@ def running_mean(x, t, window_s=60.0):
     return out
 
 
+def roll_per_fin(t, roll, fin_s, sel) -> float | None:
+    """Slope (rad/rad) of the 30 s mean roll on the 30 s mean fin angle ``fin_s`` over ``sel``
+    (the rudder's roll: calibrate's 6-DOF turn fit and validate's turn metrics); None with
+    fewer than three samples."""
+    r = running_mean(roll, t, 30.0)
+    ok = sel & np.isfinite(r) & np.isfinite(fin_s)
+    return float(np.polyfit(fin_s[ok], r[ok], 1)[0]) if ok.sum() > 2 else None
+
+
 def depth_window(s: Series, zmin=10.0, zmax=None, min_pitch_deg=10.0):
     """The steady-flight calibration window: zmin..zmax (default: 5 m above the deepest
     point) and |pitch| > min_pitch_deg (excludes inflections and the surface)."""

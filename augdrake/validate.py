@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .flightseries import Series, cast_turn_rates, depth_window, find_casts, prepare, \
-    replay_dynamic, replay_kinematic, running_mean, steady_segments
+    replay_dynamic, replay_kinematic, roll_per_fin, running_mean, steady_segments
 from .vehicles.params import VehicleParams
 
 
@@ -101,10 +101,10 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
             if "roll" in sim:
                 out[f"roll_model_{name}_deg"] = float(np.degrees(np.median(sim["roll"][sel])))
             if sel.sum() >= min_samples and np.nanstd(fin_s[sel]) > 0:
-                out[f"roll_per_fin_obs_{name}"] = _roll_per_fin(s, s.data.roll, fin_s, sel)
+                out[f"roll_per_fin_obs_{name}"] = roll_per_fin(s.t, s.data.roll, fin_s, sel)
                 if "roll" in sim:
-                    out[f"roll_per_fin_model_{name}"] = _roll_per_fin(s, sim["roll"], fin_s,
-                                                                      sel)
+                    out[f"roll_per_fin_model_{name}"] = roll_per_fin(s.t, sim["roll"],
+                                                                     fin_s, sel)
         if rates[d]:
             r = np.degrees(np.array(rates[d]))
             out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])
@@ -114,12 +114,6 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
         out["heading_rms_deg"] = math.degrees(_rms(np.concatenate(herr)))
     out["turn_casts"] = len(rates[1]) + len(rates[-1])
     return out
-
-
-def _roll_per_fin(s: Series, roll, fin_s, sel) -> float | None:
-    r = running_mean(roll, s.t, 30.0)
-    ok = sel & np.isfinite(r) & np.isfinite(fin_s)
-    return float(np.polyfit(fin_s[ok], r[ok], 1)[0]) if ok.sum() > 2 else None
 
 
 def per_cast(s: Series, sim: dict, casts, win) -> list:

@@ -11,7 +11,7 @@ import yaml
 from augdrake import calibrate as cal
 from augdrake import config
 from augdrake.flightseries import depth_window, find_casts, prepare, replay_dynamic, \
-    running_mean
+    roll_per_fin, running_mean
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.vehicles.params import DATA_DIR, load_vehicle
 
@@ -34,7 +34,7 @@ def test_roll_damping_and_sideslip_roll_are_recovered(test_data):
     win = depth_window(s, 10, 35)
     fin_s = running_mean(s.fin, s.t, 30.0)
     sels = [win & (s.theta < 0), win & (s.theta > 0)]
-    g_obs = np.array([cal._roll_gain(s, s.data.roll, fin_s, x) for x in sels])
+    g_obs = np.array([roll_per_fin(s.t, s.data.roll, fin_s, x) for x in sels])
     assert g_obs[0] < 0 < g_obs[1]          # as the real comet: out of the turn on dives
     start = cal._with_roll_moments(truth, 0.0, -5.0)
 
