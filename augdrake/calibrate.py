@@ -24,7 +24,7 @@ from scipy.optimize import least_squares
 
 from .errors import InputError
 from .flightseries import Series, cast_turn_rates, depth_window, find_casts, modelled_pitch, \
-    prepare, replay_dynamic, roll_per_fin, running_mean, steady_segments
+    prepare, replay_dynamic, roll_per_fin, running_mean, steady_segments, turn_on_fin, turn_rate
 from .io.flightdata import FlightData
 from .physics import flight_model as fm
 from .vehicles.flight_params import FlightModelParams
@@ -143,7 +143,7 @@ def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
     if not np.isfinite(hd).any():
         return TurnFit(None, None, None, None, "no heading column: turn law not fitted")
     psi = np.unwrap(hd)   # the reader fills gaps and undoes long-way interpolation
-    rate = running_mean(np.gradient(psi) / np.gradient(s.t), s.t, 30.0)
+    rate = turn_rate(s.t, psi)
     al, U, _, _ = steady_w(k, s)
     fin_s = running_mean(s.fin, s.t, 30.0)
     sel = mask & np.isfinite(rate) & np.isfinite(fin_s) & (U > 0.05)
@@ -590,6 +590,7 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "cg_below_cb_m": v.mass.cg_below_cb_m,
                        "battery_mass_kg": v.mass.battery_mass_kg,
                        "trim_offset_x_m": v.mass.trim_offset_x_m,
+                       "cg_lateral_m": v.mass.cg_lateral_m,
                        "yaw_damping_n_m_s_rad": v.damping.N_r_n_m_s_rad,
                        "roll_damping_n_m_s_rad": v.damping.K_p_n_m_s_rad,
                        "roll_sideslip_per_rad": v.hull_hydrodynamics.roll_sideslip_per_rad,
@@ -608,6 +609,15 @@ YAW_DAMPING_RANGE = (-200.0, -2.0)
 # chord), ~pi AR / 2 by slender-wing theory (1.6 at AR 1; 1.0 is AR 0.64); no section beats the
 # thin-airfoil 2 pi. The field vehicle has 3.0.
 FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
+
+# Lateral CG offset y_g range (m, + starboard): a list of up to ~20 deg at comet's z_cg
+# (7.7 mm). Its turn at zero fin, climbs less dives, over the turn per fin, is ~270 rad/m
+# (comet_dynamic before the list: y_g 0.5 mm lists it 3.7-4.0 deg and turns it +0.081 deg/s
+# on climbs, -0.057 on dives, against 0.018 (deg/s)/deg of fin): the secant's first slope.
+# Fitted to within LIST_TOL (0.05 deg of fin).
+CG_LATERAL_RANGE = (-3e-3, 3e-3)
+LIST_FIN_PER_M = 270.0
+LIST_TOL = math.radians(0.05)
 
 # Roll damping K_p range (N m s/rad): strip theory of a Slocum's wings (span ~1 m, 0.1 m^2,
 # lift slope 3.7 /rad) gives -1/2 rho U S b^2 a / 12 = -4.7 at 0.3 m/s (the field vehicle's
@@ -663,14 +673,18 @@ def _turn_replay(s: Series, v: VehicleParams, file: str, stage: str):
                          file=file) from None
 
 
-def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.03,
-                    roll_iters=6, roll_tol=0.003, min_casts=6):
+def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=8, tol=0.03,
+                    roll_iters=6, roll_tol=0.003):
     """The 6-DOF turn calibrated from heading and roll, in two stages.
 
-    1. The yaw damping N_r to the per-cast turn rates and the fin lift slope to the roll the
-       fin causes on dives. The steady turn rate is the fin's yaw moment over the yaw
-       damping, so with c the least-squares factor from modelled to measured rates
-       N_r <- N_r / c; the fin's side force, acting above the CB, rolls the glider against
+    1. The yaw damping N_r to the rudder's turn, the slope of the 30 s mean turn rate on the
+       30 s mean fin (flightseries.turn_per_fin) on dives and on climbs, and the fin lift
+       slope to the roll the fin causes on dives. The steady turn rate is the fin's yaw
+       moment over the yaw damping, so with c the least-squares factor from modelled to
+       measured slopes N_r <- N_r / c. (Fitted to the per-cast mean turn rates, set by the
+       casts' small mean fins and by the turn at zero fin, which the model has not, comet's
+       6-DOF vehicle turned 0.35-0.37 of the measured rate per fin: 0.15 against 0.39 deg/s
+       beyond 5 deg of fin.) The fin's side force, acting above the CB, rolls the glider against
        its roll stiffness, so with k the ratio of measured to modelled slopes of roll on fin
        on dives the lift slope is scaled by k. Repeated until |c - 1| and |k - 1| < tol.
        Only the ratio of fin lift to yaw damping sets the turn; without the roll a too-strong
@@ -696,12 +710,32 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
     if np.nanstd(fin_s[win]) < MIN_FIN_SPREAD_RAD:
         return v, ("6-DOF turn: fin nearly constant in the window: yaw damping, fin lift "
                    "slope and roll moments not identifiable, base vehicle's values kept")
-    psi_obs = np.unwrap(s.data.heading)
     casts = find_casts(s)
     sels = {"dive": win & (s.theta < 0), "climb": win & (s.theta > 0)}
     moving = [k for k, sel in sels.items()
               if sel.sum() >= 50 and np.nanstd(fin_s[sel]) >= MIN_FIN_SPREAD_RAD]
+    # The rudder's turn on each direction where the fin moves (its own intercept each: the
+    # turn at zero fin differs between dives and climbs), else on the whole window.
+    turn_sels = {k: sels[k] for k in moving} or {"window": win}
+
+    def turn_lines(psi):
+        rate = turn_rate(s.t, np.unwrap(psi))
+        return {k: turn_on_fin(rate, fin_s, sel) for k, sel in turn_sels.items()}
+
+    obs = turn_lines(s.data.heading)
+    t_obs = np.array([line[0] for line in obs.values()])
+    # The turn at zero fin, climbs less dives, is what a lateral CG offset sets (a rudder
+    # trim would turn both the same way). It is matched as the fin angle that turns as much
+    # (list_fin): the yaw damping scales both alike, so the list need not wait for it.
+    fit_list = len(moving) == 2
+
+    def list_fin(lines):
+        return (lines["climb"][1] - lines["dive"][1]) / (lines["climb"][0] + lines["dive"][0])
+    list_obs = list_fin(obs) if fit_list else None
     notes = []
+    if not fit_list:
+        notes.append("6-DOF turn: the fin moves on dives or on climbs only: the list "
+                     "(lateral CG offset) not identifiable, base vehicle's value kept")
     if not np.nanstd(s.data.roll[win]) > 1e-4:
         notes.append("6-DOF turn: no roll record: fin lift slope and roll moments not "
                      "identifiable, base vehicle's values kept")
@@ -714,14 +748,10 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
             "fin lift slope and roll moments not identifiable, base vehicle's values kept"))
     g_obs = {k: roll_per_fin(s.t, s.data.roll, fin_s, sels[k]) for k in moving}
 
-    def turn_factor(sim):
-        rates = [(ro, rm) for _, _, ro, rm in cast_turn_rates(
-            s, (psi_obs, np.unwrap(sim["psi"])), casts, win)]
-        if len(rates) < min_casts:
-            raise _NotIdentifiable(f"6-DOF turn: only {len(rates)} casts in the window: yaw "
-                                   "damping not identifiable, base vehicle's value kept")
-        ro, rm = np.array(rates).T
-        c = float(np.dot(rm, ro) / np.dot(rm, rm))
+    def turn_factor(sim, lines=None):
+        lines = lines or turn_lines(sim["psi"])
+        t_mod = np.array([line[0] for line in lines.values()])
+        c = float(np.dot(t_mod, t_obs) / np.dot(t_mod, t_mod))
         if c <= 0:
             raise _NotIdentifiable("6-DOF turn: modelled turns against the measured ones: "
                                    "yaw damping not identifiable, base vehicle's value kept")
@@ -733,11 +763,24 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
 
     base = v
     try:
-        # Stage 1: yaw damping and fin lift slope.
+        # Stage 1: yaw damping, fin lift slope and list.
         k = 1.0
+        e_list, prev = 0.0, None
         for _ in range(iters):
             sim = _turn_replay(s, v, file, "yaw-damping fit")
-            c = turn_factor(sim)
+            lines = turn_lines(sim["psi"])
+            c = turn_factor(sim, lines)
+            y_g = v.mass.cg_lateral_m
+            if fit_list:
+                # secant, from a first slope measured on comet
+                list_mod = list_fin(lines)
+                e_list = list_obs - list_mod
+                slope = LIST_FIN_PER_M
+                if prev is not None and y_g != prev[0]:
+                    secant = (list_mod - prev[1]) / (y_g - prev[0])
+                    slope = secant if secant > 0 else slope
+                prev = (y_g, list_mod)
+                y_g = _clip(y_g + e_list / slope, CG_LATERAL_RANGE)
             k, cla = 1.0, v.fin.lift_slope_per_rad
             if "dive" in g_obs:
                 g_mod = roll_per_fin(s.t, sim["roll"], fin_s, sels["dive"])
@@ -750,10 +793,16 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
                                  "kept")
                     g_obs.pop("dive")
             v = dataclasses.replace(with_n_r(v, c),
-                                    fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla))
+                                    fin=dataclasses.replace(v.fin, lift_slope_per_rad=cla),
+                                    mass=dataclasses.replace(v.mass, cg_lateral_m=y_g))
             if ((abs(c - 1.0) < tol or v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE)
-                    and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)):
+                    and (abs(k - 1.0) < tol or cla in FIN_LIFT_SLOPE_RANGE)
+                    and (abs(e_list) < LIST_TOL or y_g in CG_LATERAL_RANGE)):
                 break
+        else:
+            notes.append(f"6-DOF turn: yaw damping, fin and list fit stopped at its guard of "
+                         f"{iters} replays (turn factor {c:.3f}, roll factor {k:.3f}, list "
+                         f"off by {math.degrees(e_list):.3f} deg of fin)")
         # Stage 2: the roll moments, where both slopes are measured (one slope cannot split
         # a fixed-sign moment from a dive/climb-reversing one).
         per_dir = [sum(1 for d, *_ in cast_turn_rates(s, (), casts, win) if d == sign)
@@ -782,6 +831,9 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=6, tol=0.
         notes.append(f"6-DOF turn: fin lift slope at its bound ({cla:.3g} /rad, "
                      f"FIN_LIFT_SLOPE_RANGE): the roll on dives asks for "
                      f"{'less' if k < 1 else 'more'}{carried}")
+    if v.mass.cg_lateral_m in CG_LATERAL_RANGE:
+        notes.append(f"6-DOF turn: lateral CG offset at its bound ({v.mass.cg_lateral_m:.3g} m, "
+                     "CG_LATERAL_RANGE)")
     if v.damping.N_r_n_m_s_rad in YAW_DAMPING_RANGE:
         notes.append(f"6-DOF turn: yaw damping at its bound ({v.damping.N_r_n_m_s_rad:.3g} "
                      "N m s/rad, YAW_DAMPING_RANGE)")

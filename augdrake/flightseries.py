@@ -66,6 +66,26 @@ def roll_per_fin(t, roll, fin_s, sel) -> float | None:
     return float(np.polyfit(fin_s[ok], r[ok], 1)[0]) if ok.sum() > 2 else None
 
 
+def turn_rate(t, psi):
+    """The 30 s mean turn rate (rad/s, + to starboard) of an unwrapped heading: what a 30 s
+    mean fin angle turns the glider by (the rudder's yaw against the yaw damping settles in
+    seconds)."""
+    return running_mean(np.gradient(psi) / np.gradient(t), t, 30.0)
+
+
+def turn_on_fin(rate, fin_s, sel) -> tuple[float, float] | None:
+    """The line of the 30 s mean turn rate ``rate`` (:func:`turn_rate`, rad/s) on the 30 s
+    mean fin ``fin_s`` (rad) over ``sel``: (slope (rad/s)/rad, intercept rad/s). The slope is
+    the rudder's turn, what a waypoint turn at full fin asks of the model; the intercept the
+    turn at zero fin (a list turns a diving and a climbing glider opposite ways, a rudder
+    trim the same way). None with fewer than three samples."""
+    ok = sel & np.isfinite(rate) & np.isfinite(fin_s)
+    if ok.sum() <= 2:
+        return None
+    slope, icpt = np.polyfit(fin_s[ok], rate[ok], 1)
+    return float(slope), float(icpt)
+
+
 def depth_window(s: Series, zmin=10.0, zmax=None, min_pitch_deg=10.0):
     """The steady-flight calibration window: zmin..zmax (default: 5 m above the deepest
     point) and |pitch| > min_pitch_deg (excludes inflections and the surface)."""

@@ -15,7 +15,8 @@ import math
 import numpy as np
 
 from .flightseries import Series, cast_turn_rates, depth_window, find_casts, prepare, \
-    replay_dynamic, replay_kinematic, roll_per_fin, running_mean, steady_segments
+    replay_dynamic, replay_kinematic, roll_per_fin, running_mean, steady_segments, \
+    turn_on_fin, turn_rate
 from .vehicles.params import VehicleParams
 
 
@@ -78,7 +79,9 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
             "turn_rate_model_climb_deg_s", "heading_rms_deg", "turn_casts", "roll_obs_dive_deg",
             "roll_model_dive_deg", "roll_obs_climb_deg", "roll_model_climb_deg",
             "roll_per_fin_obs_dive", "roll_per_fin_model_dive", "roll_per_fin_obs_climb",
-            "roll_per_fin_model_climb")
+            "roll_per_fin_model_climb") + tuple(
+                k for d in ("dive", "climb") for w in ("obs", "model")
+                for k in (f"turn_per_fin_{w}_{d}", f"turn_zero_fin_{w}_{d}_deg_s"))
     out = dict.fromkeys(keys)
     if "psi" not in sim or not np.isfinite(hd).any():
         return out
@@ -91,6 +94,7 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
         rates[direction].append((r_obs, r_mod))
         herr.append((psi_mod[sel] - psi_mod[sel[0]]) - (psi_obs[sel] - psi_obs[sel[0]]))
     fin_s = running_mean(s.fin, s.t, 30.0)
+    rate_obs, rate_mod = turn_rate(s.t, psi_obs), turn_rate(s.t, psi_mod)
     for d, name in ((1, "dive"), (-1, "climb")):
         # Roll: the fin's roll is what turns the lift (the kinematic model has none). Its
         # slope on the fin (30 s means, rad/rad) is the rudder's roll, which the real gliders
@@ -105,6 +109,14 @@ def turn_metrics(s: Series, sim: dict, casts, win, min_samples=30) -> dict:
                 if "roll" in sim:
                     out[f"roll_per_fin_model_{name}"] = roll_per_fin(s.t, sim["roll"],
                                                                      fin_s, sel)
+                # The rudder's turn ((deg/s) per deg of fin): a waypoint turn at full fin is
+                # set by it, not by the casts' mean rates (their fins are small); and the
+                # turn at zero fin, which the heading autopilot's mean fin holds off
+                for who, rate in (("obs", rate_obs), ("model", rate_mod)):
+                    line = turn_on_fin(rate, fin_s, sel)
+                    if line is not None:
+                        out[f"turn_per_fin_{who}_{name}"] = line[0]
+                        out[f"turn_zero_fin_{who}_{name}_deg_s"] = math.degrees(line[1])
         if rates[d]:
             r = np.degrees(np.array(rates[d]))
             out[f"turn_rate_err_{name}_deg_s"] = _rms(r[:, 1] - r[:, 0])

@@ -13,7 +13,9 @@ KEYS = ("w_rms_cm_s", "w_rms60_cm_s", "speed_rms_cm_s", "speed_bias_cm_s", "pitc
         "turn_rate_model_dive_deg_s", "turn_rate_obs_climb_deg_s", "turn_rate_model_climb_deg_s",
         "heading_rms_deg", "roll_obs_dive_deg", "roll_model_dive_deg", "roll_obs_climb_deg",
         "roll_model_climb_deg", "roll_per_fin_obs_dive", "roll_per_fin_model_dive",
-        "roll_per_fin_obs_climb", "roll_per_fin_model_climb")
+        "roll_per_fin_obs_climb", "roll_per_fin_model_climb") + tuple(
+            k for d in ("dive", "climb") for w in ("obs", "model")
+            for k in (f"turn_per_fin_{w}_{d}", f"turn_zero_fin_{w}_{d}_deg_s"))
 
 
 def register(subparsers):

@@ -4,9 +4,11 @@ M nu' + C_RB(nu) nu + C_A(nu_r) nu_r + D nu_r + g(eta) = tau_H + tau_fin + tau_t
 M = M_RB + M_A, nu_r = nu - nu_c. Written with scalar arithmetic only (no numpy matrices), so
 the same code runs on float (fast), AutoDiffXd (linearization) and symbolic Expression.
 
-Because the centre of gravity has no lateral offset (y_g = 0), the 6x6 mass matrix splits
-exactly into a longitudinal block (u, w, q) and a lateral block (v, p, r); each is solved as a
-3x3 system by Cramer's rule, which is both generic and cheap.
+The centre of gravity's lateral offset y_g (a trim error of tenths of a millimetre, which
+lists the glider by y_g / z_g) enters the restoring moments only: its inertial coupling
+(m y_g ~ 0.03 kg m, beside m z_g ~ 0.5) is neglected, so the 6x6 mass matrix splits exactly
+into a longitudinal block (u, w, q) and a lateral block (v, p, r); each is solved as a 3x3
+system by Cramer's rule, which is both generic and cheap.
 """
 
 from __future__ import annotations
@@ -110,6 +112,8 @@ class GliderConstants:
     contact_mu: float = 0.0
     # Roll moment of the hull and wings in sideslip (m/rad, times 1/2 rho A_h U^2 beta; 0 = none).
     roll_sideslip: float = 0.0
+    # Lateral CG offset (m, + starboard), in the restoring moments only (module docstring).
+    y_g: float = 0.0
 
     @staticmethod
     def from_params(p: VehicleParams) -> "GliderConstants":
@@ -152,7 +156,7 @@ class GliderConstants:
             fin_half_area=0.5 * f.area_m2, fin_cla=f.lift_slope_per_rad, fin_cd0=f.cd0,
             fin_x=f.x_m, fin_z=f.z_m,
             surface_band=b if p.free_surface else 0.0,
-            roll_sideslip=h.roll_sideslip_per_rad,
+            roll_sideslip=h.roll_sideslip_per_rad, y_g=mp.cg_lateral_m,
             belly=b, **contact_constants(mp.dry_mass_kg),
         )
 
@@ -293,7 +297,7 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     W = mass * c.grav
     B = (c.m_h + c.m_s + c.m_w0) * (rho / c.rho_ref) * c.grav * submerged_fraction(m, c.surface_band, x[2])
 
-    # --- Rigid-body mass matrix blocks (y_g = 0) -------------------------------------------
+    # --- Rigid-body mass matrix blocks (y_g neglected) ----------------------------------------
     if c.inertia_explicit:
         ixx, iyy, izz = c.i_xx, c.i_yy, c.i_zz
     else:
@@ -357,12 +361,15 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     fc = (A_uu * dcu + A_uw * dcw, A_vv * dcv, A_uw * dcu + A_ww * dcw,
           A_vp * dcv, A_uq * dcu + A_wq * dcw, A_vr * dcv)
 
-    # --- Hydrostatics tau_R = -g(eta), CB at the origin ----------------------------------------
+    # --- Hydrostatics tau_R = -g(eta), CB at the origin (Fossen's g(eta)) -------------------
     WB = W - B
     zW = zg * W
     xW = xg * W
-    g_eta = (WB * st, -WB * ct * sf, -WB * ct * cf, zW * ct * sf, zW * st + xW * ct * cf,
-             -xW * ct * sf)
+    yW = c.y_g * W
+    # y_g lists the glider and, pitched, yaws it: y_g W sin(theta) turns a diving and a
+    # climbing glider opposite ways, as its list does through the tilted lift.
+    g_eta = (WB * st, -WB * ct * sf, -WB * ct * cf, zW * ct * sf - yW * ct * cf,
+             zW * st + xW * ct * cf, -xW * ct * sf - yW * st)
 
     # --- Hull lift / drag / moment ------------------------------------------------------------
     U2 = ur * ur + vr * vr + wr * wr

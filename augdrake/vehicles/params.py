@@ -27,6 +27,8 @@ class MassProperties:
     cg_below_cb_m: float = field(metadata=check(gt=0, doc="z_cg > 0 gives static pitch/roll stability"))
     neutral_ballast_mass_kg: float = field(default=0.0, metadata=check(min=0))
     trim_offset_x_m: float = field(default=0.0, metadata=check(doc="delta_x_v, stationary trim error"))
+    cg_lateral_m: float = field(default=0.0, metadata=check(
+        doc="y_g, + to starboard: a static roll of about y_g / z_cg rad (6-DOF)"))
     # Explicit [Ixx, Iyy, Izz]; None = prolate-spheroid formula of the spec (4/15, 8/15 form).
     inertia_kg_m2: Optional[tuple[float, float, float]] = None
 

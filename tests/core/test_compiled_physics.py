@@ -225,3 +225,11 @@ def test_compiled_sideslip_roll_equals_python_float():
     c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
                             roll_sideslip=-3.3)
     assert _worst_relative_difference(phys, "glider_derivatives", c, 9) <= 1e-10
+
+
+def test_compiled_lateral_cg_equals_python_float():
+    """The lateral CG offset's restoring moments (zero but on comet_dynamic) on both paths."""
+    import dataclasses
+    c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
+                            y_g=4e-4)
+    assert _worst_relative_difference(phys, "glider_derivatives", c, 9) <= 1e-10

@@ -59,15 +59,20 @@ def test_shipped_comet_vehicles_validate(test_data, name):
     m, _, _ = validate(_comet(test_data), v, v.model, zmin=10, zmax=35, rho0=1004.0)
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
     assert m["pitch_rms_deg"] <= 1.5
-    # Turning: comet_dynamic's yaw damping is fitted to the heading (N_r -34.5 N m s/rad with
-    # the fin lift slope 1.0; the base -12 turned 0.45 deg/s against 0.07 measured): 0.036 /
-    # 0.018 deg/s on dives / climbs, heading RMS 10.6 deg; comet (kinematic law): 0.068 /
-    # 0.114, 8.7 deg.
+    # Turning: comet_dynamic's yaw damping is fitted to the rudder's turn (N_r -15.1 N m s/rad
+    # with the fin lift slope 1.0) and its list (y_g 0.18 mm) to the turn at zero fin: 0.061 /
+    # 0.035 deg/s on dives / climbs, heading RMS 5.8 deg (10.6 with N_r fitted to the casts'
+    # mean turn rates); comet (kinematic law): 0.068 / 0.114, 8.7 deg.
     assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
-    assert m["heading_rms_deg"] <= 15.0
+    assert m["heading_rms_deg"] <= (7.0 if v.model == "dynamic" else 10.0)
     if v.model == "dynamic":
-        # The roll per fin, measured -0.0124 / +0.0349 rad/rad on dives / climbs; the refitted
-        # file (K_p -12.3, C_l,beta -0.736) -0.0126 / +0.0327 (the file before it: -0.036 /
+        # the rudder's turn in the window: measured 0.044 / 0.079 (deg/s)/deg, the file
+        # 0.056 / 0.070 (0.020 / 0.025 with N_r fitted to the casts' mean turn rates)
+        for d in ("dive", "climb"):
+            assert m[f"turn_per_fin_model_{d}"] == pytest.approx(m[f"turn_per_fin_obs_{d}"],
+                                                                  rel=0.3)
+        # The roll per fin, measured -0.0124 / +0.0349 rad/rad on dives / climbs; the file
+        # (K_p -4.5, C_l,beta -0.376) -0.0131 / +0.0344 (before the roll moments: -0.036 /
         # -0.025, the fin's roll alone).
         assert m["roll_per_fin_model_dive"] < 0 < m["roll_per_fin_model_climb"]
         for d in ("dive", "climb"):
@@ -149,7 +154,7 @@ def out_of_sample(request):
 
 def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     """Issue 22: the 6-DOF mode's out-of-sample w RMS60 and pitch RMS no worse than the
-    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.295 cm/s and 0.394 deg,
+    kinematic mode's, pitch <= 1.5 deg; measured (second half): 6-DOF 0.289 cm/s and 0.392 deg,
     kinematic 0.313 cm/s and 0.526 deg. The fit converges by its stopping tests within the
     bounds, C_M negative (lift moment aft of the CB) but inside its physical range."""
     kf, df, mk, md = out_of_sample("comet-2016-174")
@@ -161,22 +166,38 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)
     assert md["w_rms60_all_gt3m_cm_s"] < mk["w_rms60_all_gt3m_cm_s"]   # the inflections
     assert md["speed_rms_cm_s"] <= 4.0 and mk["speed_rms_cm_s"] <= 4.0
-    assert df.fitted["yaw_damping_n_m_s_rad"] < -12.0          # the heading fit acted
     # The fin's roll on dives is a third of the base vehicle's: the lift slope goes to its
-    # lower bound (FIN_LIFT_SLOPE_RANGE) and the yaw damping from -67 to -29 N m s/rad.
+    # lower bound (FIN_LIFT_SLOPE_RANGE), and the yaw damping to -15.5 N m s/rad for the
+    # rudder's turn (base -12).
     assert df.fitted["fin_lift_slope_per_rad"] == pytest.approx(FIN_LIFT_SLOPE_RANGE[0])
-    # Turning out of sample: 0.044 / 0.016 deg/s on dives / climbs, heading RMS 11.1 deg
+    assert -25.0 < df.fitted["yaw_damping_n_m_s_rad"] < -12.0
+    # The rudder's turn, (deg/s) per deg of fin on the second half: measured 0.041 / 0.086
+    # on dives / climbs, modelled 0.058 / 0.068 (0.021 / 0.024 when N_r was fitted to the
+    # casts' mean turn rates: a waypoint turn took the model 2.5-3x as long).
+    for d in ("dive", "climb"):
+        assert md[f"turn_per_fin_model_{d}"] == pytest.approx(md[f"turn_per_fin_obs_{d}"],
+                                                              rel=0.45)
+    # The list: comet turns at zero fin -0.094 deg/s on dives and +0.156 on climbs; a lateral
+    # CG offset of 0.16 mm (fitted on the first half) turns the model -0.120 / +0.084 and
+    # lists it 1.1 deg (comet's roll sensor reads 3.7: the rest is the sensor's offset).
+    assert 5e-5 < df.fitted["cg_lateral_m"] < 1e-3
+    for who in ("obs", "model"):
+        assert md[f"turn_zero_fin_{who}_dive_deg_s"] < -0.05
+        assert md[f"turn_zero_fin_{who}_climb_deg_s"] > 0.05
+    # Turning out of sample: 0.069 / 0.045 deg/s on dives / climbs, heading RMS 5.2 deg
+    # against the kinematic law's 9.9 (11.1 without the list and the rudder's turn).
     assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
-    assert md["heading_rms_deg"] <= 15.0
+    assert md["heading_rms_deg"] <= min(7.0, mk["heading_rms_deg"])
     # The roll: the glider rolls out of a rudder turn on dives and into it on climbs
     # (measured on the second half -0.0154 / +0.0378 rad per rad of fin). The fin alone
     # rolls the model out of it on both (-0.0194 / +0.0007 before the roll moments); with
-    # the roll damping (K_p -8.7 N m s/rad) and the sideslip roll (C_l,beta -0.67 m/rad)
-    # fitted on the first half: -0.0104 / +0.0308.
+    # the roll damping (K_p -4.0 N m s/rad, strip theory -4.7) and the sideslip roll
+    # (C_l,beta -0.39 m/rad) fitted on the first half: -0.0096 / +0.0309.
     assert md["roll_per_fin_obs_dive"] < 0 < md["roll_per_fin_obs_climb"]
     assert md["roll_per_fin_model_dive"] < 0 < md["roll_per_fin_model_climb"]
     assert md["roll_per_fin_model_climb"] >= 0.5 * md["roll_per_fin_obs_climb"]
-    assert ROLL_DAMPING_RANGE[0] < df.fitted["roll_damping_n_m_s_rad"] < -5.0
+    assert ROLL_DAMPING_RANGE[0] < df.fitted["roll_damping_n_m_s_rad"] < ROLL_DAMPING_RANGE[1]
+    assert df.fitted["roll_damping_n_m_s_rad"] != -5.0            # the base vehicle's
     assert ROLL_SIDESLIP_RANGE[0] < df.fitted["roll_sideslip_per_rad"] < 0.0
 
 
@@ -196,7 +217,11 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     assert df.fitted["roll_sideslip_per_rad"] == 0.0
     assert md["pitch_rms_deg"] <= 1.5
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
-    assert md["heading_rms_deg"] <= 30.0 and md["turn_rate_err_climb_deg_s"] <= 0.25
+    # heading RMS 6-DOF / kinematic: amadeus 20.3 / 24.7 deg, sebastian 10.2 / 13.8 (21.5
+    # before the rudder's turn and the list: its zero-fin turns, +0.19 / -0.23 deg/s, are a
+    # list's; amadeus' -0.11 / -0.11 are a rudder trim's, which the model does not have)
+    assert md["heading_rms_deg"] <= min(30.0, mk["heading_rms_deg"])
+    assert md["turn_rate_err_climb_deg_s"] <= 0.25
     lo, hi = (f * 7.8 for f in (0.5, 1.2))
     assert lo <= df.fitted["battery_mass_kg"] <= hi
     assert FIN_LIFT_SLOPE_RANGE[0] <= df.fitted["fin_lift_slope_per_rad"] <= \
