@@ -131,14 +131,16 @@ class TurnFit:
     fin0: float | None
     r: float | None            # correlation of modelled and measured turn rate
     note: str = ""
+    gain_list: float | None = None   # K_l (the list's turn, dive/climb opposite)
 
 
 def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
-    """psi' = (K + K_a alpha) U (fin - fin0) (flight_model.turn_rate) by linear regression
-    of the 30 s smoothed heading rate: first K and fin0 on [U fin, U], then K and K_a on
-    [U e, U alpha e], e = fin - fin0. Parameters the data do not excite are left out (None)
-    with a note: all of them when the fin hardly moves, K_a when the fin moves on dives or
-    on climbs only (alpha then only takes one sign)."""
+    """psi' = (K + K_a alpha) U (fin - fin0) + K_l alpha U (flight_model.turn_rate) by linear
+    regression of the 30 s smoothed heading rate: K and fin0 on [U fin, U], or, where the fin
+    moves on dives and on climbs, all of K, K_a, fin0 and K_l on [U fin, U alpha fin, U,
+    U alpha]. Parameters the data do not excite are left out (None) with a note: all of them
+    when the fin hardly moves, K_a and K_l when the fin moves on dives or on climbs only
+    (alpha then only takes one sign)."""
     hd = s.data.heading
     if not np.isfinite(hd).any():
         return TurnFit(None, None, None, None, "no heading column: turn law not fitted")
@@ -164,17 +166,23 @@ def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
     note = ""
     if min(np.std(fin_s[dive]) if dive.any() else 0.0,
            np.std(fin_s[climb]) if climb.any() else 0.0) < MIN_FIN_SPREAD_RAD:
-        Ka = None
+        Ka = Kl = None
         pred = K * e
         note = ("fin moves on dives or on climbs only: the dive/climb turn asymmetry (K_a) "
-                "is not identifiable, base vehicle's value kept")
+                "and the list's turn (K_l) are not identifiable, base vehicle's values kept")
     else:
-        B = np.column_stack([e, al[sel] * e])
-        (K, Ka), *_ = np.linalg.lstsq(B, rate[sel], rcond=None)
-        pred = B @ np.array([K, Ka])
-        Ka = float(Ka)
+        # All four at once, linear in (K, K_a, -K fin0, K_l - K_a fin0): fin0 from the first
+        # regression alone would take in the list's turn wherever dives and climbs fly at
+        # different speeds (alpha U then has a mean).
+        u, a = U[sel], al[sel]
+        B = np.column_stack([u * fin_s[sel], a * u * fin_s[sel], u, a * u])
+        coef, *_ = np.linalg.lstsq(B, rate[sel], rcond=None)
+        pred = B @ coef
+        K, Ka = float(coef[0]), float(coef[1])
+        fin0 = float(np.clip(-coef[2] / K, -0.5, 0.5)) if K != 0 else 0.0
+        Kl = float(coef[3] + Ka * fin0)
     r = float(np.corrcoef(pred, rate[sel])[0, 1])
-    return TurnFit(float(K), Ka, fin0, r, note)
+    return TurnFit(float(K), Ka, fin0, r, note, Kl)
 
 
 @dataclass
@@ -243,7 +251,8 @@ def calibrate_kinematic(data: FlightData, fp: FlightModelParams, *, fit=("cd0", 
         fitted = dataclasses.replace(fitted, turn_gain_per_m=turn.gain,
                                      fin_neutral_rad=turn.fin0)
     if turn.gain_alpha is not None:
-        fitted = dataclasses.replace(fitted, turn_gain_alpha_per_m_rad=turn.gain_alpha)
+        fitted = dataclasses.replace(fitted, turn_gain_alpha_per_m_rad=turn.gain_alpha,
+                                     turn_list_per_m_rad=turn.gain_list)
     return KinematicFit(fitted, info, trim_rms, ntrim, note, lag_rms, turn, list(data.notes),
                         fit_warnings(fitted, info, s.w_obs[win]))
 

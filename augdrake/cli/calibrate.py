@@ -96,7 +96,7 @@ def run(args) -> int:
              f"(n={kf.trim_n}); lag tau={p.pitch_time_constant_s:.1f} s "
              f"(rms {kf.lag_rms_deg:.2f} deg)",
              f"turn: K={p.turn_gain_per_m:.3f}/m K_a={p.turn_gain_alpha_per_m_rad:.3f}/m/rad "
-             f"fin0={p.fin_neutral_rad:.4f} rad"
+             f"K_l={p.turn_list_per_m_rad:.4f}/m/rad fin0={p.fin_neutral_rad:.4f} rad"
              + (f" r={kf.turn.r:.2f}" if kf.turn.r is not None else "")]
     for note in (kf.trim_note, kf.turn.note):
         if note:

@@ -83,6 +83,8 @@ class FlightConstants:
     belly: float = 0.0
     # Roll-induced share of the turn (rad/s per (m/s rad rad)); see turn_rate.
     k_turn_alpha: float = 0.0
+    # The list's turn (rad/s per (m/s rad)); see turn_rate.
+    k_turn_list: float = 0.0
 
     @staticmethod
     def from_params(p: FlightModelParams, gravity: float = GRAVITY) -> "FlightConstants":
@@ -94,7 +96,7 @@ class FlightConstants:
             tau_pitch=p.pitch_time_constant_s, k_turn=p.turn_gain_per_m,
             fin0=p.fin_neutral_rad, tau_turn=p.turn_time_constant_s,
             tau_v=p.velocity_time_constant_s, grav=gravity,
-            k_turn_alpha=p.turn_gain_alpha_per_m_rad)
+            k_turn_alpha=p.turn_gain_alpha_per_m_rad, k_turn_list=p.turn_list_per_m_rad)
 
     def replace(self, **kw) -> "FlightConstants":
         d = dict(self.__dict__)
@@ -159,8 +161,11 @@ def turn_rate(m, k: FlightConstants, fin_rad, speed, alpha=0.0):
     lift L ~ U^2 alpha has a horizontal share L sin(phi) that turns the path at
     L sin(phi) / (m U) ~ U alpha (fin - fin0). alpha flips sign between dive and climb, so
     this share adds to the rudder's turn on one and subtracts on the other: the dive/climb
-    asymmetry of a spiral (issue 22: 0.96 deg/s on dives, 0.26 on climbs at one fin angle)."""
-    return (k.k_turn + k.k_turn_alpha * alpha) * speed * (fin_rad - k.fin0)
+    asymmetry of a spiral (issue 22: 0.96 deg/s on dives, 0.26 on climbs at one fin angle).
+    A list phi_0 tilts the lift the same way at any fin: + K_l alpha U (comet-2016-174 turns
+    -0.04 deg/s on dives and +0.07 on climbs at zero fin)."""
+    return ((k.k_turn + k.k_turn_alpha * alpha) * speed * (fin_rad - k.fin0)
+            + k.k_turn_list * alpha * speed)
 
 
 def flight_derivatives(m, k: FlightConstants, x, battery_m, ballast_m3, fin_rad, thrust_n,

@@ -48,6 +48,10 @@ class FlightModelParams:
     turn_gain_alpha_per_m_rad: float = field(default=0.0, metadata=check(
         doc="K_a, rad/s per (m/s * rad * rad of angle of attack)"))
     fin_neutral_rad: float = field(default=0.0, metadata=check(min=-0.5, max=0.5))
+    # A list (lateral CG offset) tilts the lift at any fin: psi' += K_l alpha U, opposite on
+    # dives and climbs (the 6-DOF model's mass.cg_lateral_m).
+    turn_list_per_m_rad: float = field(default=0.0, metadata=check(
+        doc="K_l, rad/s per (m/s * rad of angle of attack)"))
     turn_time_constant_s: float = field(default=5.0, metadata=check(gt=0))
     # The imposed velocities and body rates relax toward the steady-glide values with this
     # time constant; it keeps the state output free of input feedthrough (seconds, small).

@@ -52,7 +52,12 @@ def test_system_matches_replay_on_measured_actuators(test_data):
         setattr(sub, f, getattr(sub, f)[:n])
     rep = replay_kinematic(sub, v)
     deep = sub.z > 3.0
-    assert np.degrees(np.max(np.abs(th - rep["theta"])[deep])) < 0.2
+    # The replay integrates the pitch alone; the system's Euler kinematics couple the turn
+    # rate into it through the small roll the turn leaves (phi ~ tau_v r tan(theta)). Largest
+    # where the turn rate jumps with alpha (K_a, K_l) at an inflection: 0.25 deg at the 39 m
+    # bottom of t = 2205 s with comet's fitted law (0.12 before its list term), RMS 0.035.
+    dth = np.degrees(np.abs(th - rep["theta"])[deep])
+    assert np.max(dth) < 0.3 and np.sqrt(np.mean(dth ** 2)) < 0.05
     # The system takes the pressure from its own depth, the replay the measured one.
     dw = running_mean(wu - rep["w_up"], t, 60.0)[deep]
     assert 100 * np.sqrt(np.mean(dw ** 2)) < 0.15

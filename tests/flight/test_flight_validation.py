@@ -45,11 +45,15 @@ def test_comet_kinematic_mode_targets(test_data):
     assert m["pitch_rms_deg"] <= 2.0
     assert len(m["casts"]) >= 30
     # Turning (the heading autopilot holds course: per-cast turn rates of ~0.1 deg/s). The
-    # fitted law: 0.068 / 0.114 deg/s RMS error on dives / climbs, 8.7 deg heading RMS.
+    # fitted law: 0.055 / 0.045 deg/s RMS error on dives / climbs, 5.9 deg heading RMS
+    # (0.068 / 0.114 and 8.7 deg without the list term K_l: comet turns opposite ways on
+    # dives and climbs at zero fin, -0.06 / +0.12 deg/s, and the law now does too).
     assert kf.turn.gain_alpha is not None and kf.turn.r > 0.6
+    assert kf.turn.gain_list > 0
+    assert m["turn_zero_fin_model_dive_deg_s"] < 0 < m["turn_zero_fin_model_climb_deg_s"]
     assert m["turn_casts"] >= 30
-    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
-    assert m["heading_rms_deg"] <= 10.0
+    assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.10
+    assert m["heading_rms_deg"] <= 7.0
 
 
 @pytest.mark.parametrize("name", ["comet", "comet_dynamic"])
@@ -62,9 +66,10 @@ def test_shipped_comet_vehicles_validate(test_data, name):
     # Turning: comet_dynamic's yaw damping is fitted to the rudder's turn (N_r -15.1 N m s/rad
     # with the fin lift slope 1.0) and its list (y_g 0.18 mm) to the turn at zero fin: 0.061 /
     # 0.035 deg/s on dives / climbs, heading RMS 5.8 deg (10.6 with N_r fitted to the casts'
-    # mean turn rates); comet (kinematic law): 0.068 / 0.114, 8.7 deg.
+    # mean turn rates); comet (kinematic law): 0.055 / 0.045, 5.9 deg (0.068 / 0.114 and 8.7
+    # before its list term K_l).
     assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
-    assert m["heading_rms_deg"] <= (7.0 if v.model == "dynamic" else 10.0)
+    assert m["heading_rms_deg"] <= 7.0
     if v.model == "dynamic":
         # the rudder's turn in the window: measured 0.044 / 0.079 (deg/s)/deg, the file
         # 0.056 / 0.070 (0.020 / 0.025 with N_r fitted to the casts' mean turn rates)
@@ -185,7 +190,7 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
         assert md[f"turn_zero_fin_{who}_dive_deg_s"] < -0.05
         assert md[f"turn_zero_fin_{who}_climb_deg_s"] > 0.05
     # Turning out of sample: 0.069 / 0.045 deg/s on dives / climbs, heading RMS 5.2 deg
-    # against the kinematic law's 9.9 (11.1 without the list and the rudder's turn).
+    # against the kinematic law's 6.6 (11.1 and 9.9 without the lists and the rudder's turn).
     assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
     assert md["heading_rms_deg"] <= min(7.0, mk["heading_rms_deg"])
     # The roll: the glider rolls out of a rudder turn on dives and into it on climbs

@@ -1,5 +1,6 @@
-"""The kinematic turn law psi' = (K + K_a alpha) U (fin - fin0): dive/climb asymmetry, its
-fit from heading data, and the refusal to fit it where the fin does not move."""
+"""The kinematic turn law psi' = (K + K_a alpha) U (fin - fin0) + K_l alpha U: dive/climb
+asymmetry, the list's turn, their fit from heading data, and the refusal to fit them where the
+fin does not move."""
 
 import dataclasses
 import math
@@ -20,14 +21,14 @@ FP = FlightModelParams(glider_mass_kg=70.1, glider_volume_m3=69.72e-3, cd0=0.15,
                        velocity_time_constant_s=1e-3, pitch_time_constant_s=1e-2)
 
 
-def _record(fin, t_end=4000.0, seed=3):
+def _record(fin, t_end=4000.0, seed=3, fp=FP):
     """Sawtooth yos (300 s dives and climbs at +-230 cc) on a 1 s base; the heading from the
     law itself (plus compass noise): what the fit must give back."""
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, t_end, 1.0)
     dive = (t // 300) % 2 == 0
     pumped = np.where(dive, -230e-6, 230e-6)
-    k = fm.FlightConstants.from_params(FP)
+    k = fm.FlightConstants.from_params(fp)
     pitch = np.arctan(k.t1 * pumped + k.t3)
     p = np.full(t.size, 2e5)
     rho = np.full(t.size, 1004.0)
@@ -61,6 +62,26 @@ def test_fit_recovers_gain_and_asymmetry():
     assert tf.gain == pytest.approx(0.15, rel=0.05)
     assert tf.gain_alpha == pytest.approx(-2.0, rel=0.15)
     assert tf.fin0 == pytest.approx(0.01, abs=0.003)
+
+
+def test_fit_recovers_the_list_and_a_listed_glider_turns_opposite_ways_at_zero_fin():
+    fp = dataclasses.replace(FP, turn_list_per_m_rad=0.09)      # comet-2016-174's 0.091
+    k = fm.FlightConstants.from_params(fp)
+    al, U, _, _ = fm.steady_glide(fm.NUMPY, k, np.array([-0.45, 0.45]), np.array(
+        [-230e-6, 230e-6]), np.full(2, 2e5), np.full(2, 1004.0))
+    at_fin0 = fm.turn_rate(fm.NUMPY, k, np.full(2, k.fin0), U, al)
+    assert at_fin0[0] < 0 < at_fin0[1]          # dive to port, climb to starboard
+    d = _record(lambda t: 0.12 * np.sin(2 * math.pi * t / 170.0) + 0.03, fp=fp)
+    s = prepare(d, fp.pitch_sensor)
+    tf = fit_turn(fm.FlightConstants.from_params(FP), s, np.abs(s.theta) > 0.1)
+    assert tf.gain_list == pytest.approx(0.09, rel=0.1)
+    assert tf.gain == pytest.approx(0.15, rel=0.05)
+    assert tf.gain_alpha == pytest.approx(-2.0, rel=0.15)
+    # and none is found where there is none
+    d0 = _record(lambda t: 0.12 * np.sin(2 * math.pi * t / 170.0) + 0.03)
+    tf0 = fit_turn(fm.FlightConstants.from_params(FP), prepare(d0, FP.pitch_sensor),
+                   np.abs(prepare(d0, FP.pitch_sensor).theta) > 0.1)
+    assert abs(tf0.gain_list) < 0.01
 
 
 def test_constant_fin_is_not_identifiable():

@@ -2,7 +2,7 @@
 # fitted on comet-2016-174_ctd.csv: 13140 samples, in-situ density 1005.3 kg/m^3 (median; 1004.5-1007.0), depth rate from rho0 = 1004 kg/m^3
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
-# turn: K=0.150/m K_a=0.361/m/rad fin0=0.0083 rad r=0.79
+# turn: K=0.184/m K_a=0.852/m/rad K_l=0.0937/m/rad fin0=-0.0062 rad r=0.83
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 # Fitted on: HZG Slocum G2 shallow glider comet, comet-2016-174 (Baltic, Bornholm Basin,
 # 2016-06-23, 0-42 m), gliderflight's data via the shared data README; 10-35 m window, in-situ
@@ -10,6 +10,12 @@
 # in 1005.47 kg/m3: in ordinary sea water (1024-1028) it cannot dive (about 1 kg too
 # buoyant at full pump). Fly it elsewhere re-ballasted: the scenario vehicle's
 # ballast: {neutral_density_kg_m3: ...} or {neutral_at_depth_m: ...}; new users: slocum_shallow.
+# Turn law refitted 2026-12-22 (augdrake 0.1.0, branch kinlist on f8752b6) by the command
+# above with the list term K_l (flight_model.turn_list_per_m_rad: comet turns -0.06 deg/s
+# on dives and +0.12 on climbs at zero fin, a list's opposite signs), all four turn
+# parameters in one regression: K 0.150 -> 0.184, K_a 0.361 -> 0.852, fin0 0.0083 ->
+# -0.0062 rad, K_l 0.094; on the whole record heading RMS 8.7 -> 5.9 deg, turn-rate error
+# 0.068 / 0.114 -> 0.055 / 0.045 deg/s on dives / climbs. The rest is unchanged.
 name: comet
 mass:
   hull_mass_kg: 43.8
@@ -99,9 +105,10 @@ flight_model:
   pitch_t3: 0.14037325324464592
   pitch_t4_per_pa: 0.0
   pitch_time_constant_s: 4.237368002831184
-  turn_gain_per_m: 0.1504098387862386
-  turn_gain_alpha_per_m_rad: 0.3608608965592139
-  fin_neutral_rad: 0.00830526071929622
+  turn_gain_per_m: 0.18386428847345623
+  turn_gain_alpha_per_m_rad: 0.8520113378703066
+  turn_list_per_m_rad: 0.0936873338644094
+  fin_neutral_rad: -0.006169457999894539
   turn_time_constant_s: 5.0
   velocity_time_constant_s: 2.0
   pitch_sensor:

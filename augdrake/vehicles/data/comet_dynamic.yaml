@@ -2,7 +2,7 @@
 # fitted on comet-2016-174_ctd.csv: 13140 samples, in-situ density 1005.3 kg/m^3 (median; 1004.5-1007.0), depth rate from rho0 = 1004 kg/m^3
 # kinematic: n=6185 C_D0=0.1496 m_g=70.101 kg V_g=69.72 L eps=5e-10/Pa rms_raw=3.92 cm/s
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
-# turn: K=0.150/m K_a=0.361/m/rad fin0=0.0083 rad r=0.79
+# turn: K=0.184/m K_a=0.852/m/rad K_l=0.0937/m/rad fin0=-0.0062 rad r=0.83
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
 # dynamic: drag_scale=2.0314 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1238 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0076834 battery_mass_kg=7.8 trim_offset_x_m=-0.00066138 cg_lateral_m=0.00018431 yaw_damping_n_m_s_rad=-15.099 roll_damping_n_m_s_rad=-4.5314 roll_sideslip_per_rad=-0.37615 fin_lift_slope_per_rad=1 trim_pitch_rms_deg=0.40463 trim_steps=5 trim_lsq_nfev=2 nfev=3 replays=25 rms_raw=3.91 cm/s
 # note: 6-DOF turn: fin lift slope at its bound (1 /rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for less (the sideslip roll carries the rest)
@@ -114,9 +114,10 @@ flight_model:
   pitch_t3: 0.14037325324464592
   pitch_t4_per_pa: 0.0
   pitch_time_constant_s: 4.237368002831184
-  turn_gain_per_m: 0.1504098387862386
-  turn_gain_alpha_per_m_rad: 0.3608608965592139
-  fin_neutral_rad: 0.00830526071929622
+  turn_gain_per_m: 0.18386428847345623
+  turn_gain_alpha_per_m_rad: 0.8520113378703066
+  turn_list_per_m_rad: 0.0936873338644094
+  fin_neutral_rad: -0.006169457999894539
   turn_time_constant_s: 5.0
   velocity_time_constant_s: 2.0
   pitch_sensor:
