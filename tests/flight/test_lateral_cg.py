@@ -14,13 +14,13 @@ from augdrake.physics.scalar import FLOAT, GENERIC
 from augdrake.vehicles.params import load_vehicle
 
 
-def _steady(y_g, battery_m, ballast_m3, rho=1005.8):
+def _steady(y_g, battery_m, ballast_m3, rho=1005.8, fin_rad=0.0):
     v = load_vehicle("comet_dynamic")
     v = dataclasses.replace(v, mass=dataclasses.replace(v.mass, cg_lateral_m=y_g))
     c = phys.GliderConstants.from_params(v)
 
     def f(t, x):
-        return phys.glider_derivatives(FLOAT, c, list(x), battery_m, ballast_m3, 0.0, 0.0,
+        return phys.glider_derivatives(FLOAT, c, list(x), battery_m, ballast_m3, fin_rad, 0.0,
                                        (0.0, 0.0, 0.0), rho)
     sol = solve_ivp(f, (0.0, 600.0), [0, 0, 100.0, 0, 0, 0, 0.2, 0, 0, 0, 0, 0],
                     rtol=1e-8, atol=1e-10, dense_output=True)
@@ -67,3 +67,18 @@ def test_lateral_cg_moments_on_autodiff_as_on_float():
 def test_shipped_vehicles_have_no_lateral_offset_but_comet_dynamic():
     for name in ("field", "slocum_shallow", "slocum_deep", "comet"):
         assert load_vehicle(name).mass.cg_lateral_m == 0.0
+
+
+def test_a_listed_glider_spirals_faster_on_dives_than_on_climbs():
+    """Issue 22's North Sea spiral: fin held at 11.6 deg, -10 deg of roll on dives and climbs,
+    the glider turned 0.96 deg/s on dives and 0.26 on climbs. comet_dynamic (fitted in the
+    Baltic on another glider) listed to -10 deg: 0.67 / 0.18 deg/s, the same 3.7 : 1 (without
+    a list 0.33 / 0.87: the other way round, as the roll rate p = -sin(theta) psi' rolls it)."""
+    z_g = load_vehicle("comet_dynamic").mass.cg_below_cb_m
+    y_g = -math.radians(10.0) * z_g
+    fin = math.radians(11.6)
+    _, roll_d, turn_d = _steady(y_g, 0.008, 2e-4, fin_rad=fin)
+    _, roll_c, turn_c = _steady(y_g, -0.008, -2e-4, fin_rad=fin)
+    assert roll_d == pytest.approx(-10.0, abs=1.5) and roll_c == pytest.approx(-10.0, abs=1.5)
+    assert turn_d > 2.5 * turn_c > 0
+    assert 0.4 < turn_d < 1.5
