@@ -585,6 +585,10 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
         notes.append(f"at a bound (DynamicBounds): {', '.join(at_bound)}")
     v = vehicle(res.x)
     if turn:
+        # The rudder's zero is the kinematic turn law's fin0 (fit_turn: fitted beside the
+        # list's turn, on both directions' fins); the turn's slope, list and roll follow.
+        v = dataclasses.replace(v, fin=dataclasses.replace(v.fin,
+                                                           neutral_rad=fp.fin_neutral_rad))
         v, turn_note = fit_yaw_damping(s, v, win, data.path)
         if turn_note:
             notes.append(turn_note)
@@ -604,6 +608,7 @@ def calibrate_dynamic(data: FlightData, base: VehicleParams, fp: FlightModelPara
                        "roll_damping_n_m_s_rad": v.damping.K_p_n_m_s_rad,
                        "roll_sideslip_per_rad": v.hull_hydrodynamics.roll_sideslip_per_rad,
                        "fin_lift_slope_per_rad": v.fin.lift_slope_per_rad,
+                       "fin_neutral_rad": v.fin.neutral_rad,
                        "trim_pitch_rms_deg": trim_rms, "trim_steps": n_trim,
                        "trim_lsq_nfev": n_lsq,
                        "nfev": int(res.nfev), "replays": replay.count}, pb,

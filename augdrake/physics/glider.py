@@ -114,6 +114,8 @@ class GliderConstants:
     roll_sideslip: float = 0.0
     # Lateral CG offset (m, + starboard), in the restoring moments only (module docstring).
     y_g: float = 0.0
+    # The fin angle of no rudder force (rad).
+    fin_neutral: float = 0.0
 
     @staticmethod
     def from_params(p: VehicleParams) -> "GliderConstants":
@@ -154,7 +156,7 @@ class GliderConstants:
             half_area=0.5 * math.pi * b * b, cd0=h.cd0, cd2=h.cd_alpha2_per_rad2,
             cl1=h.cl_per_rad, cl2=h.cl_per_rad2, cm1=h.cm_per_rad, drag_scale=h.drag_scale,
             fin_half_area=0.5 * f.area_m2, fin_cla=f.lift_slope_per_rad, fin_cd0=f.cd0,
-            fin_x=f.x_m, fin_z=f.z_m,
+            fin_x=f.x_m, fin_z=f.z_m, fin_neutral=f.neutral_rad,
             surface_band=b if p.free_surface else 0.0,
             roll_sideslip=h.roll_sideslip_per_rad, y_g=mp.cg_lateral_m,
             belly=b, **contact_constants(mp.dry_mass_kg),
@@ -390,7 +392,7 @@ def glider_derivatives(m, c: GliderConstants, x, battery_m, ballast_m3, fin_rad,
     # Flat-plate shape a sin(x) cos(x): the lift slope a at small angles, but bounded and
     # stalled beyond 45 deg, so a glider at rest in a cross current (beta_f -> 90 deg) does not
     # get a lift that grows without bound.
-    af = fin_rad + beta_f
+    af = fin_rad - c.fin_neutral + beta_f
     clf = c.fin_cla * m.sin(af) * m.cos(af)
     qf = rho * Uf2 * c.fin_half_area
     YF = -qf * clf

@@ -113,6 +113,10 @@ class Fin:
     cd0: float = field(default=0.01, metadata=check(min=0))
     x_m: float = field(default=-0.9, metadata=check(lt=0))
     z_m: float = field(default=-0.1)
+    # The fin angle (rad) at which the rudder makes no side force: a fin servo's zero off by
+    # a few degrees turns dives and climbs the same way (the kinematic turn law's fin0, from
+    # which calibrate takes it).
+    neutral_rad: float = field(default=0.0, metadata=check(min=-0.5, max=0.5))
 
 
 @dataclass

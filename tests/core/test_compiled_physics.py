@@ -233,3 +233,10 @@ def test_compiled_lateral_cg_equals_python_float():
     c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
                             y_g=4e-4)
     assert _worst_relative_difference(phys, "glider_derivatives", c, 9) <= 1e-10
+
+
+def test_compiled_fin_neutral_equals_python_float():
+    import dataclasses
+    c = dataclasses.replace(phys.GliderConstants.from_params(load_vehicle("field")),
+                            fin_neutral=0.05)
+    assert _worst_relative_difference(phys, "glider_derivatives", c, 9) <= 1e-10

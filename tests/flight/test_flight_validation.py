@@ -64,8 +64,9 @@ def test_shipped_comet_vehicles_validate(test_data, name):
     assert m["w_rms60_cm_s"] <= 0.40 and m["speed_rms_cm_s"] <= 3.0
     assert m["pitch_rms_deg"] <= 1.5
     # Turning: comet_dynamic's yaw damping is fitted to the rudder's turn (N_r -15.1 N m s/rad
-    # with the fin lift slope 1.0) and its list (y_g 0.18 mm) to the turn at zero fin: 0.061 /
-    # 0.035 deg/s on dives / climbs, heading RMS 5.8 deg (10.6 with N_r fitted to the casts'
+    # with the fin lift slope 1.0) and its list (y_g 0.18 mm) to the turn at zero fin, its fin
+    # neutral the kinematic law's fin0: 0.072 / 0.036 deg/s on dives / climbs, heading RMS
+    # 6.4 deg (5.8 with the neutral at 0; 10.6 with N_r fitted to the casts'
     # mean turn rates); comet (kinematic law): 0.055 / 0.045, 5.9 deg (0.068 / 0.114 and 8.7
     # before its list term K_l).
     assert m["turn_rate_err_dive_deg_s"] <= 0.10 and m["turn_rate_err_climb_deg_s"] <= 0.15
@@ -189,7 +190,7 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     for who in ("obs", "model"):
         assert md[f"turn_zero_fin_{who}_dive_deg_s"] < -0.05
         assert md[f"turn_zero_fin_{who}_climb_deg_s"] > 0.05
-    # Turning out of sample: 0.069 / 0.045 deg/s on dives / climbs, heading RMS 5.2 deg
+    # Turning out of sample: 0.087 / 0.029 deg/s on dives / climbs, heading RMS 5.9 deg
     # against the kinematic law's 6.6 (11.1 and 9.9 without the lists and the rudder's turn).
     assert md["turn_rate_err_dive_deg_s"] <= 0.10 and md["turn_rate_err_climb_deg_s"] <= 0.10
     assert md["heading_rms_deg"] <= min(7.0, mk["heading_rms_deg"])
@@ -211,8 +212,8 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     """The battery moves in casts, so T2 is measured and the battery mass, z_cg and tank
     lever come from T1 and T2 within the bounds (amadeus: battery at its 1.2x bound, 9.36 kg;
     sebastian: C_M at its lift-moment bound). Measured out of sample (6-DOF / kinematic):
-    amadeus w RMS60 0.763 / 0.863 cm/s, pitch 1.282 / 1.288 deg; sebastian 0.596 / 0.721
-    cm/s, 0.887 / 0.975 deg (before the glide start, the pitch least squares and the fin fit
+    amadeus w RMS60 0.772 / 0.863 cm/s, pitch 1.261 / 1.288 deg; sebastian 0.587 / 0.721
+    cm/s, 0.889 / 0.975 deg (before the glide start, the pitch least squares and the fin fit
     the 6-DOF had 0.93 / 0.89 cm/s and 1.51 / 0.94 deg)."""
     kf, df, mk, md = out_of_sample(name)
     assert not kf.trim_note
@@ -220,11 +221,13 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
     # not fitted to slopes that few casts give (they stay the base vehicle's)
     assert any("roll damping and sideslip roll not identifiable" in n for n in df.notes)
     assert df.fitted["roll_sideslip_per_rad"] == 0.0
+    assert df.fitted["fin_neutral_rad"] == kf.params.fin_neutral_rad   # the turn law's fin0
     assert md["pitch_rms_deg"] <= 1.5
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
-    # heading RMS 6-DOF / kinematic: amadeus 20.3 / 24.7 deg, sebastian 10.2 / 13.8 (21.5
+    # heading RMS 6-DOF / kinematic: amadeus 20.2 / 24.1 deg, sebastian 10.3 / 11.1 (21.5
     # before the rudder's turn and the list: its zero-fin turns, +0.19 / -0.23 deg/s, are a
-    # list's; amadeus' -0.11 / -0.11 are a rudder trim's, which the model does not have)
+    # list's; amadeus' -0.11 / -0.11 a rudder trim's, its fin neutral 3.0 deg, which took its
+    # climbs' turn-rate error from 0.112 to 0.070 deg/s)
     assert md["heading_rms_deg"] <= min(30.0, mk["heading_rms_deg"])
     assert md["turn_rate_err_climb_deg_s"] <= 0.25
     lo, hi = (f * 7.8 for f in (0.5, 1.2))
@@ -236,7 +239,7 @@ def test_pitch_servo_gliders_dynamic_out_of_sample(out_of_sample, name):
 @pytest.mark.parametrize("name", ["amadeus-2014-204", "sebastian-2014-204"])
 def test_pitch_servo_gliders_dynamic_no_worse_than_kinematic(out_of_sample, name):
     """Issue 22's target on the pitch-servo gliders (numbers in the test above; amadeus'
-    pitch has 0.006 deg to spare)."""
+    pitch has 0.027 deg to spare, 0.006 before the fin neutral)."""
     kf, df, mk, md = out_of_sample(name)
     assert md["w_rms60_cm_s"] <= mk["w_rms60_cm_s"]
     assert md["pitch_rms_deg"] <= min(mk["pitch_rms_deg"], 1.5)

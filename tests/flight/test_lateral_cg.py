@@ -16,7 +16,9 @@ from augdrake.vehicles.params import load_vehicle
 
 def _steady(y_g, battery_m, ballast_m3, rho=1005.8, fin_rad=0.0):
     v = load_vehicle("comet_dynamic")
-    v = dataclasses.replace(v, mass=dataclasses.replace(v.mass, cg_lateral_m=y_g))
+    # the list alone: the file's own fin neutral (-0.35 deg) set to zero
+    v = dataclasses.replace(v, mass=dataclasses.replace(v.mass, cg_lateral_m=y_g),
+                            fin=dataclasses.replace(v.fin, neutral_rad=0.0))
     c = phys.GliderConstants.from_params(v)
 
     def f(t, x):
@@ -82,3 +84,22 @@ def test_a_listed_glider_spirals_faster_on_dives_than_on_climbs():
     assert roll_d == pytest.approx(-10.0, abs=1.5) and roll_c == pytest.approx(-10.0, abs=1.5)
     assert turn_d > 2.5 * turn_c > 0
     assert 0.4 < turn_d < 1.5
+
+
+def test_the_fin_neutral_is_the_fin_that_flies_straight():
+    """fin.neutral_rad (the kinematic turn law's fin0, which calibrate gives the 6-DOF model):
+    at that fin the rudder makes no side force; at zero fin the glider turns as one with a
+    neutral of 0 does at minus that fin."""
+    v = load_vehicle("comet_dynamic")
+    v = dataclasses.replace(v, mass=dataclasses.replace(v.mass, cg_lateral_m=0.0))
+    shifted = dataclasses.replace(v, fin=dataclasses.replace(v.fin, neutral_rad=0.05))
+    zero = dataclasses.replace(v, fin=dataclasses.replace(v.fin, neutral_rad=0.0))
+    x = [0, 0, 30.0, 0.0, -0.4, 0.0, 0.3, 0.0, 0.02, 0.0, 0.0, 0.0]
+
+    def f(p, fin):
+        c = phys.GliderConstants.from_params(p)
+        return phys.glider_derivatives(FLOAT, c, x, 0.008, 2e-4, fin, 0.0, (0, 0, 0), 1005.8)
+    straight = f(shifted, 0.05)
+    assert straight[9:] == pytest.approx(f(zero, 0.0)[9:], abs=1e-15)
+    assert f(shifted, 0.0) == pytest.approx(f(zero, -0.05), rel=1e-12, abs=1e-15)
+    assert abs(f(shifted, 0.0)[11]) > 1e-4          # and it does turn there

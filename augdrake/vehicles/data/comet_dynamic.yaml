@@ -4,7 +4,7 @@
 # trim: T1=1345/m3 T2=-25.00/m T3=0.1404 T4=0/Pa rms=0.53 deg (n=8712); lag tau=4.2 s (rms 1.01 deg)
 # turn: K=0.184/m K_a=0.852/m/rad K_l=0.0937/m/rad fin0=-0.0062 rad r=0.83
 # note: battery collinear with pump on steady segments (r = -1.000): T2 not identifiable, held at the base vehicle's -25 /m
-# dynamic: drag_scale=2.0314 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1238 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0076834 battery_mass_kg=7.8 trim_offset_x_m=-0.00066138 cg_lateral_m=0.00018431 yaw_damping_n_m_s_rad=-15.099 roll_damping_n_m_s_rad=-4.5314 roll_sideslip_per_rad=-0.37615 fin_lift_slope_per_rad=1 trim_pitch_rms_deg=0.40463 trim_steps=5 trim_lsq_nfev=2 nfev=3 replays=25 rms_raw=3.91 cm/s
+# dynamic: drag_scale=2.0314 cd_alpha2_per_rad2=15.016 cl_per_rad=19.072 cm_per_rad=-4.1238 reference_density_kg_m3=1005.4 cg_below_cb_m=0.0076834 battery_mass_kg=7.8 trim_offset_x_m=-0.00066138 cg_lateral_m=0.00017869 yaw_damping_n_m_s_rad=-15.095 roll_damping_n_m_s_rad=-4.5347 roll_sideslip_per_rad=-0.3767 fin_lift_slope_per_rad=1 fin_neutral_rad=-0.0061695 trim_pitch_rms_deg=0.40463 trim_steps=5 trim_lsq_nfev=2 nfev=3 replays=25 rms_raw=3.91 cm/s
 # note: 6-DOF turn: fin lift slope at its bound (1 /rad, FIN_LIFT_SLOPE_RANGE): the roll on dives asks for less (the sideslip roll carries the rest)
 # note: drag/density fit: Both `ftol` and `xtol` termination conditions are satisfied.
 # Fitted on: HZG Slocum G2 shallow glider comet, comet-2016-174 (Baltic, Bornholm Basin,
@@ -13,15 +13,16 @@
 # in 1005.44 kg/m3: in ordinary sea water (1024-1028) it cannot dive (about 1 kg too
 # buoyant at full pump). Fly it elsewhere re-ballasted: the scenario vehicle's
 # ballast: {neutral_density_kg_m3: ...} or {neutral_at_depth_m: ...}; new users: slocum_shallow.
-# Refitted 2026-12-22 with augdrake 0.1.0 (git branch turnfin, on 845b440) by the command
+# Refitted 2026-12-22 with augdrake 0.1.0 (git branch finneutral, on 7fd380c) by the command
 # above on the whole record (tests/data/flight/comet-2016-174_ctd.csv, identical to the
-# shared data's), 80 s of CPU. Against the file it replaces (same day, branch turning): the
+# shared data's), 84 s of CPU. Against the file it replaces (same day, branch turning): the
 # yaw damping is fitted to the rudder's turn (slope of the 30 s mean turn rate on the fin)
 # instead of the casts' mean turn rates, -34.5 -> -15.1 N m s/rad (that file turned 0.021 /
 # 0.024 (deg/s)/deg of fin on dives / climbs against 0.056 / 0.068 measured); the lateral CG
 # offset 0 -> 0.18 mm (mass.cg_lateral_m) to the turn at zero fin, -0.04 / +0.07 deg/s,
-# a list's; roll damping K_p -12.3 -> -4.5 N m s/rad and sideslip roll C_l,beta -0.736 ->
-# -0.376 m/rad refitted to the roll per fin with them. Fin lift slope (1.0, its lower bound)
+# a list's; the fin's neutral 0 -> -0.0062 rad (fin.neutral_rad, the kinematic law's fin0);
+# roll damping K_p -12.3 -> -4.5 N m s/rad and sideslip roll C_l,beta -0.736 -> -0.377
+# m/rad refitted to the roll per fin with them. Fin lift slope (1.0, its lower bound)
 # and the vertical-plane parameters unchanged.
 name: comet_dynamic
 mass:
@@ -31,7 +32,7 @@ mass:
   cg_below_cb_m: 0.007683369894960274
   neutral_ballast_mass_kg: 0.0
   trim_offset_x_m: -0.0006613795056181019
-  cg_lateral_m: 0.00018431375446959858
+  cg_lateral_m: 0.0001786905046665334
   inertia_kg_m2: null
 hull:
   length_m: 1.5
@@ -79,9 +80,9 @@ damping:
   X_u_n_s_m: 0.0
   Y_v_n_s_m: -50.0
   Z_w_n_s_m: -14.0
-  K_p_n_m_s_rad: -4.531363242154486
+  K_p_n_m_s_rad: -4.5347016798534945
   M_q_n_m_s_rad: -12.0
-  N_r_n_m_s_rad: -15.09870404692048
+  N_r_n_m_s_rad: -15.094589523327395
 hull_hydrodynamics:
   cd0: 0.214
   cd_alpha2_per_rad2: 15.015556322984775
@@ -89,13 +90,14 @@ hull_hydrodynamics:
   cl_per_rad2: 0.0
   cm_per_rad: -4.123840904943353
   drag_scale: 2.0313881509677993
-  roll_sideslip_per_rad: -0.37614914621331924
+  roll_sideslip_per_rad: -0.37670481614919143
 fin:
   area_m2: 0.012
   lift_slope_per_rad: 1.0
   cd0: 0.01
   x_m: -0.7
   z_m: -0.1
+  neutral_rad: -0.006169457999894539
 reference_density_kg_m3: 1005.4363944286714
 gravity_m_s2: 9.81
 free_surface: true
