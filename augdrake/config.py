@@ -279,8 +279,9 @@ def _from_mapping(cls, data, ctx: _Ctx, line, path):
         try:
             post()
         except InputError as e:
-            raise InputError(e.message, file=ctx.file, line=line, field=_join(path, e.field or "")
-                             .rstrip(".") or None) from None
+            # the line of the key it names, where the file has it
+            raise InputError(e.message, file=ctx.file, line=klines.get(e.field, line),
+                             field=_join(path, e.field or "").rstrip(".") or None) from None
     return obj
 
 

@@ -40,6 +40,12 @@ class MassProperties:
     def validate(self):
         if self.inertia_kg_m2 is not None and min(self.inertia_kg_m2) <= 0:
             raise InputError("inertias must be > 0", field="inertia_kg_m2")
+        # A list of atan(y_g / z_cg): past 45 deg the glider is on its side, not trimmed
+        # (fitted Slocums: 0.2-0.3 mm against 7-8 mm).
+        if abs(self.cg_lateral_m) >= self.cg_below_cb_m:
+            raise InputError(f"cg_lateral_m {self.cg_lateral_m:g} m would list the glider past "
+                             f"45 deg (|y_g| must be < cg_below_cb_m, {self.cg_below_cb_m:g} m)",
+                             field="cg_lateral_m")
 
 
 @dataclass

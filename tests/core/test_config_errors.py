@@ -96,3 +96,16 @@ def test_cli_missing_vehicle_file(tmp_path):
                         str(tmp_path / "nope.yaml")], capture_output=True, text=True)
     assert r.returncode == 2 and "no such vehicle file" in r.stderr
     assert Path(tmp_path / "nope.yaml").name in r.stderr
+
+
+def test_a_lateral_cg_that_lists_the_glider_on_its_side(tmp_path):
+    p = write(tmp_path, GOOD.replace("  cg_below_cb_m: 0.0054\n",
+                                     "  cg_below_cb_m: 0.0054\n  cg_lateral_m: -0.006\n"))
+    with pytest.raises(InputError) as e:
+        load_vehicle(p)
+    msg = str(e.value)
+    line = next(i for i, l in enumerate(p.read_text().splitlines(), 1) if "cg_lateral_m" in l)
+    assert msg.startswith(f"{p}:{line}: mass.cg_lateral_m:") and "45 deg" in msg
+    p = write(tmp_path, GOOD.replace("  cg_below_cb_m: 0.0054\n",
+                                     "  cg_below_cb_m: 0.0054\n  cg_lateral_m: 0.0003\n"))
+    assert load_vehicle(p).mass.cg_lateral_m == 0.0003
