@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from augdrake.calibrate import FIN_LIFT_SLOPE_RANGE, ROLL_DAMPING_RANGE, ROLL_SIDESLIP_RANGE, \
-    calibrate_dynamic, calibrate_kinematic
+from augdrake.calibrate import calibrate_dynamic, calibrate_kinematic
+from augdrake.turnfit import FIN_LIFT_SLOPE_RANGE, ROLL_DAMPING_RANGE, ROLL_SIDESLIP_RANGE
 from augdrake.io.flightdata import read_flight_csv
 from augdrake.validate import validate
 from augdrake.vehicles.flight_params import FlightModelParams, PitchSensor
