@@ -254,6 +254,17 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=8, tol=0.
                 notes.append(note)
     except _NotIdentifiable as e:
         return base, "; ".join(notes + [str(e)])
+    roll_obs = float(np.nanmedian(s.data.roll[win])) if np.isfinite(s.data.roll[win]).any() \
+        else math.nan
+    if fit_list and abs(roll_obs - math.atan2(v.mass.cg_lateral_m, v.mass.cg_below_cb_m)) > \
+            math.radians(0.5):
+        # The list holds tan(phi) = y_g / z_cg (roll stiffness against the offset's moment);
+        # what the roll sensor reads beyond it the turn does not show: the sensor's offset.
+        lst = math.degrees(math.atan2(v.mass.cg_lateral_m, v.mass.cg_below_cb_m))
+        notes.append(f"6-DOF turn: the list fitted to the turn at zero fin is {lst:.1f} deg "
+                     f"(y_g {v.mass.cg_lateral_m * 1e3:.2f} mm); the roll sensor reads "
+                     f"{math.degrees(roll_obs):.1f} deg (median in the window): an offset of "
+                     f"about {math.degrees(roll_obs) - lst:.1f} deg")
     cla = v.fin.lift_slope_per_rad
     if "dive" in g_obs and cla in FIN_LIFT_SLOPE_RANGE:
         carried = (" (the sideslip roll carries the rest)"

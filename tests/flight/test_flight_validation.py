@@ -187,6 +187,10 @@ def test_comet_dynamic_mode_out_of_sample(out_of_sample):
     # CG offset of 0.16 mm (fitted on the first half) turns the model -0.120 / +0.084 and
     # lists it 1.1 deg (comet's roll sensor reads 3.7: the rest is the sensor's offset).
     assert 5e-5 < df.fitted["cg_lateral_m"] < 1e-3
+    # and says what the roll sensor reads beyond the list: comet's +3.7 deg against 1.2
+    note = next(n for n in df.notes if "the list fitted to the turn" in n)
+    offset = float(note.split("an offset of about ")[1].split(" deg")[0])
+    assert 1.5 < offset < 3.5, note
     for who in ("obs", "model"):
         assert md[f"turn_zero_fin_{who}_dive_deg_s"] < -0.05
         assert md[f"turn_zero_fin_{who}_climb_deg_s"] > 0.05
