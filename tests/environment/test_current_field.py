@@ -53,8 +53,9 @@ def test_yaml_with_relative_paths(tmp_path, test_data, tide_table):
 
 @pytest.mark.parametrize("text,msg,line", [
     ("layers:\n  - {type: uniform, speed_mps: 0.1}\n", "speed_mps and toward_deg", 2),
+    # the line of the key the error names (tau_s), not of its layer
     ("layers:\n  - type: uniform\n    speed_mps: 0.1\n    toward_deg: 3\n    tau_s: 5\n",
-     "not a key of a uniform layer", 2),
+     "not a key of a uniform layer", 5),
     ("layers:\n  - {type: tide_events, file: x.csv}\n", "flood_toward_deg", 2),
     ("layers:\n  - {type: wind, file: x.csv}\n", "must be one of", 2),
     ("layers:\n  - {type: gauss_markov, tau_s: 10, sigma_mps: [0.1, 0.1], seed: 1}\n",
