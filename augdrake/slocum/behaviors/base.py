@@ -63,6 +63,9 @@ def clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else hi if v > hi else v
 
 
+_REF = object()     # _Static.args: the argument reads a u_mission_param
+
+
 class _Static:
     """Immutable per-behavior data, shared between engine copies."""
 
@@ -70,8 +73,9 @@ class _Static:
         self.spec = spec
         self.values = {k: av.value for k, av in spec.args.items()}
         self.refs = {k: av.ref for k, av in spec.args.items() if av.ref}
-        # the arguments that are plain numbers: one dict read per arg() (~50 a cycle)
-        self.fixed = {k: v for k, v in self.values.items() if k not in self.refs}
+        # each argument's number, or _REF for a u_mission_param reference (read from the
+        # sensors at each use): arg() runs ~26 times a cycle, one dict subscript each
+        self.args = {k: _REF if k in self.refs else v for k, v in self.values.items()}
         # the codes every sweep reads, as iarg() would give them
         self.start_when, self.stop_when, self.end_action = (
             self._code(n) for n in ("start_when", "stop_when", "end_action"))
@@ -83,12 +87,9 @@ class _Static:
         if name not in self.values:
             return 0
         try:
-            return None if name in self.refs else int(round(self.fixed[name]))
+            return None if name in self.refs else int(round(self.args[name]))
         except (TypeError, ValueError, OverflowError):
             return None
-
-
-_NO_ARG = object()
 
 
 class Behavior:
@@ -114,13 +115,10 @@ class Behavior:
 
     # argument read with u_mission_param dereference every cycle (spec 7)
     def arg(self, eng: "SlocumEngine", name: str) -> float:
-        v = self.k.fixed.get(name, _NO_ARG)
-        if v is not _NO_ARG:
-            return v
-        ref = self.k.refs.get(name)
-        if ref is not None:
-            return eng.s.get(ref, 0.0)
-        return self.k.values[name]
+        v = self.k.args[name]       # KeyError: the behavior has no such argument
+        if v is _REF:
+            return eng.s.get(self.k.refs[name], 0.0)
+        return v
 
     def iarg(self, eng, name) -> int:
         return int(round(self.arg(eng, name)))
