@@ -6,6 +6,21 @@ from .base import DS_CLIMBING, DS_DIVING, Behavior, clip
 from .surface import _posture
 
 
+class _Prefixed(dict):
+    """name -> '<phase>_<name>', each made once: p() runs ~12 times a cycle."""
+
+    def __init__(self, phase):
+        super().__init__()
+        self.phase = phase
+
+    def __missing__(self, name):
+        full = self[name] = f"{self.phase}_{name}"
+        return full
+
+
+_PHASE_ARG = {"d": _Prefixed("d"), "c": _Prefixed("c")}
+
+
 class Yo(Behavior):
     """Alternates dive and climb halves (spec 11.5)."""
     prefixes = ("d_", "c_")
@@ -36,7 +51,7 @@ class Yo(Behavior):
             self.target_depth(eng)
 
     def p(self, eng, name):
-        return self.arg(eng, self.phase + "_" + name)
+        return self.arg(eng, _PHASE_ARG[self.phase][name])
 
     def target_depth(self, eng):
         d = self.p(eng, "target_depth")
