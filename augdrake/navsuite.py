@@ -228,15 +228,16 @@ class LatLons:
 
 class Tick:
     """What the suite measures and stores at one time: the sensor readings and the advanced
-    states (``state``: the flat discrete state the update stores), and the plant state ``x``
-    and actuators ``act`` they came from."""
+    states (``state``: the flat discrete state the update stores), and the plant state ``x``,
+    actuators ``act`` and water (or None) they came from."""
     __slots__ = ("t", "pressure", "attitude", "heading", "gps", "nav", "energy", "state", "x",
-                 "act")
+                 "act", "water")
 
-    def __init__(self, t, pressure, attitude, heading, gps, nav, energy, state, x, act):
+    def __init__(self, t, pressure, attitude, heading, gps, nav, energy, state, x, act,
+                 water=None):
         self.t, self.pressure, self.attitude, self.heading = t, pressure, attitude, heading
         self.gps, self.nav, self.energy, self.state = gps, nav, energy, state
-        self.x, self.act = x, act
+        self.x, self.act, self.water = x, act, water
 
 
 class NavigationSuiteModel:
@@ -322,7 +323,7 @@ class NavigationSuiteModel:
         if self.energy is not None:
             en = self.energy.advance(s_en, t, x[2], act, rho)
             state += en
-        return Tick(t, p, att, hdg, gps, nav, en, state, x, act)
+        return Tick(t, p, att, hdg, gps, nav, en, state, x, act, water)
 
     def battery(self, tick: Tick):
         return self.energy.battery(tick.energy) if self.energy is not None else None

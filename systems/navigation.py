@@ -48,6 +48,8 @@ from augdrake.navsuite import (A_HEADING, A_P, A_PITCH, A_Q, A_R, A_ROLL,  # noq
                                F_VALID, GPS_FIX_SIZE, P_DEPTH_M, P_PRESSURE_PA, P_VALID,
                                PRESSURE_SIZE, STATE_SIZE, NavigationSuiteModel,
                                vertical_speed_up)
+from augdrake.physics import plant
+from augdrake.physics.scalar import FLOAT
 
 # ``navigation`` output: the DR state, fields augdrake.navigation.NAV_FIELDS (N_* indices).
 NAVIGATION_SIZE = N.NAV_SIZE
@@ -94,8 +96,10 @@ class NavigationSuite(LeafSystem):
     optional ``water_at_vehicle`` (layouts: current NED, density, seafloor depth; NaN entries
     or unconnected: no density -> the pressure config's / 1025 kg/m^3 for the pump work, no
     current -> no logged truth score ``true_avg_vn/ve``, no DVL water track) and
-    ``speed_through_water_m_s``; with a range sensor ``query_object`` (SceneGraph's query
-    output; unconnected: the ray cast of ``grid``'s DEM) and with the altimeter
+    ``speed_through_water_m_s`` (with ``speed_from_water``, not read: the suite computes it
+    from ``state`` and the water's current with the glider plant's formula,
+    ``augdrake.physics.plant.speed_through_water``); with a range sensor ``query_object``
+    (SceneGraph's query output; unconnected: the ray cast of ``grid``'s DEM) and with the altimeter
     ``ping_interval_s`` (1, s: the Slocum c_alt_time spacing, ``range_sensors.Altimeter``;
     unconnected: every period).
 
@@ -119,8 +123,9 @@ class NavigationSuite(LeafSystem):
                  *, initial_north_east=(0.0, 0.0), initial_water_vxy=(0.0, 0.0),
                  start_utc=None, altimeter: "AltimeterConfig | None" = None,
                  dvl: "DvlConfig | None" = None, grid=None, ranging: str = "raycast",
-                 name: str = "glider"):
+                 name: str = "glider", speed_from_water: bool = False):
         super().__init__()
+        self.speed_from_water = speed_from_water
         cfg = cfg or NavigationConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
         self.cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
@@ -148,7 +153,8 @@ class NavigationSuite(LeafSystem):
         on_tick = {self._tick.ticket()}
         out = self.DeclareVectorOutputPort
         self.altimeter = self.dvl = None
-        status_deps = on_tick | {self.input_port_ticket(self.stw_in.get_index())}
+        status_deps = on_tick if speed_from_water else \
+            on_tick | {self.input_port_ticket(self.stw_in.get_index())}
         if altimeter is not None or dvl is not None:
             self._declare_range_sensors(altimeter, dvl, grid, ranging, name)
             if self.altimeter is not None:
@@ -287,7 +293,14 @@ class NavigationSuite(LeafSystem):
 
     def _calc_status(self, context, out):
         tick = self._tick.Eval(context)
-        stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
+        if self.speed_from_water:
+            # The plant's own float operations on the same state and water: the same number as
+            # its speed_through_water_m_s port, without that port's Python evaluation (~10 us
+            # a tick, measured)
+            w = tick.water
+            stw = plant.speed_through_water(FLOAT, tick.x, w) if w is not None else None
+        else:
+            stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
         alt = (context.get_discrete_state(self._xa).value()
                if self.altimeter is not None else None)
         out.SetFromVector(self.model.status(tick, stw, alt))
@@ -307,6 +320,9 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
                    name: str = "glider") -> NavigationPorts:
     """Add ``<name>/navigation`` (a NavigationSuite) for one vehicle and wire it. Port
     arguments are OutputPorts of the plant, actuators and environment (None: not connected).
+    ``speed_through_water="water"``: computed in the suite from ``state`` and ``water`` with
+    the glider plant's formula (the number of its ``speed_through_water_m_s`` port, for a
+    glider plant whose water input is ``water``).
 
     The actuators come as the ``actuator_state`` vector port or as the scalar ports
     ``battery_position``, ``ballast_volume``, ``fin_angle`` and (optional, else 0 W)
@@ -326,10 +342,14 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
         raise ValueError("add_navigation needs actuator_state or battery_position, "
                          "ballast_volume and fin_angle")
+    from_water = isinstance(speed_through_water, str)
+    if from_water and (speed_through_water != "water" or water is None):
+        raise ValueError('speed_through_water is an OutputPort, None or "water" (with the '
+                         'water vector port given as water)')
     suite = builder.AddNamedSystem(f"{name}/navigation", NavigationSuite(
         cfg, frame, initial_north_east=initial_north_east,
         initial_water_vxy=initial_water_vxy, start_utc=start_utc, altimeter=altimeter,
-        dvl=dvl, grid=grid, ranging=ranging, name=name))
+        dvl=dvl, grid=grid, ranging=ranging, name=name, speed_from_water=from_water))
     c = builder.Connect
     c(state, suite.GetInputPort("state"))
     if actuator_state is None:
@@ -344,7 +364,7 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
             water_density if water_density is not None else math.nan, NO_BOTTOM])
     if water is not None:
         c(water, suite.GetInputPort("water_at_vehicle"))
-    if speed_through_water is not None:
+    if speed_through_water is not None and not from_water:
         c(speed_through_water, suite.GetInputPort("speed_through_water_m_s"))
     if query_object is not None and (altimeter is not None or dvl is not None):
         c(query_object, suite.GetInputPort("query_object"))

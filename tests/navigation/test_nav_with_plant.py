@@ -76,3 +76,40 @@ def test_dead_reckoning_error_over_one_plant_yo_is_the_current():
     ratio = np.median(st[ST.S_SPEED_M_S][mid] / (st[ST.S_SPEED_THROUGH_WATER_M_S][mid]
                                                   * np.cos(np.abs(X[4][mid]) + aoa[mid])))
     assert ratio == pytest.approx(1.0, abs=0.03)
+
+
+def test_speed_through_water_from_the_water_is_the_plant_ports_number():
+    """``speed_through_water="water"``: the suite's glider_status speed through the water,
+    computed from the state and the water vector, is the plant port's number bit for bit on a
+    yo in a current with a vertical part (every term of the relative velocity is nonzero)."""
+    from augdrake.physics.glider import NO_BOTTOM
+    scn = load_scenario(MISSIONS_DIR / "yo_open_loop.yaml")
+    entry = scn.vehicles[0]
+    params = scn.vehicle_params(entry)
+    b = DiagramBuilder()
+    g = add_glider(b, params, "g1", current="external", density="external")
+    water = b.AddSystem(ConstantVectorSource([0.07, 0.2, -0.01, 1026.0, NO_BOTTOM]))
+    b.Connect(water.get_output_port(), g.water_at_vehicle)
+    add_yo_controller(b, g, entry.mission.yo)
+    frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
+    with pytest.raises(ValueError, match="water vector port"):
+        add_navigation(DiagramBuilder(), NavigationConfig(), frame, state=g.state,
+                       actuator_state=g.actuator_state, speed_through_water="water")
+    nav = add_navigation(b, NavigationConfig().with_seed(3), frame, state=g.state,
+                         actuator_state=g.actuator_state, water=water.get_output_port(),
+                         speed_through_water="water")
+    slog = b.AddSystem(VectorLogSink(ST.STATUS_SIZE, 4.0))
+    vlog = b.AddSystem(VectorLogSink(1, 4.0))
+    b.Connect(nav.glider_status, slog.get_input_port())
+    b.Connect(g.speed_through_water_m_s, vlog.get_input_port())
+    sim = make_simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    x0 = np.zeros(12)
+    x0[2], x0[5] = 0.5, math.radians(255.0)
+    g.set_initial_state(ctx, x0)
+    sim.Initialize()
+    sim.AdvanceTo(400.0)
+    suite = slog.FindLog(ctx).data()[ST.S_SPEED_THROUGH_WATER_M_S]
+    port = vlog.FindLog(ctx).data()[0]
+    assert len(suite) > 50 and np.all(port > 0.05)
+    assert np.array_equal(suite, port)
