@@ -46,6 +46,9 @@ class GliderPorts:
     fin_angle_rad: OutputPort
     thrust_n: OutputPort
     electrical_power_w: OutputPort
+    # [battery_position_m, ballast_volume_m3, fin_angle_rad, electrical_power_w]: the plant's
+    # actuator states, sliced off its state in C++ like ``state``
+    actuator_positions: OutputPort
     # The pieces of the water vector, exposed only when the caller said it will connect them
     # (inputs of the water Multiplexer; None when the plant's own input is exposed whole).
     current_velocity_ned: InputPort | None = None
@@ -135,7 +138,8 @@ def add_glider(builder: DiagramBuilder, params: VehicleParams, name: str | None 
         speed_through_water_m_s=out("speed_through_water_m_s"),
         battery_position_m=out("battery_position_m"), ballast_volume_m3=out("ballast_volume_m3"),
         fin_angle_rad=out("fin_angle_rad"), thrust_n=out("thrust_n"),
-        electrical_power_w=out("electrical_power_w"), **exposed)
+        electrical_power_w=out("electrical_power_w"),
+        actuator_positions=split.get_output_port(1), **exposed)
 
 
 def _water_mux(builder, name, water_in, params, current, density, seafloor) -> dict:

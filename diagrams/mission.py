@@ -318,7 +318,7 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
             water_v = (launch["m_water_vx"], launch["m_water_vy"]) if launch else (0.0, 0.0)
             h.navigation = add_navigation(
                 builder, entry.navigation.with_seed(seed), frame, state=glider.state,
-                actuator_state=glider.actuator_state, water=venv.water_at_vehicle,
+                actuator_positions=glider.actuator_positions, water=venv.water_at_vehicle,
                 speed_through_water="water",      # the plant's formula, in the suite
                 initial_north_east=starts[name], start_utc=epoch, initial_water_vxy=water_v,
                 altimeter=alt_cfg, dvl=dvl_cfg, grid=bathy.grid if bathy is not None else None,

@@ -311,7 +311,8 @@ class NavigationSuite(LeafSystem):
 
 
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
-                   battery_position=None, ballast_volume=None, fin_angle=None,
+                   actuator_positions=None, battery_position=None, ballast_volume=None,
+                   fin_angle=None,
                    thruster_power=None, speed_through_water=None, water_density=None,
                    current_velocity=None, actuator_state=None, water=None,
                    initial_north_east=(0.0, 0.0), start_utc=None,
@@ -324,9 +325,10 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     the glider plant's formula (the number of its ``speed_through_water_m_s`` port, for a
     glider plant whose water input is ``water``).
 
-    The actuators come as the ``actuator_state`` vector port or as the scalar ports
-    ``battery_position``, ``ballast_volume``, ``fin_angle`` and (optional, else 0 W)
-    ``thruster_power``, gathered into that vector by a Multiplexer; the water likewise as the
+    The actuators come as the ``actuator_state`` vector port, as ``actuator_positions``
+    (the glider's ``GliderPorts.actuator_positions``: battery, ballast, fin, electrical power)
+    or as the scalar ports ``battery_position``, ``ballast_volume``, ``fin_angle`` and
+    (optional, else 0 W) ``thruster_power``, gathered into that vector by C++ systems; the water likewise as the
     ``water`` vector port (``water_at_vehicle``) or from ``current_velocity`` and
     ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
     needed when the compass declination comes from the World Magnetic Model.
@@ -339,9 +341,10 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     Slocum controller's ``altimeter_ping_interval_s``, made after this suite)."""
     from augdrake.diagrams.glider import multiplexed   # here: diagrams import systems
     from augdrake.physics.glider import NO_BOTTOM
-    if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
+    if actuator_state is None and actuator_positions is None and \
+            None in (battery_position, ballast_volume, fin_angle):
         raise ValueError("add_navigation needs actuator_state or battery_position, "
-                         "ballast_volume and fin_angle")
+                         "ballast_volume and fin_angle (or actuator_positions)")
     from_water = isinstance(speed_through_water, str)
     if from_water and (speed_through_water != "water" or water is None):
         raise ValueError('speed_through_water is an OutputPort, None or "water" (with the '
@@ -352,6 +355,14 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
         dvl=dvl, grid=grid, ranging=ranging, name=name, speed_from_water=from_water))
     c = builder.Connect
     c(state, suite.GetInputPort("state"))
+    if actuator_state is None and actuator_positions is not None:
+        # The same four numbers as the plant's actuator_state port, copied in C++ instead of
+        # that port's Python calc (~9 us a tick, measured); thrust_n: no navigation job reads it
+        from pydrake.systems.primitives import Demultiplexer
+        split = builder.AddNamedSystem(f"{name}/navigation_actuator_states", Demultiplexer(4))
+        c(actuator_positions, split.get_input_port(0))
+        battery_position, ballast_volume, fin_angle, thruster_power = (
+            split.get_output_port(i) for i in range(4))
     if actuator_state is None:
         # thrust_n: no navigation job reads it
         actuator_state = multiplexed(builder, name=f"{name}/navigation_actuators", parts=[

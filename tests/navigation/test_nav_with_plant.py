@@ -113,3 +113,36 @@ def test_speed_through_water_from_the_water_is_the_plant_ports_number():
     port = vlog.FindLog(ctx).data()[0]
     assert len(suite) > 50 and np.all(port > 0.05)
     assert np.array_equal(suite, port)
+
+
+def test_actuator_positions_give_the_suite_what_the_actuator_state_port_gives():
+    """A suite fed the plant's actuator states through ``actuator_positions`` (C++ slices)
+    reports the same glider_status, bit for bit, as one fed the plant's Python
+    ``actuator_state`` port, on a yo that moves the battery and the pump."""
+    scn = load_scenario(MISSIONS_DIR / "yo_open_loop.yaml")
+    entry = scn.vehicles[0]
+    params = scn.vehicle_params(entry)
+    b = DiagramBuilder()
+    cur = b.AddSystem(ConstantVectorSource([0.05, 0.2, 0.0])).get_output_port()
+    g = add_glider(b, params, "g1", current=cur)
+    add_yo_controller(b, g, entry.mission.yo)
+    frame = LocalFrame(scn.origin.lat_deg, scn.origin.lon_deg)
+    logs = []
+    for name, given in (("a", dict(actuator_state=g.actuator_state)),
+                        ("b", dict(actuator_positions=g.actuator_positions))):
+        nav = add_navigation(b, NavigationConfig().with_seed(3), frame, state=g.state,
+                             speed_through_water=g.speed_through_water_m_s,
+                             current_velocity=cur, name=name, **given)
+        logs.append(b.AddSystem(VectorLogSink(ST.STATUS_SIZE, 4.0)))
+        b.Connect(nav.glider_status, logs[-1].get_input_port())
+    sim = make_simulator(b.Build())
+    ctx = sim.get_mutable_context()
+    x0 = np.zeros(12)
+    x0[2], x0[5] = 0.5, math.radians(255.0)
+    g.set_initial_state(ctx, x0)
+    sim.Initialize()
+    sim.AdvanceTo(400.0)
+    a, c = (log.FindLog(ctx).data() for log in logs)
+    for field in (ST.S_BATTERY_POSITION_M, ST.S_BALLAST_VOLUME_M3):
+        assert np.ptp(a[field]) > 0        # the yo moved it
+    assert np.array_equal(a, c, equal_nan=True)
