@@ -328,9 +328,9 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     The actuators come as the ``actuator_state`` vector port, as ``actuator_positions``
     (the glider's ``GliderPorts.actuator_positions``: battery, ballast, fin, electrical power)
     or as the scalar ports ``battery_position``, ``ballast_volume``, ``fin_angle`` and
-    (optional, else 0 W) ``thruster_power``, gathered into that vector by C++ systems; the water likewise as the
-    ``water`` vector port (``water_at_vehicle``) or from ``current_velocity`` and
-    ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
+    (optional, else 0 W) ``thruster_power``, gathered into that vector by C++ systems; the
+    water likewise as the ``water`` vector port (``water_at_vehicle``) or from
+    ``current_velocity`` and ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
     needed when the compass declination comes from the World Magnetic Model.
     ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch.
 
