@@ -106,11 +106,15 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                     self._xdot = np.zeros(pp.NUM_PLANT_STATES)
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
-                    self._fast(*self._records, np.zeros(pp.NUM_PLANT_STATES),
-                               np.zeros(ACTUATOR_COMMANDS_SIZE),
-                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]),
-                               *((np.full(pp.ANCHOR_SIZE, np.nan), 0.0) if self._anchored
-                                 else ()), self._xdot)
+                    warm = (*self._records, np.zeros(pp.NUM_PLANT_STATES),
+                            np.zeros(ACTUATOR_COMMANDS_SIZE),
+                            np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]))
+                    if self._anchored:
+                        self._fast(*warm, np.full(pp.ANCHOR_SIZE, np.nan), 0.0, self._xdot)
+                    else:
+                        # its arguments are always these float64 arrays (the state's and the
+                        # ports' copies): the machine code is called without dispatch
+                        self._fast = compiled.direct(self._fast, *warm, self._xdot)
                 self.DeclareContinuousState(pp.NUM_PLANT_STATES)
                 if anchored_into is not None:
                     # Every scalar type has the state (scalar conversion copies contexts

@@ -242,6 +242,17 @@ def compile_module(module, entries, stripped=()):
     return out
 
 
+def direct(dispatcher, *args):
+    """Run ``dispatcher`` once on ``args`` (compiling or loading its machine code for their
+    types) and return that machine code's own entry point: later calls skip numba's type
+    dispatch of every argument (the plant's derivatives, 7.5 calls a tick: 0.4 of their 6.7 us
+    each, measured). Call it only with arguments of those same types (float64 C arrays here:
+    the entry point does not dispatch to, or compile, another version)."""
+    import numba
+    dispatcher(*args)
+    return dispatcher.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+
+
 def as_record(constants) -> np.ndarray:
     """A constants dataclass as the float array the compiled functions read (fields in
     declaration order; booleans as 1.0 / 0.0, which branch the same way)."""
