@@ -164,7 +164,8 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 water = self._u_water.Eval(context)
                 if self._fast is not None:
                     theta = x[4]
-                    phys.check_euler(self._m, theta, math.cos(theta))
+                    if abs(math.cos(theta)) < phys.GIMBAL_COS:    # the check's call only to fail
+                        phys.check_euler(self._m, theta, math.cos(theta))
                     if self._anchored:
                         # The anchor is the plant's only discrete state: the whole-vector
                         # accessor is 0.6 us cheaper than the group's, per evaluation.

@@ -21,7 +21,7 @@ STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r
 NUM_STATES = 12
 
 # Below this |cos(theta)| the Euler kinematics are singular (theta = +-90 deg).
-_GIMBAL_COS = 1e-6
+GIMBAL_COS = 1e-6
 # Regularizes sqrt(u^2 + w^2) at rest so sin/cos of alpha stay finite for AutoDiff;
 # the forces are proportional to U^2 and vanish there anyway.
 _EPS_V2 = 1e-12
@@ -210,7 +210,7 @@ def relative_velocity(m, x, current_ned):
 
 def check_euler(m, theta, cos_theta):
     """Fail loudly, not silently, at the Euler-angle singularity (theta = +-90 deg)."""
-    if m.is_float and abs(cos_theta) < _GIMBAL_COS:
+    if m.is_float and abs(cos_theta) < GIMBAL_COS:
         raise EulerSingularityError(
             f"pitch reached {math.degrees(theta):.3f} deg: Euler-angle kinematics are singular "
             "at +-90 deg (the glider is flying vertically)")
