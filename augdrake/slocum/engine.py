@@ -913,15 +913,15 @@ def actuator_commands(engine: SlocumEngine, cmds: dict[str, float] | None = None
             clip(thr, 0.0, thruster_command_max))
 
 
+def _ddmm(v: float) -> float:
+    """A position in DDMM; NaN (no position) is the glider's invalid-position sentinel."""
+    return INVALID_LATLON if v != v else deg_to_ddmm(v)
+
+
 def sensors_from_status(status) -> dict[str, float]:
     """The m_* sensor dictionary (Slocum units) from the SI ``glider_status`` vector."""
     # one conversion to Python floats, then plain list reads (numpy item reads cost ~5x more)
     g = status.tolist() if hasattr(status, "tolist") else [float(v) for v in status]
-    # the six positions: NaN (no position) is the glider's invalid-position sentinel
-    dr_lat, dr_lon, gps_lat, gps_lon, true_lat, true_lon = [
-        INVALID_LATLON if v != v else deg_to_ddmm(v)
-        for v in (g[_S_DR_LAT], g[_S_DR_LON], g[_S_GPS_LAT], g[_S_GPS_LON], g[_S_TRUE_LAT],
-                  g[_S_TRUE_LON])]
     alt = g[_S_ALT]
     alt_ok = g[_S_ALT_VALID] > 0.5 and alt == alt
     gps_ok = g[_S_GPS_VALID] > 0.5 and g[_S_GPS_LAT] == g[_S_GPS_LAT]
@@ -937,10 +937,10 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_hdg_rate": g[_S_YAW_RATE],
         "m_depth_rate": g[_S_DEPTH_RATE],
         "m_speed": g[_S_SPEED],
-        "m_lat": dr_lat,
-        "m_lon": dr_lon,
-        "m_gps_lat": gps_lat,
-        "m_gps_lon": gps_lon,
+        "m_lat": _ddmm(g[_S_DR_LAT]),
+        "m_lon": _ddmm(g[_S_DR_LON]),
+        "m_gps_lat": _ddmm(g[_S_GPS_LAT]),
+        "m_gps_lon": _ddmm(g[_S_GPS_LON]),
         "m_gps_status": 0.0 if gps_ok else 1.0,
         "m_water_vx": g[_S_WATER_VX],
         "m_water_vy": g[_S_WATER_VY],
@@ -949,8 +949,8 @@ def sensors_from_status(status) -> dict[str, float]:
         "m_de_oil_vol": pumped,
         "m_ballast_pumped": pumped,
         "m_thruster_power": g[_S_THRUSTER_W],
-        "xs_true_lat": true_lat,
-        "xs_true_lon": true_lon,
+        "xs_true_lat": _ddmm(g[_S_TRUE_LAT]),
+        "xs_true_lon": _ddmm(g[_S_TRUE_LON]),
     }
 
 

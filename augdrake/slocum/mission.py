@@ -188,7 +188,8 @@ def ddmm_to_deg(v: float) -> float:
 
 def deg_to_ddmm(d: float) -> float:
     a = abs(d)
-    return math.copysign(math.floor(a) * 100.0 + (a - math.floor(a)) * 60.0, d)
+    deg = math.floor(a)         # once: six positions a cycle are converted
+    return math.copysign(deg * 100.0 + (a - deg) * 60.0, d)
 
 
 def check_ddmm(v: float, kind: str) -> str | None:
