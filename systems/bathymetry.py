@@ -448,7 +448,8 @@ def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
     12-state) takes it by the next refresh: on a slope it touches a little early, never late.
     Unknown bottom (NaN, off the DEM) is no bottom (``NO_BOTTOM``).
     """
-    n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
+    # one conversion to Python floats (numpy scalars cost ~5x more per read and operation)
+    n, e, _, phi, th, psi, u, v, w = np.asarray(x, dtype=float)[:9].tolist()
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
     # north and east rows of R_NB (Z-Y-X Euler) times the body velocity
