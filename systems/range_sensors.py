@@ -113,6 +113,14 @@ class MultibeamConfig:
     seed: int = 0
 
 
+def _floats(state, n: int) -> list:
+    """The first ``n`` entries of a state as Python floats, in one conversion (a numpy scalar
+    read costs ~5x a list's, at every ping)."""
+    if isinstance(state, np.ndarray):
+        return state[:n].tolist()
+    return [float(v) for v in state[:n]]
+
+
 def _frame_from_axis(z_axis_b, x_hint_b) -> np.ndarray:
     """R_BC whose columns are the camera axes (x, y, z) in body coordinates."""
     z = np.asarray(z_axis_b, float)
@@ -524,13 +532,13 @@ class Dvl(RangeSensor):
             n_ok = int(np.count_nonzero(ok))
         k = int(round(t / self.period))
         B = self.beams.dirs_b
+        _, _, _, phi, th, psi, u, v, w, w0, w1, w2 = _floats(state, 12)
         # Velocity of the transducer: v + omega x r (lever arm from the vehicle origin), in the
         # operation order of np.cross (which costs ~15 us on 3-vectors).
-        w0, w1, w2 = float(state[9]), float(state[10]), float(state[11])
         r0, r1, r2 = self._p_BS_f
-        vb0 = float(state[6]) + (w1 * r2 - w2 * r1)
-        vb1 = float(state[7]) + (w2 * r0 - w0 * r2)
-        vb2 = float(state[8]) + (w0 * r1 - w1 * r0)
+        vb0 = u + (w1 * r2 - w2 * r1)
+        vb1 = v + (w2 * r0 - w0 * r2)
+        vb2 = w + (w0 * r1 - w1 * r0)
         out = self._out_init.copy()
         sig = c.sigma_mps
         n0, n1, n2, n3 = self._noise_v.normals(k)
@@ -546,7 +554,6 @@ class Dvl(RangeSensor):
             # the matrix products, in scalar form with R_NB^T c (Z-Y-X Euler) written out
             # (measured: ~9 us less per ping, most of a deep-water ping).
             cn, ce, cd = current_ned
-            phi, th, psi = float(state[3]), float(state[4]), float(state[5])
             cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
             cp, sp = math.cos(psi), math.sin(psi)
             P = self._P_rows
