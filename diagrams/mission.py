@@ -351,6 +351,8 @@ def build_mission_diagram(scenario: Scenario, *, log_dir: Path | None = None,
                                 suite.GetInputPort("ping_interval_s"))
                 builder.Connect(suite.GetOutputPort("altimeter_reading"),
                                 h.controller.GetInputPort("altimeter_reading"))
+                suite.mark_connected("ping_interval_s")
+                h.controller.mark_connected("altimeter_reading")
         handles[name] = h
 
     surface = {}

@@ -126,6 +126,7 @@ class NavigationSuite(LeafSystem):
                  name: str = "glider", speed_from_water: bool = False):
         super().__init__()
         self.speed_from_water = speed_from_water
+        self._connected = set()         # inputs the diagram connects (mark_connected)
         cfg = cfg or NavigationConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
         self.cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
@@ -224,6 +225,14 @@ class NavigationSuite(LeafSystem):
             else:
                 self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._pings(ping))
 
+    def mark_connected(self, *names: str) -> None:
+        """Say that the diagram connects these optional inputs, so they always hold a value:
+        they are then read without a HasValue check (which evaluates the source as a read
+        does: ~2 us in a run, measured), twice a tick for the water."""
+        for name in names:
+            self.GetInputPort(name)     # a name it does not have fails here
+        self._connected.update(names)
+
     @staticmethod
     def _pings(jobs):
         # sensors of one period ping in one event: one callback from Drake per instant
@@ -238,8 +247,8 @@ class NavigationSuite(LeafSystem):
     def _ping_altimeter(self, context, discrete_state):
         t = context.get_time()
         last = context.get_discrete_state(self._xa).GetAtIndex(2)
-        interval = (self.interval_in.Eval(context)[0] if self.interval_in.HasValue(context)
-                    else None)
+        interval = (self.interval_in.Eval(context)[0] if "ping_interval_s" in self._connected
+                    or self.interval_in.HasValue(context) else None)
         job = self.altimeter.schedule(t, last, interval)
         if job == self.altimeter.HOLD:
             return
@@ -259,7 +268,9 @@ class NavigationSuite(LeafSystem):
         discrete_state.get_mutable_vector(self._xr).SetFromVector(r)
 
     def _water(self, context):
-        return self.water_in.Eval(context).tolist() if self.water_in.HasValue(context) else None
+        if "water_at_vehicle" in self._connected or self.water_in.HasValue(context):
+            return self.water_in.Eval(context).tolist()
+        return None
 
     def _init(self, context, xd):
         # Start the GPS surfacing interpolation, DR and battery from the true initial inputs.
@@ -330,8 +341,9 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     or as the scalar ports ``battery_position``, ``ballast_volume``, ``fin_angle`` and
     (optional, else 0 W) ``thruster_power``, gathered into that vector by C++ systems; the
     water likewise as the ``water`` vector port (``water_at_vehicle``) or from
-    ``current_velocity`` and ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
-    needed when the compass declination comes from the World Magnetic Model.
+    ``current_velocity`` and ``water_density`` (either may be None: NaN, i.e. not given).
+    ``start_utc`` (a datetime) is needed when the compass declination comes from the World
+    Magnetic Model.
     ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch.
 
     Range sensors: ``altimeter`` / ``dvl`` (an AltimeterConfig / DvlConfig, or None: none)
@@ -375,6 +387,7 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
             water_density if water_density is not None else math.nan, NO_BOTTOM])
     if water is not None:
         c(water, suite.GetInputPort("water_at_vehicle"))
+        suite.mark_connected("water_at_vehicle")
     if speed_through_water is not None and not from_water:
         c(speed_through_water, suite.GetInputPort("speed_through_water_m_s"))
     if query_object is not None and (altimeter is not None or dvl is not None):

@@ -81,6 +81,15 @@ class SlocumController(LeafSystem):
         self._glider_name = glider_name
         self._log = None
         self._hooks = []
+        self._connected = set()         # inputs the diagram connects (mark_connected)
+
+    def mark_connected(self, *names: str) -> None:
+        """Say that the diagram connects these optional inputs, so they always hold a value:
+        each cycle then reads them without a HasValue check (which evaluates the source as a
+        read does: ~2 us in a run, measured)."""
+        for name in names:
+            self.GetInputPort(name)     # a name it does not have fails here
+        self._connected.update(names)
 
     def add_cycle_hook(self, hook) -> None:
         """Run ``hook.before_cycle(engine, t)`` just before and ``hook.after_cycle(engine, t)``
@@ -99,7 +108,7 @@ class SlocumController(LeafSystem):
         eng = state.get_mutable_abstract_state(self._engine).get_mutable_value()
         if eng.running:
             sensors = sensors_from_status(self._status.Eval(context))
-            if self._alt_reading.HasValue(context):
+            if "altimeter_reading" in self._connected or self._alt_reading.HasValue(context):
                 self._raw_altitude(sensors, self._alt_reading.Eval(context))
             t = context.get_time()
             for h in self._hooks:

@@ -146,3 +146,23 @@ def test_actuator_positions_give_the_suite_what_the_actuator_state_port_gives():
     for field in (ST.S_BATTERY_POSITION_M, ST.S_BALLAST_VOLUME_M3):
         assert np.ptp(a[field]) > 0        # the yo moved it
     assert np.array_equal(a, c, equal_nan=True)
+
+
+def test_mark_connected_skips_the_check_and_fails_loudly_when_wrong():
+    """An input said to be connected is read without HasValue: unconnected after all, the read
+    raises (no silent 'not given'); a name the system does not have fails at once."""
+    from augdrake.systems.navigation import NavigationSuite
+    from augdrake.systems.slocum_controller import SlocumController
+    suite = NavigationSuite(NavigationConfig(), LocalFrame(41.5, -70.7))
+    ctx = suite.CreateDefaultContext()
+    assert suite._water(ctx) is None                 # unconnected, unmarked: not given
+    suite.mark_connected("water_at_vehicle")
+    with pytest.raises(RuntimeError):
+        suite._water(ctx)
+    with pytest.raises(RuntimeError):
+        suite.mark_connected("no_such_input")
+    from augdrake.slocum.mission import load_mission
+    ctrl = SlocumController(load_mission(MISSIONS_DIR / "deep_1000" / "missions" / "deep.mi"))
+    with pytest.raises(RuntimeError):
+        ctrl.mark_connected("no_such_input")
+    ctrl.mark_connected("altimeter_reading")
