@@ -233,18 +233,19 @@ class NavigationSuite(LeafSystem):
             self.GetInputPort(name)     # a name it does not have fails here
         self._connected.update(names)
 
-    @staticmethod
-    def _pings(jobs):
-        # sensors of one period ping in one event: one callback from Drake per instant
+    def _pings(self, jobs):
+        # sensors of one period ping in one event: one callback from Drake per instant, and
+        # one read of the plant state for all of them
         def ping(context, discrete_state):
+            x = self.state_in.Eval(context)
             for job in jobs:
-                job(context, discrete_state)
+                job(context, discrete_state, x)
         return ping
 
     def _query(self, context):
         return self.query_in.Eval(context) if self.query_in.HasValue(context) else None
 
-    def _ping_altimeter(self, context, discrete_state):
+    def _ping_altimeter(self, context, discrete_state, x=None):
         t = context.get_time()
         last = context.get_discrete_state(self._xa).GetAtIndex(2)
         interval = (self.interval_in.Eval(context)[0] if "ping_interval_s" in self._connected
@@ -256,13 +257,14 @@ class NavigationSuite(LeafSystem):
         if job == self.altimeter.OFF:
             xa.SetFromVector([math.nan, 0.0, last])
             return
-        xa.SetFromVector(self.altimeter.ping(t, self.state_in.Eval(context),
+        xa.SetFromVector(self.altimeter.ping(t, self.state_in.Eval(context) if x is None else x,
                                              lambda: self._query(context)))
 
-    def _ping_dvl(self, context, discrete_state):
+    def _ping_dvl(self, context, discrete_state, x=None):
         water = self._water(context)
         current = water[0:3] if water is not None and water[0] == water[0] else None
-        v, r = self.dvl.ping(context.get_time(), self.state_in.Eval(context),
+        v, r = self.dvl.ping(context.get_time(),
+                             self.state_in.Eval(context) if x is None else x,
                              lambda: self._query(context), current)
         discrete_state.get_mutable_vector(self._xv).SetFromVector(v)
         discrete_state.get_mutable_vector(self._xr).SetFromVector(r)
