@@ -185,6 +185,7 @@ class BathymetryTiles(LeafSystem):
         self._gids: dict = {}      # key -> GeometryId (for the one Context being simulated)
         self._next_t = -math.inf
         self._last_pos = None
+        self._root = self._ctx = None   # the last root context and this system's context in it
         # Re-plan after this much motion (L1, m): well inside the pin margin and hysteresis.
         # The schedule (check every update_period_s, re-plan past this threshold) is part of the
         # results, not only of the coverage: which chunks are registered at a ping can change a
@@ -196,7 +197,11 @@ class BathymetryTiles(LeafSystem):
     # ---- applying decisions to SceneGraph's Context
 
     def positions(self, root_context):
-        ctx = self.GetMyContextFromRoot(root_context)
+        if root_context is not self._root:
+            # The monitor passes the same root context at every step: look this system's
+            # context up in it once (held with the root, which owns it)
+            self._root, self._ctx = root_context, self.GetMyContextFromRoot(root_context)
+        ctx = self._ctx
         out = []
         for p in self._ports:
             x = p.Eval(ctx)
