@@ -325,9 +325,8 @@ class NavigationSuite(LeafSystem):
 
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
                    actuator_positions=None, battery_position=None, ballast_volume=None,
-                   fin_angle=None,
-                   thruster_power=None, speed_through_water=None, water_density=None,
-                   current_velocity=None, actuator_state=None, water=None,
+                   fin_angle=None, thruster_power=None, speed_through_water=None,
+                   water_density=None, current_velocity=None, actuator_state=None, water=None,
                    initial_north_east=(0.0, 0.0), start_utc=None,
                    initial_water_vxy=(0.0, 0.0), altimeter=None, dvl=None, grid=None,
                    query_object=None, ranging: str = "raycast",
