@@ -185,6 +185,7 @@ class BathymetryTiles(LeafSystem):
         self._gids: dict = {}      # key -> GeometryId (for the one Context being simulated)
         self._next_t = -math.inf
         self._last_pos = None
+        self._root = self._ctx = None   # the last root context and this system's context in it
         # Re-plan after this much motion (L1, m): well inside the pin margin and hysteresis.
         # The schedule (check every update_period_s, re-plan past this threshold) is part of the
         # results, not only of the coverage: which chunks are registered at a ping can change a
@@ -196,7 +197,11 @@ class BathymetryTiles(LeafSystem):
     # ---- applying decisions to SceneGraph's Context
 
     def positions(self, root_context):
-        ctx = self.GetMyContextFromRoot(root_context)
+        if root_context is not self._root:
+            # The monitor passes the same root context at every step: look this system's
+            # context up in it once (held with the root, which owns it)
+            self._root, self._ctx = root_context, self.GetMyContextFromRoot(root_context)
+        ctx = self._ctx
         out = []
         for p in self._ports:
             x = p.Eval(ctx)
@@ -448,7 +453,8 @@ def seafloor_depth_ahead(dem: LocalDem, x, period_s: float = 4.0) -> float:
     12-state) takes it by the next refresh: on a slope it touches a little early, never late.
     Unknown bottom (NaN, off the DEM) is no bottom (``NO_BOTTOM``).
     """
-    n, e, phi, th, psi, u, v, w = (float(x[i]) for i in (0, 1, 3, 4, 5, 6, 7, 8))
+    # one conversion to Python floats (numpy scalars cost ~5x more per read and operation)
+    n, e, _, phi, th, psi, u, v, w = np.asarray(x, dtype=float)[:9].tolist()
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
     # north and east rows of R_NB (Z-Y-X Euler) times the body velocity

@@ -106,11 +106,15 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                     self._xdot = np.zeros(pp.NUM_PLANT_STATES)
                     # Load (or compile) the machine code now, while the diagram is built, not
                     # inside the first derivative evaluation of a run.
-                    self._fast(*self._records, np.zeros(pp.NUM_PLANT_STATES),
-                               np.zeros(ACTUATOR_COMMANDS_SIZE),
-                               np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]),
-                               *((np.full(pp.ANCHOR_SIZE, np.nan), 0.0) if self._anchored
-                                 else ()), self._xdot)
+                    warm = (*self._records, np.zeros(pp.NUM_PLANT_STATES),
+                            np.zeros(ACTUATOR_COMMANDS_SIZE),
+                            np.array([0.0, 0.0, 0.0, 1000.0, phys.NO_BOTTOM]))
+                    if self._anchored:
+                        self._fast(*warm, np.full(pp.ANCHOR_SIZE, np.nan), 0.0, self._xdot)
+                    else:
+                        # its arguments are always these float64 arrays (the state's and the
+                        # ports' copies): the machine code is called without dispatch
+                        self._fast = compiled.direct(self._fast, *warm, self._xdot)
                 self.DeclareContinuousState(pp.NUM_PLANT_STATES)
                 if anchored_into is not None:
                     # Every scalar type has the state (scalar conversion copies contexts
@@ -160,7 +164,8 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                 water = self._u_water.Eval(context)
                 if self._fast is not None:
                     theta = x[4]
-                    phys.check_euler(self._m, theta, math.cos(theta))
+                    if abs(math.cos(theta)) < phys.GIMBAL_COS:    # the check's call only to fail
+                        phys.check_euler(self._m, theta, math.cos(theta))
                     if self._anchored:
                         # The anchor is the plant's only discrete state: the whole-vector
                         # accessor is 0.6 us cheaper than the group's, per evaluation.
@@ -234,8 +239,7 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
                      self._thrust(x, self._water(context)), x[pp.X_POWER_W]), T))
 
             def _calc_thrust(self, context, output):
-                output.SetFromVector(_as_vector(
-                    (self._thrust(self._state(context), self._water(context)),), T))
+                _set_scalar(output, self._thrust(self._state(context), self._water(context)), T)
 
             def _calc_velocity_ned(self, context, output):
                 x = self._state(context)
@@ -251,12 +255,11 @@ def define_plant(template_name: str, doc: str, make_constants, derivatives, at_t
 
             def _calc_alpha(self, context, output):
                 ur, vr, wr, _ = self._relative(context)
-                output.SetFromVector(_as_vector((phys.angle_of_attack(self._m, ur, wr),), T))
+                _set_scalar(output, phys.angle_of_attack(self._m, ur, wr), T)
 
             def _calc_speed(self, context, output):
                 ur, vr, wr, _ = self._relative(context)
-                output.SetFromVector(
-                    _as_vector((self._m.sqrt(ur * ur + vr * vr + wr * wr),), T))
+                _set_scalar(output, self._m.sqrt(ur * ur + vr * vr + wr * wr), T)
 
             # -- helpers for users -----------------------------------------------------------
             def thrust_at(self, x, water):
@@ -332,6 +335,15 @@ def set_rigid_state(context, x0, T=float):
     x = context.get_continuous_state_vector().CopyToVector()
     x[:pp.RIGID_STATES] = x0
     context.SetContinuousState(x)
+
+
+def _set_scalar(output, value, T) -> None:
+    """A size-1 output: for float one binding call, not an array made and converted (the
+    speed through the water is read every tick; measured 1.2 -> 0.4 us)."""
+    if T is float:
+        output.SetAtIndex(0, value)
+    else:
+        output.SetFromVector(_as_vector((value,), T))
 
 
 def _as_vector(values, T):

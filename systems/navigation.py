@@ -48,6 +48,8 @@ from augdrake.navsuite import (A_HEADING, A_P, A_PITCH, A_Q, A_R, A_ROLL,  # noq
                                F_VALID, GPS_FIX_SIZE, P_DEPTH_M, P_PRESSURE_PA, P_VALID,
                                PRESSURE_SIZE, STATE_SIZE, NavigationSuiteModel,
                                vertical_speed_up)
+from augdrake.physics import plant
+from augdrake.physics.scalar import FLOAT
 
 # ``navigation`` output: the DR state, fields augdrake.navigation.NAV_FIELDS (N_* indices).
 NAVIGATION_SIZE = N.NAV_SIZE
@@ -94,8 +96,10 @@ class NavigationSuite(LeafSystem):
     optional ``water_at_vehicle`` (layouts: current NED, density, seafloor depth; NaN entries
     or unconnected: no density -> the pressure config's / 1025 kg/m^3 for the pump work, no
     current -> no logged truth score ``true_avg_vn/ve``, no DVL water track) and
-    ``speed_through_water_m_s``; with a range sensor ``query_object`` (SceneGraph's query
-    output; unconnected: the ray cast of ``grid``'s DEM) and with the altimeter
+    ``speed_through_water_m_s`` (with ``speed_from_water``, not read: the suite computes it
+    from ``state`` and the water's current with the glider plant's formula,
+    ``augdrake.physics.plant.speed_through_water``); with a range sensor ``query_object``
+    (SceneGraph's query output; unconnected: the ray cast of ``grid``'s DEM) and with the altimeter
     ``ping_interval_s`` (1, s: the Slocum c_alt_time spacing, ``range_sensors.Altimeter``;
     unconnected: every period).
 
@@ -119,8 +123,10 @@ class NavigationSuite(LeafSystem):
                  *, initial_north_east=(0.0, 0.0), initial_water_vxy=(0.0, 0.0),
                  start_utc=None, altimeter: "AltimeterConfig | None" = None,
                  dvl: "DvlConfig | None" = None, grid=None, ranging: str = "raycast",
-                 name: str = "glider"):
+                 name: str = "glider", speed_from_water: bool = False):
         super().__init__()
+        self.speed_from_water = speed_from_water
+        self._connected = set()         # inputs the diagram connects (mark_connected)
         cfg = cfg or NavigationConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
         self.cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
@@ -148,7 +154,8 @@ class NavigationSuite(LeafSystem):
         on_tick = {self._tick.ticket()}
         out = self.DeclareVectorOutputPort
         self.altimeter = self.dvl = None
-        status_deps = on_tick | {self.input_port_ticket(self.stw_in.get_index())}
+        status_deps = on_tick if speed_from_water else \
+            on_tick | {self.input_port_ticket(self.stw_in.get_index())}
         if altimeter is not None or dvl is not None:
             self._declare_range_sensors(altimeter, dvl, grid, ranging, name)
             if self.altimeter is not None:
@@ -218,22 +225,31 @@ class NavigationSuite(LeafSystem):
             else:
                 self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._pings(ping))
 
-    @staticmethod
-    def _pings(jobs):
-        # sensors of one period ping in one event: one callback from Drake per instant
+    def mark_connected(self, *names: str) -> None:
+        """Say that the diagram connects these optional inputs, so they always hold a value:
+        they are then read without a HasValue check (which evaluates the source as a read
+        does: ~2 us in a run, measured), twice a tick for the water."""
+        for name in names:
+            self.GetInputPort(name)     # a name it does not have fails here
+        self._connected.update(names)
+
+    def _pings(self, jobs):
+        # sensors of one period ping in one event: one callback from Drake per instant, and
+        # one read of the plant state for all of them
         def ping(context, discrete_state):
+            x = self.state_in.Eval(context)
             for job in jobs:
-                job(context, discrete_state)
+                job(context, discrete_state, x)
         return ping
 
     def _query(self, context):
         return self.query_in.Eval(context) if self.query_in.HasValue(context) else None
 
-    def _ping_altimeter(self, context, discrete_state):
+    def _ping_altimeter(self, context, discrete_state, x=None):
         t = context.get_time()
         last = context.get_discrete_state(self._xa).GetAtIndex(2)
-        interval = (self.interval_in.Eval(context)[0] if self.interval_in.HasValue(context)
-                    else None)
+        interval = (self.interval_in.Eval(context)[0] if "ping_interval_s" in self._connected
+                    or self.interval_in.HasValue(context) else None)
         job = self.altimeter.schedule(t, last, interval)
         if job == self.altimeter.HOLD:
             return
@@ -241,19 +257,22 @@ class NavigationSuite(LeafSystem):
         if job == self.altimeter.OFF:
             xa.SetFromVector([math.nan, 0.0, last])
             return
-        xa.SetFromVector(self.altimeter.ping(t, self.state_in.Eval(context),
+        xa.SetFromVector(self.altimeter.ping(t, self.state_in.Eval(context) if x is None else x,
                                              lambda: self._query(context)))
 
-    def _ping_dvl(self, context, discrete_state):
+    def _ping_dvl(self, context, discrete_state, x=None):
         water = self._water(context)
         current = water[0:3] if water is not None and water[0] == water[0] else None
-        v, r = self.dvl.ping(context.get_time(), self.state_in.Eval(context),
+        v, r = self.dvl.ping(context.get_time(),
+                             self.state_in.Eval(context) if x is None else x,
                              lambda: self._query(context), current)
         discrete_state.get_mutable_vector(self._xv).SetFromVector(v)
         discrete_state.get_mutable_vector(self._xr).SetFromVector(r)
 
     def _water(self, context):
-        return self.water_in.Eval(context).tolist() if self.water_in.HasValue(context) else None
+        if "water_at_vehicle" in self._connected or self.water_in.HasValue(context):
+            return self.water_in.Eval(context).tolist()
+        return None
 
     def _init(self, context, xd):
         # Start the GPS surfacing interpolation, DR and battery from the true initial inputs.
@@ -287,7 +306,14 @@ class NavigationSuite(LeafSystem):
 
     def _calc_status(self, context, out):
         tick = self._tick.Eval(context)
-        stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
+        if self.speed_from_water:
+            # The plant's own float operations on the same state and water: the same number as
+            # its speed_through_water_m_s port, without that port's Python evaluation (~10 us
+            # a tick, measured)
+            w = tick.water
+            stw = plant.speed_through_water(FLOAT, tick.x, w) if w is not None else None
+        else:
+            stw = self.stw_in.Eval(context)[0] if self.stw_in.HasValue(context) else None
         alt = (context.get_discrete_state(self._xa).value()
                if self.altimeter is not None else None)
         out.SetFromVector(self.model.status(tick, stw, alt))
@@ -298,22 +324,27 @@ class NavigationSuite(LeafSystem):
 
 
 def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
-                   battery_position=None, ballast_volume=None, fin_angle=None,
-                   thruster_power=None, speed_through_water=None, water_density=None,
-                   current_velocity=None, actuator_state=None, water=None,
+                   actuator_positions=None, battery_position=None, ballast_volume=None,
+                   fin_angle=None, thruster_power=None, speed_through_water=None,
+                   water_density=None, current_velocity=None, actuator_state=None, water=None,
                    initial_north_east=(0.0, 0.0), start_utc=None,
                    initial_water_vxy=(0.0, 0.0), altimeter=None, dvl=None, grid=None,
                    query_object=None, ranging: str = "raycast",
                    name: str = "glider") -> NavigationPorts:
     """Add ``<name>/navigation`` (a NavigationSuite) for one vehicle and wire it. Port
     arguments are OutputPorts of the plant, actuators and environment (None: not connected).
+    ``speed_through_water="water"``: computed in the suite from ``state`` and ``water`` with
+    the glider plant's formula (the number of its ``speed_through_water_m_s`` port, for a
+    glider plant whose water input is ``water``).
 
-    The actuators come as the ``actuator_state`` vector port or as the scalar ports
-    ``battery_position``, ``ballast_volume``, ``fin_angle`` and (optional, else 0 W)
-    ``thruster_power``, gathered into that vector by a Multiplexer; the water likewise as the
-    ``water`` vector port (``water_at_vehicle``) or from ``current_velocity`` and
-    ``water_density`` (either may be None: NaN, i.e. not given). ``start_utc`` (a datetime) is
-    needed when the compass declination comes from the World Magnetic Model.
+    The actuators come as the ``actuator_state`` vector port, as ``actuator_positions``
+    (the glider's ``GliderPorts.actuator_positions``: battery, ballast, fin, electrical power)
+    or as the scalar ports ``battery_position``, ``ballast_volume``, ``fin_angle`` and
+    (optional, else 0 W) ``thruster_power``, gathered into that vector by C++ systems; the
+    water likewise as the ``water`` vector port (``water_at_vehicle``) or from
+    ``current_velocity`` and ``water_density`` (either may be None: NaN, i.e. not given).
+    ``start_utc`` (a datetime) is needed when the compass declination comes from the World
+    Magnetic Model.
     ``initial_water_vxy``: the current estimate (m_water_vx/vy, LMC m/s) held at launch.
 
     Range sensors: ``altimeter`` / ``dvl`` (an AltimeterConfig / DvlConfig, or None: none)
@@ -323,15 +354,28 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
     Slocum controller's ``altimeter_ping_interval_s``, made after this suite)."""
     from augdrake.diagrams.glider import multiplexed   # here: diagrams import systems
     from augdrake.physics.glider import NO_BOTTOM
-    if actuator_state is None and None in (battery_position, ballast_volume, fin_angle):
+    if actuator_state is None and actuator_positions is None and \
+            None in (battery_position, ballast_volume, fin_angle):
         raise ValueError("add_navigation needs actuator_state or battery_position, "
-                         "ballast_volume and fin_angle")
+                         "ballast_volume and fin_angle (or actuator_positions)")
+    from_water = isinstance(speed_through_water, str)
+    if from_water and (speed_through_water != "water" or water is None):
+        raise ValueError('speed_through_water is an OutputPort, None or "water" (with the '
+                         'water vector port given as water)')
     suite = builder.AddNamedSystem(f"{name}/navigation", NavigationSuite(
         cfg, frame, initial_north_east=initial_north_east,
         initial_water_vxy=initial_water_vxy, start_utc=start_utc, altimeter=altimeter,
-        dvl=dvl, grid=grid, ranging=ranging, name=name))
+        dvl=dvl, grid=grid, ranging=ranging, name=name, speed_from_water=from_water))
     c = builder.Connect
     c(state, suite.GetInputPort("state"))
+    if actuator_state is None and actuator_positions is not None:
+        # The same four numbers as the plant's actuator_state port, copied in C++ instead of
+        # that port's Python calc (~9 us a tick, measured); thrust_n: no navigation job reads it
+        from pydrake.systems.primitives import Demultiplexer
+        split = builder.AddNamedSystem(f"{name}/navigation_actuator_states", Demultiplexer(4))
+        c(actuator_positions, split.get_input_port(0))
+        battery_position, ballast_volume, fin_angle, thruster_power = (
+            split.get_output_port(i) for i in range(4))
     if actuator_state is None:
         # thrust_n: no navigation job reads it
         actuator_state = multiplexed(builder, name=f"{name}/navigation_actuators", parts=[
@@ -344,7 +388,8 @@ def add_navigation(builder, cfg: NavigationConfig, frame: LocalFrame, *, state,
             water_density if water_density is not None else math.nan, NO_BOTTOM])
     if water is not None:
         c(water, suite.GetInputPort("water_at_vehicle"))
-    if speed_through_water is not None:
+        suite.mark_connected("water_at_vehicle")
+    if speed_through_water is not None and not from_water:
         c(speed_through_water, suite.GetInputPort("speed_through_water_m_s"))
     if query_object is not None and (altimeter is not None or dvl is not None):
         c(query_object, suite.GetInputPort("query_object"))
