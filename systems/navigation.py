@@ -50,6 +50,7 @@ from augdrake.navsuite import (A_HEADING, A_P, A_PITCH, A_Q, A_R, A_ROLL,  # noq
                                vertical_speed_up)
 from augdrake.physics import plant
 from augdrake.physics.scalar import FLOAT
+from augdrake.systems.inputs import ConnectedInputs
 
 # ``navigation`` output: the DR state, fields augdrake.navigation.NAV_FIELDS (N_* indices).
 NAVIGATION_SIZE = N.NAV_SIZE
@@ -88,7 +89,7 @@ class NavigationPorts:
     systems: dict
 
 
-class NavigationSuite(LeafSystem):
+class NavigationSuite(ConnectedInputs, LeafSystem):
     """One vehicle's navigation suite (``augdrake.navsuite.NavigationSuiteModel``).
 
     Inputs: ``state`` (12, the plant's); ``actuator_state`` (``augdrake.layouts``:
@@ -126,7 +127,6 @@ class NavigationSuite(LeafSystem):
                  name: str = "glider", speed_from_water: bool = False):
         super().__init__()
         self.speed_from_water = speed_from_water
-        self._connected = set()         # inputs the diagram connects (mark_connected)
         cfg = cfg or NavigationConfig()
         self.frame = frame or LocalFrame(0.0, 0.0)
         self.cfg = dataclasses.replace(cfg, compass=S.resolve_declination(
@@ -225,14 +225,6 @@ class NavigationSuite(LeafSystem):
             else:
                 self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._pings(ping))
 
-    def mark_connected(self, *names: str) -> None:
-        """Say that the diagram connects these optional inputs, so they always hold a value:
-        they are then read without a HasValue check (which evaluates the source as a read
-        does: ~2 us in a run, measured), twice a tick for the water."""
-        for name in names:
-            self.GetInputPort(name)     # a name it does not have fails here
-        self._connected.update(names)
-
     def _pings(self, jobs):
         # sensors of one period ping in one event: one callback from Drake per instant, and
         # one read of the plant state for all of them
@@ -248,8 +240,8 @@ class NavigationSuite(LeafSystem):
     def _ping_altimeter(self, context, discrete_state, x=None):
         t = context.get_time()
         last = context.get_discrete_state(self._xa).GetAtIndex(2)
-        interval = (self.interval_in.Eval(context)[0] if "ping_interval_s" in self._connected
-                    or self.interval_in.HasValue(context) else None)
+        interval = (self.interval_in.Eval(context)[0]
+                    if self.holds_value("ping_interval_s", self.interval_in, context) else None)
         job = self.altimeter.schedule(t, last, interval)
         if job == self.altimeter.HOLD:
             return
@@ -270,7 +262,7 @@ class NavigationSuite(LeafSystem):
         discrete_state.get_mutable_vector(self._xr).SetFromVector(r)
 
     def _water(self, context):
-        if "water_at_vehicle" in self._connected or self.water_in.HasValue(context):
+        if self.holds_value("water_at_vehicle", self.water_in, context):
             return self.water_in.Eval(context).tolist()
         return None
 

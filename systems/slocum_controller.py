@@ -22,12 +22,13 @@ from augdrake.slocum.engine import (DEFAULT_EPOCH, SlocumEngine, actuator_comman
                                     sensors_from_status)
 from augdrake.slocum.mission import Mission
 from augdrake.status import STATUS_SIZE
+from augdrake.systems.inputs import ConnectedInputs
 
 _OUTPUTS = ("battery_position_cmd_m", "ballast_volume_cmd_m3", "fin_angle_cmd_rad",
             "thruster_cmd")
 
 
-class SlocumController(LeafSystem):
+class SlocumController(ConnectedInputs, LeafSystem):
     """Input ``glider_status`` (augdrake/status.py layout). Outputs ``actuator_commands`` (4,
     augdrake.layouts.ACTUATOR_COMMAND_FIELDS), the same as size-1 outputs
     ``battery_position_cmd_m`` (+ forward), ``ballast_volume_cmd_m3`` (V_b, + heavier),
@@ -81,15 +82,6 @@ class SlocumController(LeafSystem):
         self._glider_name = glider_name
         self._log = None
         self._hooks = []
-        self._connected = set()         # inputs the diagram connects (mark_connected)
-
-    def mark_connected(self, *names: str) -> None:
-        """Say that the diagram connects these optional inputs, so they always hold a value:
-        each cycle then reads them without a HasValue check (which evaluates the source as a
-        read does: ~2 us in a run, measured)."""
-        for name in names:
-            self.GetInputPort(name)     # a name it does not have fails here
-        self._connected.update(names)
 
     def add_cycle_hook(self, hook) -> None:
         """Run ``hook.before_cycle(engine, t)`` just before and ``hook.after_cycle(engine, t)``
@@ -108,7 +100,7 @@ class SlocumController(LeafSystem):
         eng = state.get_mutable_abstract_state(self._engine).get_mutable_value()
         if eng.running:
             sensors = sensors_from_status(self._status.Eval(context))
-            if "altimeter_reading" in self._connected or self._alt_reading.HasValue(context):
+            if self.holds_value("altimeter_reading", self._alt_reading, context):
                 self._raw_altitude(sensors, self._alt_reading.Eval(context))
             t = context.get_time()
             for h in self._hooks:
