@@ -16,6 +16,19 @@ from augdrake.simconfig import make_simulator
 from augdrake.systems.navigation import NavigationConfig, add_navigation
 
 
+def _fly(builder, g, t_end):
+    """Build, start the glider at 0.5 m heading 255 deg at rest, simulate to t_end; the
+    root context."""
+    sim = make_simulator(builder.Build())
+    ctx = sim.get_mutable_context()
+    x0 = np.zeros(12)
+    x0[2], x0[5] = 0.5, math.radians(255.0)
+    g.set_initial_state(ctx, x0)
+    sim.Initialize()
+    sim.AdvanceTo(t_end)
+    return ctx
+
+
 def test_dead_reckoning_error_over_one_plant_yo_is_the_current():
     """One 3-60-3 m yo of the verification glider in a uniform 0.2 m/s eastward current.
 
@@ -46,13 +59,7 @@ def test_dead_reckoning_error_over_one_plant_yo_is_the_current():
     b.Connect(g.state, xlog.get_input_port())
     alog = b.AddSystem(VectorLogSink(1, 4.0))
     b.Connect(g.angle_of_attack_rad, alog.get_input_port())
-    sim = make_simulator(b.Build())
-    ctx = sim.get_mutable_context()
-    x0 = np.zeros(12)
-    x0[2], x0[5] = 0.5, math.radians(255.0)
-    g.set_initial_state(ctx, x0)
-    sim.Initialize()
-    sim.AdvanceTo(1500.0)
+    ctx = _fly(b, g, 1500.0)
     st, t = slog.FindLog(ctx).data(), slog.FindLog(ctx).sample_times()
     X = xlog.FindLog(ctx).data()
     aoa = np.abs(alog.FindLog(ctx).data()[0])
@@ -102,13 +109,7 @@ def test_speed_through_water_from_the_water_is_the_plant_ports_number():
     vlog = b.AddSystem(VectorLogSink(1, 4.0))
     b.Connect(nav.glider_status, slog.get_input_port())
     b.Connect(g.speed_through_water_m_s, vlog.get_input_port())
-    sim = make_simulator(b.Build())
-    ctx = sim.get_mutable_context()
-    x0 = np.zeros(12)
-    x0[2], x0[5] = 0.5, math.radians(255.0)
-    g.set_initial_state(ctx, x0)
-    sim.Initialize()
-    sim.AdvanceTo(400.0)
+    ctx = _fly(b, g, 400.0)
     suite = slog.FindLog(ctx).data()[ST.S_SPEED_THROUGH_WATER_M_S]
     port = vlog.FindLog(ctx).data()[0]
     assert len(suite) > 50 and np.all(port > 0.05)
@@ -135,13 +136,7 @@ def test_actuator_positions_give_the_suite_what_the_actuator_state_port_gives():
                              current_velocity=cur, name=name, **given)
         logs.append(b.AddSystem(VectorLogSink(ST.STATUS_SIZE, 4.0)))
         b.Connect(nav.glider_status, logs[-1].get_input_port())
-    sim = make_simulator(b.Build())
-    ctx = sim.get_mutable_context()
-    x0 = np.zeros(12)
-    x0[2], x0[5] = 0.5, math.radians(255.0)
-    g.set_initial_state(ctx, x0)
-    sim.Initialize()
-    sim.AdvanceTo(400.0)
+    ctx = _fly(b, g, 400.0)
     a, c = (log.FindLog(ctx).data() for log in logs)
     for field in (ST.S_BATTERY_POSITION_M, ST.S_BALLAST_VOLUME_M3):
         assert np.ptp(a[field]) > 0        # the yo moved it
