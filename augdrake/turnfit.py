@@ -41,10 +41,13 @@ YAW_DAMPING_RANGE = (-200.0, -2.0)
 FIN_LIFT_SLOPE_RANGE = (1.0, 2.0 * math.pi)
 
 # Lateral CG offset y_g range (m, + starboard): a list of up to ~20 deg at comet's z_cg
-# (7.7 mm). Its turn at zero fin, climbs less dives, over the turn per fin, is ~270 rad/m
-# (comet_dynamic before the list: y_g 0.5 mm lists it 3.7-4.0 deg and turns it +0.081 deg/s
-# on climbs, -0.057 on dives, against 0.018 (deg/s)/deg of fin): the secant's first slope.
-# Fitted to within LIST_TOL (0.05 deg of fin).
+# (7.7 mm). The secant's first slope of list_fin on y_g is 270 rad/m: the list's turn at zero
+# fin, climbs less dives, over the mean of the two turns per fin (comet_dynamic before the
+# list: y_g 0.5 mm lists it 3.7-4.0 deg and turns it +0.081 deg/s on climbs, -0.057 on dives,
+# against 0.018 (deg/s)/deg of fin). list_fin divides by their sum, so the slope it has is
+# about half (~135 rad/m) and the first step goes about twice as far; the secant steps after
+# it use the measured slope (comet converged in 5 replays). Fitted to within LIST_TOL (0.05
+# deg of list_fin).
 CG_LATERAL_RANGE = (-3e-3, 3e-3)
 LIST_FIN_PER_M = 270.0
 LIST_TOL = math.radians(0.05)
@@ -155,8 +158,9 @@ def fit_yaw_damping(s: Series, v: VehicleParams, win, file: str, iters=8, tol=0.
     obs = turn_lines(s.data.heading)
     t_obs = np.array([line[0] for line in obs.values()])
     # The turn at zero fin, climbs less dives, is what a lateral CG offset sets (a rudder
-    # trim would turn both the same way). It is matched as the fin angle that turns as much
-    # (list_fin): the yaw damping scales both alike, so the list need not wait for it.
+    # trim would turn both the same way). It is matched as list_fin, that difference over the
+    # sum of the dive and climb turns per fin (rad of fin): the yaw damping scales numerator
+    # and denominator alike, so the list need not wait for it.
     fit_list = len(moving) == 2
 
     def list_fin(lines):
