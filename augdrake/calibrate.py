@@ -157,16 +157,15 @@ def fit_turn(k: fm.FlightConstants, s: Series, mask) -> TurnFit:
                        f"fin nearly constant in the window (std {math.degrees(spread):.2f} deg "
                        f"< {math.degrees(MIN_FIN_SPREAD_RAD):.0f}): turn gain and fin "
                        "neutral not identifiable, base vehicle's values kept")
-    A = np.column_stack([U[sel] * fin_s[sel], U[sel]])
-    (K, c), *_ = np.linalg.lstsq(A, rate[sel], rcond=None)
-    fin0 = float(np.clip(-c / K, -0.5, 0.5)) if K != 0 else 0.0
-    e = U[sel] * (fin_s[sel] - fin0)
     dive, climb = sel & (s.theta < 0), sel & (s.theta > 0)
     note = ""
     if min(np.std(fin_s[dive]) if dive.any() else 0.0,
            np.std(fin_s[climb]) if climb.any() else 0.0) < MIN_FIN_SPREAD_RAD:
+        A = np.column_stack([U[sel] * fin_s[sel], U[sel]])
+        (K, c), *_ = np.linalg.lstsq(A, rate[sel], rcond=None)
+        fin0 = float(np.clip(-c / K, -0.5, 0.5)) if K != 0 else 0.0
         Ka = Kl = None
-        pred = K * e
+        pred = K * (U[sel] * (fin_s[sel] - fin0))
         note = ("fin moves on dives or on climbs only: the dive/climb turn asymmetry (K_a) "
                 "and the list's turn (K_l) are not identifiable, base vehicle's values kept")
     else:
